@@ -1,0 +1,80 @@
+#include "gridwalk/stereo/image_io.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <vector>
+
+#include "gridwalk/core/atomic_file.hpp"
+#include "gridwalk/core/error.hpp"
+
+namespace gridwalk::stereo {
+
+cv::Mat1b read_grey_image(const std::string& path) {
+  const std::string bytes = read_file(path);
+  if (bytes.empty()) throw InputError("image file is empty: " + path);
+  cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
+  cv::Mat image;
+  try {
+    image = cv::imdecode(raw, cv::IMREAD_GRAYSCALE);
+  } catch (const cv::Exception&) {
+    image.release();
+  }
+  if (image.empty()) throw InputError("not an image (or truncated): " + path);
+  return image;
+}
+
+cv::Mat1f read_pfm(const std::string& path) {
+  const std::string bytes = read_file(path);
+  if (bytes.size() < 3 || bytes[0] != 'P' || (bytes[1] != 'f' && bytes[1] != 'F')) {
+    throw InputError("not a PFM file: " + path);
+  }
+  if (bytes[1] == 'F') throw InputError("PFM has 3 channels; expected a one-channel (Pf) disparity: " + path);
+  cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
+  cv::Mat image;
+  try {
+    image = cv::imdecode(raw, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception&) {
+    image.release();
+  }
+  if (image.empty() || image.type() != CV_32FC1) throw InputError("truncated or malformed PFM: " + path);
+  return image;
+}
+
+void write_image(const std::string& path, const cv::Mat& image) {
+  const std::string ext = std::filesystem::path(path).extension().string();
+  if (ext.empty()) throw InputError("output file has no extension to choose the format: " + path);
+  std::vector<std::uint8_t> buffer;
+  bool ok = false;
+  try {
+    ok = cv::imencode(ext, image, buffer);
+  } catch (const cv::Exception& e) {
+    throw InputError("cannot encode " + path + ": " + e.err);
+  }
+  if (!ok) throw InputError("cannot encode " + path);
+  write_bytes_atomically(path, std::string_view(reinterpret_cast<const char*>(buffer.data()), buffer.size()));
+}
+
+void write_pfm(const std::string& path, const cv::Mat1f& image) {
+  if (std::filesystem::path(path).extension() != ".pfm") {
+    throw InputError("disparity output must end in .pfm: " + path);
+  }
+  write_image(path, image);
+}
+
+cv::Mat1b disparity_to_grey(const cv::Mat1f& disparity_px, double d_min, double d_max) {
+  cv::Mat1b out(disparity_px.size(), std::uint8_t{0});
+  const double span = d_max > d_min ? d_max - d_min : 1.0;
+  for (int y = 0; y < disparity_px.rows; ++y) {
+    const float* d = disparity_px[y];
+    std::uint8_t* o = out[y];
+    for (int x = 0; x < disparity_px.cols; ++x) {
+      if (!std::isfinite(d[x])) continue;
+      const double t = std::clamp((d[x] - d_min) / span, 0.0, 1.0);
+      o[x] = static_cast<std::uint8_t>(std::lround(40 + 215 * t));
+    }
+  }
+  return out;
+}
+
+}  // namespace gridwalk::stereo

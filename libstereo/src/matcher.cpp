@@ -1,0 +1,407 @@
+#include "gridwalk/stereo/matcher.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <thread>
+#include <vector>
+
+#include "gridwalk/core/error.hpp"
+#include "sad_kernel.hpp"
+
+namespace gridwalk::stereo {
+namespace {
+
+constexpr float kInvalid = std::numeric_limits<float>::infinity();
+constexpr int kMaxDisparities = 1024;
+constexpr short kSpikeInvalid = std::numeric_limits<short>::min();
+
+std::string size_text(const cv::Mat& m) {
+  return std::to_string(m.cols) + "x" + std::to_string(m.rows);
+}
+
+Status to_grey(const cv::Mat& in, const char* which, cv::Mat1b* out) {
+  if (in.empty()) return Status::error(std::string(which) + " image is empty");
+  if (in.depth() != CV_8U) {
+    return Status::error(std::string(which) + " image has depth " + std::to_string(8 * in.elemSize1()) +
+                         " bits per channel; expected 8");
+  }
+  if (in.channels() == 1) {
+    *out = in;
+  } else if (in.channels() == 3) {
+    cv::cvtColor(in, *out, cv::COLOR_BGR2GRAY);
+  } else if (in.channels() == 4) {
+    cv::cvtColor(in, *out, cv::COLOR_BGRA2GRAY);
+  } else {
+    return Status::error(std::string(which) + " image has " + std::to_string(in.channels()) +
+                         " channels; expected 1, 3 or 4");
+  }
+  return Status::ok();
+}
+
+// StereoBM's prefilter: horizontal Sobel, clipped to +-cap, offset by cap.
+void xsobel_prefilter(const cv::Mat1b& in, int cap, cv::Mat1b* out) {
+  cv::Mat1s dx;
+  cv::Sobel(in, dx, CV_16S, 1, 0, 3, 1, 0, cv::BORDER_REFLECT_101);
+  out->create(in.size());
+  for (int y = 0; y < in.rows; ++y) {
+    const short* s = dx[y];
+    std::uint8_t* o = (*out)[y];
+    for (int x = 0; x < in.cols; ++x) o[x] = static_cast<std::uint8_t>(std::clamp<int>(s[x], -cap, cap) + cap);
+  }
+}
+
+double subpixel_offset(SubpixelFit fit, double prev, double c0, double next) {
+  if (fit == SubpixelFit::kParabola) {
+    const double denom = prev - 2 * c0 + next;
+    return denom > 0 ? std::clamp((prev - next) / (2 * denom), -0.5, 0.5) : 0.0;
+  }
+  const double denom = std::max(prev, next) - c0;
+  return denom > 0 ? std::clamp((prev - next) / (2 * denom), -0.5, 0.5) : 0.0;
+}
+
+struct FilterParams {
+  int x_begin = 0, x_end = 0, d_min = 0, n = 0;
+  const MatcherOptions* o = nullptr;
+  double min_sad_limit = 0;
+};
+
+// One row of kernel outputs.
+struct RowData {
+  const std::int16_t* best;
+  const std::uint32_t* cost;
+  const std::uint32_t* cost_prev;
+  const std::uint32_t* cost_next;
+  const std::uint32_t* cost_second;  // nullptr unless the uniqueness filter is on
+  const std::int16_t* right_best;    // nullptr unless the left-right check is on
+  const float* texture;              // nullptr unless the texture mask is on
+};
+
+// Applies the per-pixel filters, then the competitive filter and the left-right check along the
+// row, then the sub-pixel fit. `reason` and `disp` are the row of the outputs.
+void filter_row(const FilterParams& p, const RowData& r, std::uint32_t* comp_cost, int* comp_owner,
+                std::uint8_t* reason, float* disp) {
+  const MatcherOptions& o = *p.o;
+  const float texture_threshold = static_cast<float>(o.texture_threshold);
+  const float sharp_keep = static_cast<float>(1.0 - o.sharpness_threshold);  // Sharp >= thd <=> c0 <= keep * mean
+  const std::uint32_t min_sad_limit = static_cast<std::uint32_t>(std::min(p.min_sad_limit, 4e9));
+  const float uniqueness = static_cast<float>(1.0 + o.uniqueness_ratio / 100.0);
+  const bool sharpness = o.sharpness_filter;
+  const bool sharp_zero = o.sharpness_threshold > 0;
+  for (int x = p.x_begin; x < p.x_end; ++x) {
+    const int k = r.best[x];
+    const std::uint32_t c0 = r.cost[x];
+    Rejection why = Rejection::kValid;
+    if (r.texture && r.texture[x] < texture_threshold) {
+      why = Rejection::kTexture;
+    } else if (o.limit_filter && (k == 0 || k == p.n - 1)) {
+      why = Rejection::kLimit;
+    } else if (o.min_sad_filter && c0 > min_sad_limit) {
+      why = Rejection::kMinSad;
+    } else if (sharpness) {
+      const std::uint32_t cp = r.cost_prev[x];
+      const std::uint32_t cn = r.cost_next[x];
+      float mean;
+      if (cp != UINT32_MAX && cn != UINT32_MAX) mean = 0.5f * (float(cp) + float(cn));
+      else if (cp != UINT32_MAX) mean = float(cp);
+      else if (cn != UINT32_MAX) mean = float(cn);
+      else mean = float(c0);
+      if (mean > 0 ? float(c0) > sharp_keep * mean : sharp_zero) why = Rejection::kSharpness;
+    }
+    if (why == Rejection::kValid && r.cost_second && float(r.cost_second[x]) < float(c0) * uniqueness) {
+      why = Rejection::kUniqueness;
+    }
+    reason[x] = static_cast<std::uint8_t>(why);
+  }
+  if (o.competitive_filter) {
+    std::fill(comp_cost, comp_cost + p.x_end, UINT32_MAX);
+    for (int x = p.x_begin; x < p.x_end; ++x) {
+      if (reason[x] != 0) continue;
+      const int xr = x - (p.d_min + r.best[x]);
+      if (r.cost[x] < comp_cost[xr]) {
+        comp_cost[xr] = r.cost[x];
+        comp_owner[xr] = x;
+      }
+    }
+  }
+  for (int x = p.x_begin; x < p.x_end; ++x) {
+    if (reason[x] != 0) continue;
+    const int k = r.best[x];
+    const int xr = x - (p.d_min + k);
+    if (o.competitive_filter && comp_owner[xr] != x) {
+      reason[x] = static_cast<std::uint8_t>(Rejection::kCompetitive);
+      continue;
+    }
+    if (r.right_best) {
+      const int kr = r.right_best[xr];
+      if (kr < 0 || std::abs(kr - k) > o.lr_max_diff) {
+        reason[x] = static_cast<std::uint8_t>(Rejection::kLeftRight);
+        continue;
+      }
+    }
+    double d = p.d_min + k;
+    if (o.subpixel && k > 0 && k < p.n - 1) d += subpixel_offset(o.subpixel_fit, r.cost_prev[x], r.cost[x], r.cost_next[x]);
+    disp[x] = static_cast<float>(d);
+  }
+}
+
+}  // namespace
+
+const char* rejection_name(Rejection r) {
+  switch (r) {
+    case Rejection::kValid: return "valid";
+    case Rejection::kBorder: return "border";
+    case Rejection::kTexture: return "texture";
+    case Rejection::kLimit: return "limit";
+    case Rejection::kMinSad: return "min_sad";
+    case Rejection::kSharpness: return "sharpness";
+    case Rejection::kCompetitive: return "competitive";
+    case Rejection::kLeftRight: return "left_right";
+    case Rejection::kUniqueness: return "uniqueness";
+    case Rejection::kSpike: return "spike";
+  }
+  return "unknown";
+}
+
+bool parse_subpixel_fit(const std::string& text, SubpixelFit* out) {
+  if (text == "parabola") *out = SubpixelFit::kParabola;
+  else if (text == "equiangular") *out = SubpixelFit::kEquiangular;
+  else return false;
+  return true;
+}
+
+bool parse_prefilter(const std::string& text, Prefilter* out) {
+  if (text == "none") *out = Prefilter::kNone;
+  else if (text == "xsobel") *out = Prefilter::kXSobel;
+  else return false;
+  return true;
+}
+
+void MatcherOptions::validate() const {
+  FieldErrors e;
+  if (window < 3 || window % 2 == 0) e.add("window", std::to_string(window), "an odd number >= 3");
+  if (window > 63) e.add("window", std::to_string(window), "at most 63");
+  if (num_disparities < 1 || num_disparities > kMaxDisparities) {
+    e.add("num-disparities", std::to_string(num_disparities), "1 to " + std::to_string(kMaxDisparities));
+  }
+  if (std::abs(min_disparity) > 1024) e.add("min-disparity", std::to_string(min_disparity), "-1024 to 1024");
+  if (threads < 1 || threads > 256) e.add("threads", std::to_string(threads), "1 to 256");
+  if (prefilter_cap < 1 || prefilter_cap > 63) e.add("prefilter-cap", std::to_string(prefilter_cap), "1 to 63");
+  if (!(sharpness_threshold >= 0 && sharpness_threshold < 1)) {
+    e.add("sharpness-threshold", format_number(sharpness_threshold), "a number in [0, 1)");
+  }
+  if (!(min_sad_threshold >= 0 && std::isfinite(min_sad_threshold))) {
+    e.add("min-sad-threshold", format_number(min_sad_threshold), "a finite number >= 0");
+  }
+  if (!(texture_threshold >= 0 && std::isfinite(texture_threshold))) {
+    e.add("texture-threshold", format_number(texture_threshold), "a finite number >= 0");
+  }
+  if (window_shift < -1 || window_shift > 64) e.add("window-shift", std::to_string(window_shift), "-1 (half the window) to 64");
+  if (lr_max_diff < 0) e.add("lr-max-diff", std::to_string(lr_max_diff), ">= 0");
+  if (spike_area < 1) e.add("spike-area", std::to_string(spike_area), ">= 1");
+  if (!(spike_threshold >= 0 && spike_threshold < 1000)) {
+    e.add("spike-threshold", format_number(spike_threshold), "a number in [0, 1000)");
+  }
+  e.throw_if_any("invalid stereo matcher options");
+}
+
+struct SadMatcher::Workspace {
+  cv::Mat1b left_grey, right_grey, left_match, right_match;
+  cv::Mat1b right_reversed;
+  std::vector<std::int16_t> best;
+  std::vector<std::uint32_t> cost, cost_prev, cost_next;
+  std::vector<std::int16_t> right_best;
+  std::vector<std::uint32_t> cost_second;
+  std::vector<detail::KernelScratch> scratch;
+  std::vector<std::vector<std::uint32_t>> competitive_cost;
+  std::vector<std::vector<int>> competitive_owner;
+  cv::Mat1f gradient, texture;
+  cv::Mat1s spike;
+  cv::Mat spike_buffer;
+};
+
+SadMatcher::SadMatcher(const MatcherOptions& options) : options_(options), work_(new Workspace) {
+  options_.validate();
+}
+SadMatcher::~SadMatcher() = default;
+SadMatcher::SadMatcher(SadMatcher&&) noexcept = default;
+SadMatcher& SadMatcher::operator=(SadMatcher&&) noexcept = default;
+
+std::string SadMatcher::kernel_name() const {
+  const int max_diff = options_.prefilter == Prefilter::kXSobel ? 2 * options_.prefilter_cap : 255;
+  const bool narrow = static_cast<long>(options_.window) * options_.window * max_diff < 65536;
+  return options_.simd && narrow && detail::cpu_has_avx2() ? "avx2" : "generic";
+}
+
+Status SadMatcher::compute(const cv::Mat& left, const cv::Mat& right, DisparityImage* out) {
+  Workspace& ws = *work_;
+  const MatcherOptions& o = options_;
+  if (Status s = to_grey(left, "left", &ws.left_grey); !s) return s;
+  if (Status s = to_grey(right, "right", &ws.right_grey); !s) return s;
+  if (left.size() != right.size()) {
+    return Status::error("image sizes differ: left " + size_text(left) + ", right " + size_text(right));
+  }
+  const int W = left.cols;
+  const int H = left.rows;
+  const int w = o.window / 2;
+  const int d_min = o.min_disparity;
+  const int n = o.num_disparities;
+  const int d_max = o.max_disparity();
+
+  detail::KernelGeometry g;
+  g.width = W;
+  g.half = w;
+  g.min_disparity = d_min;
+  g.num_disparities = n;
+  g.padded = (n + 15) / 16 * 16;
+  g.x_begin = w + std::max(d_max, 0);
+  g.x_end = W - w + std::min(d_min, 0);
+  g.shift = o.effective_window_shift();
+  const int y_begin = w;
+  const int y_end = H - w;
+  if (g.x_end <= g.x_begin || y_end <= y_begin) {
+    return Status::error("image " + size_text(left) + " is too small for window " + std::to_string(o.window) +
+                         " and disparities " + std::to_string(d_min) + " to " + std::to_string(d_max));
+  }
+
+  if (o.prefilter == Prefilter::kXSobel) {
+    xsobel_prefilter(ws.left_grey, o.prefilter_cap, &ws.left_match);
+    xsobel_prefilter(ws.right_grey, o.prefilter_cap, &ws.right_match);
+  } else {
+    ws.left_match = ws.left_grey;
+    ws.right_match = ws.right_grey;
+  }
+  if (!ws.left_match.isContinuous()) ws.left_match = ws.left_match.clone();
+
+  // Right rows reversed and zero-padded (see KernelImages).
+  ws.right_reversed.create(H, W + g.padded + 32);
+  for (int y = 0; y < H; ++y) {
+    const std::uint8_t* r = ws.right_match[y];
+    std::uint8_t* o_row = ws.right_reversed[y];
+    for (int j = 0; j < W; ++j) o_row[j] = r[W - 1 - j];
+    std::fill(o_row + W, o_row + ws.right_reversed.cols, std::uint8_t{0});
+  }
+
+  const std::size_t pixels = static_cast<std::size_t>(W) * H;
+  ws.best.resize(pixels);
+  ws.cost.resize(pixels);
+  ws.cost_prev.resize(pixels);
+  ws.cost_next.resize(pixels);
+
+  if (o.texture_filter) {
+    cv::Sobel(ws.left_grey, ws.gradient, CV_32F, 1, 0, 1, 0.5, 0, cv::BORDER_REFLECT_101);
+    ws.gradient = cv::abs(ws.gradient);
+    cv::boxFilter(ws.gradient, ws.texture, CV_32F, cv::Size(o.window, o.window), cv::Point(-1, -1), true,
+                  cv::BORDER_REFLECT_101);
+  }
+
+  out->disparity_px.create(H, W);
+  out->disparity_px.setTo(kInvalid);
+  out->rejection.create(H, W);
+  out->rejection.setTo(static_cast<int>(Rejection::kBorder));
+  out->min_disparity = d_min;
+  out->num_disparities = n;
+
+  detail::KernelImages images;
+  images.left = ws.left_match.ptr<std::uint8_t>();
+  images.left_stride = ws.left_match.step[0];
+  images.right_reversed = ws.right_reversed.ptr<std::uint8_t>();
+  images.right_stride = ws.right_reversed.step[0];
+  detail::KernelOutput kout{ws.best.data(), ws.cost.data(), ws.cost_prev.data(), ws.cost_next.data(), nullptr};
+  if (o.left_right_check) {
+    ws.right_best.resize(pixels);
+    kout.right_best = ws.right_best.data();
+  }
+  if (o.uniqueness_ratio > 0) {
+    ws.cost_second.resize(pixels);
+    kout.cost_second = ws.cost_second.data();
+  }
+
+  const int max_diff = o.prefilter == Prefilter::kXSobel ? 2 * o.prefilter_cap : 255;
+  const bool wide = static_cast<long>(o.window) * o.window * max_diff >= 65536;
+  const bool avx2 = o.simd && !wide && detail::cpu_has_avx2();
+  const double area = static_cast<double>(o.window) * o.window;
+  const double min_sad_limit = o.min_sad_threshold * area;
+
+  const int bands = std::min(o.threads, y_end - y_begin);
+  ws.scratch.resize(bands);
+  ws.competitive_cost.resize(bands);
+  ws.competitive_owner.resize(bands);
+
+  FilterParams params;
+  params.x_begin = g.x_begin;
+  params.x_end = g.x_end;
+  params.d_min = d_min;
+  params.n = n;
+  params.o = &o;
+  params.min_sad_limit = min_sad_limit;
+
+  auto run_band = [&](int band) {
+    const int rows = y_end - y_begin;
+    const int ya = y_begin + rows * band / bands;
+    const int yb = y_begin + rows * (band + 1) / bands;
+    if (avx2) {
+      detail::sad_rows_avx2(images, g, ya, yb, kout, &ws.scratch[band]);
+    } else {
+      detail::sad_rows_generic(images, g, ya, yb, wide, kout, &ws.scratch[band]);
+    }
+    std::vector<std::uint32_t>& comp_cost = ws.competitive_cost[band];
+    std::vector<int>& comp_owner = ws.competitive_owner[band];
+    comp_cost.resize(W);
+    comp_owner.resize(W);
+    for (int y = ya; y < yb; ++y) {
+      const std::size_t row = static_cast<std::size_t>(y) * W;
+      RowData r;
+      r.best = ws.best.data() + row;
+      r.cost = ws.cost.data() + row;
+      r.cost_prev = ws.cost_prev.data() + row;
+      r.cost_next = ws.cost_next.data() + row;
+      r.cost_second = o.uniqueness_ratio > 0 ? ws.cost_second.data() + row : nullptr;
+      r.right_best = o.left_right_check ? ws.right_best.data() + row : nullptr;
+      r.texture = o.texture_filter ? ws.texture[y] : nullptr;
+      filter_row(params, r, comp_cost.data(), comp_owner.data(), out->rejection[y], out->disparity_px[y]);
+    }
+  };
+
+  if (bands == 1) {
+    run_band(0);
+  } else {
+    std::vector<std::thread> pool;
+    pool.reserve(bands - 1);
+    for (int b = 1; b < bands; ++b) pool.emplace_back(run_band, b);
+    run_band(0);
+    for (std::thread& t : pool) t.join();
+  }
+
+  FilterCounts counts;
+  if (o.spike_filter) {
+    ws.spike.create(H, W);
+    for (int y = 0; y < H; ++y) {
+      const float* d = out->disparity_px[y];
+      short* s = ws.spike[y];
+      for (int x = 0; x < W; ++x) s[x] = std::isfinite(d[x]) ? static_cast<short>(cvRound(d[x] * 16.0f)) : kSpikeInvalid;
+    }
+    cv::filterSpeckles(ws.spike, kSpikeInvalid, o.spike_area - 1, o.spike_threshold * 16.0, ws.spike_buffer);
+  }
+  for (int y = 0; y < H; ++y) {
+    std::uint8_t* reason = out->rejection[y];
+    if (o.spike_filter) {
+      const short* s = ws.spike[y];
+      float* d = out->disparity_px[y];
+      for (int x = 0; x < W; ++x) {
+        if (s[x] == kSpikeInvalid && reason[x] == 0) {
+          d[x] = kInvalid;
+          reason[x] = static_cast<std::uint8_t>(Rejection::kSpike);
+        }
+      }
+    }
+    for (int x = 0; x < W; ++x) ++counts.by_reason[reason[x]];
+  }
+  counts.computed = static_cast<std::int64_t>(pixels) - counts.removed(Rejection::kBorder);
+  out->counts = counts;
+  return Status::ok();
+}
+
+}  // namespace gridwalk::stereo

@@ -1,0 +1,87 @@
+#pragma once
+// The SAD cost kernel: box sums of |I_L(x) - I_R(x - d)| over the window, kept incrementally
+// (column sums updated by one row in, one row out; row sums by one column in, one column out),
+// and for every pixel the index of the minimum cost with the costs at the minimum and its two
+// neighbours. Everything else (filters, sub-pixel fit) happens on these outputs.
+
+#include <cstddef>
+#include <cstdint>
+#include <new>
+#include <vector>
+
+namespace gridwalk::stereo::detail {
+
+/// Where the kernel computes and how.
+struct KernelGeometry {
+  int width = 0;             //!< image width [px]
+  int half = 0;              //!< w: the window is (2w+1) x (2w+1)
+  int min_disparity = 0;     //!< d of k = 0
+  int num_disparities = 0;   //!< N
+  int padded = 0;            //!< N rounded up to a multiple of 16
+  int x_begin = 0;           //!< first output column
+  int x_end = 0;             //!< one past the last output column
+  int shift = 0;             //!< > 0: cost = min over windows shifted by -shift, 0, +shift columns
+};
+
+/// The two images as the kernel reads them.
+struct KernelImages {
+  const std::uint8_t* left = nullptr;   //!< left image rows
+  std::size_t left_stride = 0;
+  /// Right image rows reversed: right_reversed[r][j] = R[r][width - 1 - j], zero-padded to
+  /// width + padded + 32 columns, so that R[r][x - d] for d = d_min + k, k = 0.. is contiguous
+  /// at right_reversed[r][width - 1 - x + d_min + k].
+  const std::uint8_t* right_reversed = nullptr;
+  std::size_t right_stride = 0;
+};
+
+/// Per-pixel results, row-major with stride `width`.
+struct KernelOutput {
+  std::int16_t* best = nullptr;         //!< k of the minimum cost (first one on ties)
+  std::uint32_t* cost = nullptr;        //!< cost at k
+  std::uint32_t* cost_prev = nullptr;   //!< cost at k - 1 (UINT32_MAX when k = 0)
+  std::uint32_t* cost_next = nullptr;   //!< cost at k + 1 (UINT32_MAX when k = N - 1)
+  /// Optional (nullptr = not computed): for every right pixel xr, the k whose left pixel
+  /// xr + d_min + k has the smallest cost at that k (the right view's own winner), indexed by xr.
+  std::int16_t* right_best = nullptr;
+  /// Optional: the smallest cost at least two disparities away from the minimum.
+  std::uint32_t* cost_second = nullptr;
+};
+
+/// Allocates on 64-byte boundaries, so that rows of whole vectors are aligned.
+template <typename T>
+struct AlignedAllocator {
+  using value_type = T;
+  AlignedAllocator() = default;
+  template <typename U>
+  AlignedAllocator(const AlignedAllocator<U>&) {}  // NOLINT(google-explicit-constructor)
+  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t{64})); }
+  void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t{64}); }
+  bool operator==(const AlignedAllocator&) const { return true; }
+  bool operator!=(const AlignedAllocator&) const { return false; }
+};
+template <typename T>
+using AlignedVector = std::vector<T, AlignedAllocator<T>>;
+
+/// Column sums and running row sums of one band of rows; kept between frames.
+struct KernelScratch {
+  AlignedVector<std::uint16_t> column16;
+  AlignedVector<std::uint16_t> row16;
+  AlignedVector<std::uint32_t> column32;
+  std::vector<std::uint32_t> right_cost32;
+  std::vector<std::uint16_t> right_cost16;
+  std::vector<std::uint16_t> right_idx16;
+};
+
+/// Computes output rows [y_begin, y_end) with 16-bit costs and AVX2. Requires
+/// (2w+1)^2 * (largest pixel difference) < 65536.
+void sad_rows_avx2(const KernelImages& images, const KernelGeometry& g, int y_begin, int y_end,
+                   const KernelOutput& out, KernelScratch* scratch);
+
+/// Portable version (compiler-vectorised), 16- or 32-bit costs.
+void sad_rows_generic(const KernelImages& images, const KernelGeometry& g, int y_begin, int y_end,
+                      bool wide_costs, const KernelOutput& out, KernelScratch* scratch);
+
+/// True when this CPU runs the AVX2 kernel.
+bool cpu_has_avx2();
+
+}  // namespace gridwalk::stereo::detail

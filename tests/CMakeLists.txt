@@ -1,0 +1,1 @@
+# Cross-library and command-line tests.
