@@ -25,3 +25,5 @@ if(GRIDWALK_BUILD_TESTS)
             tests/io_test.cpp tests/evaluation_test.cpp
     LIBS gridwalk::stereo opencv_imgcodecs)
 endif()
+# The AVX2 and portable paths must give bit-identical disparities: no fused multiply-adds.
+target_compile_options(gridwalk_stereo PRIVATE -ffp-contract=off)

@@ -53,17 +53,9 @@ void xsobel_prefilter(const cv::Mat1b& in, int cap, cv::Mat1b* out) {
   }
 }
 
-double subpixel_offset(SubpixelFit fit, double prev, double c0, double next) {
-  if (fit == SubpixelFit::kParabola) {
-    const double denom = prev - 2 * c0 + next;
-    return denom > 0 ? std::clamp((prev - next) / (2 * denom), -0.5, 0.5) : 0.0;
-  }
-  const double denom = std::max(prev, next) - c0;
-  return denom > 0 ? std::clamp((prev - next) / (2 * denom), -0.5, 0.5) : 0.0;
-}
-
 struct FilterParams {
   int x_begin = 0, x_end = 0, d_min = 0, n = 0;
+  bool avx2 = false;
   const MatcherOptions* o = nullptr;
   double min_sad_limit = 0;
 };
@@ -79,41 +71,36 @@ struct RowData {
   const float* texture;              // nullptr unless the texture mask is on
 };
 
-// Applies the per-pixel filters, then the competitive filter and the left-right check along the
-// row, then the sub-pixel fit. `reason` and `disp` are the row of the outputs.
-void filter_row(const FilterParams& p, const RowData& r, std::uint32_t* comp_cost, int* comp_owner,
-                std::uint8_t* reason, float* disp) {
+// Applies the per-pixel filters and the sub-pixel fit (branch-free, so that the compiler
+// vectorises it), then the competitive filter and the left-right check along the row.
+// `reason` and `disp` are the row of the outputs; `no_texture` is a row of +inf.
+void filter_row(const FilterParams& p, const RowData& r, const float* no_texture, std::uint32_t* comp_cost,
+                int* comp_owner, std::uint8_t* reason, float* disp) {
   const MatcherOptions& o = *p.o;
-  const float texture_threshold = static_cast<float>(o.texture_threshold);
-  const float sharp_keep = static_cast<float>(1.0 - o.sharpness_threshold);  // Sharp >= thd <=> c0 <= keep * mean
-  const std::uint32_t min_sad_limit = static_cast<std::uint32_t>(std::min(p.min_sad_limit, 4e9));
-  const float uniqueness = static_cast<float>(1.0 + o.uniqueness_ratio / 100.0);
-  const bool sharpness = o.sharpness_filter;
-  const bool sharp_zero = o.sharpness_threshold > 0;
-  for (int x = p.x_begin; x < p.x_end; ++x) {
-    const int k = r.best[x];
-    const std::uint32_t c0 = r.cost[x];
-    Rejection why = Rejection::kValid;
-    if (r.texture && r.texture[x] < texture_threshold) {
-      why = Rejection::kTexture;
-    } else if (o.limit_filter && (k == 0 || k == p.n - 1)) {
-      why = Rejection::kLimit;
-    } else if (o.min_sad_filter && c0 > min_sad_limit) {
-      why = Rejection::kMinSad;
-    } else if (sharpness) {
-      const std::uint32_t cp = r.cost_prev[x];
-      const std::uint32_t cn = r.cost_next[x];
-      float mean;
-      if (cp != UINT32_MAX && cn != UINT32_MAX) mean = 0.5f * (float(cp) + float(cn));
-      else if (cp != UINT32_MAX) mean = float(cp);
-      else if (cn != UINT32_MAX) mean = float(cn);
-      else mean = float(c0);
-      if (mean > 0 ? float(c0) > sharp_keep * mean : sharp_zero) why = Rejection::kSharpness;
-    }
-    if (why == Rejection::kValid && r.cost_second && float(r.cost_second[x]) < float(c0) * uniqueness) {
-      why = Rejection::kUniqueness;
-    }
-    reason[x] = static_cast<std::uint8_t>(why);
+  detail::ClassifyRow c;
+  c.best = r.best;
+  c.cost = r.cost;
+  c.cost_prev = r.cost_prev;
+  c.cost_next = r.cost_next;
+  c.cost_second = r.cost_second;
+  c.texture = r.texture ? r.texture : no_texture;
+  c.texture_threshold = static_cast<float>(2.0 * o.texture_threshold);  // texture rows hold 2x
+  // Sharp = 1 - c0 / mean < thd  <=>  c0 > (1 - thd) / 2 * (c(k-1) + c(k+1)).
+  c.sharp_keep = o.sharpness_filter ? static_cast<float>(0.5 * (1.0 - o.sharpness_threshold)) : 1e30f;
+  c.sharp_zero = o.sharpness_filter && o.sharpness_threshold > 0;
+  c.min_sad_limit = o.min_sad_filter ? static_cast<std::uint32_t>(std::min(p.min_sad_limit, 2147483647.0)) : 0x7FFFFFFF;
+  c.uniqueness = r.cost_second ? static_cast<float>(1.0 + o.uniqueness_ratio / 100.0) : 0.0f;
+  c.limit_first = o.limit_filter ? 0 : -10;
+  c.limit_last = o.limit_filter ? p.n - 1 : -10;
+  c.equiangular = o.subpixel_fit == SubpixelFit::kEquiangular;
+  c.subpixel = o.subpixel;
+  c.d_min = static_cast<float>(p.d_min);
+  c.reason = reason;
+  c.disparity = disp;
+  if (p.avx2) {
+    detail::classify_pixels_avx2(c, p.x_begin, p.x_end);
+  } else {
+    detail::classify_pixels_generic(c, p.x_begin, p.x_end);
   }
   if (o.competitive_filter) {
     std::fill(comp_cost, comp_cost + p.x_end, UINT32_MAX);
@@ -125,26 +112,21 @@ void filter_row(const FilterParams& p, const RowData& r, std::uint32_t* comp_cos
         comp_owner[xr] = x;
       }
     }
-  }
-  for (int x = p.x_begin; x < p.x_end; ++x) {
-    if (reason[x] != 0) continue;
-    const int k = r.best[x];
-    const int xr = x - (p.d_min + k);
-    if (o.competitive_filter && comp_owner[xr] != x) {
-      reason[x] = static_cast<std::uint8_t>(Rejection::kCompetitive);
-      continue;
-    }
-    if (r.right_best) {
-      const int kr = r.right_best[xr];
-      if (kr < 0 || std::abs(kr - k) > o.lr_max_diff) {
-        reason[x] = static_cast<std::uint8_t>(Rejection::kLeftRight);
-        continue;
+    for (int x = p.x_begin; x < p.x_end; ++x) {
+      if (reason[x] == 0 && comp_owner[x - (p.d_min + r.best[x])] != x) {
+        reason[x] = static_cast<std::uint8_t>(Rejection::kCompetitive);
       }
     }
-    double d = p.d_min + k;
-    if (o.subpixel && k > 0 && k < p.n - 1) d += subpixel_offset(o.subpixel_fit, r.cost_prev[x], r.cost[x], r.cost_next[x]);
-    disp[x] = static_cast<float>(d);
   }
+  if (r.right_best) {
+    for (int x = p.x_begin; x < p.x_end; ++x) {
+      if (reason[x] != 0) continue;
+      const int k = r.best[x];
+      const int kr = r.right_best[x - (p.d_min + k)];
+      if (kr < 0 || std::abs(kr - k) > o.lr_max_diff) reason[x] = static_cast<std::uint8_t>(Rejection::kLeftRight);
+    }
+  }
+  for (int x = p.x_begin; x < p.x_end; ++x) disp[x] = reason[x] == 0 ? disp[x] : kInvalid;
 }
 
 }  // namespace
@@ -217,8 +199,10 @@ struct SadMatcher::Workspace {
   std::vector<detail::KernelScratch> scratch;
   std::vector<std::vector<std::uint32_t>> competitive_cost;
   std::vector<std::vector<int>> competitive_owner;
-  cv::Mat1f gradient, texture;
+  cv::Mat1b gradient;
+  cv::Mat1f texture;
   cv::Mat1s spike;
+  std::vector<float> no_texture;
   cv::Mat spike_buffer;
 };
 
@@ -273,15 +257,15 @@ Status SadMatcher::compute(const cv::Mat& left, const cv::Mat& right, DisparityI
     ws.left_match = ws.left_grey;
     ws.right_match = ws.right_grey;
   }
-  if (!ws.left_match.isContinuous()) ws.left_match = ws.left_match.clone();
 
   // Right rows reversed and zero-padded (see KernelImages).
-  ws.right_reversed.create(H, W + g.padded + 32);
-  for (int y = 0; y < H; ++y) {
-    const std::uint8_t* r = ws.right_match[y];
-    std::uint8_t* o_row = ws.right_reversed[y];
-    for (int j = 0; j < W; ++j) o_row[j] = r[W - 1 - j];
-    std::fill(o_row + W, o_row + ws.right_reversed.cols, std::uint8_t{0});
+  if (ws.right_reversed.rows != H || ws.right_reversed.cols != W + g.padded + 32) {
+    ws.right_reversed.create(H, W + g.padded + 32);
+    ws.right_reversed.setTo(0);  // the padding stays zero; flip() below writes only the image part
+  }
+  {
+    cv::Mat image_part = ws.right_reversed(cv::Rect(0, 0, W, H));
+    cv::flip(ws.right_match, image_part, 1);
   }
 
   const std::size_t pixels = static_cast<std::size_t>(W) * H;
@@ -291,14 +275,19 @@ Status SadMatcher::compute(const cv::Mat& left, const cv::Mat& right, DisparityI
   ws.cost_next.resize(pixels);
 
   if (o.texture_filter) {
-    cv::Sobel(ws.left_grey, ws.gradient, CV_32F, 1, 0, 1, 0.5, 0, cv::BORDER_REFLECT_101);
-    ws.gradient = cv::abs(ws.gradient);
+    // Texture = window mean of |I(x+1) - I(x-1)| / 2; the factor 2 is kept in the threshold.
+    ws.gradient.create(H, W);
+    ws.gradient.col(0).setTo(0);
+    ws.gradient.col(W - 1).setTo(0);
+    cv::Mat inner = ws.gradient(cv::Rect(1, 0, W - 2, H));
+    cv::absdiff(ws.left_grey(cv::Rect(2, 0, W - 2, H)), ws.left_grey(cv::Rect(0, 0, W - 2, H)), inner);
     cv::boxFilter(ws.gradient, ws.texture, CV_32F, cv::Size(o.window, o.window), cv::Point(-1, -1), true,
                   cv::BORDER_REFLECT_101);
   }
 
   out->disparity_px.create(H, W);
   out->disparity_px.setTo(kInvalid);
+  if (!out->rejection.isContinuous()) out->rejection.release();
   out->rejection.create(H, W);
   out->rejection.setTo(static_cast<int>(Rejection::kBorder));
   out->min_disparity = d_min;
@@ -330,6 +319,7 @@ Status SadMatcher::compute(const cv::Mat& left, const cv::Mat& right, DisparityI
   ws.competitive_cost.resize(bands);
   ws.competitive_owner.resize(bands);
 
+  ws.no_texture.assign(W, std::numeric_limits<float>::infinity());
   FilterParams params;
   params.x_begin = g.x_begin;
   params.x_end = g.x_end;
@@ -337,6 +327,7 @@ Status SadMatcher::compute(const cv::Mat& left, const cv::Mat& right, DisparityI
   params.n = n;
   params.o = &o;
   params.min_sad_limit = min_sad_limit;
+  params.avx2 = o.simd && detail::cpu_has_avx2();
 
   auto run_band = [&](int band) {
     const int rows = y_end - y_begin;
@@ -361,7 +352,8 @@ Status SadMatcher::compute(const cv::Mat& left, const cv::Mat& right, DisparityI
       r.cost_second = o.uniqueness_ratio > 0 ? ws.cost_second.data() + row : nullptr;
       r.right_best = o.left_right_check ? ws.right_best.data() + row : nullptr;
       r.texture = o.texture_filter ? ws.texture[y] : nullptr;
-      filter_row(params, r, comp_cost.data(), comp_owner.data(), out->rejection[y], out->disparity_px[y]);
+      filter_row(params, r, ws.no_texture.data(), comp_cost.data(), comp_owner.data(), out->rejection[y],
+                 out->disparity_px[y]);
     }
   };
 
@@ -377,28 +369,37 @@ Status SadMatcher::compute(const cv::Mat& left, const cv::Mat& right, DisparityI
 
   FilterCounts counts;
   if (o.spike_filter) {
+    // Fixed point (1/16 px) over the computed area; the border has no disparity to connect.
+    const cv::Rect computed(g.x_begin, y_begin, g.x_end - g.x_begin, y_end - y_begin);
     ws.spike.create(H, W);
-    for (int y = 0; y < H; ++y) {
-      const float* d = out->disparity_px[y];
-      short* s = ws.spike[y];
-      for (int x = 0; x < W; ++x) s[x] = std::isfinite(d[x]) ? static_cast<short>(cvRound(d[x] * 16.0f)) : kSpikeInvalid;
-    }
-    cv::filterSpeckles(ws.spike, kSpikeInvalid, o.spike_area - 1, o.spike_threshold * 16.0, ws.spike_buffer);
-  }
-  for (int y = 0; y < H; ++y) {
-    std::uint8_t* reason = out->rejection[y];
-    if (o.spike_filter) {
-      const short* s = ws.spike[y];
-      float* d = out->disparity_px[y];
-      for (int x = 0; x < W; ++x) {
-        if (s[x] == kSpikeInvalid && reason[x] == 0) {
-          d[x] = kInvalid;
-          reason[x] = static_cast<std::uint8_t>(Rejection::kSpike);
-        }
+    cv::Mat spike_area = ws.spike(computed);
+    out->disparity_px(computed).convertTo(spike_area, CV_16S, 16.0);
+    spike_area.setTo(kSpikeInvalid, out->rejection(computed) != 0);
+    cv::filterSpeckles(spike_area, kSpikeInvalid, o.spike_area - 1, o.spike_threshold * 16.0, ws.spike_buffer);
+    const std::uint8_t kSpike = static_cast<std::uint8_t>(Rejection::kSpike);
+    for (int y = y_begin; y < y_end; ++y) {
+      const short* __restrict sp = ws.spike[y];
+      float* __restrict d = out->disparity_px[y];
+      std::uint8_t* __restrict reason = out->rejection[y];
+      for (int x = g.x_begin; x < g.x_end; ++x) {
+        const bool removed = (sp[x] == kSpikeInvalid) & (reason[x] == 0);
+        reason[x] = removed ? kSpike : reason[x];
+        d[x] = removed ? kInvalid : d[x];
       }
     }
-    for (int x = 0; x < W; ++x) ++counts.by_reason[reason[x]];
   }
+  // Four interleaved histograms: one counter per pixel would stall on its own increments.
+  std::int64_t hist[4][16] = {};
+  const std::uint8_t* reasons = out->rejection.ptr<std::uint8_t>();
+  std::size_t i = 0;
+  for (; i + 4 <= pixels; i += 4) {
+    ++hist[0][reasons[i] & 15];
+    ++hist[1][reasons[i + 1] & 15];
+    ++hist[2][reasons[i + 2] & 15];
+    ++hist[3][reasons[i + 3] & 15];
+  }
+  for (; i < pixels; ++i) ++hist[0][reasons[i] & 15];
+  for (int r = 0; r < kRejectionCount; ++r) counts.by_reason[r] = hist[0][r] + hist[1][r] + hist[2][r] + hist[3][r];
   counts.computed = static_cast<std::int64_t>(pixels) - counts.removed(Rejection::kBorder);
   out->counts = counts;
   return Status::ok();

@@ -38,8 +38,8 @@ struct KernelImages {
 struct KernelOutput {
   std::int16_t* best = nullptr;         //!< k of the minimum cost (first one on ties)
   std::uint32_t* cost = nullptr;        //!< cost at k
-  std::uint32_t* cost_prev = nullptr;   //!< cost at k - 1 (UINT32_MAX when k = 0)
-  std::uint32_t* cost_next = nullptr;   //!< cost at k + 1 (UINT32_MAX when k = N - 1)
+  std::uint32_t* cost_prev = nullptr;   //!< cost at k - 1 (at k + 1 when k = 0; at k when N = 1)
+  std::uint32_t* cost_next = nullptr;   //!< cost at k + 1 (at k - 1 when k = N - 1; at k when N = 1)
   /// Optional (nullptr = not computed): for every right pixel xr, the k whose left pixel
   /// xr + d_min + k has the smallest cost at that k (the right view's own winner), indexed by xr.
   std::int16_t* right_best = nullptr;
@@ -80,6 +80,30 @@ void sad_rows_avx2(const KernelImages& images, const KernelGeometry& g, int y_be
 /// Portable version (compiler-vectorised), 16- or 32-bit costs.
 void sad_rows_generic(const KernelImages& images, const KernelGeometry& g, int y_begin, int y_end,
                       bool wide_costs, const KernelOutput& out, KernelScratch* scratch);
+
+/// Per-pixel filters and sub-pixel fit of one row of kernel outputs (see MatcherOptions for the
+/// meaning of each threshold). Costs must be below 2^31.
+struct ClassifyRow {
+  const std::int16_t* best = nullptr;
+  const std::uint32_t* cost = nullptr;
+  const std::uint32_t* cost_prev = nullptr;
+  const std::uint32_t* cost_next = nullptr;
+  const std::uint32_t* cost_second = nullptr;  //!< compared when uniqueness > 0 (UINT32_MAX = none)
+  const float* texture = nullptr;              //!< 2 x the window mean of |dI/dx|
+  float texture_threshold = 0;                 //!< on the texture row's scale; -inf = off
+  float sharp_keep = 1e30f;                    //!< (1 - Sharp_thd) / 2; removed when c0 > keep * (c- + c+)
+  bool sharp_zero = false;                     //!< remove when c- + c+ = 0
+  std::uint32_t min_sad_limit = 0x7FFFFFFF;    //!< removed when c0 is above
+  float uniqueness = 0;                        //!< removed when second < c0 * this
+  int limit_first = -10, limit_last = -10;     //!< k values removed by the limit filter
+  bool equiangular = true;
+  bool subpixel = true;
+  float d_min = 0;
+  std::uint8_t* reason = nullptr;  //!< out: Rejection code (0 = valid so far)
+  float* disparity = nullptr;      //!< out: d_min + k (+ sub-pixel offset), written for every pixel
+};
+void classify_pixels_avx2(const ClassifyRow& row, int x_begin, int x_end);
+void classify_pixels_generic(const ClassifyRow& row, int x_begin, int x_end);
 
 /// True when this CPU runs the AVX2 kernel.
 bool cpu_has_avx2();

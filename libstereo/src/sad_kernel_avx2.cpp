@@ -178,8 +178,11 @@ void sad_rows_avx2(const KernelImages& im, const KernelGeometry& g, int y_begin,
       }
       out.best[row + x] = static_cast<std::int16_t>(k);
       out.cost[row + x] = static_cast<std::uint32_t>(min_cost);
-      out.cost_prev[row + x] = k > 0 ? combined[k - 1] : UINT32_MAX;
-      out.cost_next[row + x] = k + 1 < g.num_disparities ? combined[k + 1] : UINT32_MAX;
+      // Neighbours mirrored at the ends of the range (see KernelOutput).
+      const int kp = k > 0 ? k - 1 : std::min(k + 1, g.num_disparities - 1);
+      const int kn = k + 1 < g.num_disparities ? k + 1 : std::max(k - 1, 0);
+      out.cost_prev[row + x] = combined[kp];
+      out.cost_next[row + x] = combined[kn];
     }
     if (right_view) {
       for (int xr = 0; xr < g.width; ++xr) {
@@ -187,6 +190,56 @@ void sad_rows_avx2(const KernelImages& im, const KernelGeometry& g, int y_begin,
       }
     }
   }
+}
+
+void classify_pixels_avx2(const ClassifyRow& r, int x_begin, int x_end) {
+  const __m256 uniqueness = _mm256_set1_ps(r.uniqueness);
+  const __m256 sharp_keep = _mm256_set1_ps(r.sharp_keep);
+  const __m256 sharp_zero = _mm256_castsi256_ps(_mm256_set1_epi32(r.sharp_zero ? -1 : 0));
+  const __m256i min_sad_limit = _mm256_set1_epi32(static_cast<int>(std::min<std::uint32_t>(r.min_sad_limit, 0x7FFFFFFF)));
+  const __m256i first = _mm256_set1_epi32(r.limit_first), last = _mm256_set1_epi32(r.limit_last);
+  const __m256 texture_threshold = _mm256_set1_ps(r.texture_threshold);
+  const __m256 equi = _mm256_set1_ps(r.equiangular ? 1.0f : 0.0f);
+  const __m256 para = _mm256_set1_ps(r.equiangular ? 0.0f : 1.0f);
+  const __m256 subpixel = _mm256_set1_ps(r.subpixel ? 1.0f : 0.0f);
+  const __m256 d_min = _mm256_set1_ps(r.d_min);
+  const __m256 zero = _mm256_setzero_ps(), two = _mm256_set1_ps(2.0f), tiny = _mm256_set1_ps(1e-30f);
+  const __m256 half = _mm256_set1_ps(0.5f), minus_half = _mm256_set1_ps(-0.5f);
+  const __m256 huge = _mm256_set1_ps(4294967296.0f);
+  const std::uint32_t* second_row = r.uniqueness > 0 ? r.cost_second : r.cost;
+  auto code = [](int c) { return _mm256_set1_epi32(c); };
+  int x = x_begin;
+  for (; x + 8 <= x_end; x += 8) {
+    const __m256i k = _mm256_cvtepi16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(r.best + x)));
+    const __m256i cost = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(r.cost + x));
+    const __m256 c0 = _mm256_cvtepi32_ps(cost);
+    const __m256 cp = _mm256_cvtepi32_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(r.cost_prev + x)));
+    const __m256 cn = _mm256_cvtepi32_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(r.cost_next + x)));
+    const __m256i second_i = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(second_row + x));
+    // Values of 2^31 and above (UINT32_MAX = none) read as negative: make them huge instead.
+    const __m256 second = _mm256_blendv_ps(_mm256_cvtepi32_ps(second_i), huge, _mm256_castsi256_ps(second_i));
+    const __m256 sum = _mm256_add_ps(cp, cn);
+    __m256i why = _mm256_setzero_si256();
+    why = _mm256_blendv_epi8(why, code(6), _mm256_castps_si256(_mm256_cmp_ps(second, _mm256_mul_ps(c0, uniqueness), _CMP_LT_OQ)));
+    const __m256 sharp = _mm256_or_ps(_mm256_cmp_ps(c0, _mm256_mul_ps(sharp_keep, sum), _CMP_GT_OQ),
+                                      _mm256_and_ps(sharp_zero, _mm256_cmp_ps(sum, zero, _CMP_EQ_OQ)));
+    why = _mm256_blendv_epi8(why, code(5), _mm256_castps_si256(sharp));
+    why = _mm256_blendv_epi8(why, code(4), _mm256_cmpgt_epi32(cost, min_sad_limit));
+    why = _mm256_blendv_epi8(why, code(3), _mm256_or_si256(_mm256_cmpeq_epi32(k, first), _mm256_cmpeq_epi32(k, last)));
+    const __m256 tex = _mm256_loadu_ps(r.texture + x);
+    why = _mm256_blendv_epi8(why, code(2), _mm256_castps_si256(_mm256_cmp_ps(tex, texture_threshold, _CMP_LT_OQ)));
+    const __m128i w16 = _mm_packs_epi32(_mm256_castsi256_si128(why), _mm256_extracti128_si256(why, 1));
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(r.reason + x), _mm_packus_epi16(w16, w16));
+
+    const __m256 denom = _mm256_add_ps(_mm256_mul_ps(equi, _mm256_sub_ps(_mm256_max_ps(cp, cn), c0)),
+                                       _mm256_mul_ps(para, _mm256_sub_ps(sum, _mm256_mul_ps(two, c0))));
+    const __m256 ratio = _mm256_div_ps(_mm256_sub_ps(cp, cn), _mm256_mul_ps(two, _mm256_max_ps(denom, tiny)));
+    const __m256 clamped = _mm256_min_ps(_mm256_max_ps(ratio, minus_half), half);
+    const __m256 delta = _mm256_and_ps(clamped, _mm256_cmp_ps(denom, zero, _CMP_GT_OQ));
+    const __m256 d = _mm256_add_ps(_mm256_add_ps(d_min, _mm256_cvtepi32_ps(k)), _mm256_mul_ps(subpixel, delta));
+    _mm256_storeu_ps(r.disparity + x, d);
+  }
+  if (x < x_end) classify_pixels_generic(r, x, x_end);
 }
 
 }  // namespace gridwalk::stereo::detail

@@ -113,8 +113,9 @@ void sad_rows(const KernelImages& im, const KernelGeometry& g, int y_begin, int 
       }
       out.best[row + x] = static_cast<std::int16_t>(best);
       out.cost[row + x] = best_cost;
-      out.cost_prev[row + x] = best > 0 ? cost_k[best - 1] : UINT32_MAX;
-      out.cost_next[row + x] = best + 1 < n ? cost_k[best + 1] : UINT32_MAX;
+      // Neighbours mirrored at the ends of the range (see KernelOutput).
+      out.cost_prev[row + x] = cost_k[best > 0 ? best - 1 : std::min(best + 1, n - 1)];
+      out.cost_next[row + x] = cost_k[best + 1 < n ? best + 1 : std::max(best - 1, 0)];
     }
     if (out.right_best) {
       for (int xr = 0; xr < g.width; ++xr) out.right_best[row + xr] = right_k[g.width - 1 - xr];
@@ -130,6 +131,33 @@ void sad_rows_generic(const KernelImages& images, const KernelGeometry& g, int y
     sad_rows<std::uint32_t>(images, g, y_begin, y_end, out, scratch->column32, scratch->right_cost32);
   } else {
     sad_rows<std::uint16_t>(images, g, y_begin, y_end, out, scratch->column16, scratch->right_cost32);
+  }
+}
+
+void classify_pixels_generic(const ClassifyRow& r, int x_begin, int x_end) {
+  constexpr std::uint8_t kUniq = 6, kSharp = 5, kMin = 4, kLim = 3, kTex = 2;  // Rejection codes
+  const float equi = r.equiangular ? 1.0f : 0.0f;
+  const float para = 1.0f - equi;
+  const float subpixel = r.subpixel ? 1.0f : 0.0f;
+  const std::uint32_t* second = r.uniqueness > 0 ? r.cost_second : r.cost;
+  for (int x = x_begin; x < x_end; ++x) {
+    const int k = r.best[x];
+    const std::uint32_t cost = r.cost[x];
+    const float c0 = static_cast<float>(cost);
+    const float cp = static_cast<float>(r.cost_prev[x]);
+    const float cn = static_cast<float>(r.cost_next[x]);
+    const float sum = cp + cn;
+    // Lowest priority first: each later test overrides the earlier ones.
+    std::uint8_t why = static_cast<float>(second[x]) < c0 * r.uniqueness ? kUniq : 0;
+    why = (c0 > r.sharp_keep * sum) | (r.sharp_zero & (sum == 0.0f)) ? kSharp : why;
+    why = cost > r.min_sad_limit ? kMin : why;
+    why = (k == r.limit_first) | (k == r.limit_last) ? kLim : why;
+    why = r.texture[x] < r.texture_threshold ? kTex : why;
+    r.reason[x] = why;
+    const float denom = equi * (std::max(cp, cn) - c0) + para * (sum - 2.0f * c0);
+    const float ratio = (cp - cn) / (2.0f * std::max(denom, 1e-30f));
+    const float delta = denom > 0.0f ? std::min(std::max(ratio, -0.5f), 0.5f) : 0.0f;
+    r.disparity[x] = r.d_min + static_cast<float>(k) + subpixel * delta;
   }
 }
 

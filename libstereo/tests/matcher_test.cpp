@@ -97,8 +97,8 @@ TEST(SadKernelTest, CostsAndMinimaMatchBruteForce) {
       const size_t i = static_cast<size_t>(y) * L.cols + x;
       ASSERT_EQ(r.best[i], best_k) << "at " << x << "," << y;
       ASSERT_EQ(r.cost[i], best_cost);
-      ASSERT_EQ(r.prev[i], best_k > 0 ? costs[best_k - 1] : UINT32_MAX);
-      ASSERT_EQ(r.next[i], best_k + 1 < n ? costs[best_k + 1] : UINT32_MAX);
+      ASSERT_EQ(r.prev[i], best_k > 0 ? costs[best_k - 1] : costs[best_k + 1]);  // mirrored at the ends
+      ASSERT_EQ(r.next[i], best_k + 1 < n ? costs[best_k + 1] : costs[best_k - 1]);
       std::uint32_t second = UINT32_MAX;
       for (int k = 0; k < n; ++k) {
         if (std::abs(k - best_k) > 1) second = std::min(second, costs[k]);
@@ -225,6 +225,26 @@ TEST(SadMatcherTest, ThreadsGiveBitIdenticalResults) {
   EXPECT_EQ(cv::norm(one.rejection, four.rejection, cv::NORM_INF), 0.0);
   EXPECT_EQ(std::memcmp(one.disparity_px.data, four.disparity_px.data, one.disparity_px.total() * sizeof(float)), 0);
   EXPECT_EQ(one.counts.by_reason, four.counts.by_reason);
+}
+
+TEST(SadMatcherTest, SimdAndPortablePathsGiveBitIdenticalResults) {
+  if (!detail::cpu_has_avx2()) GTEST_SKIP() << "this CPU has no AVX2";
+  const SyntheticPair pair = slanted_pair(3.0);
+  for (SubpixelFit fit : {SubpixelFit::kEquiangular, SubpixelFit::kParabola}) {
+    MatcherOptions o;
+    o.num_disparities = 40;
+    o.subpixel_fit = fit;
+    o.uniqueness_ratio = 5;
+    o.left_right_check = true;
+    DisparityImage simd, portable;
+    ASSERT_TRUE(SadMatcher(o).compute(pair.left, pair.right, &simd));
+    o.simd = false;
+    ASSERT_TRUE(SadMatcher(o).compute(pair.left, pair.right, &portable));
+    EXPECT_EQ(cv::norm(simd.rejection, portable.rejection, cv::NORM_INF), 0.0);
+    EXPECT_EQ(std::memcmp(simd.disparity_px.data, portable.disparity_px.data, simd.disparity_px.total() * sizeof(float)), 0);
+    EXPECT_EQ(simd.counts.by_reason, portable.counts.by_reason);
+    EXPECT_GT(simd.counts.valid(), 0.5 * simd.counts.computed);
+  }
 }
 
 TEST(SadMatcherTest, CountsAddUpToThePixels) {
