@@ -1,1 +1,14 @@
 # Cross-library and command-line tests.
+gridwalk_test(cli_test SOURCES cli_test.cpp LIBS gridwalk::stereo nlohmann_json::nlohmann_json)
+target_compile_definitions(cli_test PRIVATE GRIDWALK_EXE="$<TARGET_FILE:gridwalk>")
+add_dependencies(cli_test gridwalk)
+
+# Installs the build into a scratch prefix, then configures, builds and runs a tiny outside
+# project that finds it with find_package(gridwalk).
+add_test(NAME InstallTest.OutsideProjectFindsTheInstalledPackage
+         COMMAND ${CMAKE_COMMAND}
+                 -DBUILD_DIR=${PROJECT_BINARY_DIR}
+                 -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install_consumer
+                 -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
+set_tests_properties(InstallTest.OutsideProjectFindsTheInstalledPackage PROPERTIES TIMEOUT 600)

@@ -55,6 +55,7 @@ void xsobel_prefilter(const cv::Mat1b& in, int cap, cv::Mat1b* out) {
 
 struct FilterParams {
   int x_begin = 0, x_end = 0, d_min = 0, n = 0;
+  int last_offset = 0;  // the last disparity searched at column x is min(N - 1, x - last_offset)
   bool avx2 = false;
   const MatcherOptions* o = nullptr;
   double min_sad_limit = 0;
@@ -90,8 +91,9 @@ void filter_row(const FilterParams& p, const RowData& r, const float* no_texture
   c.sharp_zero = o.sharpness_filter && o.sharpness_threshold > 0;
   c.min_sad_limit = o.min_sad_filter ? static_cast<std::uint32_t>(std::min(p.min_sad_limit, 2147483647.0)) : 0x7FFFFFFF;
   c.uniqueness = r.cost_second ? static_cast<float>(1.0 + o.uniqueness_ratio / 100.0) : 0.0f;
-  c.limit_first = o.limit_filter ? 0 : -10;
-  c.limit_last = o.limit_filter ? p.n - 1 : -10;
+  c.limit = o.limit_filter;
+  c.n = p.n;
+  c.last_offset = p.last_offset;
   c.equiangular = o.subpixel_fit == SubpixelFit::kEquiangular;
   c.subpixel = o.subpixel;
   c.d_min = static_cast<float>(p.d_min);
@@ -240,12 +242,13 @@ Status SadMatcher::compute(const cv::Mat& left, const cv::Mat& right, DisparityI
   g.min_disparity = d_min;
   g.num_disparities = n;
   g.padded = (n + 15) / 16 * 16;
-  g.x_begin = w + std::max(d_max, 0);
+  g.x_begin = w + std::max(d_min, 0);
+  g.x_full = w + std::max(d_max, 0);
   g.x_end = W - w + std::min(d_min, 0);
   g.shift = o.effective_window_shift();
   const int y_begin = w;
   const int y_end = H - w;
-  if (g.x_end <= g.x_begin || y_end <= y_begin) {
+  if (g.x_end <= g.x_full || y_end <= y_begin) {
     return Status::error("image " + size_text(left) + " is too small for window " + std::to_string(o.window) +
                          " and disparities " + std::to_string(d_min) + " to " + std::to_string(d_max));
   }
@@ -259,8 +262,10 @@ Status SadMatcher::compute(const cv::Mat& left, const cv::Mat& right, DisparityI
   }
 
   // Right rows reversed and zero-padded (see KernelImages).
-  if (ws.right_reversed.rows != H || ws.right_reversed.cols != W + g.padded + 32) {
-    ws.right_reversed.create(H, W + g.padded + 32);
+  // Padding: near the left edge, disparities reaching left of the image are read (and masked).
+  const int reversed_cols = W + g.padded + 32;
+  if (ws.right_reversed.rows != H || ws.right_reversed.cols != reversed_cols) {
+    ws.right_reversed.create(H, reversed_cols);
     ws.right_reversed.setTo(0);  // the padding stays zero; flip() below writes only the image part
   }
   {
@@ -327,6 +332,7 @@ Status SadMatcher::compute(const cv::Mat& left, const cv::Mat& right, DisparityI
   params.n = n;
   params.o = &o;
   params.min_sad_limit = min_sad_limit;
+  params.last_offset = w + d_min;
   params.avx2 = o.simd && detail::cpu_has_avx2();
 
   auto run_band = [&](int band) {

@@ -18,7 +18,9 @@ struct KernelGeometry {
   int min_disparity = 0;     //!< d of k = 0
   int num_disparities = 0;   //!< N
   int padded = 0;            //!< N rounded up to a multiple of 16
-  int x_begin = 0;           //!< first output column
+  int x_begin = 0;           //!< first output column: w + max(d_min, 0)
+  int x_full = 0;            //!< first column whose window fits for every disparity: w + max(d_max, 0).
+                             //!< Columns in [x_begin, x_full) search only d <= x - w.
   int x_end = 0;             //!< one past the last output column
   int shift = 0;             //!< > 0: cost = min over windows shifted by -shift, 0, +shift columns
 };
@@ -38,8 +40,10 @@ struct KernelImages {
 struct KernelOutput {
   std::int16_t* best = nullptr;         //!< k of the minimum cost (first one on ties)
   std::uint32_t* cost = nullptr;        //!< cost at k
-  std::uint32_t* cost_prev = nullptr;   //!< cost at k - 1 (at k + 1 when k = 0; at k when N = 1)
-  std::uint32_t* cost_next = nullptr;   //!< cost at k + 1 (at k - 1 when k = N - 1; at k when N = 1)
+  /// Costs at k - 1 and k + 1, mirrored at the ends of the searched range (at k + 1 when k = 0,
+  /// at k - 1 when k is the last searched; at k when only one disparity is searched).
+  std::uint32_t* cost_prev = nullptr;
+  std::uint32_t* cost_next = nullptr;
   /// Optional (nullptr = not computed): for every right pixel xr, the k whose left pixel
   /// xr + d_min + k has the smallest cost at that k (the right view's own winner), indexed by xr.
   std::int16_t* right_best = nullptr;
@@ -95,7 +99,9 @@ struct ClassifyRow {
   bool sharp_zero = false;                     //!< remove when c- + c+ = 0
   std::uint32_t min_sad_limit = 0x7FFFFFFF;    //!< removed when c0 is above
   float uniqueness = 0;                        //!< removed when second < c0 * this
-  int limit_first = -10, limit_last = -10;     //!< k values removed by the limit filter
+  bool limit = false;                          //!< limit filter: remove k = 0 and k = last(x)
+  int n = 0;                                   //!< N
+  int last_offset = 0;                         //!< last(x) = min(N - 1, x - last_offset) (= w + d_min)
   bool equiangular = true;
   bool subpixel = true;
   float d_min = 0;

@@ -136,13 +136,28 @@ void sad_rows_avx2(const KernelImages& im, const KernelGeometry& g, int y_begin,
       const __m256i* right = reinterpret_cast<const __m256i*>(
           row_sums + static_cast<std::size_t>(std::min(x + g.shift, g.x_end - 1)) * stride);
       const int base = g.width - 1 - x + g.min_disparity;
+      // The left-shifted window near the left edge: its disparities that reach out of the image
+      // do not count.
+      const int x_left = std::max(x - g.shift, g.x_begin);
+      const bool partial_left = g.shift > 0 && x_left < g.x_full;
+      const __m256i k_last_left_v = _mm256_set1_epi16(
+          static_cast<short>(std::min(g.num_disparities - 1, x_left - g.half - g.min_disparity)));
+      // Near the left edge only d <= x - w fits in the image: the other lanes never win.
+      const int k_last = std::min(g.num_disparities - 1, x - g.half - g.min_disparity);
+      const bool partial = x < g.x_full;
+      const __m256i k_last_v = _mm256_set1_epi16(static_cast<short>(k_last));
       __m256i vmin = all_ones;
       __m256i vidx = _mm256_setzero_si256();
       __m256i idx = lane_ramp;
       for (int c = 0; c < chunks; ++c) {
         __m256i s = centre[c];
-        if (g.shift > 0) s = _mm256_min_epu16(s, _mm256_min_epu16(left[c], right[c]));
+        if (g.shift > 0) {
+          __m256i l = left[c];
+          if (partial_left) l = _mm256_or_si256(l, _mm256_cmpgt_epi16(idx, k_last_left_v));
+          s = _mm256_min_epu16(s, _mm256_min_epu16(l, right[c]));
+        }
         if (c == chunks - 1) s = _mm256_or_si256(s, pad);
+        if (partial) s = _mm256_or_si256(s, _mm256_cmpgt_epi16(idx, k_last_v));
         C[c] = s;
         const __m256i m = _mm256_min_epu16(vmin, s);
         const __m256i keep = _mm256_cmpeq_epi16(m, vmin);
@@ -179,8 +194,8 @@ void sad_rows_avx2(const KernelImages& im, const KernelGeometry& g, int y_begin,
       out.best[row + x] = static_cast<std::int16_t>(k);
       out.cost[row + x] = static_cast<std::uint32_t>(min_cost);
       // Neighbours mirrored at the ends of the range (see KernelOutput).
-      const int kp = k > 0 ? k - 1 : std::min(k + 1, g.num_disparities - 1);
-      const int kn = k + 1 < g.num_disparities ? k + 1 : std::max(k - 1, 0);
+      const int kp = k > 0 ? k - 1 : std::min(k + 1, k_last);
+      const int kn = k < k_last ? k + 1 : std::max(k - 1, 0);
       out.cost_prev[row + x] = combined[kp];
       out.cost_next[row + x] = combined[kn];
     }
@@ -197,7 +212,10 @@ void classify_pixels_avx2(const ClassifyRow& r, int x_begin, int x_end) {
   const __m256 sharp_keep = _mm256_set1_ps(r.sharp_keep);
   const __m256 sharp_zero = _mm256_castsi256_ps(_mm256_set1_epi32(r.sharp_zero ? -1 : 0));
   const __m256i min_sad_limit = _mm256_set1_epi32(static_cast<int>(std::min<std::uint32_t>(r.min_sad_limit, 0x7FFFFFFF)));
-  const __m256i first = _mm256_set1_epi32(r.limit_first), last = _mm256_set1_epi32(r.limit_last);
+  const __m256i first = _mm256_set1_epi32(r.limit ? 0 : -10);
+  const __m256i n_last = _mm256_set1_epi32(r.limit ? r.n - 1 : -10);
+  const __m256i last_offset = _mm256_set1_epi32(r.limit ? r.last_offset : 1 << 30);
+  const __m256i ramp8 = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
   const __m256 texture_threshold = _mm256_set1_ps(r.texture_threshold);
   const __m256 equi = _mm256_set1_ps(r.equiangular ? 1.0f : 0.0f);
   const __m256 para = _mm256_set1_ps(r.equiangular ? 0.0f : 1.0f);
@@ -225,6 +243,7 @@ void classify_pixels_avx2(const ClassifyRow& r, int x_begin, int x_end) {
                                       _mm256_and_ps(sharp_zero, _mm256_cmp_ps(sum, zero, _CMP_EQ_OQ)));
     why = _mm256_blendv_epi8(why, code(5), _mm256_castps_si256(sharp));
     why = _mm256_blendv_epi8(why, code(4), _mm256_cmpgt_epi32(cost, min_sad_limit));
+    const __m256i last = _mm256_min_epi32(n_last, _mm256_sub_epi32(_mm256_add_epi32(_mm256_set1_epi32(x), ramp8), last_offset));
     why = _mm256_blendv_epi8(why, code(3), _mm256_or_si256(_mm256_cmpeq_epi32(k, first), _mm256_cmpeq_epi32(k, last)));
     const __m256 tex = _mm256_loadu_ps(r.texture + x);
     why = _mm256_blendv_epi8(why, code(2), _mm256_castps_si256(_mm256_cmp_ps(tex, texture_threshold, _CMP_LT_OQ)));

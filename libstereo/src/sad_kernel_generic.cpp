@@ -82,14 +82,27 @@ void sad_rows(const KernelImages& im, const KernelGeometry& g, int y_begin, int 
       const T* centre = row_sums.data() + static_cast<std::size_t>(x) * g.padded;
       const T* cost_k = centre;
       if (g.shift > 0) {
-        const T* left = row_sums.data() + static_cast<std::size_t>(std::max(x - g.shift, g.x_begin)) * g.padded;
+        const int x_left = std::max(x - g.shift, g.x_begin);
+        const T* left = row_sums.data() + static_cast<std::size_t>(x_left) * g.padded;
         const T* right = row_sums.data() + static_cast<std::size_t>(std::min(x + g.shift, g.x_end - 1)) * g.padded;
-        for (int k = 0; k < g.padded; ++k) combined[k] = std::min(centre[k], std::min(left[k], right[k]));
+        // The left-shifted window near the left edge: disparities reaching out of the image do not count.
+        const int k_last_left = x_left < g.x_full ? std::min(n - 1, x_left - w - g.min_disparity) : g.padded;
+        for (int k = 0; k < g.padded; ++k) {
+          const T l = k > k_last_left ? std::numeric_limits<T>::max() : left[k];
+          combined[k] = std::min(centre[k], std::min(l, right[k]));
+        }
+        cost_k = combined.data();
+      }
+      // Near the left edge only d <= x - w fits in the image: the other disparities never win.
+      const int k_last = std::min(n - 1, x - w - g.min_disparity);
+      if (x < g.x_full) {
+        if (cost_k != combined.data()) std::copy(centre, centre + g.padded, combined.begin());
+        for (int k = k_last + 1; k < g.padded; ++k) combined[k] = std::numeric_limits<T>::max();
         cost_k = combined.data();
       }
       if (out.right_best) {
         const int base = g.width - 1 - x + g.min_disparity;
-        for (int k = 0; k < n; ++k) {
+        for (int k = 0; k <= k_last; ++k) {
           if (cost_k[k] < right_cost[base + k]) {
             right_cost[base + k] = cost_k[k];
             right_k[base + k] = static_cast<std::int16_t>(k);
@@ -98,7 +111,7 @@ void sad_rows(const KernelImages& im, const KernelGeometry& g, int y_begin, int 
       }
       int best = 0;
       T best_cost = cost_k[0];
-      for (int k = 1; k < n; ++k) {
+      for (int k = 1; k <= k_last; ++k) {
         if (cost_k[k] < best_cost) {
           best_cost = cost_k[k];
           best = k;
@@ -106,7 +119,7 @@ void sad_rows(const KernelImages& im, const KernelGeometry& g, int y_begin, int 
       }
       if (out.cost_second) {
         T second = std::numeric_limits<T>::max();
-        for (int k = 0; k < n; ++k) {
+        for (int k = 0; k <= k_last; ++k) {
           if ((k < best - 1 || k > best + 1) && cost_k[k] < second) second = cost_k[k];
         }
         out.cost_second[row + x] = second == std::numeric_limits<T>::max() ? UINT32_MAX : second;
@@ -114,8 +127,8 @@ void sad_rows(const KernelImages& im, const KernelGeometry& g, int y_begin, int 
       out.best[row + x] = static_cast<std::int16_t>(best);
       out.cost[row + x] = best_cost;
       // Neighbours mirrored at the ends of the range (see KernelOutput).
-      out.cost_prev[row + x] = cost_k[best > 0 ? best - 1 : std::min(best + 1, n - 1)];
-      out.cost_next[row + x] = cost_k[best + 1 < n ? best + 1 : std::max(best - 1, 0)];
+      out.cost_prev[row + x] = cost_k[best > 0 ? best - 1 : std::min(best + 1, k_last)];
+      out.cost_next[row + x] = cost_k[best < k_last ? best + 1 : std::max(best - 1, 0)];
     }
     if (out.right_best) {
       for (int xr = 0; xr < g.width; ++xr) out.right_best[row + xr] = right_k[g.width - 1 - xr];
@@ -151,7 +164,8 @@ void classify_pixels_generic(const ClassifyRow& r, int x_begin, int x_end) {
     std::uint8_t why = static_cast<float>(second[x]) < c0 * r.uniqueness ? kUniq : 0;
     why = (c0 > r.sharp_keep * sum) | (r.sharp_zero & (sum == 0.0f)) ? kSharp : why;
     why = cost > r.min_sad_limit ? kMin : why;
-    why = (k == r.limit_first) | (k == r.limit_last) ? kLim : why;
+    const int last = r.limit ? std::min(r.n - 1, x - r.last_offset) : -10;
+    why = ((k == 0) & r.limit) | (k == last) ? kLim : why;
     why = r.texture[x] < r.texture_threshold ? kTex : why;
     r.reason[x] = why;
     const float denom = equi * (std::max(cp, cn) - c0) + para * (sum - 2.0f * c0);

@@ -38,6 +38,15 @@ cv::Mat1b rect_mask(cv::Rect r) {
 // A fronto-parallel textured plane at 12 px: every filter must leave it (almost) whole.
 SyntheticPair clean_plane() { return render({slanted_plane(12.0, 0.0, 0.0, 3)}); }
 
+// Pixels with this rejection where every disparity of the range is searched (x >= w + d_max);
+// nearer the left edge the true disparity may be out of reach and removing it is right.
+long removed_where_all_searched(const DisparityImage& d, Rejection r, const MatcherOptions& o) {
+  cv::Mat1b mask(d.rejection.size(), std::uint8_t{0});
+  const int x_full = o.window / 2 + std::max(o.max_disparity(), 0);
+  mask(cv::Rect(x_full, 0, mask.cols - x_full, mask.rows)).setTo(255);
+  return count_reason(d, r, mask);
+}
+
 // On a clean input a filter may remove only the rare gross mismatches: every pixel it removes
 // had an error over 1 px without it, and they are under 0.05 % of the computed pixels.
 void expect_removes_only_errors(const SyntheticPair& p, MatcherOptions with, Rejection r) {
@@ -49,8 +58,10 @@ void expect_removes_only_errors(const SyntheticPair& p, MatcherOptions with, Rej
   }
   const DisparityImage a = match(p, without), b = match(p, with);
   long removed = 0;
+  // Where every disparity is searched (near the left edge the true one may be out of reach).
+  const int x_full = with.window / 2 + std::max(with.max_disparity(), 0);
   for (int y = 0; y < kSize.height; ++y) {
-    for (int x = 0; x < kSize.width; ++x) {
+    for (int x = x_full; x < kSize.width; ++x) {
       if (b.rejection(y, x) != static_cast<std::uint8_t>(r)) continue;
       ++removed;
       EXPECT_GT(std::abs(a.disparity_px(y, x) - p.disparity_px(y, x)), 1.0f) << "a correct pixel removed at " << x << "," << y;
@@ -72,12 +83,13 @@ TEST(FilterTest, TextureMaskRemovesAFlatRegionAndKeepsTexture) {
   EXPECT_GT(count_reason(d, Rejection::kTexture, flat_area), 0.95 * 80 * 140);
   EXPECT_EQ(count_reason(d, Rejection::kTexture, textured_area), 0);
   const DisparityImage clean = match(clean_plane(), o);
-  EXPECT_EQ(clean.counts.removed(Rejection::kTexture), 0);
+  EXPECT_EQ(removed_where_all_searched(clean, Rejection::kTexture, o), 0);
 }
 
 TEST(FilterTest, LimitFilterRemovesMinimaAtTheEndsOfTheRange) {
   // The plane is at 9 px; the search covers 0..7, so costs fall toward the end of the range and
-  // most minima sit on d_max. The filter must remove exactly the pixels whose minimum is at 0 or 7.
+  // most minima sit on d_max. The filter must remove exactly the pixels whose minimum is at 0 or
+  // at the last disparity searched there (7, or x - w near the left edge).
   SyntheticLayer plane = slanted_plane(9.0, 0.0, 0.0, 3);
   plane.texture_scale_px = 8.0;
   const SyntheticPair p = render({plane});
@@ -88,7 +100,7 @@ TEST(FilterTest, LimitFilterRemovesMinimaAtTheEndsOfTheRange) {
   for (int y = 0; y < kSize.height; ++y) {
     for (int x = 0; x < kSize.width; ++x) {
       const float v = unfiltered.disparity_px(y, x);
-      at_ends += v == 0.0f || v == 7.0f;
+      at_ends += v == 0.0f || v == static_cast<float>(std::min(7, x - 4));
     }
   }
   o.limit_filter = true;
@@ -111,7 +123,7 @@ TEST(FilterTest, MinSadFilterRemovesPixelsWithNoMatch) {
   const DisparityImage d = match(p, o);
   EXPECT_GT(count_reason(d, Rejection::kMinSad, rect_mask(cv::Rect(40, 66, 190, 28))), 0.9 * 190 * 28);
   const DisparityImage clean = match(clean_plane(), o);
-  EXPECT_EQ(clean.counts.removed(Rejection::kMinSad), 0);
+  EXPECT_EQ(removed_where_all_searched(clean, Rejection::kMinSad, o), 0);
 }
 
 TEST(FilterTest, SharpnessFilterRemovesFlatCostCurves) {
@@ -130,7 +142,7 @@ TEST(FilterTest, SharpnessFilterRemovesFlatCostCurves) {
   const DisparityImage d = match(p, o);
   EXPECT_GT(count_reason(d, Rejection::kSharpness, rect_mask(cv::Rect(40, 10, 70, 140))), 0.95 * 70 * 140);
   const DisparityImage clean = match(clean_plane(), o);
-  EXPECT_LT(clean.counts.removed(Rejection::kSharpness), 0.002 * clean.counts.computed);
+  EXPECT_LT(removed_where_all_searched(clean, Rejection::kSharpness, o), 0.002 * clean.counts.computed);
 }
 
 TEST(FilterTest, CompetitiveFilterRemovesOccludedPixelsThatShareARightPixel) {
@@ -150,7 +162,7 @@ TEST(FilterTest, CompetitiveFilterRemovesOccludedPixelsThatShareARightPixel) {
   // On the visible board and background far from the edges, one left pixel per right pixel.
   EXPECT_EQ(count_reason(d, Rejection::kCompetitive, rect_mask(cv::Rect(145, 45, 40, 70))), 0);
   const DisparityImage clean = match(clean_plane(), o);
-  EXPECT_EQ(clean.counts.removed(Rejection::kCompetitive), 0);
+  EXPECT_EQ(removed_where_all_searched(clean, Rejection::kCompetitive, o), 0);
 }
 
 TEST(FilterTest, SpikeFilterRemovesSmallIslandsAndKeepsLargeOnes) {
@@ -188,8 +200,10 @@ TEST(FilterTest, SubpixelInterpolationTurnsIntegersIntoFractions) {
   EXPECT_EQ(fractional_int, 0);
   EXPECT_GT(fractional_sub, 0.5 * sub.counts.valid());
   // Mean absolute error (RMS would be dominated by the few gross mismatches no filter removed).
-  const double mae_int = evaluate_region(integer.disparity_px, p.disparity_px, p.visible).mean_abs_px;
-  const double mae_sub = evaluate_region(sub.disparity_px, p.disparity_px, p.visible).mean_abs_px;
+  cv::Mat1b scored = p.visible.clone();
+  scored(cv::Rect(0, 0, 4 + 23, kSize.height)).setTo(0);  // where all of 0..23 is searched
+  const double mae_int = evaluate_region(integer.disparity_px, p.disparity_px, scored).mean_abs_px;
+  const double mae_sub = evaluate_region(sub.disparity_px, p.disparity_px, scored).mean_abs_px;
   EXPECT_NEAR(mae_int, 0.25, 0.03);  // uniform rounding error
   EXPECT_LT(mae_sub, 0.35 * mae_int);
 }
@@ -199,8 +213,8 @@ TEST(FilterTest, ExtensionsLeftRightAndUniquenessLeaveACleanPlaneAlone) {
   o.left_right_check = true;
   o.uniqueness_ratio = 10;
   const DisparityImage clean = match(clean_plane(), o);
-  EXPECT_EQ(clean.counts.removed(Rejection::kLeftRight), 0);
-  EXPECT_LT(clean.counts.removed(Rejection::kUniqueness), 0.002 * clean.counts.computed);
+  EXPECT_EQ(removed_where_all_searched(clean, Rejection::kLeftRight, o), 0);
+  EXPECT_LT(removed_where_all_searched(clean, Rejection::kUniqueness, o), 0.002 * clean.counts.computed);
 }
 
 }  // namespace

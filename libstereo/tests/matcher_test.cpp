@@ -50,7 +50,8 @@ KernelRun run_kernel(const cv::Mat1b& L, const cv::Mat1b& R, int w, int d_min, i
   g.min_disparity = d_min;
   g.num_disparities = n;
   g.padded = (n + 15) / 16 * 16;
-  g.x_begin = w + std::max(d_min + n - 1, 0);
+  g.x_begin = w + std::max(d_min, 0);
+  g.x_full = w + std::max(d_min + n - 1, 0);
   g.x_end = W - w + std::min(d_min, 0);
   g.shift = shift;
   cv::Mat1b rev(H, W + g.padded + 32, std::uint8_t{0});
@@ -108,6 +109,27 @@ TEST(SadKernelTest, CostsAndMinimaMatchBruteForce) {
     }
   }
   EXPECT_GT(checked, 200);
+  // Near the left edge only the disparities whose window fits are searched: d <= x - w.
+  for (int y = w; y < L.rows - w; y += 5) {
+    for (int x = w + d_min; x < w + d_min + n - 1; ++x) {
+      const int k_last = x - w - d_min;
+      std::uint32_t best_cost = UINT32_MAX;
+      int best_k = -1;
+      for (int k = 0; k <= k_last; ++k) {
+        const std::uint32_t c = brute_sad(L, R, x, y, d_min + k, w);
+        if (c < best_cost) {
+          best_cost = c;
+          best_k = k;
+        }
+      }
+      const size_t i = static_cast<size_t>(y) * L.cols + x;
+      ASSERT_EQ(r.best[i], best_k) << "at " << x << "," << y;
+      ASSERT_EQ(r.cost[i], best_cost);
+      if (k_last > 0 && best_k == k_last) {
+        ASSERT_EQ(r.next[i], brute_sad(L, R, x, y, d_min + k_last - 1, w));  // mirrored
+      }
+    }
+  }
 }
 
 TEST(SadKernelTest, Avx2AndPortableKernelsAgreeExactly) {
@@ -152,14 +174,14 @@ TEST(SadKernelTest, RightViewWinnersMatchBruteForce) {
   const cv::Mat1b L = random_image({70, 20}, 7), R = random_image({70, 20}, 8);
   const int w = 1, n = 12;
   const KernelRun r = run_kernel(L, R, w, 0, n, 0, false, false);
-  const int x_begin = w + n - 1, x_end = L.cols - w;
+  const int x_end = L.cols - w;
   const int y = 10;
   for (int xr = 0; xr < L.cols; ++xr) {
     std::uint32_t best = UINT32_MAX;
     int best_k = -1;
     for (int k = 0; k < n; ++k) {
       const int x = xr + k;
-      if (x < x_begin || x >= x_end) continue;
+      if (x - k - w < 0 || x >= x_end) continue;  // the window must fit in both images
       const std::uint32_t c = brute_sad(L, R, x, y, k, w);
       if (c < best) {
         best = c;
@@ -189,7 +211,7 @@ TEST(SadMatcherTest, SubpixelRmsOnASlantedPlaneIsBelowATenthOfAPixel) {
   const cv::Mat1b scored = pair.visible & (d.rejection != static_cast<int>(Rejection::kBorder));
   const RegionScores s = evaluate_region(d.disparity_px, pair.disparity_px, scored);
   EXPECT_LT(s.rms_px, 0.1);
-  EXPECT_GT(s.density_pct, 95.0);
+  EXPECT_GT(s.density_pct, 93.0);  // near the left edge the true 20 px is out of reach of x < 24
   EXPECT_EQ(s.bad1_valid_pct, 0.0);
 }
 
@@ -257,8 +279,9 @@ TEST(SadMatcherTest, CountsAddUpToThePixels) {
   for (std::int64_t c : d.counts.by_reason) sum += c;
   EXPECT_EQ(sum, static_cast<std::int64_t>(d.disparity_px.total()));
   EXPECT_EQ(d.counts.computed, sum - d.counts.removed(Rejection::kBorder));
-  // The border is exactly the window and the disparity range: 4 + 47 columns left, 4 right, 4 rows top and bottom.
-  EXPECT_EQ(d.counts.computed, static_cast<std::int64_t>((320 - 4 - 47 - 4) * (240 - 8)));
+  // The border is exactly the window: 4 columns left and right, 4 rows top and bottom (near the
+  // left edge the disparities that fit are searched).
+  EXPECT_EQ(d.counts.computed, static_cast<std::int64_t>((320 - 8) * (240 - 8)));
   EXPECT_EQ(d.counts.valid(), cv::countNonZero((d.disparity_px == d.disparity_px) & (d.disparity_px < 1e30f)));
 }
 

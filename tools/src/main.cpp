@@ -12,6 +12,15 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("gridwalk 0.1.0"));
   gridwalk::tools::add_stereo_commands(app);
+  // An unknown command gets its own message (CLI11 would only say that one is required).
+  bool known = argc < 2 || argv[1][0] == '-';
+  for (const CLI::App* sub : app.get_subcommands({})) known = known || sub->get_name() == argv[1];
+  if (!known) {
+    std::cerr << "gridwalk: error: unknown command '" << argv[1] << "' (commands:";
+    for (const CLI::App* sub : app.get_subcommands({})) std::cerr << " " << sub->get_name();
+    std::cerr << ")" << std::endl;
+    return 2;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

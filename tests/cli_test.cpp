@@ -1,0 +1,230 @@
+// The gridwalk program as a user runs it: exit codes, one-line errors that name the file or
+// option, no output on failure, and the JSON contracts other tools read.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "gridwalk/core/atomic_file.hpp"
+#include "gridwalk/stereo/image_io.hpp"
+#include "gridwalk/stereo/point_cloud.hpp"
+#include "gridwalk/stereo/synthetic.hpp"
+
+namespace gridwalk {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Outcome {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("gridwalk_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    // A small textured pair with known disparity 10 px.
+    stereo::SyntheticOptions so;
+    so.size = cv::Size(160, 120);
+    so.noise_sigma = 0.5;
+    const stereo::SyntheticPair p = stereo::render_synthetic_pair({stereo::slanted_plane(10.0, 0, 0, 3)}, so);
+    stereo::write_image(path("l.png"), p.left);
+    stereo::write_image(path("r.png"), p.right);
+    cv::Mat1b wide(120, 150, std::uint8_t{0});
+    stereo::write_image(path("narrow.png"), wide);
+    stereo::write_image(path("tiny.png"), p.left(cv::Rect(0, 0, 40, 30)));
+    write_bytes_atomically(path("fake.png"), "not an image at all");
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+
+  Outcome run(const std::vector<std::string>& args) const {
+    std::string cmd = quote(GRIDWALK_EXE);
+    for (const std::string& a : args) cmd += " " + quote(a);
+    cmd += " >" + quote(path("stdout.txt")) + " 2>" + quote(path("stderr.txt"));
+    Outcome r;
+    const int status = std::system(cmd.c_str());
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = read_file(path("stdout.txt"));
+    r.err = read_file(path("stderr.txt"));
+    fs::remove(path("stdout.txt"));
+    fs::remove(path("stderr.txt"));
+    return r;
+  }
+
+  // Bad input: exit code 2, exactly one line on stderr containing every `needle`, nothing on
+  // stdout, and no output file.
+  void expect_bad_input(const std::vector<std::string>& args, const std::vector<std::string>& needles) {
+    const Outcome r = run(args);
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    for (const std::string& n : needles) EXPECT_NE(r.err.find(n), std::string::npos) << "missing '" << n << "' in: " << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+    for (const char* out : {"out.pfm", "out.pcd", "out.png"}) EXPECT_FALSE(fs::exists(path(out))) << out << " was written";
+    std::vector<std::string> leftovers;
+    for (const auto& e : fs::directory_iterator(dir_)) {
+      const std::string name = e.path().filename().string();
+      if (name.find(".tmp") != std::string::npos) leftovers.push_back(name);
+    }
+    EXPECT_TRUE(leftovers.empty()) << leftovers.front();
+  }
+
+  std::vector<std::string> stereo_args(const std::string& left, const std::string& right) const {
+    return {"stereo", "--left", left, "--right", right, "--num-disparities", "16", "--disparity-out", path("out.pfm"),
+            "--png-out", path("out.png")};
+  }
+
+  fs::path dir_;
+};
+
+TEST_F(CliTest, StereoWritesTheDisparityAndReportsEveryFilter) {
+  const Outcome r = run(stereo_args(path("l.png"), path("r.png")));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  const cv::Mat1f d = stereo::read_pfm(path("out.pfm"));
+  ASSERT_EQ(d.size(), cv::Size(160, 120));
+  long valid = 0;
+  double err = 0;
+  for (int y = 0; y < d.rows; ++y) {
+    for (int x = 0; x < d.cols; ++x) {
+      if (!std::isfinite(d(y, x))) continue;
+      ++valid;
+      err = std::max(err, std::abs(d(y, x) - 10.0));
+    }
+  }
+  EXPECT_EQ(j["pixels"]["valid"].get<long>(), valid);
+  EXPECT_LT(err, 0.5);
+  for (const char* f : {"texture", "limit", "min_sad", "sharpness", "competitive", "spike"}) {
+    EXPECT_TRUE(j["pixels"]["removed"].contains(f)) << f;
+  }
+  EXPECT_TRUE(fs::exists(path("out.png")));
+}
+
+TEST_F(CliTest, BadInputsGetOneLineExitTwoAndNoOutput) {
+  expect_bad_input(stereo_args(path("missing.png"), path("r.png")), {"missing.png"});
+  expect_bad_input(stereo_args(path("fake.png"), path("r.png")), {"fake.png", "not an image"});
+  expect_bad_input(stereo_args(path("l.png"), path("narrow.png")), {"160x120", "150x120"});
+  auto args = stereo_args(path("l.png"), path("r.png"));
+  args.insert(args.end(), {"--window", "8"});
+  expect_bad_input(args, {"window = 8"});
+  args = stereo_args(path("tiny.png"), path("tiny.png"));  // 40 x 30 px
+  args.insert(args.end(), {"--window", "41"});
+  expect_bad_input(args, {"too small", "window 41", "tiny.png"});
+  args = stereo_args(path("l.png"), path("r.png"));
+  args[6] = "0";  // --num-disparities 0: an empty range
+  expect_bad_input(args, {"num-disparities = 0"});
+  args = stereo_args(path("l.png"), path("r.png"));
+  args[6] = "-4";
+  expect_bad_input(args, {"num-disparities = -4"});
+  args = stereo_args(path("l.png"), path("r.png"));
+  args.insert(args.end(), {"--threads", "0"});
+  expect_bad_input(args, {"threads = 0"});
+  args = stereo_args(path("l.png"), path("r.png"));
+  args.insert(args.end(), {"--subpixel-fit", "cubic"});
+  expect_bad_input(args, {"subpixel-fit = cubic"});
+  expect_bad_input({"stereo", "--left", path("l.png")}, {"--right"});
+  expect_bad_input({"stereo", "--left", path("l.png"), "--right", path("r.png"), "--num-disparities", "16",
+                    "--disparity-out", path("out.txt")},
+                   {"out.txt", ".pfm"});
+  expect_bad_input({"stereo", "--left", path("l.png"), "--right", path("r.png"), "--num-disparities", "16",
+                    "--disparity-out", path("nofolder/out.pfm")},
+                   {"nofolder"});
+  expect_bad_input({"stereo", "--left", path("l.png"), "--right", path("r.png"), "--num-disparities", "16",
+                    "--disparity-out", path("out.pfm"), "--cloud-out", path("out.pcd")},
+                   {"--calib"});
+  expect_bad_input({"stereo", "--left", path("l.png"), "--right", path("r.png"), "--num-disparities", "16",
+                    "--disparity-out", path("out.pfm"), "--calib", path("nocalib.yaml")},
+                   {"nocalib.yaml"});
+  expect_bad_input({"frobnicate"}, {"frobnicate"});
+}
+
+TEST_F(CliTest, DemoCloudLiesOnTheSceneGeometry) {
+  // The built-in pipeline: the board of the demo scene is 4 m ahead; its points in the cloud
+  // must be there, and the disparity must agree with the rendered truth.
+  const Outcome r = run({"demo", "--out", path("demo")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  for (const char* k : {"disparity_pfm", "disparity_png", "cloud_pcd", "left", "right", "calib"}) {
+    ASSERT_TRUE(fs::exists(j[k].get<std::string>())) << k;
+  }
+  EXPECT_LT(j["against_truth"]["bad1_valid_pct"].get<double>(), 1.0);
+  EXPECT_GT(j["against_truth"]["density_pct"].get<double>(), 80.0);
+  const auto cloud = stereo::read_pcd(j["cloud_pcd"].get<std::string>());
+  ASSERT_EQ(cloud.width, 616u);
+  ASSERT_EQ(cloud.height, 472u);
+  // A pixel on the board beside the opening (x = 0.75 m, 0.3 m above the camera, Z = 4 m).
+  const stereo::DemoScene scene = stereo::make_demo_scene();
+  const double f = scene.calibration.K_left(0, 0), cx = scene.calibration.K_left(0, 2), cy = scene.calibration.K_left(1, 2);
+  int on_board = 0;
+  for (double X : {-0.8, -0.7, 0.7, 0.8}) {
+    for (double Y : {-0.6, -0.3, 0.3, 0.6}) {
+      const int u = static_cast<int>(std::lround(cx + f * X / 4.0)), v = static_cast<int>(std::lround(cy + f * Y / 4.0));
+      const pcl::PointXYZ& p = cloud.at(u, v);
+      if (!std::isfinite(p.z)) continue;
+      ++on_board;
+      EXPECT_NEAR(p.z, 4.0, 0.05) << u << "," << v;
+      EXPECT_NEAR(p.x, X, 0.02);
+      EXPECT_NEAR(p.y, Y, 0.02);
+    }
+  }
+  EXPECT_GE(on_board, 12);
+  // The same pair through `gridwalk stereo` with the calibration the demo wrote and a depth range.
+  const Outcome s = run({"stereo", "--left", j["left"], "--right", j["right"], "--calib", j["calib"], "--depth-range", "1:10",
+                     "--window", "15", "--disparity-out", path("again.pfm"), "--cloud-out", path("again.pcd")});
+  ASSERT_EQ(s.code, 0) << s.err;
+  const cv::Mat1f a = stereo::read_pfm(j["disparity_pfm"].get<std::string>()), b = stereo::read_pfm(path("again.pfm"));
+  EXPECT_EQ(std::memcmp(a.data, b.data, a.total() * sizeof(float)), 0);
+}
+
+TEST_F(CliTest, StereoEvalAndBenchPrintTheirContracts) {
+  const std::string dataset = std::string(GRIDWALK_SHARED_DIR) + "/datasets/middlebury/tsukuba";
+  if (!fs::exists(dataset)) GTEST_SKIP() << dataset << " not found (../shared is absent)";
+  Outcome r = run({"stereo", "--left", dataset + "/imL.png", "--right", dataset + "/imR.png", "--num-disparities", "16",
+               "--disparity-out", path("tsukuba.pfm")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run({"stereo-eval", "--dataset", dataset, "--disparity", path("tsukuba.pfm")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json e = nlohmann::json::parse(r.out);
+  for (const char* region : {"nonocc", "all", "disc"}) {
+    for (const char* key : {"density_pct", "bad0.5_valid_pct", "bad1_valid_pct", "bad2_valid_pct", "bad1_all_pct", "rms_px"}) {
+      EXPECT_TRUE(e[region].contains(key)) << region << "." << key;
+    }
+  }
+  EXPECT_GE(e["nonocc"]["density_pct"].get<double>(), 89.3);
+  EXPECT_LE(e["nonocc"]["bad1_valid_pct"].get<double>(), 3.79);
+  EXPECT_NEAR(e["nonocc"]["bad1_all_pct"].get<double>(),
+              100 - e["nonocc"]["density_pct"].get<double>() * (1 - e["nonocc"]["bad1_valid_pct"].get<double>() / 100), 1e-6);
+  expect_bad_input({"stereo-eval", "--dataset", path("nowhere"), "--disparity", path("tsukuba.pfm")}, {"nowhere"});
+
+  r = run({"bench", "stereo", "--left", dataset + "/imL.png", "--right", dataset + "/imR.png", "--num-disparities", "16",
+           "--runs", "3"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json b = nlohmann::json::parse(r.out);
+  for (const char* key : {"width", "height", "num_disparities", "window", "threads", "gridwalk_ms_median",
+                          "opencv_stereobm_ms_median", "ratio"}) {
+    EXPECT_TRUE(b.contains(key)) << key;
+  }
+  EXPECT_EQ(b["width"], 384);
+  EXPECT_EQ(b["threads"], 1);
+  EXPECT_NEAR(b["ratio"].get<double>(), b["gridwalk_ms_median"].get<double>() / b["opencv_stereobm_ms_median"].get<double>(), 1e-9);
+  expect_bad_input({"bench", "stereo", "--left", dataset + "/imL.png", "--right", dataset + "/imR.png", "--num-disparities", "20"},
+                   {"num-disparities = 20"});
+}
+
+}  // namespace
+}  // namespace gridwalk

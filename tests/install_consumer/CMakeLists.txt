@@ -1,0 +1,6 @@
+cmake_minimum_required(VERSION 3.22)
+project(gridwalk_consumer C CXX)
+set(CMAKE_CXX_STANDARD 17)
+find_package(gridwalk 0.1 REQUIRED)
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE gridwalk::stereo)
