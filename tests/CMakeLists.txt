@@ -10,5 +10,6 @@ add_test(NAME InstallTest.OutsideProjectFindsTheInstalledPackage
                  -DBUILD_DIR=${PROJECT_BINARY_DIR}
                  -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/install_consumer
                  -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test
+                 -DSANITIZE=${GRIDWALK_SANITIZE}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
 set_tests_properties(InstallTest.OutsideProjectFindsTheInstalledPackage PROPERTIES TIMEOUT 600)

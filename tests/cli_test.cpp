@@ -34,14 +34,16 @@ class CliTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("gridwalk_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+           ("gridwalk_cli_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     // A small textured pair with known disparity 10 px.
     stereo::SyntheticOptions so;
     so.size = cv::Size(160, 120);
     so.noise_sigma = 0.5;
-    const stereo::SyntheticPair p = stereo::render_synthetic_pair({stereo::slanted_plane(10.0, 0, 0, 3)}, so);
+    const stereo::SyntheticPair p =
+        stereo::render_synthetic_pair({stereo::slanted_plane(10.0, 0, 0, 3)}, so);
     stereo::write_image(path("l.png"), p.left);
     stereo::write_image(path("r.png"), p.right);
     cv::Mat1b wide(120, 150, std::uint8_t{0});
@@ -69,13 +71,16 @@ class CliTest : public ::testing::Test {
 
   // Bad input: exit code 2, exactly one line on stderr containing every `needle`, nothing on
   // stdout, and no output file.
-  void expect_bad_input(const std::vector<std::string>& args, const std::vector<std::string>& needles) {
+  void expect_bad_input(const std::vector<std::string>& args,
+                        const std::vector<std::string>& needles) {
     const Outcome r = run(args);
     EXPECT_EQ(r.code, 2) << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    for (const std::string& n : needles) EXPECT_NE(r.err.find(n), std::string::npos) << "missing '" << n << "' in: " << r.err;
+    for (const std::string& n : needles)
+      EXPECT_NE(r.err.find(n), std::string::npos) << "missing '" << n << "' in: " << r.err;
     EXPECT_TRUE(r.out.empty()) << r.out;
-    for (const char* out : {"out.pfm", "out.pcd", "out.png"}) EXPECT_FALSE(fs::exists(path(out))) << out << " was written";
+    for (const char* out : {"out.pfm", "out.pcd", "out.png"})
+      EXPECT_FALSE(fs::exists(path(out))) << out << " was written";
     std::vector<std::string> leftovers;
     for (const auto& e : fs::directory_iterator(dir_)) {
       const std::string name = e.path().filename().string();
@@ -85,8 +90,17 @@ class CliTest : public ::testing::Test {
   }
 
   std::vector<std::string> stereo_args(const std::string& left, const std::string& right) const {
-    return {"stereo", "--left", left, "--right", right, "--num-disparities", "16", "--disparity-out", path("out.pfm"),
-            "--png-out", path("out.png")};
+    return {"stereo",
+            "--left",
+            left,
+            "--right",
+            right,
+            "--num-disparities",
+            "16",
+            "--disparity-out",
+            path("out.pfm"),
+            "--png-out",
+            path("out.png")};
   }
 
   fs::path dir_;
@@ -138,18 +152,20 @@ TEST_F(CliTest, BadInputsGetOneLineExitTwoAndNoOutput) {
   args.insert(args.end(), {"--subpixel-fit", "cubic"});
   expect_bad_input(args, {"subpixel-fit = cubic"});
   expect_bad_input({"stereo", "--left", path("l.png")}, {"--right"});
-  expect_bad_input({"stereo", "--left", path("l.png"), "--right", path("r.png"), "--num-disparities", "16",
-                    "--disparity-out", path("out.txt")},
+  expect_bad_input({"stereo", "--left", path("l.png"), "--right", path("r.png"),
+                    "--num-disparities", "16", "--disparity-out", path("out.txt")},
                    {"out.txt", ".pfm"});
-  expect_bad_input({"stereo", "--left", path("l.png"), "--right", path("r.png"), "--num-disparities", "16",
-                    "--disparity-out", path("nofolder/out.pfm")},
+  expect_bad_input({"stereo", "--left", path("l.png"), "--right", path("r.png"),
+                    "--num-disparities", "16", "--disparity-out", path("nofolder/out.pfm")},
                    {"nofolder"});
-  expect_bad_input({"stereo", "--left", path("l.png"), "--right", path("r.png"), "--num-disparities", "16",
-                    "--disparity-out", path("out.pfm"), "--cloud-out", path("out.pcd")},
-                   {"--calib"});
-  expect_bad_input({"stereo", "--left", path("l.png"), "--right", path("r.png"), "--num-disparities", "16",
-                    "--disparity-out", path("out.pfm"), "--calib", path("nocalib.yaml")},
-                   {"nocalib.yaml"});
+  expect_bad_input(
+      {"stereo", "--left", path("l.png"), "--right", path("r.png"), "--num-disparities", "16",
+       "--disparity-out", path("out.pfm"), "--cloud-out", path("out.pcd")},
+      {"--calib"});
+  expect_bad_input(
+      {"stereo", "--left", path("l.png"), "--right", path("r.png"), "--num-disparities", "16",
+       "--disparity-out", path("out.pfm"), "--calib", path("nocalib.yaml")},
+      {"nocalib.yaml"});
   expect_bad_input({"frobnicate"}, {"frobnicate"});
 }
 
@@ -169,11 +185,13 @@ TEST_F(CliTest, DemoCloudLiesOnTheSceneGeometry) {
   ASSERT_EQ(cloud.height, 472u);
   // A pixel on the board beside the opening (x = 0.75 m, 0.3 m above the camera, Z = 4 m).
   const stereo::DemoScene scene = stereo::make_demo_scene();
-  const double f = scene.calibration.K_left(0, 0), cx = scene.calibration.K_left(0, 2), cy = scene.calibration.K_left(1, 2);
+  const double f = scene.calibration.K_left(0, 0), cx = scene.calibration.K_left(0, 2),
+               cy = scene.calibration.K_left(1, 2);
   int on_board = 0;
   for (double X : {-0.8, -0.7, 0.7, 0.8}) {
     for (double Y : {-0.6, -0.3, 0.3, 0.6}) {
-      const int u = static_cast<int>(std::lround(cx + f * X / 4.0)), v = static_cast<int>(std::lround(cy + f * Y / 4.0));
+      const int u = static_cast<int>(std::lround(cx + f * X / 4.0)),
+                v = static_cast<int>(std::lround(cy + f * Y / 4.0));
       const pcl::PointXYZ& p = cloud.at(u, v);
       if (!std::isfinite(p.z)) continue;
       ++on_board;
@@ -184,45 +202,55 @@ TEST_F(CliTest, DemoCloudLiesOnTheSceneGeometry) {
   }
   EXPECT_GE(on_board, 12);
   // The same pair through `gridwalk stereo` with the calibration the demo wrote and a depth range.
-  const Outcome s = run({"stereo", "--left", j["left"], "--right", j["right"], "--calib", j["calib"], "--depth-range", "1:10",
-                     "--window", "15", "--disparity-out", path("again.pfm"), "--cloud-out", path("again.pcd")});
+  const Outcome s = run({"stereo", "--left", j["left"], "--right", j["right"], "--calib",
+                         j["calib"], "--depth-range", "1:10", "--window", "15", "--disparity-out",
+                         path("again.pfm"), "--cloud-out", path("again.pcd")});
   ASSERT_EQ(s.code, 0) << s.err;
-  const cv::Mat1f a = stereo::read_pfm(j["disparity_pfm"].get<std::string>()), b = stereo::read_pfm(path("again.pfm"));
+  const cv::Mat1f a = stereo::read_pfm(j["disparity_pfm"].get<std::string>()),
+                  b = stereo::read_pfm(path("again.pfm"));
   EXPECT_EQ(std::memcmp(a.data, b.data, a.total() * sizeof(float)), 0);
 }
 
 TEST_F(CliTest, StereoEvalAndBenchPrintTheirContracts) {
   const std::string dataset = std::string(GRIDWALK_SHARED_DIR) + "/datasets/middlebury/tsukuba";
   if (!fs::exists(dataset)) GTEST_SKIP() << dataset << " not found (../shared is absent)";
-  Outcome r = run({"stereo", "--left", dataset + "/imL.png", "--right", dataset + "/imR.png", "--num-disparities", "16",
-               "--disparity-out", path("tsukuba.pfm")});
+  Outcome r = run({"stereo", "--left", dataset + "/imL.png", "--right", dataset + "/imR.png",
+                   "--num-disparities", "16", "--disparity-out", path("tsukuba.pfm")});
   ASSERT_EQ(r.code, 0) << r.err;
   r = run({"stereo-eval", "--dataset", dataset, "--disparity", path("tsukuba.pfm")});
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json e = nlohmann::json::parse(r.out);
   for (const char* region : {"nonocc", "all", "disc"}) {
-    for (const char* key : {"density_pct", "bad0.5_valid_pct", "bad1_valid_pct", "bad2_valid_pct", "bad1_all_pct", "rms_px"}) {
+    for (const char* key : {"density_pct", "bad0.5_valid_pct", "bad1_valid_pct", "bad2_valid_pct",
+                            "bad1_all_pct", "rms_px"}) {
       EXPECT_TRUE(e[region].contains(key)) << region << "." << key;
     }
   }
   EXPECT_GE(e["nonocc"]["density_pct"].get<double>(), 89.3);
   EXPECT_LE(e["nonocc"]["bad1_valid_pct"].get<double>(), 3.79);
   EXPECT_NEAR(e["nonocc"]["bad1_all_pct"].get<double>(),
-              100 - e["nonocc"]["density_pct"].get<double>() * (1 - e["nonocc"]["bad1_valid_pct"].get<double>() / 100), 1e-6);
-  expect_bad_input({"stereo-eval", "--dataset", path("nowhere"), "--disparity", path("tsukuba.pfm")}, {"nowhere"});
+              100 - e["nonocc"]["density_pct"].get<double>() *
+                        (1 - e["nonocc"]["bad1_valid_pct"].get<double>() / 100),
+              1e-6);
+  expect_bad_input(
+      {"stereo-eval", "--dataset", path("nowhere"), "--disparity", path("tsukuba.pfm")},
+      {"nowhere"});
 
-  r = run({"bench", "stereo", "--left", dataset + "/imL.png", "--right", dataset + "/imR.png", "--num-disparities", "16",
-           "--runs", "3"});
+  r = run({"bench", "stereo", "--left", dataset + "/imL.png", "--right", dataset + "/imR.png",
+           "--num-disparities", "16", "--runs", "3"});
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json b = nlohmann::json::parse(r.out);
-  for (const char* key : {"width", "height", "num_disparities", "window", "threads", "gridwalk_ms_median",
-                          "opencv_stereobm_ms_median", "ratio"}) {
+  for (const char* key : {"width", "height", "num_disparities", "window", "threads",
+                          "gridwalk_ms_median", "opencv_stereobm_ms_median", "ratio"}) {
     EXPECT_TRUE(b.contains(key)) << key;
   }
   EXPECT_EQ(b["width"], 384);
   EXPECT_EQ(b["threads"], 1);
-  EXPECT_NEAR(b["ratio"].get<double>(), b["gridwalk_ms_median"].get<double>() / b["opencv_stereobm_ms_median"].get<double>(), 1e-9);
-  expect_bad_input({"bench", "stereo", "--left", dataset + "/imL.png", "--right", dataset + "/imR.png", "--num-disparities", "20"},
+  EXPECT_NEAR(b["ratio"].get<double>(),
+              b["gridwalk_ms_median"].get<double>() / b["opencv_stereobm_ms_median"].get<double>(),
+              1e-9);
+  expect_bad_input({"bench", "stereo", "--left", dataset + "/imL.png", "--right",
+                    dataset + "/imR.png", "--num-disparities", "20"},
                    {"num-disparities = 20"});
 }
 

@@ -15,8 +15,12 @@ foreach(f include/gridwalk/stereo/matcher.hpp include/gridwalk/core/error.hpp bi
     message(FATAL_ERROR "not installed: ${f}")
   endif()
 endforeach()
+set(extra)
+if(SANITIZE)  # the installed libraries are instrumented: so must the consumer be
+  set(extra "-DCMAKE_CXX_FLAGS=-fsanitize=address,undefined" "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=address,undefined")
+endif()
 run(${CMAKE_COMMAND} -S "${CONSUMER_DIR}" -B "${WORK_DIR}/build" -DCMAKE_BUILD_TYPE=Release
-    "-DCMAKE_PREFIX_PATH=${prefix}")
+    "-DCMAKE_PREFIX_PATH=${prefix}" ${extra})
 run(${CMAKE_COMMAND} --build "${WORK_DIR}/build" -j2)
 run("${WORK_DIR}/build/consumer")
 if(NOT last_output MATCHES "rms [0-9.]+ px, density [0-9.]+ %")

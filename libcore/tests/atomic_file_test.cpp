@@ -16,13 +16,15 @@ class AtomicFileTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("gridwalk_atomic_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+           ("gridwalk_atomic_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
   size_t file_count() const {
-    return static_cast<size_t>(std::distance(fs::directory_iterator(dir_), fs::directory_iterator()));
+    return static_cast<size_t>(
+        std::distance(fs::directory_iterator(dir_), fs::directory_iterator()));
   }
   fs::path dir_;
 };
@@ -82,7 +84,8 @@ TEST(FieldErrorsTest, NamesEveryField) {
   EXPECT_TRUE(errors.empty());
   errors.add("window", "8", "an odd number >= 3");
   errors.add("threads", "0", ">= 1");
-  EXPECT_EQ(errors.message(), "window = 8 (expected an odd number >= 3); threads = 0 (expected >= 1)");
+  EXPECT_EQ(errors.message(),
+            "window = 8 (expected an odd number >= 3); threads = 0 (expected >= 1)");
   EXPECT_THROW(errors.throw_if_any("matcher"), InputError);
   EXPECT_EQ(format_number(0.5), "0.5");
   EXPECT_EQ(format_number(1e-6), "1e-06");

@@ -65,20 +65,29 @@ StereoCalibration load_middlebury(const std::string& path, const std::string& te
     }
     return &it->second;
   };
-  if (const std::string* v = need("cam0"); v && !parse_matrix3(*v, &c.K_left)) e.add("cam0", *v, "[f 0 cx; 0 f cy; 0 0 1]");
-  if (const std::string* v = need("cam1"); v && !parse_matrix3(*v, &c.K_right)) e.add("cam1", *v, "[f 0 cx; 0 f cy; 0 0 1]");
+  if (const std::string* v = need("cam0"); v && !parse_matrix3(*v, &c.K_left))
+    e.add("cam0", *v, "[f 0 cx; 0 f cy; 0 0 1]");
+  if (const std::string* v = need("cam1"); v && !parse_matrix3(*v, &c.K_right))
+    e.add("cam1", *v, "[f 0 cx; 0 f cy; 0 0 1]");
   double baseline_mm = 0, width = 0, height = 0, doffs = 0;
-  if (const std::string* v = need("baseline"); v && (!parse_double(*v, &baseline_mm) || !(baseline_mm > 0) || !std::isfinite(baseline_mm))) {
+  if (const std::string* v = need("baseline");
+      v && (!parse_double(*v, &baseline_mm) || !(baseline_mm > 0) || !std::isfinite(baseline_mm))) {
     e.add("baseline", *v, "a positive number of millimetres");
   }
-  if (const std::string* v = need("width"); v && (!parse_double(*v, &width) || width < 1 || width > 1e5)) e.add("width", *v, "a positive integer");
-  if (const std::string* v = need("height"); v && (!parse_double(*v, &height) || height < 1 || height > 1e5)) e.add("height", *v, "a positive integer");
-  if (auto it = kv.find("doffs"); it != kv.end() && (!parse_double(it->second, &doffs) || !std::isfinite(doffs))) {
+  if (const std::string* v = need("width");
+      v && (!parse_double(*v, &width) || width < 1 || width > 1e5))
+    e.add("width", *v, "a positive integer");
+  if (const std::string* v = need("height");
+      v && (!parse_double(*v, &height) || height < 1 || height > 1e5))
+    e.add("height", *v, "a positive integer");
+  if (auto it = kv.find("doffs");
+      it != kv.end() && (!parse_double(it->second, &doffs) || !std::isfinite(doffs))) {
     e.add("doffs", it->second, "a number");
   }
   e.throw_if_any("bad Middlebury calibration " + path);
   if (!all_finite(c.K_left) || !all_finite(c.K_right) || !(c.K_left(0, 0) > 0)) {
-    throw InputError("bad Middlebury calibration " + path + ": cam0 focal length must be positive and finite");
+    throw InputError("bad Middlebury calibration " + path +
+                     ": cam0 focal length must be positive and finite");
   }
   c.image_size = cv::Size(static_cast<int>(width), static_cast<int>(height));
   c.T = cv::Vec3d(-baseline_mm / 1000.0, 0, 0);
@@ -121,15 +130,22 @@ StereoCalibration load_opencv(const std::string& path) {
   } catch (const cv::Exception& ex) {
     throw InputError("cannot parse calibration " + path + ": " + ex.err);
   }
-  if (!fs.isOpened()) throw InputError("cannot parse calibration " + path + " (not OpenCV YAML/XML nor Middlebury calib.txt)");
+  if (!fs.isOpened())
+    throw InputError("cannot parse calibration " + path +
+                     " (not OpenCV YAML/XML nor Middlebury calib.txt)");
   FieldErrors e;
   StereoCalibration c;
   int width = 0, height = 0;
-  if (fs["image_width"].empty()) e.add("image_width", "missing", "a positive integer");
-  else if ((width = static_cast<int>(fs["image_width"].real())) < 1) e.add("image_width", std::to_string(width), "a positive integer");
-  if (fs["image_height"].empty()) e.add("image_height", "missing", "a positive integer");
-  else if ((height = static_cast<int>(fs["image_height"].real())) < 1) e.add("image_height", std::to_string(height), "a positive integer");
-  auto matrix3 = [&](const std::string& key, const std::string& alias, cv::Matx33d* out, bool required) {
+  if (fs["image_width"].empty())
+    e.add("image_width", "missing", "a positive integer");
+  else if ((width = static_cast<int>(fs["image_width"].real())) < 1)
+    e.add("image_width", std::to_string(width), "a positive integer");
+  if (fs["image_height"].empty())
+    e.add("image_height", "missing", "a positive integer");
+  else if ((height = static_cast<int>(fs["image_height"].real())) < 1)
+    e.add("image_height", std::to_string(height), "a positive integer");
+  auto matrix3 = [&](const std::string& key, const std::string& alias, cv::Matx33d* out,
+                     bool required) {
     cv::Mat m = read_node_matrix(fs, key, &e);
     std::string used = key;
     if (m.empty() && !alias.empty()) {
@@ -184,8 +200,10 @@ StereoCalibration load_opencv(const std::string& path) {
   }
   e.throw_if_any("bad calibration " + path);
   c.image_size = cv::Size(width, height);
-  if (cv::norm(c.T) <= 0) throw InputError("bad calibration " + path + ": T = [0, 0, 0] (expected a non-zero baseline)");
-  if (!(c.K_left(0, 0) > 0) || !(c.K_left(1, 1) > 0) || !(c.K_right(0, 0) > 0) || !(c.K_right(1, 1) > 0)) {
+  if (cv::norm(c.T) <= 0)
+    throw InputError("bad calibration " + path + ": T = [0, 0, 0] (expected a non-zero baseline)");
+  if (!(c.K_left(0, 0) > 0) || !(c.K_left(1, 1) > 0) || !(c.K_right(0, 0) > 0) ||
+      !(c.K_right(1, 1) > 0)) {
     throw InputError("bad calibration " + path + ": K1/K2 focal lengths must be positive");
   }
   return c;
@@ -198,7 +216,9 @@ double StereoGeometry::depth_of(double disparity_px) const {
   return d > 0 ? focal_px * baseline_m / d : std::numeric_limits<double>::infinity();
 }
 
-double StereoGeometry::disparity_of(double depth_m) const { return focal_px * baseline_m / depth_m - doffs_px; }
+double StereoGeometry::disparity_of(double depth_m) const {
+  return focal_px * baseline_m / depth_m - doffs_px;
+}
 
 StereoGeometry StereoCalibration::rectified_geometry() const { return Rectifier(*this).geometry(); }
 
@@ -217,8 +237,10 @@ void save_calibration_yaml(const std::string& path, const StereoCalibration& c) 
     cv::FileStorage fs(tmp, cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
     if (!fs.isOpened()) return false;
     fs << "image_width" << c.image_size.width << "image_height" << c.image_size.height;
-    fs << "K1" << cv::Mat(c.K_left) << "D1" << cv::Mat(c.D_left.empty() ? std::vector<double>(5, 0.0) : c.D_left).reshape(1, 1);
-    fs << "K2" << cv::Mat(c.K_right) << "D2" << cv::Mat(c.D_right.empty() ? std::vector<double>(5, 0.0) : c.D_right).reshape(1, 1);
+    fs << "K1" << cv::Mat(c.K_left) << "D1"
+       << cv::Mat(c.D_left.empty() ? std::vector<double>(5, 0.0) : c.D_left).reshape(1, 1);
+    fs << "K2" << cv::Mat(c.K_right) << "D2"
+       << cv::Mat(c.D_right.empty() ? std::vector<double>(5, 0.0) : c.D_right).reshape(1, 1);
     fs << "R" << cv::Mat(c.R) << "T" << cv::Mat(c.T);
     fs.release();
     return true;
@@ -235,9 +257,11 @@ bool is_identity_rig(const StereoCalibration& c) {
   };
   if (c.rectified) return true;
   const bool same_k = c.K_left(0, 0) == c.K_right(0, 0) && c.K_left(1, 1) == c.K_right(1, 1) &&
-                      c.K_left(1, 2) == c.K_right(1, 2) && c.K_left(0, 1) == 0 && c.K_right(0, 1) == 0;
+                      c.K_left(1, 2) == c.K_right(1, 2) && c.K_left(0, 1) == 0 &&
+                      c.K_right(0, 1) == 0;
   const bool horizontal = c.T[1] == 0 && c.T[2] == 0 && c.T[0] < 0;
-  return same_k && horizontal && zero(c.D_left) && zero(c.D_right) && cv::norm(cv::Mat(c.R), cv::Mat(cv::Matx33d::eye())) == 0;
+  return same_k && horizontal && zero(c.D_left) && zero(c.D_right) &&
+         cv::norm(cv::Mat(c.R), cv::Mat(cv::Matx33d::eye())) == 0;
 }
 }  // namespace
 
@@ -262,14 +286,18 @@ Rectifier::Rectifier(const StereoCalibration& calibration) {
   }
   cv::Mat R1, R2, P1, P2, Q;
   const StereoCalibration& c = calibration;
-  cv::stereoRectify(cv::Mat(c.K_left), cv::Mat(c.D_left), cv::Mat(c.K_right), cv::Mat(c.D_right), c.image_size,
-                    cv::Mat(c.R), cv::Mat(c.T), R1, R2, P1, P2, Q, cv::CALIB_ZERO_DISPARITY, 0);
+  cv::stereoRectify(cv::Mat(c.K_left), cv::Mat(c.D_left), cv::Mat(c.K_right), cv::Mat(c.D_right),
+                    c.image_size, cv::Mat(c.R), cv::Mat(c.T), R1, R2, P1, P2, Q,
+                    cv::CALIB_ZERO_DISPARITY, 0);
   if (std::abs(P2.at<double>(1, 3)) > std::abs(P2.at<double>(0, 3))) {
     throw InputError("calibration describes a vertical rig (T = [" + format_number(c.T[0]) + ", " +
-                     format_number(c.T[1]) + ", " + format_number(c.T[2]) + "]); expected a horizontal one");
+                     format_number(c.T[1]) + ", " + format_number(c.T[2]) +
+                     "]); expected a horizontal one");
   }
-  cv::initUndistortRectifyMap(cv::Mat(c.K_left), cv::Mat(c.D_left), R1, P1, c.image_size, CV_32FC1, map_left_x_, map_left_y_);
-  cv::initUndistortRectifyMap(cv::Mat(c.K_right), cv::Mat(c.D_right), R2, P2, c.image_size, CV_32FC1, map_right_x_, map_right_y_);
+  cv::initUndistortRectifyMap(cv::Mat(c.K_left), cv::Mat(c.D_left), R1, P1, c.image_size, CV_32FC1,
+                              map_left_x_, map_left_y_);
+  cv::initUndistortRectifyMap(cv::Mat(c.K_right), cv::Mat(c.D_right), R2, P2, c.image_size,
+                              CV_32FC1, map_right_x_, map_right_y_);
   geometry_.image_size = c.image_size;
   geometry_.focal_px = P1.at<double>(0, 0);
   geometry_.cx_px = P1.at<double>(0, 2);
@@ -278,7 +306,8 @@ Rectifier::Rectifier(const StereoCalibration& calibration) {
   geometry_.doffs_px = P2.at<double>(0, 2) - P1.at<double>(0, 2);
 }
 
-bool Rectifier::rectify(const cv::Mat& left, const cv::Mat& right, cv::Mat* left_out, cv::Mat* right_out) const {
+bool Rectifier::rectify(const cv::Mat& left, const cv::Mat& right, cv::Mat* left_out,
+                        cv::Mat* right_out) const {
   if (left.size() != geometry_.image_size || right.size() != geometry_.image_size) return false;
   if (identity_) {
     *left_out = left;

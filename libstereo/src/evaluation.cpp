@@ -43,14 +43,17 @@ MiddleburyDataset load_middlebury(const std::string& dir) {
   const fs::path p(dir);
   d.left = read_grey_image((p / "imL.png").string());
   d.right = read_grey_image((p / "imR.png").string());
-  if (d.left.size() != d.right.size()) throw InputError("imL.png and imR.png differ in size in " + dir);
+  if (d.left.size() != d.right.size())
+    throw InputError("imL.png and imR.png differ in size in " + dir);
   {
     std::istringstream info(read_file((p / "info.txt").string()));
-    if (!(info >> d.scale) || d.scale <= 0) throw InputError("bad GT scale in " + (p / "info.txt").string());
+    if (!(info >> d.scale) || d.scale <= 0)
+      throw InputError("bad GT scale in " + (p / "info.txt").string());
     if (!(info >> d.max_disparity)) d.max_disparity = 0;
   }
   cv::Mat gt = read_unchanged((p / "groundtruth.png").string());
-  if (gt.size() != d.left.size()) throw InputError("groundtruth.png size differs from the images in " + dir);
+  if (gt.size() != d.left.size())
+    throw InputError("groundtruth.png size differs from the images in " + dir);
   gt.convertTo(d.ground_truth_px, CV_32F, 1.0 / d.scale);
   d.ground_truth_px.setTo(std::numeric_limits<float>::quiet_NaN(), gt == 0);
   d.nonocc = read_mask((p / "nonocc.png").string(), d.left.size());
@@ -59,10 +62,12 @@ MiddleburyDataset load_middlebury(const std::string& dir) {
   return d;
 }
 
-RegionScores evaluate_region(const cv::Mat1f& disparity_px, const cv::Mat1f& gt, const cv::Mat1b& mask) {
+RegionScores evaluate_region(const cv::Mat1f& disparity_px, const cv::Mat1f& gt,
+                             const cv::Mat1b& mask) {
   if (disparity_px.size() != gt.size() || mask.size() != gt.size()) {
-    throw InputError("disparity is " + std::to_string(disparity_px.cols) + "x" + std::to_string(disparity_px.rows) +
-                     ", ground truth is " + std::to_string(gt.cols) + "x" + std::to_string(gt.rows));
+    throw InputError("disparity is " + std::to_string(disparity_px.cols) + "x" +
+                     std::to_string(disparity_px.rows) + ", ground truth is " +
+                     std::to_string(gt.cols) + "x" + std::to_string(gt.rows));
   }
   RegionScores s;
   long bad05 = 0, bad1 = 0, bad2 = 0;

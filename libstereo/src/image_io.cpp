@@ -29,7 +29,8 @@ cv::Mat1f read_pfm(const std::string& path) {
   if (bytes.size() < 3 || bytes[0] != 'P' || (bytes[1] != 'f' && bytes[1] != 'F')) {
     throw InputError("not a PFM file: " + path);
   }
-  if (bytes[1] == 'F') throw InputError("PFM has 3 channels; expected a one-channel (Pf) disparity: " + path);
+  if (bytes[1] == 'F')
+    throw InputError("PFM has 3 channels; expected a one-channel (Pf) disparity: " + path);
   cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
   cv::Mat image;
   try {
@@ -37,7 +38,8 @@ cv::Mat1f read_pfm(const std::string& path) {
   } catch (const cv::Exception&) {
     image.release();
   }
-  if (image.empty() || image.type() != CV_32FC1) throw InputError("truncated or malformed PFM: " + path);
+  if (image.empty() || image.type() != CV_32FC1)
+    throw InputError("truncated or malformed PFM: " + path);
   return image;
 }
 
@@ -52,7 +54,8 @@ void write_image(const std::string& path, const cv::Mat& image) {
     throw InputError("cannot encode " + path + ": " + e.err);
   }
   if (!ok) throw InputError("cannot encode " + path);
-  write_bytes_atomically(path, std::string_view(reinterpret_cast<const char*>(buffer.data()), buffer.size()));
+  write_bytes_atomically(
+      path, std::string_view(reinterpret_cast<const char*>(buffer.data()), buffer.size()));
 }
 
 void write_pfm(const std::string& path, const cv::Mat1f& image) {

@@ -25,8 +25,8 @@ std::string size_text(const cv::Mat& m) {
 Status to_grey(const cv::Mat& in, const char* which, cv::Mat1b* out) {
   if (in.empty()) return Status::error(std::string(which) + " image is empty");
   if (in.depth() != CV_8U) {
-    return Status::error(std::string(which) + " image has depth " + std::to_string(8 * in.elemSize1()) +
-                         " bits per channel; expected 8");
+    return Status::error(std::string(which) + " image has depth " +
+                         std::to_string(8 * in.elemSize1()) + " bits per channel; expected 8");
   }
   if (in.channels() == 1) {
     *out = in;
@@ -49,7 +49,8 @@ void xsobel_prefilter(const cv::Mat1b& in, int cap, cv::Mat1b* out) {
   for (int y = 0; y < in.rows; ++y) {
     const short* s = dx[y];
     std::uint8_t* o = (*out)[y];
-    for (int x = 0; x < in.cols; ++x) o[x] = static_cast<std::uint8_t>(std::clamp<int>(s[x], -cap, cap) + cap);
+    for (int x = 0; x < in.cols; ++x)
+      o[x] = static_cast<std::uint8_t>(std::clamp<int>(s[x], -cap, cap) + cap);
   }
 }
 
@@ -75,8 +76,8 @@ struct RowData {
 // Applies the per-pixel filters and the sub-pixel fit (branch-free, so that the compiler
 // vectorises it), then the competitive filter and the left-right check along the row.
 // `reason` and `disp` are the row of the outputs; `no_texture` is a row of +inf.
-void filter_row(const FilterParams& p, const RowData& r, const float* no_texture, std::uint32_t* comp_cost,
-                int* comp_owner, std::uint8_t* reason, float* disp) {
+void filter_row(const FilterParams& p, const RowData& r, const float* no_texture,
+                std::uint32_t* comp_cost, int* comp_owner, std::uint8_t* reason, float* disp) {
   const MatcherOptions& o = *p.o;
   detail::ClassifyRow c;
   c.best = r.best;
@@ -87,9 +88,12 @@ void filter_row(const FilterParams& p, const RowData& r, const float* no_texture
   c.texture = r.texture ? r.texture : no_texture;
   c.texture_threshold = static_cast<float>(2.0 * o.texture_threshold);  // texture rows hold 2x
   // Sharp = 1 - c0 / mean < thd  <=>  c0 > (1 - thd) / 2 * (c(k-1) + c(k+1)).
-  c.sharp_keep = o.sharpness_filter ? static_cast<float>(0.5 * (1.0 - o.sharpness_threshold)) : 1e30f;
+  c.sharp_keep =
+      o.sharpness_filter ? static_cast<float>(0.5 * (1.0 - o.sharpness_threshold)) : 1e30f;
   c.sharp_zero = o.sharpness_filter && o.sharpness_threshold > 0;
-  c.min_sad_limit = o.min_sad_filter ? static_cast<std::uint32_t>(std::min(p.min_sad_limit, 2147483647.0)) : 0x7FFFFFFF;
+  c.min_sad_limit = o.min_sad_filter
+                        ? static_cast<std::uint32_t>(std::min(p.min_sad_limit, 2147483647.0))
+                        : 0x7FFFFFFF;
   c.uniqueness = r.cost_second ? static_cast<float>(1.0 + o.uniqueness_ratio / 100.0) : 0.0f;
   c.limit = o.limit_filter;
   c.n = p.n;
@@ -125,7 +129,8 @@ void filter_row(const FilterParams& p, const RowData& r, const float* no_texture
       if (reason[x] != 0) continue;
       const int k = r.best[x];
       const int kr = r.right_best[x - (p.d_min + k)];
-      if (kr < 0 || std::abs(kr - k) > o.lr_max_diff) reason[x] = static_cast<std::uint8_t>(Rejection::kLeftRight);
+      if (kr < 0 || std::abs(kr - k) > o.lr_max_diff)
+        reason[x] = static_cast<std::uint8_t>(Rejection::kLeftRight);
     }
   }
   for (int x = p.x_begin; x < p.x_end; ++x) disp[x] = reason[x] == 0 ? disp[x] : kInvalid;
@@ -135,31 +140,47 @@ void filter_row(const FilterParams& p, const RowData& r, const float* no_texture
 
 const char* rejection_name(Rejection r) {
   switch (r) {
-    case Rejection::kValid: return "valid";
-    case Rejection::kBorder: return "border";
-    case Rejection::kTexture: return "texture";
-    case Rejection::kLimit: return "limit";
-    case Rejection::kMinSad: return "min_sad";
-    case Rejection::kSharpness: return "sharpness";
-    case Rejection::kCompetitive: return "competitive";
-    case Rejection::kLeftRight: return "left_right";
-    case Rejection::kUniqueness: return "uniqueness";
-    case Rejection::kSpike: return "spike";
+    case Rejection::kValid:
+      return "valid";
+    case Rejection::kBorder:
+      return "border";
+    case Rejection::kTexture:
+      return "texture";
+    case Rejection::kLimit:
+      return "limit";
+    case Rejection::kMinSad:
+      return "min_sad";
+    case Rejection::kSharpness:
+      return "sharpness";
+    case Rejection::kCompetitive:
+      return "competitive";
+    case Rejection::kLeftRight:
+      return "left_right";
+    case Rejection::kUniqueness:
+      return "uniqueness";
+    case Rejection::kSpike:
+      return "spike";
   }
   return "unknown";
 }
 
 bool parse_subpixel_fit(const std::string& text, SubpixelFit* out) {
-  if (text == "parabola") *out = SubpixelFit::kParabola;
-  else if (text == "equiangular") *out = SubpixelFit::kEquiangular;
-  else return false;
+  if (text == "parabola")
+    *out = SubpixelFit::kParabola;
+  else if (text == "equiangular")
+    *out = SubpixelFit::kEquiangular;
+  else
+    return false;
   return true;
 }
 
 bool parse_prefilter(const std::string& text, Prefilter* out) {
-  if (text == "none") *out = Prefilter::kNone;
-  else if (text == "xsobel") *out = Prefilter::kXSobel;
-  else return false;
+  if (text == "none")
+    *out = Prefilter::kNone;
+  else if (text == "xsobel")
+    *out = Prefilter::kXSobel;
+  else
+    return false;
   return true;
 }
 
@@ -168,11 +189,14 @@ void MatcherOptions::validate() const {
   if (window < 3 || window % 2 == 0) e.add("window", std::to_string(window), "an odd number >= 3");
   if (window > 63) e.add("window", std::to_string(window), "at most 63");
   if (num_disparities < 1 || num_disparities > kMaxDisparities) {
-    e.add("num-disparities", std::to_string(num_disparities), "1 to " + std::to_string(kMaxDisparities));
+    e.add("num-disparities", std::to_string(num_disparities),
+          "1 to " + std::to_string(kMaxDisparities));
   }
-  if (std::abs(min_disparity) > 1024) e.add("min-disparity", std::to_string(min_disparity), "-1024 to 1024");
+  if (std::abs(min_disparity) > 1024)
+    e.add("min-disparity", std::to_string(min_disparity), "-1024 to 1024");
   if (threads < 1 || threads > 256) e.add("threads", std::to_string(threads), "1 to 256");
-  if (prefilter_cap < 1 || prefilter_cap > 63) e.add("prefilter-cap", std::to_string(prefilter_cap), "1 to 63");
+  if (prefilter_cap < 1 || prefilter_cap > 63)
+    e.add("prefilter-cap", std::to_string(prefilter_cap), "1 to 63");
   if (!(sharpness_threshold >= 0 && sharpness_threshold < 1)) {
     e.add("sharpness-threshold", format_number(sharpness_threshold), "a number in [0, 1)");
   }
@@ -182,7 +206,8 @@ void MatcherOptions::validate() const {
   if (!(texture_threshold >= 0 && std::isfinite(texture_threshold))) {
     e.add("texture-threshold", format_number(texture_threshold), "a finite number >= 0");
   }
-  if (window_shift < -1 || window_shift > 64) e.add("window-shift", std::to_string(window_shift), "-1 (half the window) to 64");
+  if (window_shift < -1 || window_shift > 64)
+    e.add("window-shift", std::to_string(window_shift), "-1 (half the window) to 64");
   if (lr_max_diff < 0) e.add("lr-max-diff", std::to_string(lr_max_diff), ">= 0");
   if (spike_area < 1) e.add("spike-area", std::to_string(spike_area), ">= 1");
   if (!(spike_threshold >= 0 && spike_threshold < 1000)) {
@@ -227,7 +252,8 @@ Status SadMatcher::compute(const cv::Mat& left, const cv::Mat& right, DisparityI
   if (Status s = to_grey(left, "left", &ws.left_grey); !s) return s;
   if (Status s = to_grey(right, "right", &ws.right_grey); !s) return s;
   if (left.size() != right.size()) {
-    return Status::error("image sizes differ: left " + size_text(left) + ", right " + size_text(right));
+    return Status::error("image sizes differ: left " + size_text(left) + ", right " +
+                         size_text(right));
   }
   const int W = left.cols;
   const int H = left.rows;
@@ -249,8 +275,9 @@ Status SadMatcher::compute(const cv::Mat& left, const cv::Mat& right, DisparityI
   const int y_begin = w;
   const int y_end = H - w;
   if (g.x_end <= g.x_full || y_end <= y_begin) {
-    return Status::error("image " + size_text(left) + " is too small for window " + std::to_string(o.window) +
-                         " and disparities " + std::to_string(d_min) + " to " + std::to_string(d_max));
+    return Status::error("image " + size_text(left) + " is too small for window " +
+                         std::to_string(o.window) + " and disparities " + std::to_string(d_min) +
+                         " to " + std::to_string(d_max));
   }
 
   if (o.prefilter == Prefilter::kXSobel) {
@@ -285,9 +312,10 @@ Status SadMatcher::compute(const cv::Mat& left, const cv::Mat& right, DisparityI
     ws.gradient.col(0).setTo(0);
     ws.gradient.col(W - 1).setTo(0);
     cv::Mat inner = ws.gradient(cv::Rect(1, 0, W - 2, H));
-    cv::absdiff(ws.left_grey(cv::Rect(2, 0, W - 2, H)), ws.left_grey(cv::Rect(0, 0, W - 2, H)), inner);
-    cv::boxFilter(ws.gradient, ws.texture, CV_32F, cv::Size(o.window, o.window), cv::Point(-1, -1), true,
-                  cv::BORDER_REFLECT_101);
+    cv::absdiff(ws.left_grey(cv::Rect(2, 0, W - 2, H)), ws.left_grey(cv::Rect(0, 0, W - 2, H)),
+                inner);
+    cv::boxFilter(ws.gradient, ws.texture, CV_32F, cv::Size(o.window, o.window), cv::Point(-1, -1),
+                  true, cv::BORDER_REFLECT_101);
   }
 
   out->disparity_px.create(H, W);
@@ -303,7 +331,8 @@ Status SadMatcher::compute(const cv::Mat& left, const cv::Mat& right, DisparityI
   images.left_stride = ws.left_match.step[0];
   images.right_reversed = ws.right_reversed.ptr<std::uint8_t>();
   images.right_stride = ws.right_reversed.step[0];
-  detail::KernelOutput kout{ws.best.data(), ws.cost.data(), ws.cost_prev.data(), ws.cost_next.data(), nullptr};
+  detail::KernelOutput kout{ws.best.data(), ws.cost.data(), ws.cost_prev.data(),
+                            ws.cost_next.data(), nullptr};
   if (o.left_right_check) {
     ws.right_best.resize(pixels);
     kout.right_best = ws.right_best.data();
@@ -358,8 +387,8 @@ Status SadMatcher::compute(const cv::Mat& left, const cv::Mat& right, DisparityI
       r.cost_second = o.uniqueness_ratio > 0 ? ws.cost_second.data() + row : nullptr;
       r.right_best = o.left_right_check ? ws.right_best.data() + row : nullptr;
       r.texture = o.texture_filter ? ws.texture[y] : nullptr;
-      filter_row(params, r, ws.no_texture.data(), comp_cost.data(), comp_owner.data(), out->rejection[y],
-                 out->disparity_px[y]);
+      filter_row(params, r, ws.no_texture.data(), comp_cost.data(), comp_owner.data(),
+                 out->rejection[y], out->disparity_px[y]);
     }
   };
 
@@ -381,7 +410,8 @@ Status SadMatcher::compute(const cv::Mat& left, const cv::Mat& right, DisparityI
     cv::Mat spike_area = ws.spike(computed);
     out->disparity_px(computed).convertTo(spike_area, CV_16S, 16.0);
     spike_area.setTo(kSpikeInvalid, out->rejection(computed) != 0);
-    cv::filterSpeckles(spike_area, kSpikeInvalid, o.spike_area - 1, o.spike_threshold * 16.0, ws.spike_buffer);
+    cv::filterSpeckles(spike_area, kSpikeInvalid, o.spike_area - 1, o.spike_threshold * 16.0,
+                       ws.spike_buffer);
     const std::uint8_t kSpike = static_cast<std::uint8_t>(Rejection::kSpike);
     for (int y = y_begin; y < y_end; ++y) {
       const short* __restrict sp = ws.spike[y];
@@ -405,7 +435,8 @@ Status SadMatcher::compute(const cv::Mat& left, const cv::Mat& right, DisparityI
     ++hist[3][reasons[i + 3] & 15];
   }
   for (; i < pixels; ++i) ++hist[0][reasons[i] & 15];
-  for (int r = 0; r < kRejectionCount; ++r) counts.by_reason[r] = hist[0][r] + hist[1][r] + hist[2][r] + hist[3][r];
+  for (int r = 0; r < kRejectionCount; ++r)
+    counts.by_reason[r] = hist[0][r] + hist[1][r] + hist[2][r] + hist[3][r];
   counts.computed = static_cast<std::int64_t>(pixels) - counts.removed(Rejection::kBorder);
   out->counts = counts;
   return Status::ok();

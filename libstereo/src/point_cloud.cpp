@@ -29,10 +29,10 @@ pcl::PointCloud<pcl::PointXYZ> to_point_cloud(const RangeImage& range) {
 }
 
 void write_pcd_binary(const std::string& path, const pcl::PointCloud<pcl::PointXYZ>& cloud) {
-  if (std::filesystem::path(path).extension() != ".pcd") throw InputError("point cloud output must end in .pcd: " + path);
-  write_file_atomically(path, [&](const std::string& tmp) {
-    return pcl::io::savePCDFileBinary(tmp, cloud) == 0;
-  });
+  if (std::filesystem::path(path).extension() != ".pcd")
+    throw InputError("point cloud output must end in .pcd: " + path);
+  write_file_atomically(
+      path, [&](const std::string& tmp) { return pcl::io::savePCDFileBinary(tmp, cloud) == 0; });
 }
 
 pcl::PointCloud<pcl::PointXYZ> read_pcd(const std::string& path) {

@@ -13,21 +13,21 @@ namespace gridwalk::stereo::detail {
 
 /// Where the kernel computes and how.
 struct KernelGeometry {
-  int width = 0;             //!< image width [px]
-  int half = 0;              //!< w: the window is (2w+1) x (2w+1)
-  int min_disparity = 0;     //!< d of k = 0
-  int num_disparities = 0;   //!< N
-  int padded = 0;            //!< N rounded up to a multiple of 16
-  int x_begin = 0;           //!< first output column: w + max(d_min, 0)
-  int x_full = 0;            //!< first column whose window fits for every disparity: w + max(d_max, 0).
-                             //!< Columns in [x_begin, x_full) search only d <= x - w.
-  int x_end = 0;             //!< one past the last output column
-  int shift = 0;             //!< > 0: cost = min over windows shifted by -shift, 0, +shift columns
+  int width = 0;            //!< image width [px]
+  int half = 0;             //!< w: the window is (2w+1) x (2w+1)
+  int min_disparity = 0;    //!< d of k = 0
+  int num_disparities = 0;  //!< N
+  int padded = 0;           //!< N rounded up to a multiple of 16
+  int x_begin = 0;          //!< first output column: w + max(d_min, 0)
+  int x_full = 0;  //!< first column whose window fits for every disparity: w + max(d_max, 0).
+                   //!< Columns in [x_begin, x_full) search only d <= x - w.
+  int x_end = 0;   //!< one past the last output column
+  int shift = 0;   //!< > 0: cost = min over windows shifted by -shift, 0, +shift columns
 };
 
 /// The two images as the kernel reads them.
 struct KernelImages {
-  const std::uint8_t* left = nullptr;   //!< left image rows
+  const std::uint8_t* left = nullptr;  //!< left image rows
   std::size_t left_stride = 0;
   /// Right image rows reversed: right_reversed[r][j] = R[r][width - 1 - j], zero-padded to
   /// width + padded + 32 columns, so that R[r][x - d] for d = d_min + k, k = 0.. is contiguous
@@ -38,8 +38,8 @@ struct KernelImages {
 
 /// Per-pixel results, row-major with stride `width`.
 struct KernelOutput {
-  std::int16_t* best = nullptr;         //!< k of the minimum cost (first one on ties)
-  std::uint32_t* cost = nullptr;        //!< cost at k
+  std::int16_t* best = nullptr;   //!< k of the minimum cost (first one on ties)
+  std::uint32_t* cost = nullptr;  //!< cost at k
   /// Costs at k - 1 and k + 1, mirrored at the ends of the searched range (at k + 1 when k = 0,
   /// at k - 1 when k is the last searched; at k when only one disparity is searched).
   std::uint32_t* cost_prev = nullptr;
@@ -58,8 +58,10 @@ struct AlignedAllocator {
   AlignedAllocator() = default;
   template <typename U>
   AlignedAllocator(const AlignedAllocator<U>&) {}  // NOLINT(google-explicit-constructor)
-  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t{64})); }
-  void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t{64}); }
+  T* allocate(std::size_t n) {
+    return static_cast<T*>(::operator new (n * sizeof(T), std::align_val_t{64}));
+  }
+  void deallocate(T* p, std::size_t) { ::operator delete (p, std::align_val_t{64}); }
   bool operator==(const AlignedAllocator&) const { return true; }
   bool operator!=(const AlignedAllocator&) const { return false; }
 };
@@ -95,13 +97,13 @@ struct ClassifyRow {
   const std::uint32_t* cost_second = nullptr;  //!< compared when uniqueness > 0 (UINT32_MAX = none)
   const float* texture = nullptr;              //!< 2 x the window mean of |dI/dx|
   float texture_threshold = 0;                 //!< on the texture row's scale; -inf = off
-  float sharp_keep = 1e30f;                    //!< (1 - Sharp_thd) / 2; removed when c0 > keep * (c- + c+)
-  bool sharp_zero = false;                     //!< remove when c- + c+ = 0
-  std::uint32_t min_sad_limit = 0x7FFFFFFF;    //!< removed when c0 is above
-  float uniqueness = 0;                        //!< removed when second < c0 * this
-  bool limit = false;                          //!< limit filter: remove k = 0 and k = last(x)
-  int n = 0;                                   //!< N
-  int last_offset = 0;                         //!< last(x) = min(N - 1, x - last_offset) (= w + d_min)
+  float sharp_keep = 1e30f;  //!< (1 - Sharp_thd) / 2; removed when c0 > keep * (c- + c+)
+  bool sharp_zero = false;   //!< remove when c- + c+ = 0
+  std::uint32_t min_sad_limit = 0x7FFFFFFF;  //!< removed when c0 is above
+  float uniqueness = 0;                      //!< removed when second < c0 * this
+  bool limit = false;                        //!< limit filter: remove k = 0 and k = last(x)
+  int n = 0;                                 //!< N
+  int last_offset = 0;  //!< last(x) = min(N - 1, x - last_offset) (= w + d_min)
   bool equiangular = true;
   bool subpixel = true;
   float d_min = 0;

@@ -78,9 +78,11 @@ void sad_rows_avx2(const KernelImages& im, const KernelGeometry& g, int y_begin,
     const int row_in = y + w;
     const int row_out = std::max(y - w - 1, 0);
     const std::uint8_t* lin = im.left + static_cast<std::size_t>(row_in) * im.left_stride;
-    const std::uint8_t* rin = im.right_reversed + static_cast<std::size_t>(row_in) * im.right_stride;
+    const std::uint8_t* rin =
+        im.right_reversed + static_cast<std::size_t>(row_in) * im.right_stride;
     const std::uint8_t* lout = im.left + static_cast<std::size_t>(row_out) * im.left_stride;
-    const std::uint8_t* rout = im.right_reversed + static_cast<std::size_t>(row_out) * im.right_stride;
+    const std::uint8_t* rout =
+        im.right_reversed + static_cast<std::size_t>(row_out) * im.right_stride;
 
     // Brings column x up to row y (one row in, one out).
     auto update_column = [&](int x, int c, __m256i v) {
@@ -93,7 +95,8 @@ void sad_rows_avx2(const KernelImages& im, const KernelGeometry& g, int y_begin,
 
     // Pass 1: window sums of every output column, sliding along the row.
     {
-      __m256i* S = reinterpret_cast<__m256i*>(row_sums + static_cast<std::size_t>(g.x_begin) * stride);
+      __m256i* S =
+          reinterpret_cast<__m256i*>(row_sums + static_cast<std::size_t>(g.x_begin) * stride);
       for (int c = 0; c < chunks; ++c) S[c] = _mm256_setzero_si256();
       for (int x = xa; x <= xa + 2 * w; ++x) {
         __m256i* cs = reinterpret_cast<__m256i*>(columns + static_cast<std::size_t>(x) * stride);
@@ -107,10 +110,13 @@ void sad_rows_avx2(const KernelImages& im, const KernelGeometry& g, int y_begin,
         }
       }
       for (int x = g.x_begin + 1; x < g.x_end; ++x) {
-        const __m256i* prev = reinterpret_cast<const __m256i*>(row_sums + static_cast<std::size_t>(x - 1) * stride);
+        const __m256i* prev =
+            reinterpret_cast<const __m256i*>(row_sums + static_cast<std::size_t>(x - 1) * stride);
         __m256i* cur = reinterpret_cast<__m256i*>(row_sums + static_cast<std::size_t>(x) * stride);
-        __m256i* cs_in = reinterpret_cast<__m256i*>(columns + static_cast<std::size_t>(x + w) * stride);
-        const __m256i* cs_out = reinterpret_cast<const __m256i*>(columns + static_cast<std::size_t>(x - w - 1) * stride);
+        __m256i* cs_in =
+            reinterpret_cast<__m256i*>(columns + static_cast<std::size_t>(x + w) * stride);
+        const __m256i* cs_out = reinterpret_cast<const __m256i*>(
+            columns + static_cast<std::size_t>(x - w - 1) * stride);
         for (int c = 0; c < chunks; ++c) {
           __m256i v = _mm256_loadu_si256(cs_in + c);
           if (update) {
@@ -130,7 +136,8 @@ void sad_rows_avx2(const KernelImages& im, const KernelGeometry& g, int y_begin,
     }
     const std::size_t row = static_cast<std::size_t>(y) * g.width;
     for (int x = g.x_begin; x < g.x_end; ++x) {
-      const __m256i* centre = reinterpret_cast<const __m256i*>(row_sums + static_cast<std::size_t>(x) * stride);
+      const __m256i* centre =
+          reinterpret_cast<const __m256i*>(row_sums + static_cast<std::size_t>(x) * stride);
       const __m256i* left = reinterpret_cast<const __m256i*>(
           row_sums + static_cast<std::size_t>(std::max(x - g.shift, g.x_begin)) * stride);
       const __m256i* right = reinterpret_cast<const __m256i*>(
@@ -176,7 +183,8 @@ void sad_rows_avx2(const KernelImages& im, const KernelGeometry& g, int y_begin,
       }
       const int min_cost = horizontal_min(vmin);
       // The smallest k among the lanes that hold the minimum (each lane already keeps its first).
-      const __m256i is_min = _mm256_cmpeq_epi16(vmin, _mm256_set1_epi16(static_cast<short>(min_cost)));
+      const __m256i is_min =
+          _mm256_cmpeq_epi16(vmin, _mm256_set1_epi16(static_cast<short>(min_cost)));
       const int k = horizontal_min(_mm256_or_si256(vidx, _mm256_andnot_si256(is_min, all_ones)));
       if (out.cost_second) {
         const __m256i lo = _mm256_set1_epi16(static_cast<short>(k - 2));
@@ -184,7 +192,8 @@ void sad_rows_avx2(const KernelImages& im, const KernelGeometry& g, int y_begin,
         __m256i second = all_ones;
         idx = lane_ramp;
         for (int c = 0; c < chunks; ++c) {
-          const __m256i near = _mm256_and_si256(_mm256_cmpgt_epi16(idx, lo), _mm256_cmpgt_epi16(hi, idx));
+          const __m256i near =
+              _mm256_and_si256(_mm256_cmpgt_epi16(idx, lo), _mm256_cmpgt_epi16(hi, idx));
           second = _mm256_min_epu16(second, _mm256_or_si256(C[c], near));
           idx = _mm256_add_epi16(idx, sixteen);
         }
@@ -211,7 +220,8 @@ void classify_pixels_avx2(const ClassifyRow& r, int x_begin, int x_end) {
   const __m256 uniqueness = _mm256_set1_ps(r.uniqueness);
   const __m256 sharp_keep = _mm256_set1_ps(r.sharp_keep);
   const __m256 sharp_zero = _mm256_castsi256_ps(_mm256_set1_epi32(r.sharp_zero ? -1 : 0));
-  const __m256i min_sad_limit = _mm256_set1_epi32(static_cast<int>(std::min<std::uint32_t>(r.min_sad_limit, 0x7FFFFFFF)));
+  const __m256i min_sad_limit =
+      _mm256_set1_epi32(static_cast<int>(std::min<std::uint32_t>(r.min_sad_limit, 0x7FFFFFFF)));
   const __m256i first = _mm256_set1_epi32(r.limit ? 0 : -10);
   const __m256i n_last = _mm256_set1_epi32(r.limit ? r.n - 1 : -10);
   const __m256i last_offset = _mm256_set1_epi32(r.limit ? r.last_offset : 1 << 30);
@@ -221,41 +231,56 @@ void classify_pixels_avx2(const ClassifyRow& r, int x_begin, int x_end) {
   const __m256 para = _mm256_set1_ps(r.equiangular ? 0.0f : 1.0f);
   const __m256 subpixel = _mm256_set1_ps(r.subpixel ? 1.0f : 0.0f);
   const __m256 d_min = _mm256_set1_ps(r.d_min);
-  const __m256 zero = _mm256_setzero_ps(), two = _mm256_set1_ps(2.0f), tiny = _mm256_set1_ps(1e-30f);
+  const __m256 zero = _mm256_setzero_ps(), two = _mm256_set1_ps(2.0f),
+               tiny = _mm256_set1_ps(1e-30f);
   const __m256 half = _mm256_set1_ps(0.5f), minus_half = _mm256_set1_ps(-0.5f);
   const __m256 huge = _mm256_set1_ps(4294967296.0f);
   const std::uint32_t* second_row = r.uniqueness > 0 ? r.cost_second : r.cost;
   auto code = [](int c) { return _mm256_set1_epi32(c); };
   int x = x_begin;
   for (; x + 8 <= x_end; x += 8) {
-    const __m256i k = _mm256_cvtepi16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(r.best + x)));
+    const __m256i k =
+        _mm256_cvtepi16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(r.best + x)));
     const __m256i cost = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(r.cost + x));
     const __m256 c0 = _mm256_cvtepi32_ps(cost);
-    const __m256 cp = _mm256_cvtepi32_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(r.cost_prev + x)));
-    const __m256 cn = _mm256_cvtepi32_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(r.cost_next + x)));
+    const __m256 cp =
+        _mm256_cvtepi32_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(r.cost_prev + x)));
+    const __m256 cn =
+        _mm256_cvtepi32_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(r.cost_next + x)));
     const __m256i second_i = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(second_row + x));
     // Values of 2^31 and above (UINT32_MAX = none) read as negative: make them huge instead.
-    const __m256 second = _mm256_blendv_ps(_mm256_cvtepi32_ps(second_i), huge, _mm256_castsi256_ps(second_i));
+    const __m256 second =
+        _mm256_blendv_ps(_mm256_cvtepi32_ps(second_i), huge, _mm256_castsi256_ps(second_i));
     const __m256 sum = _mm256_add_ps(cp, cn);
     __m256i why = _mm256_setzero_si256();
-    why = _mm256_blendv_epi8(why, code(6), _mm256_castps_si256(_mm256_cmp_ps(second, _mm256_mul_ps(c0, uniqueness), _CMP_LT_OQ)));
-    const __m256 sharp = _mm256_or_ps(_mm256_cmp_ps(c0, _mm256_mul_ps(sharp_keep, sum), _CMP_GT_OQ),
-                                      _mm256_and_ps(sharp_zero, _mm256_cmp_ps(sum, zero, _CMP_EQ_OQ)));
+    why = _mm256_blendv_epi8(
+        why, code(6),
+        _mm256_castps_si256(_mm256_cmp_ps(second, _mm256_mul_ps(c0, uniqueness), _CMP_LT_OQ)));
+    const __m256 sharp =
+        _mm256_or_ps(_mm256_cmp_ps(c0, _mm256_mul_ps(sharp_keep, sum), _CMP_GT_OQ),
+                     _mm256_and_ps(sharp_zero, _mm256_cmp_ps(sum, zero, _CMP_EQ_OQ)));
     why = _mm256_blendv_epi8(why, code(5), _mm256_castps_si256(sharp));
     why = _mm256_blendv_epi8(why, code(4), _mm256_cmpgt_epi32(cost, min_sad_limit));
-    const __m256i last = _mm256_min_epi32(n_last, _mm256_sub_epi32(_mm256_add_epi32(_mm256_set1_epi32(x), ramp8), last_offset));
-    why = _mm256_blendv_epi8(why, code(3), _mm256_or_si256(_mm256_cmpeq_epi32(k, first), _mm256_cmpeq_epi32(k, last)));
+    const __m256i last = _mm256_min_epi32(
+        n_last, _mm256_sub_epi32(_mm256_add_epi32(_mm256_set1_epi32(x), ramp8), last_offset));
+    why = _mm256_blendv_epi8(
+        why, code(3), _mm256_or_si256(_mm256_cmpeq_epi32(k, first), _mm256_cmpeq_epi32(k, last)));
     const __m256 tex = _mm256_loadu_ps(r.texture + x);
-    why = _mm256_blendv_epi8(why, code(2), _mm256_castps_si256(_mm256_cmp_ps(tex, texture_threshold, _CMP_LT_OQ)));
-    const __m128i w16 = _mm_packs_epi32(_mm256_castsi256_si128(why), _mm256_extracti128_si256(why, 1));
+    why = _mm256_blendv_epi8(
+        why, code(2), _mm256_castps_si256(_mm256_cmp_ps(tex, texture_threshold, _CMP_LT_OQ)));
+    const __m128i w16 =
+        _mm_packs_epi32(_mm256_castsi256_si128(why), _mm256_extracti128_si256(why, 1));
     _mm_storel_epi64(reinterpret_cast<__m128i*>(r.reason + x), _mm_packus_epi16(w16, w16));
 
-    const __m256 denom = _mm256_add_ps(_mm256_mul_ps(equi, _mm256_sub_ps(_mm256_max_ps(cp, cn), c0)),
-                                       _mm256_mul_ps(para, _mm256_sub_ps(sum, _mm256_mul_ps(two, c0))));
-    const __m256 ratio = _mm256_div_ps(_mm256_sub_ps(cp, cn), _mm256_mul_ps(two, _mm256_max_ps(denom, tiny)));
+    const __m256 denom =
+        _mm256_add_ps(_mm256_mul_ps(equi, _mm256_sub_ps(_mm256_max_ps(cp, cn), c0)),
+                      _mm256_mul_ps(para, _mm256_sub_ps(sum, _mm256_mul_ps(two, c0))));
+    const __m256 ratio =
+        _mm256_div_ps(_mm256_sub_ps(cp, cn), _mm256_mul_ps(two, _mm256_max_ps(denom, tiny)));
     const __m256 clamped = _mm256_min_ps(_mm256_max_ps(ratio, minus_half), half);
     const __m256 delta = _mm256_and_ps(clamped, _mm256_cmp_ps(denom, zero, _CMP_GT_OQ));
-    const __m256 d = _mm256_add_ps(_mm256_add_ps(d_min, _mm256_cvtepi32_ps(k)), _mm256_mul_ps(subpixel, delta));
+    const __m256 d =
+        _mm256_add_ps(_mm256_add_ps(d_min, _mm256_cvtepi32_ps(k)), _mm256_mul_ps(subpixel, delta));
     _mm256_storeu_ps(r.disparity + x, d);
   }
   if (x < x_end) classify_pixels_generic(r, x, x_end);

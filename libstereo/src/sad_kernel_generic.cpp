@@ -10,7 +10,8 @@ namespace gridwalk::stereo::detail {
 namespace {
 
 template <typename T>
-void add_row_differences(const KernelImages& im, const KernelGeometry& g, int row, int x, T* column) {
+void add_row_differences(const KernelImages& im, const KernelGeometry& g, int row, int x,
+                         T* column) {
   const std::uint8_t a = im.left[static_cast<std::size_t>(row) * im.left_stride + x];
   const std::uint8_t* rp = im.right_reversed + static_cast<std::size_t>(row) * im.right_stride +
                            (g.width - 1 - x + g.min_disparity);
@@ -25,8 +26,10 @@ void update_column(const KernelImages& im, const KernelGeometry& g, int row_in, 
   const std::uint8_t a_in = im.left[static_cast<std::size_t>(row_in) * im.left_stride + x];
   const std::uint8_t a_out = im.left[static_cast<std::size_t>(row_out) * im.left_stride + x];
   const int base = g.width - 1 - x + g.min_disparity;
-  const std::uint8_t* r_in = im.right_reversed + static_cast<std::size_t>(row_in) * im.right_stride + base;
-  const std::uint8_t* r_out = im.right_reversed + static_cast<std::size_t>(row_out) * im.right_stride + base;
+  const std::uint8_t* r_in =
+      im.right_reversed + static_cast<std::size_t>(row_in) * im.right_stride + base;
+  const std::uint8_t* r_out =
+      im.right_reversed + static_cast<std::size_t>(row_out) * im.right_stride + base;
   for (int k = 0; k < g.padded; ++k) {
     const T d_in = static_cast<T>(std::abs(int(a_in) - int(r_in[k])));
     const T d_out = static_cast<T>(std::abs(int(a_out) - int(r_out[k])));
@@ -36,7 +39,8 @@ void update_column(const KernelImages& im, const KernelGeometry& g, int row_in, 
 
 template <typename T>
 void sad_rows(const KernelImages& im, const KernelGeometry& g, int y_begin, int y_end,
-              const KernelOutput& out, AlignedVector<T>& column_buf, std::vector<std::uint32_t>& right_cost) {
+              const KernelOutput& out, AlignedVector<T>& column_buf,
+              std::vector<std::uint32_t>& right_cost) {
   const int w = g.half;
   const int xa = g.x_begin - w;
   const int n = g.num_disparities;
@@ -76,7 +80,8 @@ void sad_rows(const KernelImages& im, const KernelGeometry& g, int y_begin, int 
         const T* c_out = column_at(x - w - 1);
         for (int k = 0; k < g.padded; ++k) sums[k] = static_cast<T>(sums[k] + c_in[k] - c_out[k]);
       }
-      std::copy(sums.begin(), sums.end(), row_sums.begin() + static_cast<std::ptrdiff_t>(x) * g.padded);
+      std::copy(sums.begin(), sums.end(),
+                row_sums.begin() + static_cast<std::ptrdiff_t>(x) * g.padded);
     }
     for (int x = g.x_begin; x < g.x_end; ++x) {
       const T* centre = row_sums.data() + static_cast<std::size_t>(x) * g.padded;
@@ -84,9 +89,12 @@ void sad_rows(const KernelImages& im, const KernelGeometry& g, int y_begin, int 
       if (g.shift > 0) {
         const int x_left = std::max(x - g.shift, g.x_begin);
         const T* left = row_sums.data() + static_cast<std::size_t>(x_left) * g.padded;
-        const T* right = row_sums.data() + static_cast<std::size_t>(std::min(x + g.shift, g.x_end - 1)) * g.padded;
-        // The left-shifted window near the left edge: disparities reaching out of the image do not count.
-        const int k_last_left = x_left < g.x_full ? std::min(n - 1, x_left - w - g.min_disparity) : g.padded;
+        const T* right = row_sums.data() +
+                         static_cast<std::size_t>(std::min(x + g.shift, g.x_end - 1)) * g.padded;
+        // The left-shifted window near the left edge: disparities reaching out of the image do not
+        // count.
+        const int k_last_left =
+            x_left < g.x_full ? std::min(n - 1, x_left - w - g.min_disparity) : g.padded;
         for (int k = 0; k < g.padded; ++k) {
           const T l = k > k_last_left ? std::numeric_limits<T>::max() : left[k];
           combined[k] = std::min(centre[k], std::min(l, right[k]));
@@ -141,9 +149,11 @@ void sad_rows(const KernelImages& im, const KernelGeometry& g, int y_begin, int 
 void sad_rows_generic(const KernelImages& images, const KernelGeometry& g, int y_begin, int y_end,
                       bool wide_costs, const KernelOutput& out, KernelScratch* scratch) {
   if (wide_costs) {
-    sad_rows<std::uint32_t>(images, g, y_begin, y_end, out, scratch->column32, scratch->right_cost32);
+    sad_rows<std::uint32_t>(images, g, y_begin, y_end, out, scratch->column32,
+                            scratch->right_cost32);
   } else {
-    sad_rows<std::uint16_t>(images, g, y_begin, y_end, out, scratch->column16, scratch->right_cost32);
+    sad_rows<std::uint16_t>(images, g, y_begin, y_end, out, scratch->column16,
+                            scratch->right_cost32);
   }
 }
 

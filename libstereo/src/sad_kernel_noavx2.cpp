@@ -5,7 +5,8 @@
 
 namespace gridwalk::stereo::detail {
 
-void sad_rows_avx2(const KernelImages&, const KernelGeometry&, int, int, const KernelOutput&, KernelScratch*) {
+void sad_rows_avx2(const KernelImages&, const KernelGeometry&, int, int, const KernelOutput&,
+                   KernelScratch*) {
   std::abort();
 }
 

@@ -11,8 +11,9 @@ namespace gridwalk::stereo {
 namespace {
 
 std::uint32_t hash3(std::int64_t x, std::int64_t y, std::uint32_t seed) {
-  std::uint64_t h = static_cast<std::uint64_t>(x) * 0x9E3779B97F4A7C15ull ^
-                    (static_cast<std::uint64_t>(y) * 0xC2B2AE3D27D4EB4Full + seed * 0x165667B19E3779F9ull);
+  std::uint64_t h =
+      static_cast<std::uint64_t>(x) * 0x9E3779B97F4A7C15ull ^
+      (static_cast<std::uint64_t>(y) * 0xC2B2AE3D27D4EB4Full + seed * 0x165667B19E3779F9ull);
   h ^= h >> 29;
   h *= 0xBF58476D1CE4E5B9ull;
   h ^= h >> 32;
@@ -48,7 +49,9 @@ bool covers(const SyntheticLayer& layer, double u, double v) {
   return layer.hole.area() <= 0 || !layer.hole.contains(cv::Point2d(u, v));
 }
 
-double disparity_at(const SyntheticLayer& l, double u, double v) { return l.d0 + l.du * u + l.dv * v; }
+double disparity_at(const SyntheticLayer& l, double u, double v) {
+  return l.d0 + l.du * u + l.dv * v;
+}
 
 // The layer seen at left coordinates (u, v): the one with the largest disparity; -1 when none.
 int front_layer_left(const std::vector<SyntheticLayer>& layers, double u, double v) {
@@ -66,7 +69,8 @@ int front_layer_left(const std::vector<SyntheticLayer>& layers, double u, double
 }
 
 // The layer seen at right coordinates (ur, v) and the left coordinate u of that surface point.
-int front_layer_right(const std::vector<SyntheticLayer>& layers, double ur, double v, double* u_out) {
+int front_layer_right(const std::vector<SyntheticLayer>& layers, double ur, double v,
+                      double* u_out) {
   int best = -1;
   double best_d = -std::numeric_limits<double>::infinity();
   for (size_t i = 0; i < layers.size(); ++i) {
@@ -86,14 +90,18 @@ int front_layer_right(const std::vector<SyntheticLayer>& layers, double ur, doub
 
 }  // namespace
 
-SyntheticPair render_synthetic_pair(const std::vector<SyntheticLayer>& layers, const SyntheticOptions& o) {
+SyntheticPair render_synthetic_pair(const std::vector<SyntheticLayer>& layers,
+                                    const SyntheticOptions& o) {
   FieldErrors e;
-  if (o.size.width < 1 || o.size.height < 1) e.add("size", std::to_string(o.size.width) + "x" + std::to_string(o.size.height), "positive");
-  if (o.supersampling < 1 || o.supersampling > 16) e.add("supersampling", std::to_string(o.supersampling), "1 to 16");
+  if (o.size.width < 1 || o.size.height < 1)
+    e.add("size", std::to_string(o.size.width) + "x" + std::to_string(o.size.height), "positive");
+  if (o.supersampling < 1 || o.supersampling > 16)
+    e.add("supersampling", std::to_string(o.supersampling), "1 to 16");
   if (!(o.noise_sigma >= 0)) e.add("noise_sigma", format_number(o.noise_sigma), ">= 0");
   for (const SyntheticLayer& l : layers) {
     if (!(l.du < 0.9)) e.add("du", format_number(l.du), "< 0.9");
-    if (!(l.texture_scale_px > 0)) e.add("texture_scale_px", format_number(l.texture_scale_px), "> 0");
+    if (!(l.texture_scale_px > 0))
+      e.add("texture_scale_px", format_number(l.texture_scale_px), "> 0");
   }
   e.throw_if_any("bad synthetic stereo options");
 
@@ -194,12 +202,14 @@ DemoScene make_demo_scene() {
   return scene;
 }
 
-DisparityRange disparity_range_for_depths(const StereoGeometry& g, double z_near_m, double z_far_m) {
+DisparityRange disparity_range_for_depths(const StereoGeometry& g, double z_near_m,
+                                          double z_far_m) {
   if (!(z_near_m > 0) || !(z_far_m > z_near_m) || !std::isfinite(z_far_m)) {
     throw InputError("depth range " + format_number(z_near_m) + ":" + format_number(z_far_m) +
                      " (expected 0 < near < far)");
   }
-  if (!(g.focal_px > 0) || !(g.baseline_m > 0)) throw InputError("calibration has no focal length or baseline");
+  if (!(g.focal_px > 0) || !(g.baseline_m > 0))
+    throw InputError("calibration has no focal length or baseline");
   const int d_lo = static_cast<int>(std::floor(g.disparity_of(z_far_m)));
   const int d_hi = static_cast<int>(std::ceil(g.disparity_of(z_near_m)));
   DisparityRange r;

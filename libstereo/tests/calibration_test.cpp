@@ -20,7 +20,8 @@ class CalibrationTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("gridwalk_calib_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+           ("gridwalk_calib_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -42,10 +43,11 @@ class CalibrationTest : public ::testing::Test {
 };
 
 TEST_F(CalibrationTest, ReadsMiddleburyCalibTxt) {
-  const std::string p = write("calib.txt",
-                              "cam0=[3979.911 0 1244.772; 0 3979.911 1019.507; 0 0 1]\n"
-                              "cam1=[3979.911 0 1369.115; 0 3979.911 1019.507; 0 0 1]\n"
-                              "doffs=124.343\nbaseline=193.001\nwidth=2964\nheight=1988\nndisp=270\n");
+  const std::string p =
+      write("calib.txt",
+            "cam0=[3979.911 0 1244.772; 0 3979.911 1019.507; 0 0 1]\n"
+            "cam1=[3979.911 0 1369.115; 0 3979.911 1019.507; 0 0 1]\n"
+            "doffs=124.343\nbaseline=193.001\nwidth=2964\nheight=1988\nndisp=270\n");
   const StereoCalibration c = load_calibration(p);
   EXPECT_TRUE(c.rectified);
   EXPECT_EQ(c.image_size, cv::Size(2964, 1988));
@@ -93,16 +95,21 @@ TEST_F(CalibrationTest, RectificationPutsMatchesOnOneRowAtTheRightDisparity) {
   c.T = cv::Vec3d(-0.144, 0.003, 0.001);
   const Rectifier rect(c);
   ASSERT_FALSE(rect.is_identity());
-  const std::vector<cv::Point3d> points = {{-0.4, -0.2, 3.0}, {0.3, 0.1, 2.0}, {0.0, 0.25, 4.0}, {-0.2, 0.3, 2.5}};
-  cv::Mat left_raw(c.image_size, CV_8U, cv::Scalar(0)), right_raw(c.image_size, CV_8U, cv::Scalar(0));
+  const std::vector<cv::Point3d> points = {
+      {-0.4, -0.2, 3.0}, {0.3, 0.1, 2.0}, {0.0, 0.25, 4.0}, {-0.2, 0.3, 2.5}};
+  cv::Mat left_raw(c.image_size, CV_8U, cv::Scalar(0)),
+      right_raw(c.image_size, CV_8U, cv::Scalar(0));
   std::vector<cv::Point2d> pl, pr;
-  cv::projectPoints(points, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), cv::Mat(c.K_left), cv::Mat(c.D_left), pl);
+  cv::projectPoints(points, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), cv::Mat(c.K_left),
+                    cv::Mat(c.D_left), pl);
   cv::Vec3d rvec;
   cv::Rodrigues(c.R, rvec);
   cv::projectPoints(points, rvec, cv::Vec3d(c.T), cv::Mat(c.K_right), cv::Mat(c.D_right), pr);
   for (size_t i = 0; i < points.size(); ++i) {
-    cv::circle(left_raw, cv::Point(cvRound(pl[i].x * 16), cvRound(pl[i].y * 16)), 4 * 16, cv::Scalar(255), -1, cv::LINE_AA, 4);
-    cv::circle(right_raw, cv::Point(cvRound(pr[i].x * 16), cvRound(pr[i].y * 16)), 4 * 16, cv::Scalar(255), -1, cv::LINE_AA, 4);
+    cv::circle(left_raw, cv::Point(cvRound(pl[i].x * 16), cvRound(pl[i].y * 16)), 4 * 16,
+               cv::Scalar(255), -1, cv::LINE_AA, 4);
+    cv::circle(right_raw, cv::Point(cvRound(pr[i].x * 16), cvRound(pr[i].y * 16)), 4 * 16,
+               cv::Scalar(255), -1, cv::LINE_AA, 4);
   }
   cv::Mat left_rect, right_rect;
   ASSERT_TRUE(rect.rectify(left_raw, right_raw, &left_rect, &right_rect));
@@ -163,11 +170,18 @@ TEST_F(CalibrationTest, ErrorsNameTheFileAndTheKey) {
   EXPECT_NE(m.find("empty"), std::string::npos) << m;
   m = error_of(write("garbage.yaml", "\x01\x02 not a calibration [[["));
   EXPECT_NE(m.find("garbage.yaml"), std::string::npos) << m;
-  m = error_of(write("nok.yaml", "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\nR: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [1,0,0,0,1,0,0,0,1]\nT: [-0.1, 0, 0]\n"));
+  m = error_of(
+      write("nok.yaml",
+            "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\nR: !!opencv-matrix\n   rows: 3\n "
+            "  cols: 3\n   dt: d\n   data: [1,0,0,0,1,0,0,0,1]\nT: [-0.1, 0, 0]\n"));
   EXPECT_NE(m.find("K1 = missing"), std::string::npos) << m;
-  m = error_of(write("nan.txt", "cam0=[nan 0 1; 0 1 1; 0 0 1]\ncam1=[1 0 1; 0 1 1; 0 0 1]\nbaseline=100\nwidth=10\nheight=10\n"));
+  m = error_of(write("nan.txt",
+                     "cam0=[nan 0 1; 0 1 1; 0 0 1]\ncam1=[1 0 1; 0 1 1; 0 0 "
+                     "1]\nbaseline=100\nwidth=10\nheight=10\n"));
   EXPECT_NE(m.find("nan.txt"), std::string::npos) << m;
-  m = error_of(write("nobase.txt", "cam0=[1 0 1; 0 1 1; 0 0 1]\ncam1=[1 0 1; 0 1 1; 0 0 1]\nbaseline=-5\nwidth=10\nheight=10\n"));
+  m = error_of(write("nobase.txt",
+                     "cam0=[1 0 1; 0 1 1; 0 0 1]\ncam1=[1 0 1; 0 1 1; 0 0 "
+                     "1]\nbaseline=-5\nwidth=10\nheight=10\n"));
   EXPECT_NE(m.find("baseline = -5"), std::string::npos) << m;
 }
 

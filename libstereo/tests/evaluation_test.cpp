@@ -18,7 +18,8 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 TEST(EvaluationTest, CountsBadPixelsStrictlyAndInvalidAsBadInTheAllFigure) {
   cv::Mat1f gt(1, 6), d(1, 6);
   const float g[6] = {5, 5, 5, 5, 5, std::numeric_limits<float>::quiet_NaN()};
-  const float e[6] = {5.4f, 6.0f, 6.5f, 8.0f, kInf, 1.0f};  // errors 0.4, 1.0, 1.5, 3.0, invalid; unknown GT
+  const float e[6] = {5.4f, 6.0f, 6.5f,
+                      8.0f, kInf, 1.0f};  // errors 0.4, 1.0, 1.5, 3.0, invalid; unknown GT
   for (int i = 0; i < 6; ++i) {
     gt(0, i) = g[i];
     d(0, i) = e[i];
@@ -81,15 +82,21 @@ TEST_P(MiddleburyTest, DefaultsAreDenserAndMoreAccurateThanStereoBM) {
   RecordProperty("gridwalk_bad1_valid_pct", std::to_string(ours.bad1_valid_pct));
   RecordProperty("stereobm_density_pct", std::to_string(bm.density_pct));
   RecordProperty("stereobm_bad1_valid_pct", std::to_string(bm.bad1_valid_pct));
-  std::printf("%s nonocc: gridwalk density %.2f %% bad1 %.2f %% rms %.3f px | StereoBM density %.2f %% bad1 %.2f %%\n",
-              c.name, ours.density_pct, ours.bad1_valid_pct, ours.rms_px, bm.density_pct, bm.bad1_valid_pct);
+  std::printf(
+      "%s nonocc: gridwalk density %.2f %% bad1 %.2f %% rms %.3f px | StereoBM density %.2f %% "
+      "bad1 %.2f %%\n",
+      c.name, ours.density_pct, ours.bad1_valid_pct, ours.rms_px, bm.density_pct,
+      bm.bad1_valid_pct);
   EXPECT_GE(ours.density_pct, bm.density_pct);
   EXPECT_LE(ours.bad1_valid_pct, bm.bad1_valid_pct);
 }
 
 INSTANTIATE_TEST_SUITE_P(Pairs, MiddleburyTest,
-                         ::testing::Values(Case{"tsukuba", 16, 89.3, 3.79}, Case{"venus", 32, 84.2, 1.62}),
-                         [](const ::testing::TestParamInfo<Case>& param_info) { return std::string(param_info.param.name); });
+                         ::testing::Values(Case{"tsukuba", 16, 89.3, 3.79},
+                                           Case{"venus", 32, 84.2, 1.62}),
+                         [](const ::testing::TestParamInfo<Case>& param_info) {
+                           return std::string(param_info.param.name);
+                         });
 
 TEST(MiddleburyLoadTest, MissingFolderOrFileIsNamed) {
   try {

@@ -52,9 +52,14 @@ long removed_where_all_searched(const DisparityImage& d, Rejection r, const Matc
 void expect_removes_only_errors(const SyntheticPair& p, MatcherOptions with, Rejection r) {
   MatcherOptions without = with;
   switch (r) {
-    case Rejection::kLimit: without.limit_filter = false; break;
-    case Rejection::kSpike: without.spike_filter = false; break;
-    default: FAIL() << "unsupported";
+    case Rejection::kLimit:
+      without.limit_filter = false;
+      break;
+    case Rejection::kSpike:
+      without.spike_filter = false;
+      break;
+    default:
+      FAIL() << "unsupported";
   }
   const DisparityImage a = match(p, without), b = match(p, with);
   long removed = 0;
@@ -64,7 +69,8 @@ void expect_removes_only_errors(const SyntheticPair& p, MatcherOptions with, Rej
     for (int x = x_full; x < kSize.width; ++x) {
       if (b.rejection(y, x) != static_cast<std::uint8_t>(r)) continue;
       ++removed;
-      EXPECT_GT(std::abs(a.disparity_px(y, x) - p.disparity_px(y, x)), 1.0f) << "a correct pixel removed at " << x << "," << y;
+      EXPECT_GT(std::abs(a.disparity_px(y, x) - p.disparity_px(y, x)), 1.0f)
+          << "a correct pixel removed at " << x << "," << y;
     }
   }
   EXPECT_LT(removed, 0.0005 * b.counts.computed);
@@ -121,7 +127,8 @@ TEST(FilterTest, MinSadFilterRemovesPixelsWithNoMatch) {
   o.min_sad_filter = true;
   o.min_sad_threshold = 10;
   const DisparityImage d = match(p, o);
-  EXPECT_GT(count_reason(d, Rejection::kMinSad, rect_mask(cv::Rect(40, 66, 190, 28))), 0.9 * 190 * 28);
+  EXPECT_GT(count_reason(d, Rejection::kMinSad, rect_mask(cv::Rect(40, 66, 190, 28))),
+            0.9 * 190 * 28);
   const DisparityImage clean = match(clean_plane(), o);
   EXPECT_EQ(removed_where_all_searched(clean, Rejection::kMinSad, o), 0);
 }
@@ -140,9 +147,11 @@ TEST(FilterTest, SharpnessFilterRemovesFlatCostCurves) {
   MatcherOptions o = bare_options(9, 0, 24);
   o.sharpness_filter = true;
   const DisparityImage d = match(p, o);
-  EXPECT_GT(count_reason(d, Rejection::kSharpness, rect_mask(cv::Rect(40, 10, 70, 140))), 0.95 * 70 * 140);
+  EXPECT_GT(count_reason(d, Rejection::kSharpness, rect_mask(cv::Rect(40, 10, 70, 140))),
+            0.95 * 70 * 140);
   const DisparityImage clean = match(clean_plane(), o);
-  EXPECT_LT(removed_where_all_searched(clean, Rejection::kSharpness, o), 0.002 * clean.counts.computed);
+  EXPECT_LT(removed_where_all_searched(clean, Rejection::kSharpness, o),
+            0.002 * clean.counts.computed);
 }
 
 TEST(FilterTest, CompetitiveFilterRemovesOccludedPixelsThatShareARightPixel) {
@@ -214,7 +223,8 @@ TEST(FilterTest, ExtensionsLeftRightAndUniquenessLeaveACleanPlaneAlone) {
   o.uniqueness_ratio = 10;
   const DisparityImage clean = match(clean_plane(), o);
   EXPECT_EQ(removed_where_all_searched(clean, Rejection::kLeftRight, o), 0);
-  EXPECT_LT(removed_where_all_searched(clean, Rejection::kUniqueness, o), 0.002 * clean.counts.computed);
+  EXPECT_LT(removed_where_all_searched(clean, Rejection::kUniqueness, o),
+            0.002 * clean.counts.computed);
 }
 
 }  // namespace

@@ -20,7 +20,8 @@ class IoTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("gridwalk_io_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+           ("gridwalk_io_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }

@@ -41,8 +41,8 @@ struct KernelRun {
 };
 
 // Runs one kernel on a pair directly (no filters) over the whole valid area.
-KernelRun run_kernel(const cv::Mat1b& L, const cv::Mat1b& R, int w, int d_min, int n, int shift, bool avx2,
-                     bool wide) {
+KernelRun run_kernel(const cv::Mat1b& L, const cv::Mat1b& R, int w, int d_min, int n, int shift,
+                     bool avx2, bool wide) {
   const int W = L.cols, H = L.rows;
   detail::KernelGeometry g;
   g.width = W;
@@ -67,8 +67,8 @@ KernelRun run_kernel(const cv::Mat1b& L, const cv::Mat1b& R, int w, int d_min, i
   r.prev.assign(px, 0);
   r.next.assign(px, 0);
   r.second.assign(px, 0);
-  detail::KernelOutput out{r.best.data(), r.cost.data(), r.prev.data(), r.next.data(), r.right_best.data(),
-                           r.second.data()};
+  detail::KernelOutput out{r.best.data(), r.cost.data(),       r.prev.data(),
+                           r.next.data(), r.right_best.data(), r.second.data()};
   detail::KernelScratch scratch;
   if (avx2) {
     detail::sad_rows_avx2(im, g, w, H - w, out, &scratch);
@@ -98,7 +98,8 @@ TEST(SadKernelTest, CostsAndMinimaMatchBruteForce) {
       const size_t i = static_cast<size_t>(y) * L.cols + x;
       ASSERT_EQ(r.best[i], best_k) << "at " << x << "," << y;
       ASSERT_EQ(r.cost[i], best_cost);
-      ASSERT_EQ(r.prev[i], best_k > 0 ? costs[best_k - 1] : costs[best_k + 1]);  // mirrored at the ends
+      ASSERT_EQ(r.prev[i],
+                best_k > 0 ? costs[best_k - 1] : costs[best_k + 1]);  // mirrored at the ends
       ASSERT_EQ(r.next[i], best_k + 1 < n ? costs[best_k + 1] : costs[best_k - 1]);
       std::uint32_t second = UINT32_MAX;
       for (int k = 0; k < n; ++k) {
@@ -161,8 +162,9 @@ TEST(SadKernelTest, ShiftedWindowCostIsTheSmallestOfThreeWindows) {
     for (int x = x_begin + s; x < x_end - s; x += 3) {
       std::uint32_t best = UINT32_MAX;
       for (int k = 0; k < n; ++k) {
-        const std::uint32_t c = std::min({brute_sad(L, R, x - s, y, k, w), brute_sad(L, R, x, y, k, w),
-                                          brute_sad(L, R, x + s, y, k, w)});
+        const std::uint32_t c =
+            std::min({brute_sad(L, R, x - s, y, k, w), brute_sad(L, R, x, y, k, w),
+                      brute_sad(L, R, x + s, y, k, w)});
         best = std::min(best, c);
       }
       EXPECT_EQ(r.cost[static_cast<size_t>(y) * L.cols + x], best);
@@ -228,9 +230,12 @@ TEST(SadMatcherTest, EquiangularFitBeatsTheParabolaOnSadCosts) {
   ASSERT_TRUE(SadMatcher(o).compute(pair.left, pair.right, &equi));
   o.subpixel = false;
   ASSERT_TRUE(SadMatcher(o).compute(pair.left, pair.right, &integer));
-  const double rms_para = evaluate_region(para.disparity_px, pair.disparity_px, pair.visible).rms_px;
-  const double rms_equi = evaluate_region(equi.disparity_px, pair.disparity_px, pair.visible).rms_px;
-  const double rms_int = evaluate_region(integer.disparity_px, pair.disparity_px, pair.visible).rms_px;
+  const double rms_para =
+      evaluate_region(para.disparity_px, pair.disparity_px, pair.visible).rms_px;
+  const double rms_equi =
+      evaluate_region(equi.disparity_px, pair.disparity_px, pair.visible).rms_px;
+  const double rms_int =
+      evaluate_region(integer.disparity_px, pair.disparity_px, pair.visible).rms_px;
   EXPECT_LT(rms_equi, rms_para);
   EXPECT_LT(rms_para, rms_int);
   EXPECT_NEAR(rms_int, 1.0 / std::sqrt(12.0), 0.05);  // rounding to integers: uniform error
@@ -245,7 +250,9 @@ TEST(SadMatcherTest, ThreadsGiveBitIdenticalResults) {
   o.threads = 4;
   ASSERT_TRUE(SadMatcher(o).compute(pair.left, pair.right, &four));
   EXPECT_EQ(cv::norm(one.rejection, four.rejection, cv::NORM_INF), 0.0);
-  EXPECT_EQ(std::memcmp(one.disparity_px.data, four.disparity_px.data, one.disparity_px.total() * sizeof(float)), 0);
+  EXPECT_EQ(std::memcmp(one.disparity_px.data, four.disparity_px.data,
+                        one.disparity_px.total() * sizeof(float)),
+            0);
   EXPECT_EQ(one.counts.by_reason, four.counts.by_reason);
 }
 
@@ -263,7 +270,9 @@ TEST(SadMatcherTest, SimdAndPortablePathsGiveBitIdenticalResults) {
     o.simd = false;
     ASSERT_TRUE(SadMatcher(o).compute(pair.left, pair.right, &portable));
     EXPECT_EQ(cv::norm(simd.rejection, portable.rejection, cv::NORM_INF), 0.0);
-    EXPECT_EQ(std::memcmp(simd.disparity_px.data, portable.disparity_px.data, simd.disparity_px.total() * sizeof(float)), 0);
+    EXPECT_EQ(std::memcmp(simd.disparity_px.data, portable.disparity_px.data,
+                          simd.disparity_px.total() * sizeof(float)),
+              0);
     EXPECT_EQ(simd.counts.by_reason, portable.counts.by_reason);
     EXPECT_GT(simd.counts.valid(), 0.5 * simd.counts.computed);
   }
@@ -282,7 +291,8 @@ TEST(SadMatcherTest, CountsAddUpToThePixels) {
   // The border is exactly the window: 4 columns left and right, 4 rows top and bottom (near the
   // left edge the disparities that fit are searched).
   EXPECT_EQ(d.counts.computed, static_cast<std::int64_t>((320 - 8) * (240 - 8)));
-  EXPECT_EQ(d.counts.valid(), cv::countNonZero((d.disparity_px == d.disparity_px) & (d.disparity_px < 1e30f)));
+  EXPECT_EQ(d.counts.valid(),
+            cv::countNonZero((d.disparity_px == d.disparity_px) & (d.disparity_px < 1e30f)));
 }
 
 TEST(SadMatcherTest, BadInputsReturnAnErrorNamingTheProblem) {

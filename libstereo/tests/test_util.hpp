@@ -14,18 +14,21 @@ namespace gridwalk::stereo::testing {
 
 /// The shared data folder, or "" (and the test is skipped, saying why) when it is absent.
 inline std::string shared_dataset(const std::string& relative) {
-  const std::filesystem::path p = std::filesystem::path(GRIDWALK_SHARED_DIR) / "datasets" / relative;
+  const std::filesystem::path p =
+      std::filesystem::path(GRIDWALK_SHARED_DIR) / "datasets" / relative;
   if (!std::filesystem::exists(p)) return "";
   return p.string();
 }
 
-#define GRIDWALK_REQUIRE_SHARED(var, relative)                                                   \
-  const std::string var = ::gridwalk::stereo::testing::shared_dataset(relative);                 \
-  if (var.empty()) GTEST_SKIP() << "shared dataset " << (relative) << " not found under "        \
-                                << GRIDWALK_SHARED_DIR << "/datasets (../shared is absent)"
+#define GRIDWALK_REQUIRE_SHARED(var, relative)                                                  \
+  const std::string var = ::gridwalk::stereo::testing::shared_dataset(relative);                \
+  if (var.empty())                                                                              \
+  GTEST_SKIP() << "shared dataset " << (relative) << " not found under " << GRIDWALK_SHARED_DIR \
+               << "/datasets (../shared is absent)"
 
 /// Number of pixels with this rejection inside `mask` (all pixels when mask is empty).
-inline long count_reason(const DisparityImage& d, Rejection r, const cv::Mat1b& mask = cv::Mat1b()) {
+inline long count_reason(const DisparityImage& d, Rejection r,
+                         const cv::Mat1b& mask = cv::Mat1b()) {
   long n = 0;
   for (int y = 0; y < d.rejection.rows; ++y) {
     for (int x = 0; x < d.rejection.cols; ++x) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/utility.hpp>
 #include <optional>
@@ -32,28 +33,42 @@ struct MatcherFlags {
   bool no_texture = false, no_limit = false, no_spike = false;
 
   void add_to(CLI::App* sub) {
-    sub->add_option("--window", options.window, "full side of the square SAD window [px], odd")->capture_default_str();
-    sub->add_option("--threads", options.threads, "threads (rows split into bands)")->capture_default_str();
-    sub->add_option("--prefilter", prefilter, "none (grey levels, as the paper) or xsobel")->capture_default_str();
+    sub->add_option("--window", options.window, "full side of the square SAD window [px], odd")
+        ->capture_default_str();
+    sub->add_option("--threads", options.threads, "threads (rows split into bands)")
+        ->capture_default_str();
+    sub->add_option("--prefilter", prefilter, "none (grey levels, as the paper) or xsobel")
+        ->capture_default_str();
     sub->add_flag("--no-subpixel", no_subpixel, "1) no sub-pixel interpolation");
-    sub->add_option("--subpixel-fit", subpixel_fit, "parabola (the paper's quadric) or equiangular")->capture_default_str();
+    sub->add_option("--subpixel-fit", subpixel_fit, "parabola (the paper's quadric) or equiangular")
+        ->capture_default_str();
     sub->add_flag("--no-competitive", no_competitive, "2) no competitive filter");
     sub->add_flag("--no-sharpness", no_sharpness, "3) no sharpness filter");
-    sub->add_option("--sharpness-threshold", options.sharpness_threshold, "Sharp_thd of eq. 2")->capture_default_str();
+    sub->add_option("--sharpness-threshold", options.sharpness_threshold, "Sharp_thd of eq. 2")
+        ->capture_default_str();
     sub->add_flag("--no-min-sad", no_min_sad, "4) no minimum-SAD filter");
     sub->add_option("--min-sad-threshold", options.min_sad_threshold,
-                    "largest mean |I_L - I_R| per window pixel [grey levels]")->capture_default_str();
+                    "largest mean |I_L - I_R| per window pixel [grey levels]")
+        ->capture_default_str();
     sub->add_flag("--no-texture", no_texture, "5) no texture mask");
     sub->add_option("--texture-threshold", options.texture_threshold,
-                    "smallest window mean of |dI/dx| [grey levels / px]")->capture_default_str();
+                    "smallest window mean of |dI/dx| [grey levels / px]")
+        ->capture_default_str();
     sub->add_flag("--no-limit", no_limit, "6) no limit filter");
     sub->add_flag("--no-spike", no_spike, "7) no spike filter");
-    sub->add_flag("--lr-check,!--no-lr-check", options.left_right_check, "(extension) left-right consistency check");
-    sub->add_option("--uniqueness", options.uniqueness_ratio, "(extension) uniqueness ratio [%], 0 = off")->capture_default_str();
-    sub->add_option("--window-shift", options.window_shift, "(extension) shiftable windows [px]; -1 = half the window, 0 = off")->capture_default_str();
-    sub->add_option("--lr-max-diff", options.lr_max_diff, "left-right check tolerance [px]")->capture_default_str();
+    sub->add_flag("--lr-check,!--no-lr-check", options.left_right_check,
+                  "(extension) left-right consistency check");
+    sub->add_option("--uniqueness", options.uniqueness_ratio,
+                    "(extension) uniqueness ratio [%], 0 = off")
+        ->capture_default_str();
+    sub->add_option("--window-shift", options.window_shift,
+                    "(extension) shiftable windows [px]; -1 = half the window, 0 = off")
+        ->capture_default_str();
+    sub->add_option("--lr-max-diff", options.lr_max_diff, "left-right check tolerance [px]")
+        ->capture_default_str();
     sub->add_option("--spike-area", options.spike_area, "Spike_area [px]")->capture_default_str();
-    sub->add_option("--spike-threshold", options.spike_threshold, "Spike_thd [px]")->capture_default_str();
+    sub->add_option("--spike-threshold", options.spike_threshold, "Spike_thd [px]")
+        ->capture_default_str();
   }
 
   MatcherOptions resolve() const {
@@ -101,7 +116,8 @@ nlohmann::json region_json(const stereo::RegionScores& s) {
 }
 
 void require_extension(const std::string& option, const std::string& path, const std::string& ext) {
-  if (fs::path(path).extension() != ext) throw InputError(option + " = " + path + " (expected a " + ext + " file)");
+  if (fs::path(path).extension() != ext)
+    throw InputError(option + " = " + path + " (expected a " + ext + " file)");
 }
 
 void require_folder_of(const std::string& option, const std::string& path) {
@@ -140,17 +156,18 @@ int run_stereo(const StereoArgs& a) {
   cv::Mat right = stereo::read_grey_image(a.right);
   if (left.size() != right.size()) {
     throw InputError("image sizes differ: " + a.left + " is " + std::to_string(left.cols) + "x" +
-                     std::to_string(left.rows) + ", " + a.right + " is " + std::to_string(right.cols) + "x" +
-                     std::to_string(right.rows));
+                     std::to_string(left.rows) + ", " + a.right + " is " +
+                     std::to_string(right.cols) + "x" + std::to_string(right.rows));
   }
   std::optional<stereo::Rectifier> rectifier;
   double z_near = 0, z_far = 1e9;
   if (!a.calib.empty()) {
     const stereo::StereoCalibration calibration = stereo::load_calibration(a.calib);
     if (calibration.image_size != left.size()) {
-      throw InputError("calibration " + a.calib + " is for " + std::to_string(calibration.image_size.width) + "x" +
-                       std::to_string(calibration.image_size.height) + " images; " + a.left + " is " +
-                       std::to_string(left.cols) + "x" + std::to_string(left.rows));
+      throw InputError("calibration " + a.calib + " is for " +
+                       std::to_string(calibration.image_size.width) + "x" +
+                       std::to_string(calibration.image_size.height) + " images; " + a.left +
+                       " is " + std::to_string(left.cols) + "x" + std::to_string(left.rows));
     }
     rectifier.emplace(calibration);
     cv::Mat l, r;
@@ -164,7 +181,8 @@ int run_stereo(const StereoArgs& a) {
   } else {
     if (!rectifier) throw InputError("--depth-range needs --calib (focal length and baseline)");
     parse_pair("--depth-range", a.depth_range, &z_near, &z_far);
-    const stereo::DisparityRange range = stereo::disparity_range_for_depths(rectifier->geometry(), z_near, z_far);
+    const stereo::DisparityRange range =
+        stereo::disparity_range_for_depths(rectifier->geometry(), z_near, z_far);
     o.min_disparity = range.min_disparity;
     o.num_disparities = range.num_disparities;
   }
@@ -173,10 +191,12 @@ int run_stereo(const StereoArgs& a) {
   stereo::DisparityImage disparity;
   const auto t0 = std::chrono::steady_clock::now();
   if (Status s = matcher.compute(left, right, &disparity); !s) {
-    throw InputError(s.message() + " (" + a.left + ", " + a.right + ", --window " + std::to_string(o.window) +
-                     ", --num-disparities " + std::to_string(o.num_disparities) + ")");
+    throw InputError(s.message() + " (" + a.left + ", " + a.right + ", --window " +
+                     std::to_string(o.window) + ", --num-disparities " +
+                     std::to_string(o.num_disparities) + ")");
   }
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
   stereo::write_pfm(a.disparity_out, disparity.disparity_px);
   nlohmann::json report = {{"disparity_out", a.disparity_out},
@@ -190,12 +210,13 @@ int run_stereo(const StereoArgs& a) {
                            {"match_ms", ms},
                            {"pixels", counts_json(disparity)}};
   if (!a.png_out.empty()) {
-    stereo::write_image(a.png_out,
-                        stereo::disparity_to_grey(disparity.disparity_px, o.min_disparity, o.max_disparity()));
+    stereo::write_image(a.png_out, stereo::disparity_to_grey(disparity.disparity_px,
+                                                             o.min_disparity, o.max_disparity()));
     report["png_out"] = a.png_out;
   }
   if (!a.cloud_out.empty()) {
-    const stereo::RangeImage range = stereo::disparity_to_range(disparity.disparity_px, rectifier->geometry(), z_near, z_far);
+    const stereo::RangeImage range =
+        stereo::disparity_to_range(disparity.disparity_px, rectifier->geometry(), z_near, z_far);
     stereo::write_pcd_binary(a.cloud_out, stereo::to_point_cloud(range));
     report["cloud_out"] = a.cloud_out;
     report["cloud_points"] = range.valid_count();
@@ -209,9 +230,9 @@ int run_stereo_eval(const std::string& dataset_dir, const std::string& disparity
   const stereo::MiddleburyDataset dataset = stereo::load_middlebury(dataset_dir);
   const cv::Mat1f disparity = stereo::read_pfm(disparity_path);
   if (disparity.size() != dataset.left.size()) {
-    throw InputError("--disparity " + disparity_path + " is " + std::to_string(disparity.cols) + "x" +
-                     std::to_string(disparity.rows) + "; the dataset is " + std::to_string(dataset.left.cols) + "x" +
-                     std::to_string(dataset.left.rows));
+    throw InputError("--disparity " + disparity_path + " is " + std::to_string(disparity.cols) +
+                     "x" + std::to_string(disparity.rows) + "; the dataset is " +
+                     std::to_string(dataset.left.cols) + "x" + std::to_string(dataset.left.rows));
   }
   const stereo::MiddleburyScores s = stereo::evaluate_middlebury(disparity, dataset);
   print_json({{"dataset", dataset.name},
@@ -237,11 +258,13 @@ int run_bench_stereo(const BenchArgs& a) {
                      " (expected a positive multiple of 16, as OpenCV StereoBM requires)");
   }
   if (a.window < 5 || a.window > 255 || a.window % 2 == 0) {
-    throw InputError("--window = " + std::to_string(a.window) + " (expected an odd number from 5 to 255, as StereoBM requires)");
+    throw InputError("--window = " + std::to_string(a.window) +
+                     " (expected an odd number from 5 to 255, as StereoBM requires)");
   }
   const cv::Mat1b left = stereo::read_grey_image(a.left);
   const cv::Mat1b right = stereo::read_grey_image(a.right);
-  if (left.size() != right.size()) throw InputError("image sizes differ: " + a.left + ", " + a.right);
+  if (left.size() != right.size())
+    throw InputError("image sizes differ: " + a.left + ", " + a.right);
 
   MatcherOptions o;
   o.window = a.window;
@@ -297,9 +320,11 @@ int run_bench_stereo(const BenchArgs& a) {
 int run_demo(const std::string& out_dir, int threads) {
   std::error_code ec;
   fs::create_directories(out_dir, ec);
-  if (!fs::is_directory(out_dir, ec)) throw InputError("--out = " + out_dir + " (cannot create the folder)");
+  if (!fs::is_directory(out_dir, ec))
+    throw InputError("--out = " + out_dir + " (cannot create the folder)");
   const fs::path out(out_dir);
-  std::cerr << "gridwalk demo: rendering the built-in stereo pair (board with an opening, 616x472)" << std::endl;
+  std::cerr << "gridwalk demo: rendering the built-in stereo pair (board with an opening, 616x472)"
+            << std::endl;
   const stereo::DemoScene scene = stereo::make_demo_scene();
   stereo::SyntheticOptions so;
   so.size = scene.calibration.image_size;
@@ -310,27 +335,34 @@ int run_demo(const std::string& out_dir, int threads) {
   MatcherOptions o;
   o.window = 15;  // the paper's window for its 616 x 472 images
   o.threads = threads;
-  const stereo::DisparityRange range = stereo::disparity_range_for_depths(geometry, 1.0, 10.0);  // paper: 1 m to 10 m
+  const stereo::DisparityRange range =
+      stereo::disparity_range_for_depths(geometry, 1.0, 10.0);  // paper: 1 m to 10 m
   o.min_disparity = range.min_disparity;
   o.num_disparities = range.num_disparities;
   stereo::SadMatcher matcher(o);
   stereo::DisparityImage disparity;
-  if (Status s = matcher.compute(pair.left, pair.right, &disparity); !s) throw std::runtime_error(s.message());
+  if (Status s = matcher.compute(pair.left, pair.right, &disparity); !s)
+    throw std::runtime_error(s.message());
 
-  const std::string left_png = (out / "left.png").string(), right_png = (out / "right.png").string();
+  const std::string left_png = (out / "left.png").string(),
+                    right_png = (out / "right.png").string();
   const std::string calib = (out / "calib.yaml").string();
   const std::string pfm = (out / "disparity.pfm").string(), png = (out / "disparity.png").string();
-  const std::string truth = (out / "disparity_true.pfm").string(), pcd = (out / "cloud.pcd").string();
+  const std::string truth = (out / "disparity_true.pfm").string(),
+                    pcd = (out / "cloud.pcd").string();
   stereo::write_image(left_png, pair.left);
   stereo::write_image(right_png, pair.right);
   stereo::save_calibration_yaml(calib, scene.calibration);
   stereo::write_pfm(pfm, disparity.disparity_px);
   stereo::write_pfm(truth, pair.disparity_px);
-  stereo::write_image(png, stereo::disparity_to_grey(disparity.disparity_px, o.min_disparity, o.max_disparity()));
-  const stereo::RangeImage points = stereo::disparity_to_range(disparity.disparity_px, geometry, 1.0, 10.0);
+  stereo::write_image(
+      png, stereo::disparity_to_grey(disparity.disparity_px, o.min_disparity, o.max_disparity()));
+  const stereo::RangeImage points =
+      stereo::disparity_to_range(disparity.disparity_px, geometry, 1.0, 10.0);
   stereo::write_pcd_binary(pcd, stereo::to_point_cloud(points));
 
-  const stereo::RegionScores score = stereo::evaluate_region(disparity.disparity_px, pair.disparity_px, pair.visible);
+  const stereo::RegionScores score =
+      stereo::evaluate_region(disparity.disparity_px, pair.disparity_px, pair.visible);
   print_json({{"left", left_png},
               {"right", right_png},
               {"calib", calib},
@@ -351,45 +383,62 @@ int run_demo(const std::string& out_dir, int threads) {
 
 void add_stereo_commands(CLI::App& app) {
   {
-    auto* a = new StereoArgs;  // lives as long as the program
-    CLI::App* sub = app.add_subcommand("stereo", "SAD correlation stereo on a rectified (or calibrated) pair");
+    auto a = std::make_shared<StereoArgs>();
+    CLI::App* sub =
+        app.add_subcommand("stereo", "SAD correlation stereo on a rectified (or calibrated) pair");
     sub->add_option("--left", a->left, "left image")->required();
     sub->add_option("--right", a->right, "right image")->required();
     sub->add_option("--num-disparities", a->num_disparities, "number of disparities searched");
-    sub->add_option("--min-disparity", a->min_disparity, "smallest disparity searched [px]")->capture_default_str();
-    sub->add_option("--depth-range", a->depth_range, "search the disparities of depths near:far [m] (needs --calib)");
-    sub->add_option("--calib", a->calib, "OpenCV YAML or Middlebury calib.txt; the pair is rectified with it");
-    sub->add_option("--disparity-out", a->disparity_out, "left-view disparity, Middlebury PFM (inf = invalid)")->required();
-    sub->add_option("--cloud-out", a->cloud_out, "organized point cloud, binary PCD (needs --calib)");
+    sub->add_option("--min-disparity", a->min_disparity, "smallest disparity searched [px]")
+        ->capture_default_str();
+    sub->add_option("--depth-range", a->depth_range,
+                    "search the disparities of depths near:far [m] (needs --calib)");
+    sub->add_option("--calib", a->calib,
+                    "OpenCV YAML or Middlebury calib.txt; the pair is rectified with it");
+    sub->add_option("--disparity-out", a->disparity_out,
+                    "left-view disparity, Middlebury PFM (inf = invalid)")
+        ->required();
+    sub->add_option("--cloud-out", a->cloud_out,
+                    "organized point cloud, binary PCD (needs --calib)");
     sub->add_option("--png-out", a->png_out, "disparity picture (light = near, black = invalid)");
     a->flags.add_to(sub);
     set_command(sub, [a] { return run_stereo(*a); });
   }
   {
-    auto* dataset = new std::string;
-    auto* disparity = new std::string;
-    CLI::App* sub = app.add_subcommand("stereo-eval", "score a disparity with the Middlebury v2 protocol");
-    sub->add_option("--dataset", *dataset, "folder with imL.png, groundtruth.png, nonocc/all/disc.png, info.txt")->required();
+    auto dataset = std::make_shared<std::string>();
+    auto disparity = std::make_shared<std::string>();
+    CLI::App* sub =
+        app.add_subcommand("stereo-eval", "score a disparity with the Middlebury v2 protocol");
+    sub->add_option("--dataset", *dataset,
+                    "folder with imL.png, groundtruth.png, nonocc/all/disc.png, info.txt")
+        ->required();
     sub->add_option("--disparity", *disparity, "left-view disparity PFM")->required();
     set_command(sub, [dataset, disparity] { return run_stereo_eval(*dataset, *disparity); });
   }
   {
     CLI::App* bench = app.add_subcommand("bench", "timings against the peer libraries");
     bench->require_subcommand(1);
-    auto* a = new BenchArgs;
-    CLI::App* sub = bench->add_subcommand("stereo", "gridwalk SAD vs OpenCV StereoBM, single-threaded, same process");
+    auto a = std::make_shared<BenchArgs>();
+    CLI::App* sub = bench->add_subcommand(
+        "stereo", "gridwalk SAD vs OpenCV StereoBM, single-threaded, same process");
     sub->add_option("--left", a->left, "left image")->required();
     sub->add_option("--right", a->right, "right image")->required();
-    sub->add_option("--num-disparities", a->num_disparities, "number of disparities (multiple of 16)")->required();
-    sub->add_option("--min-disparity", a->min_disparity, "smallest disparity [px]")->capture_default_str();
-    sub->add_option("--window", a->window, "window side [px] (StereoBM blockSize)")->capture_default_str();
-    sub->add_option("--runs", a->runs, "timed runs of each after one warm-up")->capture_default_str();
+    sub->add_option("--num-disparities", a->num_disparities,
+                    "number of disparities (multiple of 16)")
+        ->required();
+    sub->add_option("--min-disparity", a->min_disparity, "smallest disparity [px]")
+        ->capture_default_str();
+    sub->add_option("--window", a->window, "window side [px] (StereoBM blockSize)")
+        ->capture_default_str();
+    sub->add_option("--runs", a->runs, "timed runs of each after one warm-up")
+        ->capture_default_str();
     set_command(sub, [a] { return run_bench_stereo(*a); });
   }
   {
-    auto* out = new std::string("out/demo");
-    auto* threads = new int(1);
-    CLI::App* sub = app.add_subcommand("demo", "the built-in stereo pipeline: a pair the project renders, to PFM, PNG and PCD");
+    auto out = std::make_shared<std::string>("out/demo");
+    auto threads = std::make_shared<int>(1);
+    CLI::App* sub = app.add_subcommand(
+        "demo", "the built-in stereo pipeline: a pair the project renders, to PFM, PNG and PCD");
     sub->add_option("--out", *out, "output folder")->capture_default_str();
     sub->add_option("--threads", *threads, "matcher threads")->capture_default_str();
     set_command(sub, [out, threads] { return run_demo(*out, *threads); });

@@ -11,9 +11,9 @@ namespace gridwalk::stereo {
 /// nonocc.png, all.png, disc.png (255 = in the region) and info.txt (scale, max disparity).
 struct MiddleburyDataset {
   std::string name;
-  cv::Mat1b left, right;       //!< grey
-  cv::Mat1f ground_truth_px;   //!< NaN where unknown
-  cv::Mat1b nonocc, all, disc; //!< 255 in the region
+  cv::Mat1b left, right;        //!< grey
+  cv::Mat1f ground_truth_px;    //!< NaN where unknown
+  cv::Mat1b nonocc, all, disc;  //!< 255 in the region
   int scale = 1;
   int max_disparity = 0;
 };
@@ -40,7 +40,8 @@ struct MiddleburyScores {
 
 /// Scores a left-view disparity (invalid = not finite): a pixel is bad when |d - gt| > T.
 /// @throws InputError when the sizes differ.
-MiddleburyScores evaluate_middlebury(const cv::Mat1f& disparity_px, const MiddleburyDataset& dataset);
+MiddleburyScores evaluate_middlebury(const cv::Mat1f& disparity_px,
+                                     const MiddleburyDataset& dataset);
 
 /// Scores over an arbitrary mask against a dense ground truth (NaN = unknown).
 RegionScores evaluate_region(const cv::Mat1f& disparity_px, const cv::Mat1f& ground_truth_px,

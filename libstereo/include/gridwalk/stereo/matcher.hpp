@@ -58,15 +58,16 @@ struct MatcherOptions {
 
   bool competitive_filter = true;  //!< 2) one left pixel per right pixel, the best SAD wins
 
-  bool sharpness_filter = true;     //!< 3) eq. 2
+  bool sharpness_filter = true;       //!< 3) eq. 2
   double sharpness_threshold = 0.08;  //!< Sharp_thd; Sharp < this is removed; in [0, 1)
 
-  bool min_sad_filter = true;         //!< 4)
-  double min_sad_threshold = 20.0;    //!< Mean |I_L - I_R| over the window at the best match above
-                                      //!< this is removed [grey levels per pixel]
+  bool min_sad_filter = true;       //!< 4)
+  double min_sad_threshold = 20.0;  //!< Mean |I_L - I_R| over the window at the best match above
+                                    //!< this is removed [grey levels per pixel]
 
-  bool texture_filter = true;         //!< 5)
-  double texture_threshold = 0.25;    //!< Window mean of |dI/dx| below this is removed [grey levels / px]
+  bool texture_filter = true;  //!< 5)
+  double texture_threshold =
+      0.25;  //!< Window mean of |dI/dx| below this is removed [grey levels / px]
 
   bool limit_filter = true;  //!< 6) minimum at d_min or d_max removed
 
@@ -86,7 +87,8 @@ struct MatcherOptions {
 
   bool spike_filter = true;  //!< 7)
   int spike_area = 300;      //!< Spike_area: regions smaller than this [px] are removed
-  double spike_threshold = 1.0;  //!< Spike_thd: disparity jump that separates regions [px] (paper: 5)
+  double spike_threshold =
+      1.0;  //!< Spike_thd: disparity jump that separates regions [px] (paper: 5)
 
   /// Largest disparity searched [px].
   int max_disparity() const { return min_disparity + num_disparities - 1; }

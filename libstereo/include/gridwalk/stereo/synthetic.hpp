@@ -24,20 +24,21 @@ struct SyntheticLayer {
 
 struct SyntheticOptions {
   cv::Size size{616, 472};
-  int supersampling = 3;      //!< s x s samples per pixel (area integration)
-  double noise_sigma = 0.0;   //!< Gaussian image noise [grey levels]
+  int supersampling = 3;     //!< s x s samples per pixel (area integration)
+  double noise_sigma = 0.0;  //!< Gaussian image noise [grey levels]
   std::uint32_t noise_seed = 7;
 };
 
 struct SyntheticPair {
   cv::Mat1b left, right;
   cv::Mat1f disparity_px;  //!< true left-view disparity at pixel centres (+inf where no layer)
-  cv::Mat1b visible;       //!< 255 where the left pixel's surface point is also seen by the right camera
+  cv::Mat1b visible;  //!< 255 where the left pixel's surface point is also seen by the right camera
 };
 
 /// Renders the layers (the nearest, i.e. largest disparity, in front). Deterministic for given
 /// seeds.
-SyntheticPair render_synthetic_pair(const std::vector<SyntheticLayer>& layers, const SyntheticOptions& options);
+SyntheticPair render_synthetic_pair(const std::vector<SyntheticLayer>& layers,
+                                    const SyntheticOptions& options);
 
 /// A plane d = d0 + du u + dv v over the whole image.
 SyntheticLayer slanted_plane(double d0, double du, double dv, std::uint32_t seed);
@@ -59,6 +60,7 @@ struct DisparityRange {
 };
 /// The disparities of depths [z_near_m, z_far_m] (paper: 1 m to 10 m), the count rounded up to a
 /// multiple of 16. @throws InputError when the depths are not 0 < near < far.
-DisparityRange disparity_range_for_depths(const StereoGeometry& geometry, double z_near_m, double z_far_m);
+DisparityRange disparity_range_for_depths(const StereoGeometry& geometry, double z_near_m,
+                                          double z_far_m);
 
 }  // namespace gridwalk::stereo
