@@ -6,42 +6,13 @@
 #include <random>
 
 #include "gridwalk/core/error.hpp"
+#include "gridwalk/core/texture.hpp"
 
 namespace gridwalk::stereo {
 namespace {
 
-std::uint32_t hash3(std::int64_t x, std::int64_t y, std::uint32_t seed) {
-  std::uint64_t h =
-      static_cast<std::uint64_t>(x) * 0x9E3779B97F4A7C15ull ^
-      (static_cast<std::uint64_t>(y) * 0xC2B2AE3D27D4EB4Full + seed * 0x165667B19E3779F9ull);
-  h ^= h >> 29;
-  h *= 0xBF58476D1CE4E5B9ull;
-  h ^= h >> 32;
-  return static_cast<std::uint32_t>(h);
-}
-
-double lattice(std::int64_t x, std::int64_t y, std::uint32_t seed) {
-  return hash3(x, y, seed) * (1.0 / 4294967296.0);
-}
-
-// Smooth value noise in [0, 1] on a lattice of the given spacing.
-double value_noise(double u, double v, double spacing, std::uint32_t seed) {
-  const double fu = u / spacing, fv = v / spacing;
-  const double iu = std::floor(fu), iv = std::floor(fv);
-  const double tu = fu - iu, tv = fv - iv;
-  const double su = tu * tu * (3 - 2 * tu), sv = tv * tv * (3 - 2 * tv);
-  const auto x = static_cast<std::int64_t>(iu), y = static_cast<std::int64_t>(iv);
-  const double a = lattice(x, y, seed), b = lattice(x + 1, y, seed);
-  const double c = lattice(x, y + 1, seed), d = lattice(x + 1, y + 1, seed);
-  return (a + (b - a) * su) * (1 - sv) + (c + (d - c) * su) * sv;
-}
-
 double texture(const SyntheticLayer& layer, double u, double v) {
-  const double s = layer.texture_scale_px;
-  const double n = 0.50 * value_noise(u, v, s, layer.texture_seed) +
-                   0.30 * value_noise(u, v, 2 * s, layer.texture_seed + 101) +
-                   0.20 * value_noise(u, v, 5 * s, layer.texture_seed + 202);
-  return 128.0 + 220.0 * (n - 0.5);
+  return 128.0 + 220.0 * (layered_noise(u, v, layer.texture_scale_px, layer.texture_seed) - 0.5);
 }
 
 bool covers(const SyntheticLayer& layer, double u, double v) {

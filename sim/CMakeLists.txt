@@ -1,0 +1,6 @@
+find_package(yaml-cpp REQUIRED)
+gridwalk_library(sim SOURCES src/scene.cpp src/renderer.cpp)
+target_link_libraries(gridwalk_sim PUBLIC gridwalk::core gridwalk::stereo Eigen3::Eigen PRIVATE yaml-cpp Threads::Threads)
+if(GRIDWALK_BUILD_TESTS)
+  gridwalk_test(sim_test SOURCES tests/scene_test.cpp tests/renderer_test.cpp LIBS gridwalk::sim)
+endif()

@@ -1,0 +1,71 @@
+#pragma once
+/// @file
+/// The world the robot walks in: axis-aligned boxes and gates (boards with an opening) on a floor,
+/// in the world frame (x forward, y left, z up, floor at z = 0, metres).
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace gridwalk::sim {
+
+/// An axis-aligned solid box.
+struct Box {
+  Eigen::Vector3d min = Eigen::Vector3d::Zero();
+  Eigen::Vector3d max = Eigen::Vector3d::Zero();
+  /// Unsigned distance from p to the box's surface [m] (inside points: to the nearest face).
+  double surface_distance(const Eigen::Vector3d& p) const;
+  bool contains(const Eigen::Vector3d& p) const;
+};
+
+/// A board standing in the y-z plane with a rectangular opening. Its front face (toward -x) is at
+/// `x`; it extends to x + thickness. The board spans board_width across (centred on
+/// board_center_y) and board_height up from the floor; the opening spans opening_width across
+/// (centred on opening_center_y) and opening_height up from opening_bottom.
+struct Gate {
+  double x = 4.0;
+  double thickness = 0.05;
+  double board_width = 2.0;
+  double board_height = 2.0;
+  double board_center_y = 0.0;
+  double opening_width = 1.0;
+  double opening_height = 1.2;
+  double opening_center_y = 0.0;
+  double opening_bottom = 0.0;
+  /// The solid parts: up to four boxes around the opening.
+  std::vector<Box> parts() const;
+};
+
+struct Scene {
+  std::vector<Box> boxes;
+  std::vector<Gate> gates;
+  bool floor = true;            //!< a textured floor at z = 0
+  std::uint32_t texture_seed = 1;
+
+  /// Every solid box: the boxes, then the parts of each gate.
+  std::vector<Box> solids() const;
+  /// Distance from p to the nearest surface (box faces and the floor) [m].
+  double surface_distance(const Eigen::Vector3d& p) const;
+  /// True when p is inside a solid or below the floor.
+  bool inside_solid(const Eigen::Vector3d& p) const;
+};
+
+/// Parses a scene YAML (keys: boxes, gates, floor, texture_seed; see Box and Gate).
+/// @throws InputError naming `source` and the key: unknown keys, missing keys, bad values.
+Scene parse_scene(const std::string& yaml_text, const std::string& source);
+/// Reads a scene file. @throws InputError naming the file.
+Scene load_scene(const std::string& path);
+/// The scene as YAML that parse_scene reads back.
+std::string format_scene(const Scene& scene);
+
+/// The paper's gate scenario (section V): three 2 m x 2 m boards, the first 4 m ahead of the
+/// origin and 3 m apart, openings 1.0 x 1.2 m, then 0.8 x 1.6 m and 0.8 x 1.6 m (width x height),
+/// centred, from the floor.
+Scene paper_gate_scene();
+
+/// The paper's accumulation experiment (Fig. 7): a human-sized figure (1.54 m tall, about 0.6 m
+/// across the shoulders) made of boxes, standing at the origin.
+Scene paper_figure_scene();
+
+}  // namespace gridwalk::sim

@@ -1,0 +1,207 @@
+#include "gridwalk/sim/renderer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <thread>
+#include <vector>
+
+#include "gridwalk/core/error.hpp"
+#include "gridwalk/core/texture.hpp"
+
+namespace gridwalk::sim {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+struct Hit {
+  double t = kInf;  // camera depth (the ray direction has unit camera z)
+  int solid = -1;   // -1 floor, -2 nothing
+  int axis = 2;     // the axis of the face's normal
+};
+
+// Slab test: entry parameter of the ray o + t d into the box, and the axis of the entry face.
+inline bool ray_box(const Eigen::Vector3d& o, const Eigen::Vector3d& inv_d, const Box& b, double* t_hit, int* axis) {
+  double t0 = 0.0, t1 = kInf;
+  int entry_axis = -1;
+  for (int a = 0; a < 3; ++a) {
+    double ta = (b.min[a] - o[a]) * inv_d[a];
+    double tb = (b.max[a] - o[a]) * inv_d[a];
+    if (ta > tb) std::swap(ta, tb);
+    if (ta > t0) {
+      t0 = ta;
+      entry_axis = a;
+    }
+    t1 = std::min(t1, tb);
+    if (t0 > t1) return false;
+  }
+  if (entry_axis < 0) return false;  // the camera is inside the box
+  *t_hit = t0;
+  *axis = entry_axis;
+  return true;
+}
+
+}  // namespace
+
+double CameraModel::focal_px() const { return 0.5 * height / std::tan(0.5 * vfov_deg * M_PI / 180.0); }
+
+stereo::StereoCalibration CameraModel::calibration() const {
+  stereo::StereoCalibration c;
+  c.image_size = cv::Size(width, height);
+  const double f = focal_px();
+  c.K_left = cv::Matx33d(f, 0, cx_px(), 0, f, cy_px(), 0, 0, 1);
+  c.K_right = c.K_left;
+  c.T = cv::Vec3d(-baseline_m, 0, 0);
+  return c;
+}
+
+void CameraModel::validate() const {
+  FieldErrors e;
+  if (width < 16 || width > 16384) e.add("width", std::to_string(width), "16 to 16384");
+  if (height < 16 || height > 16384) e.add("height", std::to_string(height), "16 to 16384");
+  if (!(vfov_deg > 1 && vfov_deg < 170)) e.add("vfov_deg", format_number(vfov_deg), "1 to 170");
+  if (!(baseline_m > 0 && baseline_m < 10)) e.add("baseline_m", format_number(baseline_m), "0 to 10");
+  e.throw_if_any("bad camera");
+}
+
+Eigen::Isometry3d camera_pose(const Eigen::Vector3d& position, double yaw, double pitch_down) {
+  Eigen::Matrix3d R0;  // columns: camera x, y, z in the world when looking along +x
+  R0 << 0, 0, 1,  //
+      -1, 0, 0,   //
+      0, -1, 0;
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * R0 *
+               Eigen::AngleAxisd(-pitch_down, Eigen::Vector3d::UnitX()).toRotationMatrix();  // +x rotation tilts up
+  X.translation() = position;
+  return X;
+}
+
+Renderer::Renderer(const Scene& scene, const CameraModel& camera, const RenderOptions& options)
+    : scene_(scene), solids_(scene.solids()), camera_(camera), options_(options) {
+  camera_.validate();
+  FieldErrors e;
+  if (!(options.noise_sigma >= 0 && options.noise_sigma < 100)) e.add("noise_sigma", format_number(options.noise_sigma), "0 to 100");
+  if (!(options.texture_scale_m > 0)) e.add("texture_scale_m", format_number(options.texture_scale_m), "> 0");
+  if (options.threads < 1 || options.threads > 64) e.add("threads", std::to_string(options.threads), "1 to 64");
+  e.throw_if_any("bad render options");
+}
+
+void Renderer::render_view(const Eigen::Isometry3d& X_WC, cv::Mat1b* image, cv::Mat1f* depth_m) const {
+  const int W = camera_.width, H = camera_.height;
+  const double f = camera_.focal_px(), cx = camera_.cx_px(), cy = camera_.cy_px();
+  image->create(H, W);
+  depth_m->create(H, W);
+  const Eigen::Matrix3d R = X_WC.linear();
+  const Eigen::Vector3d o = X_WC.translation();
+  const Eigen::Isometry3d X_CW = X_WC.inverse();
+
+  // The image rectangle each solid can cover (the whole image when it reaches behind the camera).
+  std::vector<cv::Rect> extent(solids_.size());
+  for (size_t i = 0; i < solids_.size(); ++i) {
+    const Box& b = solids_[i];
+    double u0 = kInf, u1 = -kInf, v0 = kInf, v1 = -kInf;
+    bool behind = false;
+    for (int c = 0; c < 8; ++c) {
+      const Eigen::Vector3d p_W((c & 1) ? b.max.x() : b.min.x(), (c & 2) ? b.max.y() : b.min.y(),
+                                (c & 4) ? b.max.z() : b.min.z());
+      const Eigen::Vector3d p = X_CW * p_W;
+      if (p.z() < 1e-3) {
+        behind = true;
+        break;
+      }
+      const double u = cx + f * p.x() / p.z(), v = cy + f * p.y() / p.z();
+      u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+    }
+    if (behind) {
+      extent[i] = cv::Rect(0, 0, W, H);
+    } else {
+      const int a = std::max(0, static_cast<int>(std::floor(u0)) - 1), bb = std::min(W, static_cast<int>(std::ceil(u1)) + 2);
+      const int c = std::max(0, static_cast<int>(std::floor(v0)) - 1), d = std::min(H, static_cast<int>(std::ceil(v1)) + 2);
+      extent[i] = (bb > a && d > c) ? cv::Rect(a, c, bb - a, d - c) : cv::Rect();
+    }
+  }
+
+  const double scale = options_.texture_scale_m;
+  const std::uint32_t seed = scene_.texture_seed;
+  auto rows = [&](int y_begin, int y_end) {
+    std::vector<Hit> hits(W);
+    std::vector<Eigen::Vector3d> dirs(W), inv_dirs(W);
+    for (int y = y_begin; y < y_end; ++y) {
+      // Ray directions with unit camera z, so that the hit parameter is the depth.
+      const Eigen::Vector3d d0 = R * Eigen::Vector3d(-cx / f, (y - cy) / f, 1.0);
+      const Eigen::Vector3d step = R.col(0) / f;
+      for (int x = 0; x < W; ++x) {
+        dirs[x] = d0 + x * step;
+        inv_dirs[x] = dirs[x].cwiseInverse();
+        hits[x] = Hit{kInf, -2, 2};
+        if (scene_.floor && dirs[x].z() < 0 && o.z() > 0) hits[x] = Hit{-o.z() / dirs[x].z(), -1, 2};
+      }
+      for (size_t i = 0; i < solids_.size(); ++i) {
+        const cv::Rect& r = extent[i];
+        if (y < r.y || y >= r.y + r.height) continue;
+        for (int x = r.x; x < r.x + r.width; ++x) {
+          double t;
+          int axis;
+          if (ray_box(o, inv_dirs[x], solids_[i], &t, &axis) && t < hits[x].t) hits[x] = Hit{t, static_cast<int>(i), axis};
+        }
+      }
+      std::uint8_t* img = (*image)[y];
+      float* dep = (*depth_m)[y];
+      for (int x = 0; x < W; ++x) {
+        const Hit& h = hits[x];
+        if (h.solid == -2) {
+          img[x] = 96;  // a plain sky: nothing to match
+          dep[x] = std::numeric_limits<float>::infinity();
+          continue;
+        }
+        const Eigen::Vector3d& d = dirs[x];
+        const Eigen::Vector3d p = o + h.t * d;
+        // Pixel footprint on the surface (the stretch of grazing views is capped, so that the
+        // floor keeps its texture far away).
+        const double norm = d.norm();
+        const double cos_incidence = std::max(std::abs(d[h.axis]) / norm, 0.3);
+        const double footprint = h.t * norm / f / cos_incidence;
+        const int a1 = (h.axis + 1) % 3, a2 = (h.axis + 2) % 3;
+        const std::uint32_t s = seed * 7919u + static_cast<std::uint32_t>(h.solid + 2) * 131u + static_cast<std::uint32_t>(h.axis);
+        const double n = layered_noise(p[a1], p[a2], scale, s, footprint);
+        const double shade = h.solid == -1 ? 0.9 : (h.axis == 0 ? 1.0 : (h.axis == 1 ? 0.85 : 1.1));
+        img[x] = cv::saturate_cast<std::uint8_t>(shade * (128.0 + 220.0 * (n - 0.5)));
+        dep[x] = static_cast<float>(h.t);
+      }
+    }
+  };
+  const int threads = std::min(options_.threads, H);
+  if (threads <= 1) {
+    rows(0, H);
+  } else {
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back(rows, H * t / threads, H * (t + 1) / threads);
+    rows(0, H / threads);
+    for (std::thread& t : pool) t.join();
+  }
+}
+
+void Renderer::add_noise(cv::Mat1b* image, std::uint64_t seed) const {
+  if (options_.noise_sigma <= 0) return;
+  cv::RNG rng(seed);
+  cv::Mat1f noise(image->size());
+  rng.fill(noise, cv::RNG::NORMAL, 0.0, options_.noise_sigma);
+  cv::Mat1f sum;
+  image->convertTo(sum, CV_32F);
+  sum += noise;
+  sum.convertTo(*image, CV_8U);  // rounds and saturates
+}
+
+RenderedFrame Renderer::render_stereo(const Eigen::Isometry3d& X_WC, std::uint64_t frame) const {
+  RenderedFrame out;
+  render_view(X_WC, &out.left, &out.depth_m);
+  cv::Mat1f right_depth;
+  const Eigen::Isometry3d X_WR = X_WC * Eigen::Translation3d(camera_.baseline_m, 0, 0);
+  render_view(X_WR, &out.right, &right_depth);
+  const std::uint64_t base = (static_cast<std::uint64_t>(options_.noise_seed) << 32) ^ (frame * 0x9E3779B97F4A7C15ull);
+  add_noise(&out.left, base);
+  add_noise(&out.right, base ^ 0xD1B54A32D192ED03ull);
+  return out;
+}
+
+}  // namespace gridwalk::sim
