@@ -1,5 +1,6 @@
 set(GRIDWALK_STEREO_SOURCES
   src/calibration.cpp
+  src/dataset.cpp
   src/evaluation.cpp
   src/image_io.cpp
   src/matcher.cpp

@@ -7,8 +7,9 @@ namespace gridwalk {
 namespace {
 
 inline std::uint32_t hash3(std::int64_t x, std::int64_t y, std::uint32_t seed) {
-  std::uint64_t h = static_cast<std::uint64_t>(x) * 0x9E3779B97F4A7C15ull ^
-                    (static_cast<std::uint64_t>(y) * 0xC2B2AE3D27D4EB4Full + seed * 0x165667B19E3779F9ull);
+  std::uint64_t h =
+      static_cast<std::uint64_t>(x) * 0x9E3779B97F4A7C15ull ^
+      (static_cast<std::uint64_t>(y) * 0xC2B2AE3D27D4EB4Full + seed * 0x165667B19E3779F9ull);
   h ^= h >> 29;
   h *= 0xBF58476D1CE4E5B9ull;
   h ^= h >> 32;

@@ -25,15 +25,20 @@ std::vector<StampedPose> parse_tum(const std::string& text, const std::string& s
     std::string token;
     const std::string where = source + " line " + std::to_string(number);
     while (fields >> token) {
-      if (n == 8) throw InputError(where + ": more than 8 fields (expected timestamp tx ty tz qx qy qz qw)");
+      if (n == 8)
+        throw InputError(where + ": more than 8 fields (expected timestamp tx ty tz qx qy qz qw)");
       char* end = nullptr;
       v[n] = std::strtod(token.c_str(), &end);
-      if (end == token.c_str() || *end != '\0') throw InputError(where + ": " + kNames[n] + " = " + token + " (not a number)");
-      if (!std::isfinite(v[n])) throw InputError(where + ": " + kNames[n] + " = " + token + " (not finite)");
+      if (end == token.c_str() || *end != '\0')
+        throw InputError(where + ": " + kNames[n] + " = " + token + " (not a number)");
+      if (!std::isfinite(v[n]))
+        throw InputError(where + ": " + kNames[n] + " = " + token + " (not finite)");
       ++n;
     }
     if (n == 0) continue;
-    if (n != 8) throw InputError(where + ": " + std::to_string(n) + " fields (expected timestamp tx ty tz qx qy qz qw)");
+    if (n != 8)
+      throw InputError(where + ": " + std::to_string(n) +
+                       " fields (expected timestamp tx ty tz qx qy qz qw)");
     Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
     if (std::abs(q.norm() - 1.0) > 1e-3) {
       throw InputError(where + ": quaternion norm = " + format_number(q.norm()) + " (expected 1)");
@@ -60,8 +65,8 @@ std::string format_tum(const std::vector<StampedPose>& poses) {
   for (const StampedPose& p : poses) {
     const Eigen::Quaterniond q(p.X_WS.linear());
     const Eigen::Vector3d t = p.X_WS.translation();
-    out << p.stamp << ' ' << t.x() << ' ' << t.y() << ' ' << t.z() << ' ' << q.x() << ' ' << q.y() << ' ' << q.z()
-        << ' ' << q.w() << '\n';
+    out << p.stamp << ' ' << t.x() << ' ' << t.y() << ' ' << t.z() << ' ' << q.x() << ' ' << q.y()
+        << ' ' << q.z() << ' ' << q.w() << '\n';
   }
   return out.str();
 }

@@ -11,7 +11,8 @@ TEST(TumTest, RoundTripKeepsPosesToFullPrecision) {
   std::vector<StampedPose> poses(3);
   for (int i = 0; i < 3; ++i) {
     poses[i].stamp = 0.1 * i;
-    poses[i].X_WS = Eigen::Translation3d(1.0 + i, -2.5, 0.3) * Eigen::AngleAxisd(0.3 * i + 0.1, Eigen::Vector3d(1, 2, 3).normalized());
+    poses[i].X_WS = Eigen::Translation3d(1.0 + i, -2.5, 0.3) *
+                    Eigen::AngleAxisd(0.3 * i + 0.1, Eigen::Vector3d(1, 2, 3).normalized());
   }
   const std::vector<StampedPose> back = parse_tum(format_tum(poses), "test");
   ASSERT_EQ(back.size(), 3u);
@@ -30,7 +31,8 @@ TEST(TumTest, BadLinesNameTheLineAndField) {
     }
     return std::string();
   };
-  EXPECT_NE(error("0 1 2 3 0 0 0 1\n1 1 2 x 0 0 0 1\n").find("P.txt line 2: tz = x"), std::string::npos);
+  EXPECT_NE(error("0 1 2 3 0 0 0 1\n1 1 2 x 0 0 0 1\n").find("P.txt line 2: tz = x"),
+            std::string::npos);
   EXPECT_NE(error("0 1 2 nan 0 0 0 1\n").find("tz = nan"), std::string::npos);
   EXPECT_NE(error("0 1 2 3 0 0 0\n").find("7 fields"), std::string::npos);
   EXPECT_NE(error("0 1 2 3 0 0 0 2\n").find("quaternion norm = 2"), std::string::npos);

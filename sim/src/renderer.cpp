@@ -21,7 +21,8 @@ struct Hit {
 };
 
 // Slab test: entry parameter of the ray o + t d into the box, and the axis of the entry face.
-inline bool ray_box(const Eigen::Vector3d& o, const Eigen::Vector3d& inv_d, const Box& b, double* t_hit, int* axis) {
+inline bool ray_box(const Eigen::Vector3d& o, const Eigen::Vector3d& inv_d, const Box& b,
+                    double* t_hit, int* axis) {
   double t0 = 0.0, t1 = kInf;
   int entry_axis = -1;
   for (int a = 0; a < 3; ++a) {
@@ -43,7 +44,9 @@ inline bool ray_box(const Eigen::Vector3d& o, const Eigen::Vector3d& inv_d, cons
 
 }  // namespace
 
-double CameraModel::focal_px() const { return 0.5 * height / std::tan(0.5 * vfov_deg * M_PI / 180.0); }
+double CameraModel::focal_px() const {
+  return 0.5 * height / std::tan(0.5 * vfov_deg * M_PI / 180.0);
+}
 
 stereo::StereoCalibration CameraModel::calibration() const {
   stereo::StereoCalibration c;
@@ -60,18 +63,20 @@ void CameraModel::validate() const {
   if (width < 16 || width > 16384) e.add("width", std::to_string(width), "16 to 16384");
   if (height < 16 || height > 16384) e.add("height", std::to_string(height), "16 to 16384");
   if (!(vfov_deg > 1 && vfov_deg < 170)) e.add("vfov_deg", format_number(vfov_deg), "1 to 170");
-  if (!(baseline_m > 0 && baseline_m < 10)) e.add("baseline_m", format_number(baseline_m), "0 to 10");
+  if (!(baseline_m > 0 && baseline_m < 10))
+    e.add("baseline_m", format_number(baseline_m), "0 to 10");
   e.throw_if_any("bad camera");
 }
 
 Eigen::Isometry3d camera_pose(const Eigen::Vector3d& position, double yaw, double pitch_down) {
   Eigen::Matrix3d R0;  // columns: camera x, y, z in the world when looking along +x
-  R0 << 0, 0, 1,  //
-      -1, 0, 0,   //
+  R0 << 0, 0, 1,       //
+      -1, 0, 0,        //
       0, -1, 0;
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * R0 *
-               Eigen::AngleAxisd(-pitch_down, Eigen::Vector3d::UnitX()).toRotationMatrix();  // +x rotation tilts up
+               Eigen::AngleAxisd(-pitch_down, Eigen::Vector3d::UnitX())
+                   .toRotationMatrix();  // +x rotation tilts up
   X.translation() = position;
   return X;
 }
@@ -80,13 +85,17 @@ Renderer::Renderer(const Scene& scene, const CameraModel& camera, const RenderOp
     : scene_(scene), solids_(scene.solids()), camera_(camera), options_(options) {
   camera_.validate();
   FieldErrors e;
-  if (!(options.noise_sigma >= 0 && options.noise_sigma < 100)) e.add("noise_sigma", format_number(options.noise_sigma), "0 to 100");
-  if (!(options.texture_scale_m > 0)) e.add("texture_scale_m", format_number(options.texture_scale_m), "> 0");
-  if (options.threads < 1 || options.threads > 64) e.add("threads", std::to_string(options.threads), "1 to 64");
+  if (!(options.noise_sigma >= 0 && options.noise_sigma < 100))
+    e.add("noise_sigma", format_number(options.noise_sigma), "0 to 100");
+  if (!(options.texture_scale_m > 0))
+    e.add("texture_scale_m", format_number(options.texture_scale_m), "> 0");
+  if (options.threads < 1 || options.threads > 64)
+    e.add("threads", std::to_string(options.threads), "1 to 64");
   e.throw_if_any("bad render options");
 }
 
-void Renderer::render_view(const Eigen::Isometry3d& X_WC, cv::Mat1b* image, cv::Mat1f* depth_m) const {
+void Renderer::render_view(const Eigen::Isometry3d& X_WC, cv::Mat1b* image,
+                           cv::Mat1f* depth_m) const {
   const int W = camera_.width, H = camera_.height;
   const double f = camera_.focal_px(), cx = camera_.cx_px(), cy = camera_.cy_px();
   image->create(H, W);
@@ -115,8 +124,10 @@ void Renderer::render_view(const Eigen::Isometry3d& X_WC, cv::Mat1b* image, cv::
     if (behind) {
       extent[i] = cv::Rect(0, 0, W, H);
     } else {
-      const int a = std::max(0, static_cast<int>(std::floor(u0)) - 1), bb = std::min(W, static_cast<int>(std::ceil(u1)) + 2);
-      const int c = std::max(0, static_cast<int>(std::floor(v0)) - 1), d = std::min(H, static_cast<int>(std::ceil(v1)) + 2);
+      const int a = std::max(0, static_cast<int>(std::floor(u0)) - 1),
+                bb = std::min(W, static_cast<int>(std::ceil(u1)) + 2);
+      const int c = std::max(0, static_cast<int>(std::floor(v0)) - 1),
+                d = std::min(H, static_cast<int>(std::ceil(v1)) + 2);
       extent[i] = (bb > a && d > c) ? cv::Rect(a, c, bb - a, d - c) : cv::Rect();
     }
   }
@@ -134,7 +145,8 @@ void Renderer::render_view(const Eigen::Isometry3d& X_WC, cv::Mat1b* image, cv::
         dirs[x] = d0 + x * step;
         inv_dirs[x] = dirs[x].cwiseInverse();
         hits[x] = Hit{kInf, -2, 2};
-        if (scene_.floor && dirs[x].z() < 0 && o.z() > 0) hits[x] = Hit{-o.z() / dirs[x].z(), -1, 2};
+        if (scene_.floor && dirs[x].z() < 0 && o.z() > 0)
+          hits[x] = Hit{-o.z() / dirs[x].z(), -1, 2};
       }
       for (size_t i = 0; i < solids_.size(); ++i) {
         const cv::Rect& r = extent[i];
@@ -142,7 +154,8 @@ void Renderer::render_view(const Eigen::Isometry3d& X_WC, cv::Mat1b* image, cv::
         for (int x = r.x; x < r.x + r.width; ++x) {
           double t;
           int axis;
-          if (ray_box(o, inv_dirs[x], solids_[i], &t, &axis) && t < hits[x].t) hits[x] = Hit{t, static_cast<int>(i), axis};
+          if (ray_box(o, inv_dirs[x], solids_[i], &t, &axis) && t < hits[x].t)
+            hits[x] = Hit{t, static_cast<int>(i), axis};
         }
       }
       std::uint8_t* img = (*image)[y];
@@ -162,7 +175,8 @@ void Renderer::render_view(const Eigen::Isometry3d& X_WC, cv::Mat1b* image, cv::
         const double cos_incidence = std::max(std::abs(d[h.axis]) / norm, 0.3);
         const double footprint = h.t * norm / f / cos_incidence;
         const int a1 = (h.axis + 1) % 3, a2 = (h.axis + 2) % 3;
-        const std::uint32_t s = seed * 7919u + static_cast<std::uint32_t>(h.solid + 2) * 131u + static_cast<std::uint32_t>(h.axis);
+        const std::uint32_t s = seed * 7919u + static_cast<std::uint32_t>(h.solid + 2) * 131u +
+                                static_cast<std::uint32_t>(h.axis);
         const double n = layered_noise(p[a1], p[a2], scale, s, footprint);
         const double shade = h.solid == -1 ? 0.9 : (h.axis == 0 ? 1.0 : (h.axis == 1 ? 0.85 : 1.1));
         img[x] = cv::saturate_cast<std::uint8_t>(shade * (128.0 + 220.0 * (n - 0.5)));
@@ -175,7 +189,8 @@ void Renderer::render_view(const Eigen::Isometry3d& X_WC, cv::Mat1b* image, cv::
     rows(0, H);
   } else {
     std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(rows, H * t / threads, H * (t + 1) / threads);
+    for (int t = 1; t < threads; ++t)
+      pool.emplace_back(rows, H * t / threads, H * (t + 1) / threads);
     rows(0, H / threads);
     for (std::thread& t : pool) t.join();
   }
@@ -198,7 +213,8 @@ RenderedFrame Renderer::render_stereo(const Eigen::Isometry3d& X_WC, std::uint64
   cv::Mat1f right_depth;
   const Eigen::Isometry3d X_WR = X_WC * Eigen::Translation3d(camera_.baseline_m, 0, 0);
   render_view(X_WR, &out.right, &right_depth);
-  const std::uint64_t base = (static_cast<std::uint64_t>(options_.noise_seed) << 32) ^ (frame * 0x9E3779B97F4A7C15ull);
+  const std::uint64_t base =
+      (static_cast<std::uint64_t>(options_.noise_seed) << 32) ^ (frame * 0x9E3779B97F4A7C15ull);
   add_noise(&out.left, base);
   add_noise(&out.right, base ^ 0xD1B54A32D192ED03ull);
   return out;

@@ -37,13 +37,15 @@ class Fields {
     } catch (const YAML::Exception&) {
       throw InputError(where_ + "." + key + " = " + dump(v) + " (expected a number)");
     }
-    if (!std::isfinite(d)) throw InputError(where_ + "." + key + " = " + dump(v) + " (expected a finite number)");
+    if (!std::isfinite(d))
+      throw InputError(where_ + "." + key + " = " + dump(v) + " (expected a finite number)");
     return d;
   }
   Eigen::Vector3d vector3(const std::string& key) const {
     const YAML::Node v = node_[key];
     if (!v) throw InputError(where_ + "." + key + ": missing");
-    if (!v.IsSequence() || v.size() != 3) throw InputError(where_ + "." + key + " = " + dump(v) + " (expected [x, y, z])");
+    if (!v.IsSequence() || v.size() != 3)
+      throw InputError(where_ + "." + key + " = " + dump(v) + " (expected [x, y, z])");
     Eigen::Vector3d out;
     for (int i = 0; i < 3; ++i) {
       try {
@@ -51,7 +53,8 @@ class Fields {
       } catch (const YAML::Exception&) {
         throw InputError(where_ + "." + key + " = " + dump(v) + " (expected three numbers)");
       }
-      if (!std::isfinite(out[i])) throw InputError(where_ + "." + key + " = " + dump(v) + " (expected finite numbers)");
+      if (!std::isfinite(out[i]))
+        throw InputError(where_ + "." + key + " = " + dump(v) + " (expected finite numbers)");
     }
     return out;
   }
@@ -67,8 +70,11 @@ class Fields {
   std::string where_;
 };
 
-void require(bool ok, const std::string& where, const std::string& key, double value, const std::string& expected) {
-  if (!ok) throw InputError(where + "." + key + " = " + format_number(value) + " (expected " + expected + ")");
+void require(bool ok, const std::string& where, const std::string& key, double value,
+             const std::string& expected) {
+  if (!ok)
+    throw InputError(where + "." + key + " = " + format_number(value) + " (expected " + expected +
+                     ")");
 }
 
 }  // namespace
@@ -88,17 +94,19 @@ bool Box::contains(const Eigen::Vector3d& p) const {
 
 std::vector<Box> Gate::parts() const {
   const double y0 = board_center_y - 0.5 * board_width, y1 = board_center_y + 0.5 * board_width;
-  const double oy0 = opening_center_y - 0.5 * opening_width, oy1 = opening_center_y + 0.5 * opening_width;
+  const double oy0 = opening_center_y - 0.5 * opening_width,
+               oy1 = opening_center_y + 0.5 * opening_width;
   const double oz0 = opening_bottom, oz1 = opening_bottom + opening_height;
   const double x0 = x, x1 = x + thickness;
   std::vector<Box> out;
   auto add = [&](double ya, double yb, double za, double zb) {
-    if (yb - ya > 1e-9 && zb - za > 1e-9) out.push_back({Eigen::Vector3d(x0, ya, za), Eigen::Vector3d(x1, yb, zb)});
+    if (yb - ya > 1e-9 && zb - za > 1e-9)
+      out.push_back({Eigen::Vector3d(x0, ya, za), Eigen::Vector3d(x1, yb, zb)});
   };
-  add(y0, oy0, 0.0, board_height);      // right of the opening (seen from -x: y is to the left)
-  add(oy1, y1, 0.0, board_height);      // left of the opening
-  add(oy0, oy1, oz1, board_height);     // above
-  add(oy0, oy1, 0.0, oz0);              // below
+  add(y0, oy0, 0.0, board_height);   // right of the opening (seen from -x: y is to the left)
+  add(oy1, y1, 0.0, board_height);   // left of the opening
+  add(oy0, oy1, oz1, board_height);  // above
+  add(oy0, oy1, 0.0, oz0);           // below
   return out;
 }
 
@@ -129,7 +137,8 @@ Scene parse_scene(const std::string& yaml_text, const std::string& source) {
   try {
     root = YAML::Load(yaml_text);
   } catch (const YAML::Exception& e) {
-    throw InputError("scene " + source + ": not YAML (line " + std::to_string(e.mark.line + 1) + ": " + e.msg + ")");
+    throw InputError("scene " + source + ": not YAML (line " + std::to_string(e.mark.line + 1) +
+                     ": " + e.msg + ")");
   }
   if (!root || root.IsNull()) throw InputError("scene " + source + " is empty");
   const Fields top(root, "scene " + source, {"boxes", "gates", "floor", "texture_seed"});
@@ -143,18 +152,21 @@ Scene parse_scene(const std::string& yaml_text, const std::string& source) {
   }
   if (root["texture_seed"]) {
     const double s = top.number("texture_seed");
-    require(s >= 0 && s < 4294967296.0 && s == std::floor(s), top.where(), "texture_seed", s, "an integer >= 0");
+    require(s >= 0 && s < 4294967296.0 && s == std::floor(s), top.where(), "texture_seed", s,
+            "an integer >= 0");
     scene.texture_seed = static_cast<std::uint32_t>(s);
   }
   if (const YAML::Node boxes = root["boxes"]) {
     if (!boxes.IsSequence()) throw InputError("scene " + source + ".boxes: expected a list");
     for (size_t i = 0; i < boxes.size(); ++i) {
-      const Fields f(boxes[i], "scene " + source + ".boxes[" + std::to_string(i) + "]", {"min", "max"});
+      const Fields f(boxes[i], "scene " + source + ".boxes[" + std::to_string(i) + "]",
+                     {"min", "max"});
       Box b{f.vector3("min"), f.vector3("max")};
       for (int a = 0; a < 3; ++a) {
         if (!(b.max[a] > b.min[a])) {
-          throw InputError(f.where() + ".max = [" + format_number(b.max.x()) + ", " + format_number(b.max.y()) + ", " +
-                           format_number(b.max.z()) + "] (expected above min on every axis)");
+          throw InputError(f.where() + ".max = [" + format_number(b.max.x()) + ", " +
+                           format_number(b.max.y()) + ", " + format_number(b.max.z()) +
+                           "] (expected above min on every axis)");
         }
       }
       scene.boxes.push_back(b);
@@ -164,8 +176,8 @@ Scene parse_scene(const std::string& yaml_text, const std::string& source) {
     if (!gates.IsSequence()) throw InputError("scene " + source + ".gates: expected a list");
     for (size_t i = 0; i < gates.size(); ++i) {
       const Fields f(gates[i], "scene " + source + ".gates[" + std::to_string(i) + "]",
-                     {"x", "thickness", "board_width", "board_height", "board_center_y", "opening_width",
-                      "opening_height", "opening_center_y", "opening_bottom"});
+                     {"x", "thickness", "board_width", "board_height", "board_center_y",
+                      "opening_width", "opening_height", "opening_center_y", "opening_bottom"});
       Gate g;
       const double zero = 0.0;
       g.x = f.number("x");
@@ -184,10 +196,12 @@ Scene parse_scene(const std::string& yaml_text, const std::string& source) {
       require(g.opening_width >= 0, w, "opening_width", g.opening_width, ">= 0");
       require(g.opening_height >= 0, w, "opening_height", g.opening_height, ">= 0");
       require(g.opening_bottom >= 0, w, "opening_bottom", g.opening_bottom, ">= 0");
-      require(g.opening_bottom + g.opening_height <= g.board_height + 1e-9, w, "opening_height", g.opening_height,
+      require(g.opening_bottom + g.opening_height <= g.board_height + 1e-9, w, "opening_height",
+              g.opening_height,
               "an opening inside the board: opening_bottom + opening_height <= board_height");
-      require(std::abs(g.opening_center_y - g.board_center_y) + 0.5 * g.opening_width <= 0.5 * g.board_width + 1e-9, w,
-              "opening_width", g.opening_width, "an opening inside the board's width");
+      require(std::abs(g.opening_center_y - g.board_center_y) + 0.5 * g.opening_width <=
+                  0.5 * g.board_width + 1e-9,
+              w, "opening_width", g.opening_width, "an opening inside the board's width");
       scene.gates.push_back(g);
     }
   }
@@ -204,8 +218,8 @@ std::string format_scene(const Scene& s) {
   out << "boxes:\n";
   if (s.boxes.empty()) out << "  []\n";
   for (const Box& b : s.boxes) {
-    out << "  - {min: [" << b.min.x() << ", " << b.min.y() << ", " << b.min.z() << "], max: [" << b.max.x() << ", "
-        << b.max.y() << ", " << b.max.z() << "]}\n";
+    out << "  - {min: [" << b.min.x() << ", " << b.min.y() << ", " << b.min.z() << "], max: ["
+        << b.max.x() << ", " << b.max.y() << ", " << b.max.z() << "]}\n";
   }
   out << "gates:\n";
   if (s.gates.empty()) out << "  []\n";
@@ -213,7 +227,8 @@ std::string format_scene(const Scene& s) {
     out << "  - {x: " << g.x << ", thickness: " << g.thickness << ", board_width: " << g.board_width
         << ", board_height: " << g.board_height << ", board_center_y: " << g.board_center_y
         << ", opening_width: " << g.opening_width << ", opening_height: " << g.opening_height
-        << ", opening_center_y: " << g.opening_center_y << ", opening_bottom: " << g.opening_bottom << "}\n";
+        << ", opening_center_y: " << g.opening_center_y << ", opening_bottom: " << g.opening_bottom
+        << "}\n";
   }
   return out.str();
 }
@@ -240,12 +255,12 @@ Scene paper_figure_scene() {
   auto box = [&](double x0, double x1, double y0, double y1, double z0, double z1) {
     s.boxes.push_back({Eigen::Vector3d(x0, y0, z0), Eigen::Vector3d(x1, y1, z1)});
   };
-  box(-0.10, 0.10, 0.04, 0.18, 0.0, 0.72);    // left leg
-  box(-0.10, 0.10, -0.18, -0.04, 0.0, 0.72);  // right leg
-  box(-0.14, 0.14, -0.20, 0.20, 0.72, 1.28);  // trunk
-  box(-0.08, 0.08, 0.20, 0.30, 0.70, 1.26);   // left arm
-  box(-0.08, 0.08, -0.30, -0.20, 0.70, 1.26); // right arm
-  box(-0.11, 0.11, -0.10, 0.10, 1.28, 1.54);  // head
+  box(-0.10, 0.10, 0.04, 0.18, 0.0, 0.72);     // left leg
+  box(-0.10, 0.10, -0.18, -0.04, 0.0, 0.72);   // right leg
+  box(-0.14, 0.14, -0.20, 0.20, 0.72, 1.28);   // trunk
+  box(-0.08, 0.08, 0.20, 0.30, 0.70, 1.26);    // left arm
+  box(-0.08, 0.08, -0.30, -0.20, 0.70, 1.26);  // right arm
+  box(-0.11, 0.11, -0.10, 0.10, 1.28, 1.54);   // head
   return s;
 }
 

@@ -43,7 +43,9 @@ TEST(RendererTest, DepthMatchesTheSceneGeometryPixelByPixel) {
       }
       const float d = depth(v, u);
       if (std::abs(y4) > 0.98 && std::abs(y4) < 1.02) continue;  // the board's outer edge
-      if (std::abs(std::abs(y4) - 0.5) < 0.02 || std::abs(z4 - 1.2) < 0.02 || std::abs(z4 - 2.0) < 0.02) continue;
+      if (std::abs(std::abs(y4) - 0.5) < 0.02 || std::abs(z4 - 1.2) < 0.02 ||
+          std::abs(z4 - 2.0) < 0.02)
+        continue;
       if (std::isinf(expected)) {
         EXPECT_TRUE(std::isinf(d)) << u << "," << v;
         ++sky;
@@ -62,7 +64,8 @@ TEST(RendererTest, CameraPoseFollowsTheConventions) {
   // Looking along +x, turned 90 deg left, tilted down 30 deg: the optical axis meets the floor
   // at h / tan(30 deg) ahead, to the left.
   const Eigen::Isometry3d X = camera_pose(Eigen::Vector3d(1, 2, 1.5), M_PI / 2, M_PI / 6);
-  const Eigen::Vector3d z_axis = X.linear().col(2), x_axis = X.linear().col(0), y_axis = X.linear().col(1);
+  const Eigen::Vector3d z_axis = X.linear().col(2), x_axis = X.linear().col(0),
+                        y_axis = X.linear().col(1);
   EXPECT_NEAR(z_axis.x(), 0.0, 1e-12);
   EXPECT_NEAR(z_axis.y(), std::cos(M_PI / 6), 1e-12);
   EXPECT_NEAR(z_axis.z(), -std::sin(M_PI / 6), 1e-12);
@@ -84,7 +87,8 @@ TEST(RendererTest, StereoOnTheRenderedPairRecoversTheTrueDepth) {
   const Scene scene = paper_gate_scene();
   const CameraModel cam;
   const Renderer r(scene, cam);
-  const RenderedFrame f = r.render_stereo(camera_pose(Eigen::Vector3d(0.5, 0.1, 1.25), 0.02, 0.15), 3);
+  const RenderedFrame f =
+      r.render_stereo(camera_pose(Eigen::Vector3d(0.5, 0.1, 1.25), 0.02, 0.15), 3);
   const stereo::StereoGeometry g = cam.calibration().rectified_geometry();
   stereo::MatcherOptions o;
   o.window = 15;
@@ -109,8 +113,8 @@ TEST(RendererTest, StereoOnTheRenderedPairRecoversTheTrueDepth) {
   }
   ASSERT_GT(valid, 0.7 * finite_truth);
   std::sort(rel.begin(), rel.end());
-  EXPECT_LT(rel[rel.size() / 2], 0.005);         // median depth error under 0.5 %
-  EXPECT_LT(rel[rel.size() * 95 / 100], 0.03);   // 95 % of points within 3 %
+  EXPECT_LT(rel[rel.size() / 2], 0.005);        // median depth error under 0.5 %
+  EXPECT_LT(rel[rel.size() * 95 / 100], 0.03);  // 95 % of points within 3 %
 }
 
 TEST(RendererTest, DeterministicForASeedAndNoisyFromFrameToFrame) {
@@ -120,7 +124,8 @@ TEST(RendererTest, DeterministicForASeedAndNoisyFromFrameToFrame) {
   cam.height = 120;
   const Renderer r(scene, cam);
   const Eigen::Isometry3d X = camera_pose(Eigen::Vector3d(0, 0, 1.2), 0, 0.1);
-  const RenderedFrame a = r.render_stereo(X, 1), b = r.render_stereo(X, 1), c = r.render_stereo(X, 2);
+  const RenderedFrame a = r.render_stereo(X, 1), b = r.render_stereo(X, 1),
+                      c = r.render_stereo(X, 2);
   EXPECT_EQ(cv::norm(a.left, b.left, cv::NORM_INF), 0.0);
   EXPECT_EQ(cv::norm(a.right, b.right, cv::NORM_INF), 0.0);
   EXPECT_GT(cv::norm(a.left, c.left, cv::NORM_L1), 0.0);

@@ -13,6 +13,7 @@ double value_noise(double u, double v, double spacing, std::uint32_t seed);
 /// Three octaves of value noise (spacings s, 2 s and 5 s, weights 0.5, 0.3, 0.2) in [0, 1].
 /// Octaves finer than about two `footprint`s (the size of a pixel on the surface) fade to their
 /// mean, so that distant or grazing surfaces do not alias. footprint = 0 keeps every octave.
-double layered_noise(double u, double v, double spacing, std::uint32_t seed, double footprint = 0.0);
+double layered_noise(double u, double v, double spacing, std::uint32_t seed,
+                     double footprint = 0.0);
 
 }  // namespace gridwalk

@@ -17,7 +17,7 @@ namespace gridwalk::sim {
 struct CameraModel {
   int width = 616;
   int height = 472;
-  double vfov_deg = 25.4;    //!< vertical field of view [deg]
+  double vfov_deg = 25.4;  //!< vertical field of view [deg]
   double baseline_m = 0.144;
 
   double focal_px() const;
@@ -34,21 +34,23 @@ struct CameraModel {
 Eigen::Isometry3d camera_pose(const Eigen::Vector3d& position, double yaw, double pitch_down);
 
 struct RenderOptions {
-  double noise_sigma = 1.0;      //!< Gaussian image noise [grey levels]
-  std::uint32_t noise_seed = 1;  //!< with the frame index, seeds the noise of each image
-  double texture_scale_m = 0.02; //!< size of the finest texture blob [m]
+  double noise_sigma = 1.0;       //!< Gaussian image noise [grey levels]
+  std::uint32_t noise_seed = 1;   //!< with the frame index, seeds the noise of each image
+  double texture_scale_m = 0.02;  //!< size of the finest texture blob [m]
   int threads = 1;
 };
 
 struct RenderedFrame {
   cv::Mat1b left, right;
-  cv::Mat1f depth_m;  //!< left camera: distance along the optical axis [m]; +inf where nothing is hit
+  cv::Mat1f
+      depth_m;  //!< left camera: distance along the optical axis [m]; +inf where nothing is hit
 };
 
 class Renderer {
  public:
   /// @throws InputError when the camera or options are invalid.
-  Renderer(const Scene& scene, const CameraModel& camera, const RenderOptions& options = RenderOptions());
+  Renderer(const Scene& scene, const CameraModel& camera,
+           const RenderOptions& options = RenderOptions());
 
   /// Renders the pair whose left camera is at X_WC; `frame` varies the noise from frame to frame.
   RenderedFrame render_stereo(const Eigen::Isometry3d& X_WC, std::uint64_t frame = 0) const;

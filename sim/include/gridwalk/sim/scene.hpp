@@ -40,7 +40,7 @@ struct Gate {
 struct Scene {
   std::vector<Box> boxes;
   std::vector<Gate> gates;
-  bool floor = true;            //!< a textured floor at z = 0
+  bool floor = true;  //!< a textured floor at z = 0
   std::uint32_t texture_seed = 1;
 
   /// Every solid box: the boxes, then the parts of each gate.
