@@ -10,6 +10,7 @@
 
 #include "gridwalk/core/atomic_file.hpp"
 #include "gridwalk/core/error.hpp"
+#include "map_kernel.hpp"
 
 namespace gridwalk::map {
 namespace {
@@ -20,18 +21,6 @@ constexpr std::uint32_t kMax = DenseGridMap::kCounterMax;
 
 inline std::uint32_t pack(std::uint32_t state, std::uint32_t o, std::uint32_t v) {
   return state | (o << 2) | (v << 17);
-}
-
-// Adds one to CNT_o (which = 0) or CNT_v (which = 1), halving both first when it would overflow.
-inline std::uint32_t count(std::uint32_t cell, int which) {
-  std::uint32_t o = (cell >> 2) & kMax, v = cell >> 17;
-  std::uint32_t& c = which == 0 ? o : v;
-  if (c == kMax) {
-    o = (o + 1) / 2;
-    v = (v + 1) / 2;
-  }
-  ++c;
-  return pack(static_cast<std::uint32_t>(CellState::kObserved), o, v);
 }
 
 // The integer range of i for which a + b i >= 0 (lo, hi narrowed in place).
@@ -45,54 +34,50 @@ inline void clip(double a, double b, double* lo, double* hi) {
   }
 }
 
-// Visits every cell of rows k in [k_begin, k_end) whose centre projects into the image with a
-// camera depth in [z_min, z_max]: visit(index, z, Z) with Z the measured depth (maybe not finite).
+// For every row (j, k), k in [k_begin, k_end), of cells whose centres may project into the image
+// with a camera depth in [z_min, z_max]: visit(first_index, codes, count) with one RowCode per
+// cell of the run.
 template <typename Visit>
-void traverse(const GridSpec& g, const DepthFrame& f, double z_min, double z_max, int k_begin,
-              int k_end, Visit&& visit) {
+void traverse(const GridSpec& g, const DepthFrame& f, double z_min, double z_max, double tolerance, int k_begin,
+              int k_end, bool simd, Visit&& visit) {
   const Eigen::Isometry3d X_CW = f.X_WC.inverse();
-  const Eigen::Matrix3d R = X_CW.linear();
-  const Eigen::Vector3d step = R.col(0) * g.resolution;
+  const Eigen::Vector3d step = X_CW.linear().col(0) * g.resolution;
   const PinholeCamera& c = f.camera;
   const double fx = c.fx, fy = c.fy, cx = c.cx, cy = c.cy;
   const int W = c.width, H = c.height;
-  const float* depth = f.depth_m.ptr<float>();
-  const std::size_t stride = f.depth_m.step1();
-  const float sx = static_cast<float>(step.x()), sy = static_cast<float>(step.y()),
-              sz = static_cast<float>(step.z());
-  const float ffx = static_cast<float>(fx), ffy = static_cast<float>(fy);
-  const float fcx = static_cast<float>(cx + 0.5), fcy = static_cast<float>(cy + 0.5);
+  detail::RowProjection p;
+  p.sx = static_cast<float>(step.x()), p.sy = static_cast<float>(step.y()), p.sz = static_cast<float>(step.z());
+  p.fx = static_cast<float>(fx), p.fy = static_cast<float>(fy);
+  p.cx = static_cast<float>(cx + 0.5), p.cy = static_cast<float>(cy + 0.5);
+  p.width = W, p.height = H;
+  p.z_min = static_cast<float>(z_min), p.z_max = static_cast<float>(std::min(z_max, 1e30));
+  p.tolerance = static_cast<float>(tolerance);
+  p.depth = f.depth_m.ptr<float>();
+  p.stride = f.depth_m.step1();
+  const bool avx2 = simd && detail::cpu_has_avx2_fma();
+  std::vector<std::uint8_t> codes(static_cast<std::size_t>(g.size.x()));
   for (int k = k_begin; k < k_end; ++k) {
     for (int j = 0; j < g.size.y(); ++j) {
       const Eigen::Vector3d base = X_CW * (g.origin + g.resolution * Eigen::Vector3d(0, j, k));
-      // The cells of this row in the frustum and the band: five linear conditions on i.
+      // The cells of this row in the frustum and the band: six linear conditions on i.
       double lo = 0, hi = g.size.x() - 1;
       clip(base.z() - z_min, step.z(), &lo, &hi);
-      clip(z_max - base.z(), -step.z(), &lo, &hi);
+      if (std::isfinite(z_max)) clip(z_max - base.z(), -step.z(), &lo, &hi);
       clip(fx * base.x() + (cx + 0.5) * base.z(), fx * step.x() + (cx + 0.5) * step.z(), &lo, &hi);
-      clip(-(fx * base.x() + (cx - W + 0.5) * base.z()),
-           -(fx * step.x() + (cx - W + 0.5) * step.z()), &lo, &hi);
+      clip(-(fx * base.x() + (cx - W + 0.5) * base.z()), -(fx * step.x() + (cx - W + 0.5) * step.z()), &lo, &hi);
       clip(fy * base.y() + (cy + 0.5) * base.z(), fy * step.y() + (cy + 0.5) * step.z(), &lo, &hi);
-      clip(-(fy * base.y() + (cy - H + 0.5) * base.z()),
-           -(fy * step.y() + (cy - H + 0.5) * step.z()), &lo, &hi);
+      clip(-(fy * base.y() + (cy - H + 0.5) * base.z()), -(fy * step.y() + (cy - H + 0.5) * step.z()), &lo, &hi);
       if (!(lo <= hi)) continue;
-      // One cell of margin each way: the exact tests below decide.
+      // One cell of margin each way: the exact tests of the kernel decide.
       const int i0 = std::max(0, static_cast<int>(std::floor(lo)) - 1);
       const int i1 = std::min(g.size.x() - 1, static_cast<int>(std::ceil(hi)) + 1);
-      const std::int64_t row = g.index(CellKey{0, j, k});
-      const float bx = static_cast<float>(base.x()), by = static_cast<float>(base.y()),
-                  bz = static_cast<float>(base.z());
-      for (int i = i0; i <= i1; ++i) {
-        const float z = bz + sz * i;
-        if (!(z >= z_min && z <= z_max)) continue;
-        const float inv = 1.0f / z;
-        const float u =
-            ffx * (bx + sx * i) * inv + fcx;  // + 0.5: rounds to the nearest pixel below
-        const float v = ffy * (by + sy * i) * inv + fcy;
-        if (!(u >= 0 && v >= 0 && u < W && v < H)) continue;
-        const float Z = depth[static_cast<std::size_t>(v) * stride + static_cast<std::size_t>(u)];
-        visit(row + i, z, Z);
+      p.bx = static_cast<float>(base.x()), p.by = static_cast<float>(base.y()), p.bz = static_cast<float>(base.z());
+      if (avx2) {
+        detail::project_row_avx2(p, i0, i1, codes.data());
+      } else {
+        detail::project_row_generic(p, i0, i1, codes.data());
       }
+      visit(g.index(CellKey{i0, j, k}), codes.data(), i1 - i0 + 1);
     }
   }
 }
@@ -207,22 +192,14 @@ void DenseGridMap::integrate(const DepthFrame& frame) {
   const float tol =
       static_cast<float>(options_.tolerance_m > 0 ? options_.tolerance_m : spec_.resolution);
   std::uint32_t* cells = cells_.data();
+  const bool avx2 = options_.simd && detail::cpu_has_avx2_fma();
   parallel_over_k(spec_.size.z(), options_.threads, [&](int k0, int k1) {
-    traverse(spec_, frame, options_.band_near_m, options_.band_far_m, k0, k1,
-             [&](std::int64_t i, float z, float Z) {
-               std::uint32_t& cell = cells[i];
-               const std::uint32_t state = cell & kStateMask;
-               if (!std::isfinite(Z)) {  // no range: Unknown unless already Observed
-                 if (state != static_cast<std::uint32_t>(CellState::kObserved)) {
-                   cell = (cell & ~kStateMask) | static_cast<std::uint32_t>(CellState::kUnknown);
-                 }
-               } else if (std::abs(Z - z) < tol) {
-                 cell = count(cell, 0);
-               } else if (z < Z) {  // between the camera and the surface
-                 cell = count(cell, 1);
-               } else if (state == static_cast<std::uint32_t>(
-                                       CellState::kOutOfView)) {  // behind the surface
-                 cell = (cell & ~kStateMask) | static_cast<std::uint32_t>(CellState::kHidden);
+    traverse(spec_, frame, options_.band_near_m, options_.band_far_m, tol, k0, k1, options_.simd,
+             [&](std::int64_t first, const std::uint8_t* codes, int n) {
+               if (avx2) {
+                 detail::accumulate_row_avx2(codes, cells + first, n);
+               } else {
+                 detail::accumulate_row_generic(codes, cells + first, n);
                }
              });
   });
@@ -235,16 +212,11 @@ void DenseGridMap::label_frame(const GridSpec& spec, const DepthFrame& frame, do
   labels->assign(static_cast<std::size_t>(spec.cell_count()), FrameLabel::kOutOfView);
   const float tol = static_cast<float>(tolerance_m > 0 ? tolerance_m : spec.resolution);
   FrameLabel* out = labels->data();
-  traverse(spec, frame, 1e-6, std::numeric_limits<double>::infinity(), 0, spec.size.z(),
-           [&](std::int64_t i, float z, float Z) {
-             if (!std::isfinite(Z))
-               out[i] = FrameLabel::kUnknown;
-             else if (std::abs(Z - z) < tol)
-               out[i] = FrameLabel::kOccupied;
-             else if (z < Z)
-               out[i] = FrameLabel::kVacant;
-             else
-               out[i] = FrameLabel::kHidden;
+  static constexpr FrameLabel kLabel[5] = {FrameLabel::kOutOfView, FrameLabel::kUnknown, FrameLabel::kOccupied,
+                                           FrameLabel::kVacant, FrameLabel::kHidden};
+  traverse(spec, frame, 1e-6, std::numeric_limits<double>::infinity(), tol, 0, spec.size.z(), true,
+           [&](std::int64_t first, const std::uint8_t* codes, int n) {
+             for (int i = 0; i < n; ++i) out[first + i] = kLabel[codes[i]];
            });
 }
 

@@ -194,7 +194,7 @@ TEST(DenseMapFileTest, SaveLoadResumesBitForBitAndRejectsBadFiles) {
   fs::remove_all(dir);
 }
 
-TEST(DenseMapTest, ThreadsGiveIdenticalMaps) {
+TEST(DenseMapTest, ThreadsAndKernelsGiveIdenticalMaps) {
   const GridSpec g =
       GridSpec::from_bounds(Eigen::Vector3d(1.0, -1.0, 0.0), Eigen::Vector3d(4.0, 1.0, 2.0), 0.04);
   MapOptions o;
@@ -209,6 +209,13 @@ TEST(DenseMapTest, ThreadsGiveIdenticalMaps) {
     b.integrate(f);
   }
   EXPECT_EQ(a.raw(), b.raw());
+  o.threads = 1;
+  o.simd = false;  // the portable kernel labels and counts alike
+  DenseGridMap c(g, o);
+  for (double z : {2.2, 2.6, 3.1}) {
+    c.integrate(wall_frame(z, looking_forward(Eigen::Vector3d(0, 0.05 * z, 1.0)), cv::Rect(10, 10, 20, 30)));
+  }
+  EXPECT_EQ(a.raw(), c.raw());
 }
 
 TEST(DenseMapTest, OctreeAndPcdExportsHoldTheSameCells) {

@@ -222,6 +222,22 @@ double StereoGeometry::disparity_of(double depth_m) const {
 
 StereoGeometry StereoCalibration::rectified_geometry() const { return Rectifier(*this).geometry(); }
 
+DisparityRange disparity_range_for_depths(const StereoGeometry& g, double z_near_m,
+                                          double z_far_m) {
+  if (!(z_near_m > 0) || !(z_far_m > z_near_m) || !std::isfinite(z_far_m)) {
+    throw InputError("depth range " + format_number(z_near_m) + ":" + format_number(z_far_m) +
+                     " (expected 0 < near < far)");
+  }
+  if (!(g.focal_px > 0) || !(g.baseline_m > 0))
+    throw InputError("calibration has no focal length or baseline");
+  const int d_lo = static_cast<int>(std::floor(g.disparity_of(z_far_m)));
+  const int d_hi = static_cast<int>(std::ceil(g.disparity_of(z_near_m)));
+  DisparityRange r;
+  r.min_disparity = d_lo;
+  r.num_disparities = (d_hi - d_lo + 1 + 15) / 16 * 16;
+  return r;
+}
+
 StereoCalibration load_calibration(const std::string& path) {
   const std::string text = read_file(path);
   if (text.empty()) throw InputError("calibration file is empty: " + path);
@@ -294,6 +310,7 @@ Rectifier::Rectifier(const StereoCalibration& calibration) {
                      format_number(c.T[1]) + ", " + format_number(c.T[2]) +
                      "]); expected a horizontal one");
   }
+  R_rect_raw_ = cv::Matx33d(R1);
   cv::initUndistortRectifyMap(cv::Mat(c.K_left), cv::Mat(c.D_left), R1, P1, c.image_size, CV_32FC1,
                               map_left_x_, map_left_y_);
   cv::initUndistortRectifyMap(cv::Mat(c.K_right), cv::Mat(c.D_right), R2, P2, c.image_size,

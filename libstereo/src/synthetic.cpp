@@ -173,20 +173,4 @@ DemoScene make_demo_scene() {
   return scene;
 }
 
-DisparityRange disparity_range_for_depths(const StereoGeometry& g, double z_near_m,
-                                          double z_far_m) {
-  if (!(z_near_m > 0) || !(z_far_m > z_near_m) || !std::isfinite(z_far_m)) {
-    throw InputError("depth range " + format_number(z_near_m) + ":" + format_number(z_far_m) +
-                     " (expected 0 < near < far)");
-  }
-  if (!(g.focal_px > 0) || !(g.baseline_m > 0))
-    throw InputError("calibration has no focal length or baseline");
-  const int d_lo = static_cast<int>(std::floor(g.disparity_of(z_far_m)));
-  const int d_hi = static_cast<int>(std::ceil(g.disparity_of(z_near_m)));
-  DisparityRange r;
-  r.min_disparity = d_lo;
-  r.num_disparities = (d_hi - d_lo + 1 + 15) / 16 * 16;
-  return r;
-}
-
 }  // namespace gridwalk::stereo

@@ -1,6 +1,8 @@
 #include "cli_util.hpp"
 
 #include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <iostream>
 #include <map>
 #include <sstream>
@@ -38,6 +40,31 @@ void parse_pair(const std::string& option, const std::string& text, double* a, d
 }
 
 void print_json(const nlohmann::json& j) { std::cout << j.dump(2) << std::endl; }
+
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+Progress::Progress(std::string what, std::size_t total) : what_(std::move(what)), total_(total), start_s_(now_s()) {}
+
+void Progress::update(std::size_t done, const std::string& detail) {
+  const double t = now_s();
+  if (t - last_s_ < 0.5 && done < total_) return;
+  last_s_ = t;
+  const double elapsed = t - start_s_;
+  std::cerr << what_ << ": " << done << "/" << total_;
+  if (done > 0 && done < total_) {
+    const double left = elapsed / done * (total_ - done);
+    std::cerr << ", " << static_cast<int>(elapsed + 0.5) << " s so far, about " << static_cast<int>(left + 0.5)
+              << " s left";
+  }
+  if (!detail.empty()) std::cerr << " (" << detail << ")";
+  std::cerr << std::endl;
+}
+
+void Progress::finish() {
+  std::cerr << what_ << ": done in " << format_number(std::round((now_s() - start_s_) * 10) / 10) << " s" << std::endl;
+}
 
 double median(std::vector<double> v) {
   if (v.empty()) return 0;

@@ -28,4 +28,23 @@ double median(std::vector<double> values);
 namespace gridwalk::tools {
 /// Registers stereo, stereo-eval, bench stereo and demo.
 void add_stereo_commands(CLI::App& app);
+/// Registers render, map, compare and bench map (bench must exist: `bench` is shared).
+void add_map_commands(CLI::App& app, CLI::App* bench);
+
+/// Progress of a long run on stderr, at most twice a second, with an estimate of the time left.
+class Progress {
+ public:
+  Progress(std::string what, std::size_t total);
+  /// `done` items finished; `detail` is appended to the line.
+  void update(std::size_t done, const std::string& detail = "");
+  void finish();
+
+ private:
+  std::string what_;
+  std::size_t total_;
+  double start_s_, last_s_ = -1;
+};
+
+/// Seconds on a steady clock.
+double now_s();
 }  // namespace gridwalk::tools

@@ -59,6 +59,7 @@ struct MapOptions {
       80.0;  //!< occupied when p = CNT_o / (CNT_o + CNT_v) x 100 >= p_thd (paper: 80 %)
   double tolerance_m = -1.0;  //!< occupied when |Z - z| < this; < 0: the resolution (paper)
   int threads = 1;
+  bool simd = true;  //!< the AVX2 kernel where the CPU has it (false: the portable one)
   /// @throws InputError naming every bad field.
   void validate() const;
 };

@@ -25,6 +25,16 @@ struct StereoGeometry {
   double disparity_of(double depth_m) const;
 };
 
+/// A disparity search range: [min_disparity, min_disparity + num_disparities - 1] [px].
+struct DisparityRange {
+  int min_disparity = 0;
+  int num_disparities = 0;
+};
+/// The disparities of depths [z_near_m, z_far_m] (paper: 1 m to 10 m), the count rounded up to a
+/// multiple of 16. @throws InputError when the depths are not 0 < near < far.
+DisparityRange disparity_range_for_depths(const StereoGeometry& geometry, double z_near_m,
+                                          double z_far_m);
+
 /// Calibration of a stereo rig, in OpenCV's convention: p_right = R * p_left + T [m].
 struct StereoCalibration {
   cv::Size image_size;
@@ -61,6 +71,9 @@ class Rectifier {
   /// True when remapping is a no-op (already rectified, no distortion).
   bool is_identity() const { return identity_; }
   const StereoGeometry& geometry() const { return geometry_; }
+  /// R_rect_raw: rotation from the raw left camera frame to the rectified one (identity when no
+  /// remap is done). A point p in the raw frame is R * p in the rectified frame.
+  const cv::Matx33d& rotation() const { return R_rect_raw_; }
 
   /// Rectifies a pair of images of the calibrated size. Returns false (and leaves the outputs
   /// untouched) when the sizes do not match the calibration.
@@ -70,6 +83,7 @@ class Rectifier {
  private:
   bool identity_ = true;
   StereoGeometry geometry_;
+  cv::Matx33d R_rect_raw_ = cv::Matx33d::eye();
   cv::Mat map_left_x_, map_left_y_, map_right_x_, map_right_y_;
 };
 

@@ -53,14 +53,4 @@ struct DemoScene {
 };
 DemoScene make_demo_scene();
 
-/// A disparity search range: [min_disparity, min_disparity + num_disparities - 1] [px].
-struct DisparityRange {
-  int min_disparity = 0;
-  int num_disparities = 0;
-};
-/// The disparities of depths [z_near_m, z_far_m] (paper: 1 m to 10 m), the count rounded up to a
-/// multiple of 16. @throws InputError when the depths are not 0 < near < far.
-DisparityRange disparity_range_for_depths(const StereoGeometry& geometry, double z_near_m,
-                                          double z_far_m);
-
 }  // namespace gridwalk::stereo
