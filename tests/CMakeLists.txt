@@ -13,3 +13,5 @@ add_test(NAME InstallTest.OutsideProjectFindsTheInstalledPackage
                  -DSANITIZE=${GRIDWALK_SANITIZE}
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
 set_tests_properties(InstallTest.OutsideProjectFindsTheInstalledPackage PROPERTIES TIMEOUT 600)
+
+gridwalk_test(map_integration_test SOURCES map_integration_test.cpp LIBS gridwalk::map gridwalk::sim)

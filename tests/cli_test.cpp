@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -16,6 +17,10 @@
 
 namespace gridwalk {
 namespace {
+
+double seconds_now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
 
 namespace fs = std::filesystem;
 
@@ -252,6 +257,125 @@ TEST_F(CliTest, StereoEvalAndBenchPrintTheirContracts) {
   expect_bad_input({"bench", "stereo", "--left", dataset + "/imL.png", "--right",
                     dataset + "/imR.png", "--num-disparities", "20"},
                    {"num-disparities = 20"});
+}
+
+class CliMapTest : public CliTest {
+ protected:
+  // A small dataset: three views of one gate at 320 x 240.
+  void render_dataset(const std::string& name) {
+    write_bytes_atomically(
+        path("scene.yaml"),
+        "gates:\n  - {x: 3.0, thickness: 0.05, board_width: 2.0, board_height: 2.0, opening_width: "
+        "1.0,\n"
+        "     opening_height: 1.2, opening_center_y: 0.0, opening_bottom: 0.0}\n");
+    // Camera 1.2 m up looking along +x (x right = -y, y down = -z), stepping forward.
+    write_bytes_atomically(path("poses.txt"),
+                           "0 0.0 0 1.2 0.5 -0.5 0.5 -0.5\n1 0.2 0 1.2 0.5 -0.5 0.5 -0.5\n2 0.4 "
+                           "0.05 1.2 0.5 -0.5 0.5 -0.5\n");
+    const Outcome r = run({"render", "--scene", path("scene.yaml"), "--poses", path("poses.txt"),
+                           "--out", path(name), "--width", "320", "--height", "240"});
+    ASSERT_EQ(r.code, 0) << r.err;
+  }
+  std::vector<std::string> map_args(const std::string& dataset, const std::string& out) const {
+    return {"map",          "--dataset", path(dataset),
+            "--out",        path(out),   "--grid=1.5:4.5,-1.2:1.2,-0.2:2.2",
+            "--resolution", "0.04"};
+  }
+};
+
+TEST_F(CliMapTest, RenderMapAndCompareWriteWhatTheyPromise) {
+  render_dataset("data");
+  for (const char* f : {"data/calib.yaml", "data/poses.txt", "data/scene.yaml",
+                        "data/left/000002.png", "data/right/000000.png", "data/depth/000001.pfm"}) {
+    EXPECT_TRUE(fs::exists(path(f))) << f;
+  }
+  auto args = map_args("data", "map");
+  args.push_back("--octomap");
+  const Outcome r = run(args);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(read_file(path("map/summary.json")));
+  EXPECT_EQ(nlohmann::json::parse(r.out), j);
+  EXPECT_EQ(j["frames"], 3);
+  EXPECT_EQ(j["cells"], 76 * 61 * 61);
+  EXPECT_GT(j["occupied_cells"].get<long>(), 1000);
+  EXPECT_GT(j["ms_per_frame_median"].get<double>(), 0.0);
+  EXPECT_GE(j["octomap_agreement"]["known_agreement"].get<double>(), 0.95);
+  const auto cloud = stereo::read_pcd(path("map/occupied.pcd"));
+  EXPECT_EQ(static_cast<long>(cloud.size()), j["occupied_cells"].get<long>());
+  for (const char* f : {"map/map.bt", "map/map.gwm", "map/octomap.bt", "map/slices/top.png",
+                        "map/slices/labels_top.png"}) {
+    EXPECT_TRUE(fs::exists(path(f))) << f;
+  }
+  const Outcome c = run({"compare", path("map/map.gwm"), path("map/octomap.bt"), "--truth",
+                         path("scene.yaml"), "--tolerance-cells", "1"});
+  ASSERT_EQ(c.code, 0) << c.err;
+  const nlohmann::json cj = nlohmann::json::parse(c.out);
+  EXPECT_GE(cj["a_vs_truth"]["precision"].get<double>(), 0.9);
+  EXPECT_GE(cj["b_vs_truth"]["precision"].get<double>(), 0.9);
+  EXPECT_GE(cj["known_agreement"].get<double>(), 0.95);
+  // The .bt written from the dense map holds exactly its cells.
+  const Outcome self = run({"compare", path("map/map.gwm"), path("map/map.bt")});
+  ASSERT_EQ(self.code, 0) << self.err;
+  EXPECT_EQ(nlohmann::json::parse(self.out)["occupied_jaccard"].get<double>(), 1.0);
+  // Resuming adds the frames again to the saved counters.
+  args = map_args("data", "map2");
+  args.insert(args.end(), {"--resume", path("map/map.gwm")});
+  const Outcome again = run(args);
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_EQ(nlohmann::json::parse(again.out)["frames_in_map"], 6);
+}
+
+TEST_F(CliMapTest, BadFramesAreReportedAndTheRestMapped) {
+  render_dataset("data");
+  fs::remove(path("data/left/000001.png"));
+  write_bytes_atomically(path("data/right/000002.png"), "garbage");
+  const Outcome r = run(map_args("data", "map"));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["frames"], 1);
+  ASSERT_EQ(j["frames_failed"].size(), 2u);
+  EXPECT_EQ(j["frames_failed"][0]["frame"], 1);
+  EXPECT_NE(j["frames_failed"][0]["reason"].get<std::string>().find("left/000001.png"),
+            std::string::npos);
+  EXPECT_NE(j["frames_failed"][1]["reason"].get<std::string>().find("right/000002.png"),
+            std::string::npos);
+  EXPECT_NE(r.err.find("skipping frame 1"), std::string::npos);
+  // With no good frame at all: an error, exit 2.
+  fs::remove(path("data/left/000000.png"));
+  const Outcome none = run(map_args("data", "map3"));
+  EXPECT_EQ(none.code, 2);
+  EXPECT_NE(none.err.find("no frame"), std::string::npos) << none.err;
+}
+
+TEST_F(CliMapTest, BadScenesPosesAndGridsAreNamed) {
+  write_bytes_atomically(path("bad_scene.yaml"),
+                         "gates:\n  - {x: 3.0, thickness: 0.05, board_width: 2.0}\n");
+  write_bytes_atomically(path("poses.txt"), "0 0 0 1.2 0.5 -0.5 0.5 -0.5\n");
+  write_bytes_atomically(path("bad_poses.txt"), "0 0 0 1.2 0.5 -0.5 0.5\n");
+  write_bytes_atomically(path("ok_scene.yaml"), "boxes: []\n");
+  expect_bad_input({"render", "--scene", path("bad_scene.yaml"), "--poses", path("poses.txt"),
+                    "--out", path("x")},
+                   {"bad_scene.yaml", "gates[0].board_height: missing"});
+  expect_bad_input({"render", "--scene", path("ok_scene.yaml"), "--poses", path("bad_poses.txt"),
+                    "--out", path("x")},
+                   {"bad_poses.txt line 1", "7 fields"});
+  expect_bad_input({"render", "--scene", path("ok_scene.yaml"), "--poses", path("poses.txt"),
+                    "--out", path("x"), "--width", "0"},
+                   {"width = 0"});
+  render_dataset("data");
+  auto args = map_args("data", "map");
+  args[5] = "--grid=0:1000,0:1000,0:10";
+  const double t0 = seconds_now();
+  expect_bad_input(args, {"25001x25001x251", "exceeds"});  // at 0.04 m
+  EXPECT_LT(seconds_now() - t0, 5.0) << "refused before allocating";
+  args = map_args("data", "map");
+  args.insert(args.end(), {"--p-thd", "120"});
+  expect_bad_input(args, {"p-thd = 120"});
+  args = map_args("data", "map");
+  args.insert(args.end(), {"--band", "4:2"});
+  expect_bad_input(args, {"band far = 2"});
+  expect_bad_input({"map", "--dataset", path("nowhere"), "--out", path("map")}, {"nowhere"});
+  expect_bad_input({"compare", path("nothing.gwm"), path("data/calib.yaml")}, {"nothing.gwm"});
 }
 
 }  // namespace

@@ -38,15 +38,16 @@ inline void clip(double a, double b, double* lo, double* hi) {
 // with a camera depth in [z_min, z_max]: visit(first_index, codes, count) with one RowCode per
 // cell of the run.
 template <typename Visit>
-void traverse(const GridSpec& g, const DepthFrame& f, double z_min, double z_max, double tolerance, int k_begin,
-              int k_end, bool simd, Visit&& visit) {
+void traverse(const GridSpec& g, const DepthFrame& f, double z_min, double z_max, double tolerance,
+              int k_begin, int k_end, bool simd, Visit&& visit) {
   const Eigen::Isometry3d X_CW = f.X_WC.inverse();
   const Eigen::Vector3d step = X_CW.linear().col(0) * g.resolution;
   const PinholeCamera& c = f.camera;
   const double fx = c.fx, fy = c.fy, cx = c.cx, cy = c.cy;
   const int W = c.width, H = c.height;
   detail::RowProjection p;
-  p.sx = static_cast<float>(step.x()), p.sy = static_cast<float>(step.y()), p.sz = static_cast<float>(step.z());
+  p.sx = static_cast<float>(step.x()), p.sy = static_cast<float>(step.y()),
+  p.sz = static_cast<float>(step.z());
   p.fx = static_cast<float>(fx), p.fy = static_cast<float>(fy);
   p.cx = static_cast<float>(cx + 0.5), p.cy = static_cast<float>(cy + 0.5);
   p.width = W, p.height = H;
@@ -64,14 +65,17 @@ void traverse(const GridSpec& g, const DepthFrame& f, double z_min, double z_max
       clip(base.z() - z_min, step.z(), &lo, &hi);
       if (std::isfinite(z_max)) clip(z_max - base.z(), -step.z(), &lo, &hi);
       clip(fx * base.x() + (cx + 0.5) * base.z(), fx * step.x() + (cx + 0.5) * step.z(), &lo, &hi);
-      clip(-(fx * base.x() + (cx - W + 0.5) * base.z()), -(fx * step.x() + (cx - W + 0.5) * step.z()), &lo, &hi);
+      clip(-(fx * base.x() + (cx - W + 0.5) * base.z()),
+           -(fx * step.x() + (cx - W + 0.5) * step.z()), &lo, &hi);
       clip(fy * base.y() + (cy + 0.5) * base.z(), fy * step.y() + (cy + 0.5) * step.z(), &lo, &hi);
-      clip(-(fy * base.y() + (cy - H + 0.5) * base.z()), -(fy * step.y() + (cy - H + 0.5) * step.z()), &lo, &hi);
+      clip(-(fy * base.y() + (cy - H + 0.5) * base.z()),
+           -(fy * step.y() + (cy - H + 0.5) * step.z()), &lo, &hi);
       if (!(lo <= hi)) continue;
       // One cell of margin each way: the exact tests of the kernel decide.
       const int i0 = std::max(0, static_cast<int>(std::floor(lo)) - 1);
       const int i1 = std::min(g.size.x() - 1, static_cast<int>(std::ceil(hi)) + 1);
-      p.bx = static_cast<float>(base.x()), p.by = static_cast<float>(base.y()), p.bz = static_cast<float>(base.z());
+      p.bx = static_cast<float>(base.x()), p.by = static_cast<float>(base.y()),
+      p.bz = static_cast<float>(base.z());
       if (avx2) {
         detail::project_row_avx2(p, i0, i1, codes.data());
       } else {
@@ -212,8 +216,9 @@ void DenseGridMap::label_frame(const GridSpec& spec, const DepthFrame& frame, do
   labels->assign(static_cast<std::size_t>(spec.cell_count()), FrameLabel::kOutOfView);
   const float tol = static_cast<float>(tolerance_m > 0 ? tolerance_m : spec.resolution);
   FrameLabel* out = labels->data();
-  static constexpr FrameLabel kLabel[5] = {FrameLabel::kOutOfView, FrameLabel::kUnknown, FrameLabel::kOccupied,
-                                           FrameLabel::kVacant, FrameLabel::kHidden};
+  static constexpr FrameLabel kLabel[5] = {FrameLabel::kOutOfView, FrameLabel::kUnknown,
+                                           FrameLabel::kOccupied, FrameLabel::kVacant,
+                                           FrameLabel::kHidden};
   traverse(spec, frame, 1e-6, std::numeric_limits<double>::infinity(), tol, 0, spec.size.z(), true,
            [&](std::int64_t first, const std::uint8_t* codes, int n) {
              for (int i = 0; i < n; ++i) out[first + i] = kLabel[codes[i]];

@@ -11,8 +11,8 @@ namespace gridwalk::map {
 namespace {
 
 stereo::MatcherOptions with_range(const stereo::StereoCalibration& c, const StereoDepthOptions& o) {
-  const stereo::DisparityRange r =
-      stereo::disparity_range_for_depths(stereo::Rectifier(c).geometry(), o.depth_near_m, o.depth_far_m);
+  const stereo::DisparityRange r = stereo::disparity_range_for_depths(
+      stereo::Rectifier(c).geometry(), o.depth_near_m, o.depth_far_m);
   stereo::MatcherOptions m = o.matcher;
   m.min_disparity = r.min_disparity;
   m.num_disparities = r.num_disparities;
@@ -28,30 +28,37 @@ stereo::MatcherOptions StereoDepthOptions::paper_matcher() {
 }
 
 PinholeCamera pinhole_of(const stereo::StereoGeometry& g) {
-  return PinholeCamera{g.focal_px, g.focal_px, g.cx_px, g.cy_px, g.image_size.width, g.image_size.height};
+  return PinholeCamera{g.focal_px, g.focal_px,         g.cx_px,
+                       g.cy_px,    g.image_size.width, g.image_size.height};
 }
 
-StereoDepth::StereoDepth(const stereo::StereoCalibration& calibration, const StereoDepthOptions& options)
-    : rectifier_(calibration), matcher_(with_range(calibration, options)), options_(options),
+StereoDepth::StereoDepth(const stereo::StereoCalibration& calibration,
+                         const StereoDepthOptions& options)
+    : rectifier_(calibration),
+      matcher_(with_range(calibration, options)),
+      options_(options),
       camera_(pinhole_of(rectifier_.geometry())) {}
 
-Status StereoDepth::compute(const cv::Mat& left, const cv::Mat& right, const Eigen::Isometry3d& X_WL, DepthFrame* out,
+Status StereoDepth::compute(const cv::Mat& left, const cv::Mat& right,
+                            const Eigen::Isometry3d& X_WL, DepthFrame* out,
                             stereo::DisparityImage* disparity) {
   cv::Mat l, r;
   if (!rectifier_.rectify(left, right, &l, &r)) {
-    return Status::error("images are " + std::to_string(left.cols) + "x" + std::to_string(left.rows) +
-                         " and " + std::to_string(right.cols) + "x" + std::to_string(right.rows) +
-                         "; the calibration is for " + std::to_string(camera_.width) + "x" + std::to_string(camera_.height));
+    return Status::error("images are " + std::to_string(left.cols) + "x" +
+                         std::to_string(left.rows) + " and " + std::to_string(right.cols) + "x" +
+                         std::to_string(right.rows) + "; the calibration is for " +
+                         std::to_string(camera_.width) + "x" + std::to_string(camera_.height));
   }
   stereo::DisparityImage& d = disparity ? *disparity : disparity_;
   if (Status s = matcher_.compute(l, r, &d); !s) return s;
-  const stereo::RangeImage range =
-      stereo::disparity_to_range(d.disparity_px, rectifier_.geometry(), options_.depth_near_m, options_.depth_far_m);
+  const stereo::RangeImage range = stereo::disparity_to_range(
+      d.disparity_px, rectifier_.geometry(), options_.depth_near_m, options_.depth_far_m);
   out->depth_m.create(range.p_C.size());
   for (int y = 0; y < range.p_C.rows; ++y) {
     const cv::Vec3f* p = range.p_C[y];
     float* z = out->depth_m[y];
-    for (int x = 0; x < range.p_C.cols; ++x) z[x] = std::isfinite(p[x][2]) ? p[x][2] : std::numeric_limits<float>::infinity();
+    for (int x = 0; x < range.p_C.cols; ++x)
+      z[x] = std::isfinite(p[x][2]) ? p[x][2] : std::numeric_limits<float>::infinity();
   }
   out->camera = camera_;
   // p_rect = R p_raw, so the rectified camera is X_WL R^T.

@@ -45,7 +45,8 @@ double now_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-Progress::Progress(std::string what, std::size_t total) : what_(std::move(what)), total_(total), start_s_(now_s()) {}
+Progress::Progress(std::string what, std::size_t total)
+    : what_(std::move(what)), total_(total), start_s_(now_s()) {}
 
 void Progress::update(std::size_t done, const std::string& detail) {
   const double t = now_s();
@@ -55,15 +56,16 @@ void Progress::update(std::size_t done, const std::string& detail) {
   std::cerr << what_ << ": " << done << "/" << total_;
   if (done > 0 && done < total_) {
     const double left = elapsed / done * (total_ - done);
-    std::cerr << ", " << static_cast<int>(elapsed + 0.5) << " s so far, about " << static_cast<int>(left + 0.5)
-              << " s left";
+    std::cerr << ", " << static_cast<int>(elapsed + 0.5) << " s so far, about "
+              << static_cast<int>(left + 0.5) << " s left";
   }
   if (!detail.empty()) std::cerr << " (" << detail << ")";
   std::cerr << std::endl;
 }
 
 void Progress::finish() {
-  std::cerr << what_ << ": done in " << format_number(std::round((now_s() - start_s_) * 10) / 10) << " s" << std::endl;
+  std::cerr << what_ << ": done in " << format_number(std::round((now_s() - start_s_) * 10) / 10)
+            << " s" << std::endl;
 }
 
 double median(std::vector<double> v) {

@@ -30,7 +30,8 @@ using map::GridSpec;
 void make_folder(const std::string& option, const std::string& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (!fs::is_directory(dir, ec)) throw InputError(option + " = " + dir + " (cannot create the folder)");
+  if (!fs::is_directory(dir, ec))
+    throw InputError(option + " = " + dir + " (cannot create the folder)");
 }
 
 nlohmann::json grid_json(const GridSpec& g) {
@@ -40,7 +41,9 @@ nlohmann::json grid_json(const GridSpec& g) {
           {"cells", g.cell_count()}};
 }
 
-void write_json(const std::string& path, const nlohmann::json& j) { write_bytes_atomically(path, j.dump(2) + "\n"); }
+void write_json(const std::string& path, const nlohmann::json& j) {
+  write_bytes_atomically(path, j.dump(2) + "\n");
+}
 
 // --- gridwalk render -----------------------------------------------------------------------
 struct RenderArgs {
@@ -80,7 +83,8 @@ int run_render(const RenderArgs& a) {
 
 // --- gridwalk map --------------------------------------------------------------------------
 struct MapArgs {
-  std::string dataset, out, grid = "2.5:7.5,-1:1,-0.5:1.5", band = "2:4", resume, depth_range = "1:10";
+  std::string dataset, out, grid = "2.5:7.5,-1:1,-0.5:1.5", band = "2:4", resume,
+                            depth_range = "1:10";
   double resolution = 0.02, p_thd = 80;
   bool octomap = false, true_depth = false;
   int window = 15, threads = 1;
@@ -108,7 +112,8 @@ int run_map(const MapArgs& a) {
   so.matcher.threads = a.threads;
   std::optional<map::StereoDepth> stereo_depth;
   if (!a.true_depth) stereo_depth.emplace(dataset.calibration, so);
-  const map::PinholeCamera true_camera = map::pinhole_of(stereo::Rectifier(dataset.calibration).geometry());
+  const map::PinholeCamera true_camera =
+      map::pinhole_of(stereo::Rectifier(dataset.calibration).geometry());
   std::optional<map::OctoMapLayer> octo;
   if (a.octomap) octo.emplace(dense->spec().resolution, options.band_far_m);
   make_folder("--out", a.out);
@@ -126,9 +131,10 @@ int run_map(const MapArgs& a) {
         frame.camera = true_camera;
         frame.X_WC = dataset.poses[i].X_WS;
         if (frame.depth_m.cols != true_camera.width || frame.depth_m.rows != true_camera.height) {
-          throw InputError(dataset.depth_path(i) + " is " + std::to_string(frame.depth_m.cols) + "x" +
-                           std::to_string(frame.depth_m.rows) + "; the calibration is for " +
-                           std::to_string(true_camera.width) + "x" + std::to_string(true_camera.height));
+          throw InputError(dataset.depth_path(i) + " is " + std::to_string(frame.depth_m.cols) +
+                           "x" + std::to_string(frame.depth_m.rows) + "; the calibration is for " +
+                           std::to_string(true_camera.width) + "x" +
+                           std::to_string(true_camera.height));
         }
       } else {
         const cv::Mat1b left = stereo::read_grey_image(dataset.left_path(i));
@@ -142,6 +148,23 @@ int run_map(const MapArgs& a) {
       std::cerr << "gridwalk map: skipping frame " << i << ": " << e.what() << std::endl;
       continue;
     }
+    if (total_ms.empty()) {  // the paper's Fig. 6: one frame's labels (III-C), drawn as slices
+      std::vector<map::FrameLabel> labels;
+      const GridSpec& g = dense->spec();
+      DenseGridMap::label_frame(g, frame, dense->options().tolerance_m, &labels);
+      map::CellKey at;
+      const Eigen::Vector3d eye = frame.X_WC.translation();
+      const int k = g.key_of(Eigen::Vector3d(g.origin.x(), g.origin.y(), eye.z()), &at)
+                        ? at.k
+                        : g.size.z() / 2;
+      const int j = g.key_of(Eigen::Vector3d(g.origin.x(), eye.y(), g.origin.z()), &at)
+                        ? at.j
+                        : g.size.y() / 2;
+      stereo::write_image((fs::path(a.out) / "slices" / "labels_top.png").string(),
+                          map::frame_label_slice(g, labels, 2, k));
+      stereo::write_image((fs::path(a.out) / "slices" / "labels_side.png").string(),
+                          map::frame_label_slice(g, labels, 1, j));
+    }
     const double t1 = now_s();
     dense->integrate(frame);
     const double t2 = now_s();
@@ -151,48 +174,60 @@ int run_map(const MapArgs& a) {
     map_ms.push_back(1000 * (t2 - t1));
     if (octo) octo_ms.push_back(1000 * (t3 - t2));
     total_ms.push_back(1000 * (t3 - t0));
-    progress.update(i + 1, "depth " + std::to_string(static_cast<int>(depth_ms.back())) + " ms, map " +
-                               std::to_string(static_cast<int>(map_ms.back())) + " ms");
+    progress.update(i + 1, "depth " + std::to_string(static_cast<int>(depth_ms.back())) +
+                               " ms, map " + std::to_string(static_cast<int>(map_ms.back())) +
+                               " ms");
   }
   if (total_ms.empty()) {
     throw InputError("no frame of " + a.dataset + " could be mapped (first problem: " +
-                     (failed.empty() ? std::string("the dataset has no frames") : failed[0]["reason"].get<std::string>()) + ")");
+                     (failed.empty() ? std::string("the dataset has no frames")
+                                     : failed[0]["reason"].get<std::string>()) +
+                     ")");
   }
   const fs::path out(a.out);
   dense->save((out / "map.gwm").string());
   map::write_octree((out / "map.bt").string(), *dense);
   map::write_occupied_pcd((out / "occupied.pcd").string(), *dense);
   const GridSpec& g = dense->spec();
-  stereo::write_image((out / "slices" / "top.png").string(), map::map_slice(*dense, 2, g.size.z() / 2));
-  stereo::write_image((out / "slices" / "side.png").string(), map::map_slice(*dense, 1, g.size.y() / 2));
-  stereo::write_image((out / "slices" / "front.png").string(), map::map_slice(*dense, 0, g.size.x() / 2));
+  stereo::write_image((out / "slices" / "top.png").string(),
+                      map::map_slice(*dense, 2, g.size.z() / 2));
+  stereo::write_image((out / "slices" / "side.png").string(),
+                      map::map_slice(*dense, 1, g.size.y() / 2));
+  stereo::write_image((out / "slices" / "front.png").string(),
+                      map::map_slice(*dense, 0, g.size.x() / 2));
   const map::MapStats s = dense->stats();
-  nlohmann::json summary = {{"dataset", a.dataset},
-                            {"frames", total_ms.size()},
-                            {"frames_total", dataset.size()},
-                            {"frames_failed", failed},
-                            {"frames_in_map", dense->frames()},
-                            {"source", a.true_depth ? "true depth" : "stereo"},
-                            {"grid", grid_json(g)},
-                            {"cells", s.cells},
-                            {"occupied_cells", s.occupied},
-                            {"free_cells", s.free},
-                            {"observed_cells", s.observed},
-                            {"hidden_cells", s.hidden},
-                            {"unknown_cells", s.unknown},
-                            {"out_of_view_cells", s.out_of_view},
-                            {"p_thd", dense->options().p_thd_pct},
-                            {"band", {dense->options().band_near_m, dense->options().band_far_m}},
-                            {"bytes_per_cell", dense->bytes_per_cell()},
-                            {"ms_per_frame_median", median(total_ms)},
-                            {"depth_ms_median", median(depth_ms)},
-                            {"map_ms_median", median(map_ms)},
-                            {"outputs", {"map.gwm", "map.bt", "occupied.pcd", "slices/top.png", "slices/side.png", "slices/front.png"}}};
+  nlohmann::json summary = {
+      {"dataset", a.dataset},
+      {"frames", total_ms.size()},
+      {"frames_total", dataset.size()},
+      {"frames_failed", failed},
+      {"frames_in_map", dense->frames()},
+      {"source", a.true_depth ? "true depth" : "stereo"},
+      {"grid", grid_json(g)},
+      {"cells", s.cells},
+      {"occupied_cells", s.occupied},
+      {"free_cells", s.free},
+      {"observed_cells", s.observed},
+      {"hidden_cells", s.hidden},
+      {"unknown_cells", s.unknown},
+      {"out_of_view_cells", s.out_of_view},
+      {"p_thd", dense->options().p_thd_pct},
+      {"band", {dense->options().band_near_m, dense->options().band_far_m}},
+      {"bytes_per_cell", dense->bytes_per_cell()},
+      {"ms_per_frame_median", median(total_ms)},
+      {"depth_ms_median", median(depth_ms)},
+      {"map_ms_median", median(map_ms)},
+      {"outputs",
+       {"map.gwm", "map.bt", "occupied.pcd", "slices/top.png", "slices/side.png",
+        "slices/front.png", "slices/labels_top.png", "slices/labels_side.png"}}};
   if (octo) {
     octo->tree().writeBinary((out / "octomap.bt").string());
-    const map::Agreement ag = map::compare_maps(g, map::occupancy_of(*dense), [&](const Eigen::Vector3d& p) { return octo->occupancy_at(p); });
+    const map::Agreement ag =
+        map::compare_maps(g, map::occupancy_of(*dense),
+                          [&](const Eigen::Vector3d& p) { return octo->occupancy_at(p); });
     summary["octomap_ms_median"] = median(octo_ms);
-    summary["octomap_agreement"] = {{"occupied_jaccard", ag.occupied_jaccard}, {"known_agreement", ag.known_agreement}};
+    summary["octomap_agreement"] = {{"occupied_jaccard", ag.occupied_jaccard},
+                                    {"known_agreement", ag.known_agreement}};
     summary["outputs"].push_back("octomap.bt");
   }
   write_json((out / "summary.json").string(), summary);
@@ -215,8 +250,10 @@ struct LoadedMap {
 LoadedMap load_any_map(const std::string& path) {
   LoadedMap m;
   const std::string ext = fs::path(path).extension().string();
-  if (ext == ".bt" || ext == ".ot") m.octo.emplace(map::OctoMapLayer::load(path));
-  else m.dense.emplace(DenseGridMap::load(path));
+  if (ext == ".bt" || ext == ".ot")
+    m.octo.emplace(map::OctoMapLayer::load(path));
+  else
+    m.dense.emplace(DenseGridMap::load(path));
   return m;
 }
 
@@ -231,7 +268,8 @@ nlohmann::json score_json(const map::SurfaceScore& s) {
           {"occupied_max", {s.occupied_max.x(), s.occupied_max.y(), s.occupied_max.z()}}};
 }
 
-int run_compare(const std::string& a_path, const std::string& b_path, const std::string& truth, int tolerance_cells) {
+int run_compare(const std::string& a_path, const std::string& b_path, const std::string& truth,
+                int tolerance_cells) {
   const LoadedMap a = load_any_map(a_path), b = load_any_map(b_path);
   GridSpec g;
   if (a.dense) {
@@ -251,7 +289,8 @@ int run_compare(const std::string& a_path, const std::string& b_path, const std:
   static const char* kNames[3] = {"unknown", "free", "occupied"};
   nlohmann::json counts;
   for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) counts[std::string("a_") + kNames[i] + "_b_" + kNames[j]] = ag.counts[i][j];
+    for (int j = 0; j < 3; ++j)
+      counts[std::string("a_") + kNames[i] + "_b_" + kNames[j]] = ag.counts[i][j];
   }
   nlohmann::json out = {{"a", a_path},
                         {"b", b_path},
@@ -273,17 +312,20 @@ int run_compare(const std::string& a_path, const std::string& b_path, const std:
 // --- gridwalk bench map --------------------------------------------------------------------
 int run_bench_map(int runs, int octomap_runs, int threads) {
   if (runs < 1) throw InputError("--runs = " + std::to_string(runs) + " (expected >= 1)");
-  if (octomap_runs < 1) throw InputError("--octomap-runs = " + std::to_string(octomap_runs) + " (expected >= 1)");
+  if (octomap_runs < 1)
+    throw InputError("--octomap-runs = " + std::to_string(octomap_runs) + " (expected >= 1)");
   // The paper's Fig. 6 setting: the gate scene, one 616 x 472 frame, map space 2.5-7.5 m deep,
   // 2 m wide, 2 m high from 0.5 m under the floor, 2 cm cells; the range from 1 m to 10 m.
   const sim::CameraModel cam;
   const sim::Renderer renderer(sim::paper_gate_scene(), cam);
-  const sim::RenderedFrame f = renderer.render_stereo(sim::camera_pose(Eigen::Vector3d(0, 0, 1.3), 0.0, 0.05), 0);
+  const sim::RenderedFrame f =
+      renderer.render_stereo(sim::camera_pose(Eigen::Vector3d(0, 0, 1.3), 0.0, 0.05), 0);
   map::DepthFrame frame;
   frame.depth_m = f.depth_m;
   frame.camera = map::pinhole_of(cam.calibration().rectified_geometry());
   frame.X_WC = sim::camera_pose(Eigen::Vector3d(0, 0, 1.3), 0.0, 0.05);
-  const GridSpec g = GridSpec::from_bounds(Eigen::Vector3d(2.5, -1.0, -0.5), Eigen::Vector3d(7.5, 1.0, 1.5), 0.02);
+  const GridSpec g =
+      GridSpec::from_bounds(Eigen::Vector3d(2.5, -1.0, -0.5), Eigen::Vector3d(7.5, 1.0, 1.5), 0.02);
   map::MapOptions o;
   o.band_near_m = 1.0;
   o.band_far_m = 10.0;
@@ -298,26 +340,28 @@ int run_bench_map(int runs, int octomap_runs, int threads) {
   }
   std::size_t points = 0;
   for (int r = 0; r < octomap_runs; ++r) {
-    map::OctoMapLayer octo(g.resolution, o.band_far_m, /*discretize=*/false);  // insertPointCloud's defaults
+    map::OctoMapLayer octo(g.resolution, o.band_far_m,
+                           /*discretize=*/false);  // insertPointCloud's defaults
     const double t0 = now_s();
     octo.insert(frame, o.band_near_m);
     t_octo.push_back(1000 * (now_s() - t0));
     points = octo.tree().size();
   }
   const double md = median(t_dense), mo = median(t_octo);
-  print_json({{"cells", g.cell_count()},
-              {"grid", grid_json(g)},
-              {"image", {cam.width, cam.height}},
-              {"threads", threads},
-              {"runs", runs},
-              {"octomap_runs", octomap_runs},
-              {"gridwalk_ms_median", md},
-              {"ns_per_cell", md * 1e6 / static_cast<double>(g.cell_count())},
-              {"octomap_ms_median", mo},
-              {"octomap_nodes", points},
-              {"octomap_settings", "insertPointCloud(maxrange 10 m, lazy_eval false, discretize false)"},
-              {"speedup_vs_octomap", mo / md},
-              {"bytes_per_cell", dense.bytes_per_cell()}});
+  print_json(
+      {{"cells", g.cell_count()},
+       {"grid", grid_json(g)},
+       {"image", {cam.width, cam.height}},
+       {"threads", threads},
+       {"runs", runs},
+       {"octomap_runs", octomap_runs},
+       {"gridwalk_ms_median", md},
+       {"ns_per_cell", md * 1e6 / static_cast<double>(g.cell_count())},
+       {"octomap_ms_median", mo},
+       {"octomap_nodes", points},
+       {"octomap_settings", "insertPointCloud(maxrange 10 m, lazy_eval false, discretize false)"},
+       {"speedup_vs_octomap", mo / md},
+       {"bytes_per_cell", dense.bytes_per_cell()}});
   return 0;
 }
 
@@ -326,53 +370,76 @@ int run_bench_map(int runs, int octomap_runs, int threads) {
 void add_map_commands(CLI::App& app, CLI::App* bench) {
   {
     auto a = std::make_shared<RenderArgs>();
-    CLI::App* sub = app.add_subcommand("render", "render a stereo dataset of a scene from camera poses");
+    CLI::App* sub =
+        app.add_subcommand("render", "render a stereo dataset of a scene from camera poses");
     sub->add_option("--scene", a->scene, "scene YAML (boxes, gates)")->required();
-    sub->add_option("--poses", a->poses, "TUM poses of the left camera (x right, y down, z forward)")->required();
+    sub->add_option("--poses", a->poses,
+                    "TUM poses of the left camera (x right, y down, z forward)")
+        ->required();
     sub->add_option("--out", a->out, "dataset folder to write")->required();
     sub->add_option("--width", a->camera.width, "image width [px]")->capture_default_str();
     sub->add_option("--height", a->camera.height, "image height [px]")->capture_default_str();
-    sub->add_option("--vfov", a->camera.vfov_deg, "vertical field of view [deg]")->capture_default_str();
-    sub->add_option("--baseline", a->camera.baseline_m, "stereo baseline [m]")->capture_default_str();
-    sub->add_option("--noise", a->render.noise_sigma, "image noise sigma [grey levels]")->capture_default_str();
+    sub->add_option("--vfov", a->camera.vfov_deg, "vertical field of view [deg]")
+        ->capture_default_str();
+    sub->add_option("--baseline", a->camera.baseline_m, "stereo baseline [m]")
+        ->capture_default_str();
+    sub->add_option("--noise", a->render.noise_sigma, "image noise sigma [grey levels]")
+        ->capture_default_str();
     sub->add_option("--seed", a->render.noise_seed, "noise seed")->capture_default_str();
     sub->add_option("--threads", a->render.threads, "render threads")->capture_default_str();
     set_command(sub, [a] { return run_render(*a); });
   }
   {
     auto a = std::make_shared<MapArgs>();
-    CLI::App* sub = app.add_subcommand("map", "stereo on every frame of a dataset, accumulated into the paper's 3D grid map");
-    sub->add_option("--dataset", a->dataset, "dataset folder (calib.yaml, poses.txt, left/, right/)")->required();
+    CLI::App* sub = app.add_subcommand(
+        "map", "stereo on every frame of a dataset, accumulated into the paper's 3D grid map");
+    sub->add_option("--dataset", a->dataset,
+                    "dataset folder (calib.yaml, poses.txt, left/, right/)")
+        ->required();
     sub->add_option("--out", a->out, "output folder")->required();
     sub->add_option("--resolution", a->resolution, "cell size [m]")->capture_default_str();
-    sub->add_option("--p-thd", a->p_thd, "occupied when CNT_o / (CNT_o + CNT_v) >= p_thd [%]")->capture_default_str();
-    sub->add_option("--band", a->band, "accumulate cells at camera depths near:far [m]")->capture_default_str();
-    sub->add_option("--grid", a->grid, "map space xmin:xmax,ymin:ymax,zmin:zmax [m], world frame")->capture_default_str();
-    sub->add_option("--resume", a->resume, "continue accumulating into this map file (its grid and band)");
-    sub->add_flag("--octomap", a->octomap, "also build an OctoMap from the same range data and compare");
+    sub->add_option("--p-thd", a->p_thd, "occupied when CNT_o / (CNT_o + CNT_v) >= p_thd [%]")
+        ->capture_default_str();
+    sub->add_option("--band", a->band, "accumulate cells at camera depths near:far [m]")
+        ->capture_default_str();
+    sub->add_option("--grid", a->grid, "map space xmin:xmax,ymin:ymax,zmin:zmax [m], world frame")
+        ->capture_default_str();
+    sub->add_option("--resume", a->resume,
+                    "continue accumulating into this map file (its grid and band)");
+    sub->add_flag("--octomap", a->octomap,
+                  "also build an OctoMap from the same range data and compare");
     sub->add_flag("--true-depth", a->true_depth, "map the dataset's true depth instead of stereo");
     sub->add_option("--window", a->window, "stereo window [px]")->capture_default_str();
-    sub->add_option("--depth-range", a->depth_range, "stereo searches depths near:far [m]")->capture_default_str();
-    sub->add_option("--threads", a->threads, "threads for stereo and the map")->capture_default_str();
+    sub->add_option("--depth-range", a->depth_range, "stereo searches depths near:far [m]")
+        ->capture_default_str();
+    sub->add_option("--threads", a->threads, "threads for stereo and the map")
+        ->capture_default_str();
     set_command(sub, [a] { return run_map(*a); });
   }
   {
-    auto a = std::make_shared<std::string>(), b = std::make_shared<std::string>(), truth = std::make_shared<std::string>();
+    auto a = std::make_shared<std::string>(), b = std::make_shared<std::string>(),
+         truth = std::make_shared<std::string>();
     auto tolerance = std::make_shared<int>(1);
-    CLI::App* sub = app.add_subcommand("compare", "agreement of two maps (.gwm, .bt, .ot), and each against a scene");
+    CLI::App* sub = app.add_subcommand(
+        "compare", "agreement of two maps (.gwm, .bt, .ot), and each against a scene");
     sub->add_option("A", *a, "first map")->required();
     sub->add_option("B", *b, "second map")->required();
     sub->add_option("--truth", *truth, "scene YAML: precision and recall of occupied cells");
-    sub->add_option("--tolerance-cells", *tolerance, "a cell is right within this many cells of a surface")->capture_default_str();
+    sub->add_option("--tolerance-cells", *tolerance,
+                    "a cell is right within this many cells of a surface")
+        ->capture_default_str();
     set_command(sub, [a, b, truth, tolerance] { return run_compare(*a, *b, *truth, *tolerance); });
   }
   {
-    auto runs = std::make_shared<int>(10), octo_runs = std::make_shared<int>(3), threads = std::make_shared<int>(1);
-    CLI::App* sub = bench->add_subcommand("map", "the dense map vs OctoMap on the paper's grid and one rendered frame");
+    auto runs = std::make_shared<int>(10), octo_runs = std::make_shared<int>(3),
+         threads = std::make_shared<int>(1);
+    CLI::App* sub = bench->add_subcommand(
+        "map", "the dense map vs OctoMap on the paper's grid and one rendered frame");
     sub->add_option("--runs", *runs, "timed runs of the dense map")->capture_default_str();
     sub->add_option("--octomap-runs", *octo_runs, "timed runs of OctoMap")->capture_default_str();
     sub->add_option("--threads", *threads, "dense map threads")->capture_default_str();
-    set_command(sub, [runs, octo_runs, threads] { return run_bench_map(*runs, *octo_runs, *threads); });
+    set_command(sub,
+                [runs, octo_runs, threads] { return run_bench_map(*runs, *octo_runs, *threads); });
   }
 }
 

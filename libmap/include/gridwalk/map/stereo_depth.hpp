@@ -14,7 +14,7 @@ namespace gridwalk::map {
 
 struct StereoDepthOptions {
   stereo::MatcherOptions matcher = paper_matcher();  //!< its disparity range is set from the depths
-  double depth_near_m = 1.0;  //!< searched depths (paper: 1 m to 10 m)
+  double depth_near_m = 1.0;                         //!< searched depths (paper: 1 m to 10 m)
   double depth_far_m = 10.0;
   /// The paper's settings for its 616 x 472 images: window 15, otherwise the matcher's defaults.
   static stereo::MatcherOptions paper_matcher();
@@ -27,8 +27,8 @@ class StereoDepth {
 
   /// Depth of the rectified left camera. X_WL: the raw left camera in the world; the output pose
   /// is the rectified camera's. Per-frame errors (sizes) come back as a Status.
-  Status compute(const cv::Mat& left, const cv::Mat& right, const Eigen::Isometry3d& X_WL, DepthFrame* out,
-                 stereo::DisparityImage* disparity = nullptr);
+  Status compute(const cv::Mat& left, const cv::Mat& right, const Eigen::Isometry3d& X_WL,
+                 DepthFrame* out, stereo::DisparityImage* disparity = nullptr);
 
   const PinholeCamera& camera() const { return camera_; }
   const stereo::MatcherOptions& matcher_options() const { return matcher_.options(); }
