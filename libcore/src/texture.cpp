@@ -16,8 +16,19 @@ inline std::uint32_t hash3(std::int64_t x, std::int64_t y, std::uint32_t seed) {
   return static_cast<std::uint32_t>(h);
 }
 
-inline double lattice(std::int64_t x, std::int64_t y, std::uint32_t seed) {
-  return hash3(x, y, seed) * (1.0 / 4294967296.0);
+// Lattice values: a 256 x 256 table of random numbers, entered at an offset that depends on the
+// seed (a table read is several times cheaper than hashing every lattice point; the pattern
+// repeats only every 256 lattice cells).
+struct LatticeTable {
+  float v[256 * 256];
+  LatticeTable() {
+    for (int i = 0; i < 256 * 256; ++i)
+      v[i] = static_cast<float>(hash3(i & 255, i >> 8, 0x5EEDu) * (1.0 / 4294967296.0));
+  }
+};
+const LatticeTable& table() {
+  static const LatticeTable t;
+  return t;
 }
 
 }  // namespace
@@ -27,9 +38,13 @@ double value_noise(double u, double v, double spacing, std::uint32_t seed) {
   const double iu = std::floor(fu), iv = std::floor(fv);
   const double tu = fu - iu, tv = fv - iv;
   const double su = tu * tu * (3 - 2 * tu), sv = tv * tv * (3 - 2 * tv);
-  const auto x = static_cast<std::int64_t>(iu), y = static_cast<std::int64_t>(iv);
-  const double a = lattice(x, y, seed), b = lattice(x + 1, y, seed);
-  const double c = lattice(x, y + 1, seed), d = lattice(x + 1, y + 1, seed);
+  const std::uint32_t h = hash3(seed, 0, 0x9E37u);
+  const auto x = static_cast<std::uint32_t>(static_cast<std::int64_t>(iu) + (h & 0xFFFF));
+  const auto y = static_cast<std::uint32_t>(static_cast<std::int64_t>(iv) + (h >> 16));
+  const float* t = table().v;
+  const std::uint32_t x0 = x & 255u, x1 = (x + 1) & 255u, y0 = (y & 255u) << 8,
+                      y1 = ((y + 1) & 255u) << 8;
+  const double a = t[y0 | x0], b = t[y0 | x1], c = t[y1 | x0], d = t[y1 | x1];
   return (a + (b - a) * su) * (1 - sv) + (c + (d - c) * su) * sv;
 }
 

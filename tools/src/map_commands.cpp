@@ -310,13 +310,22 @@ int run_compare(const std::string& a_path, const std::string& b_path, const std:
 }
 
 // --- gridwalk bench map --------------------------------------------------------------------
-int run_bench_map(int runs, int octomap_runs, int threads) {
+struct BenchMapArgs {
+  int runs = 10, octomap_runs = 3, threads = 1;
+  double resolution = 0.02;
+  int width = 616, height = 472;
+};
+
+int run_bench_map(const BenchMapArgs& a) {
+  const int runs = a.runs, octomap_runs = a.octomap_runs, threads = a.threads;
   if (runs < 1) throw InputError("--runs = " + std::to_string(runs) + " (expected >= 1)");
   if (octomap_runs < 1)
     throw InputError("--octomap-runs = " + std::to_string(octomap_runs) + " (expected >= 1)");
   // The paper's Fig. 6 setting: the gate scene, one 616 x 472 frame, map space 2.5-7.5 m deep,
   // 2 m wide, 2 m high from 0.5 m under the floor, 2 cm cells; the range from 1 m to 10 m.
-  const sim::CameraModel cam;
+  sim::CameraModel cam;
+  cam.width = a.width;
+  cam.height = a.height;
   const sim::Renderer renderer(sim::paper_gate_scene(), cam);
   const sim::RenderedFrame f =
       renderer.render_stereo(sim::camera_pose(Eigen::Vector3d(0, 0, 1.3), 0.0, 0.05), 0);
@@ -324,8 +333,8 @@ int run_bench_map(int runs, int octomap_runs, int threads) {
   frame.depth_m = f.depth_m;
   frame.camera = map::pinhole_of(cam.calibration().rectified_geometry());
   frame.X_WC = sim::camera_pose(Eigen::Vector3d(0, 0, 1.3), 0.0, 0.05);
-  const GridSpec g =
-      GridSpec::from_bounds(Eigen::Vector3d(2.5, -1.0, -0.5), Eigen::Vector3d(7.5, 1.0, 1.5), 0.02);
+  const GridSpec g = GridSpec::from_bounds(Eigen::Vector3d(2.5, -1.0, -0.5),
+                                           Eigen::Vector3d(7.5, 1.0, 1.5), a.resolution);
   map::MapOptions o;
   o.band_near_m = 1.0;
   o.band_far_m = 10.0;
@@ -431,15 +440,20 @@ void add_map_commands(CLI::App& app, CLI::App* bench) {
     set_command(sub, [a, b, truth, tolerance] { return run_compare(*a, *b, *truth, *tolerance); });
   }
   {
-    auto runs = std::make_shared<int>(10), octo_runs = std::make_shared<int>(3),
-         threads = std::make_shared<int>(1);
+    auto a = std::make_shared<BenchMapArgs>();
     CLI::App* sub = bench->add_subcommand(
         "map", "the dense map vs OctoMap on the paper's grid and one rendered frame");
-    sub->add_option("--runs", *runs, "timed runs of the dense map")->capture_default_str();
-    sub->add_option("--octomap-runs", *octo_runs, "timed runs of OctoMap")->capture_default_str();
-    sub->add_option("--threads", *threads, "dense map threads")->capture_default_str();
-    set_command(sub,
-                [runs, octo_runs, threads] { return run_bench_map(*runs, *octo_runs, *threads); });
+    sub->add_option("--runs", a->runs, "timed runs of the dense map")->capture_default_str();
+    sub->add_option("--octomap-runs", a->octomap_runs, "timed runs of OctoMap")
+        ->capture_default_str();
+    sub->add_option("--threads", a->threads, "dense map threads")->capture_default_str();
+    sub->add_option("--resolution", a->resolution,
+                    "cell size of the paper's map space [m] (scaling study)")
+        ->capture_default_str();
+    sub->add_option("--width", a->width, "image width [px] (scaling study)")->capture_default_str();
+    sub->add_option("--height", a->height, "image height [px] (scaling study)")
+        ->capture_default_str();
+    set_command(sub, [a] { return run_bench_map(*a); });
   }
 }
 
