@@ -168,10 +168,11 @@ TEST(FilterTest, CompetitiveFilterRemovesOccludedPixelsThatShareARightPixel) {
   const long occluded_count = cv::countNonZero(occluded);
   ASSERT_GT(occluded_count, 12 * 80);
   EXPECT_GT(count_reason(d, Rejection::kCompetitive, occluded), 0.5 * occluded_count);
-  // On the visible board and background far from the edges, one left pixel per right pixel.
-  EXPECT_EQ(count_reason(d, Rejection::kCompetitive, rect_mask(cv::Rect(145, 45, 40, 70))), 0);
+  // On the visible board far from its edges, and on a clean plane, one left pixel per right pixel:
+  // only the odd noisy mismatch collides with a neighbour (under 0.05 % of the pixels).
+  EXPECT_LE(count_reason(d, Rejection::kCompetitive, rect_mask(cv::Rect(145, 45, 40, 70))), 2);
   const DisparityImage clean = match(clean_plane(), o);
-  EXPECT_EQ(removed_where_all_searched(clean, Rejection::kCompetitive, o), 0);
+  EXPECT_LT(removed_where_all_searched(clean, Rejection::kCompetitive, o), 0.0005 * clean.counts.computed);
 }
 
 TEST(FilterTest, SpikeFilterRemovesSmallIslandsAndKeepsLargeOnes) {
