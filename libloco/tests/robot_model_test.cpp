@@ -1,0 +1,178 @@
+#include "gridwalk/loco/robot_model.hpp"
+
+#include <gtest/gtest.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include <filesystem>
+#include <functional>
+#include <random>
+
+#include "gridwalk/core/atomic_file.hpp"
+#include "gridwalk/core/error.hpp"
+
+namespace gridwalk::loco {
+namespace {
+
+const std::string kRobot = GRIDWALK_ROBOT_URDF;
+
+Eigen::Isometry3d pose_of(const urdf::Pose& p) {
+  double x, y, z, w;
+  p.rotation.getQuaternion(x, y, z, w);
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = Eigen::Quaterniond(w, x, y, z).toRotationMatrix();
+  X.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
+  return X;
+}
+
+// Mass and centre of mass straight from urdfdom with our own forward kinematics (no Simbody):
+// the independent check of the model.
+void urdf_mass_and_com(const std::string& path, const Eigen::Isometry3d& X_WRoot,
+                       const std::map<std::string, double>& q, double* mass, Eigen::Vector3d* com) {
+  const urdf::ModelInterfaceSharedPtr m = urdf::parseURDFFile(path);
+  ASSERT_TRUE(m);
+  *mass = 0;
+  Eigen::Vector3d moment = Eigen::Vector3d::Zero();
+  std::function<void(const urdf::LinkConstSharedPtr&, const Eigen::Isometry3d&)> walk = [&](const urdf::LinkConstSharedPtr& l,
+                                                                                              const Eigen::Isometry3d& X_WL) {
+    if (l->inertial) {
+      *mass += l->inertial->mass;
+      moment += l->inertial->mass * (X_WL * pose_of(l->inertial->origin).translation());
+    }
+    for (const urdf::LinkSharedPtr& c : l->child_links) {
+      const urdf::JointConstSharedPtr& j = c->parent_joint;
+      Eigen::Isometry3d X = X_WL * pose_of(j->parent_to_joint_origin_transform);
+      auto it = q.find(j->name);
+      const double angle = it == q.end() ? 0.0 : it->second;
+      if (j->type == urdf::Joint::REVOLUTE || j->type == urdf::Joint::CONTINUOUS) {
+        X.rotate(Eigen::AngleAxisd(angle, Eigen::Vector3d(j->axis.x, j->axis.y, j->axis.z).normalized()));
+      }
+      walk(c, X);
+    }
+  };
+  walk(m->getRoot(), X_WRoot);
+  *com = moment / *mass;
+}
+
+TEST(RobotModelTest, TheProjectsRobotHasHrp2Figures) {
+  RobotModel r = RobotModel::load(kRobot);
+  EXPECT_EQ(r.num_joints(), 30);
+  EXPECT_NEAR(r.mass(), 58.0, 1e-9);
+  for (const char* j : {"CHEST_Y", "CHEST_P", "HEAD_Y", "HEAD_P", "LLEG_KNEE", "RARM_ELBOW", "LARM_HAND"}) {
+    EXPECT_GE(r.joint_index(j), 0) << j;
+  }
+  // The stereo cameras are 0.144 m apart.
+  r.set_posture(r.zero_posture());
+  const Eigen::Vector3d cl = r.link_pose(r.require_link("CAMERA_L_OPTICAL")).translation();
+  const Eigen::Vector3d cr = r.link_pose(r.require_link("CAMERA_R_OPTICAL")).translation();
+  EXPECT_NEAR((cl - cr).norm(), 0.144, 1e-12);
+  // The optical frame looks forward (+x) with x right and y down.
+  const Eigen::Matrix3d R = r.link_pose(r.require_link("CAMERA_L_OPTICAL")).linear();
+  EXPECT_NEAR(R.col(2).x(), 1.0, 1e-9);
+  EXPECT_NEAR(R.col(0).y(), -1.0, 1e-9);
+  EXPECT_NEAR(R.col(1).z(), -1.0, 1e-9);
+  double mass;
+  Eigen::Vector3d com;
+  urdf_mass_and_com(kRobot, Eigen::Isometry3d::Identity(), {}, &mass, &com);
+  EXPECT_NEAR((r.com() - com).norm(), 0.0, 1e-12);
+}
+
+TEST(RobotModelTest, Jvrc1MassAndHalfSittingCom) {
+  const std::string path = std::string(GRIDWALK_SHARED_DIR) + "/datasets/jvrc1/urdf/jvrc1.urdf";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not found (../shared is absent)";
+  RobotModel r = RobotModel::load(path);
+  EXPECT_EQ(r.num_joints(), 44);
+  // Half-sitting (REFERENCES.md): hip pitch -0.38, knee 0.72, ankle pitch -0.33, waist pitch 0.13.
+  const std::map<std::string, double> half_sitting = {{"R_HIP_P", -0.38}, {"L_HIP_P", -0.38}, {"R_KNEE", 0.72},
+                                                      {"L_KNEE", 0.72},   {"R_ANKLE_P", -0.33}, {"L_ANKLE_P", -0.33},
+                                                      {"WAIST_P", 0.13}};
+  Posture p = r.zero_posture();
+  for (const auto& [name, v] : half_sitting) p.q[r.require_joint(name)] = v;
+  p.X_WB.translation() = Eigen::Vector3d(0, 0, 0.8275);
+  r.set_posture(p);
+  double mass;
+  Eigen::Vector3d com;
+  urdf_mass_and_com(path, p.X_WB, half_sitting, &mass, &com);
+  EXPECT_NEAR(mass, 62.4, 0.05);
+  EXPECT_NEAR(r.mass(), mass, 1e-9);
+  EXPECT_NEAR((r.com() - com).norm(), 0.0, 1e-9);
+  EXPECT_NEAR(com.z(), 0.86, 0.03);  // about 0.86 m above the soles (REFERENCES.md)
+}
+
+TEST(RobotModelTest, StaticZmpIsTheComProjectionAndTranslationFollowsTheCartTable) {
+  RobotModel r = RobotModel::load(kRobot);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-0.4, 0.4);
+  Posture p = r.zero_posture();
+  for (int i = 0; i < r.num_joints(); ++i) p.q[i] = std::clamp(u(rng), r.joints()[i].lower, r.joints()[i].upper);
+  p.X_WB = Eigen::Translation3d(0.3, -0.2, 0.75) * Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ());
+  PostureRates rates;
+  rates.qd = rates.qdd = Eigen::VectorXd::Zero(r.num_joints());
+  Eigen::Vector3d moment, force;
+  r.required_wrench(p, rates, &moment, &force);
+  const Eigen::Vector3d com = r.com();
+  EXPECT_NEAR(force.z(), 58.0 * 9.81, 1e-9);
+  EXPECT_NEAR(std::hypot(force.x(), force.y()), 0.0, 1e-9);
+  const Eigen::Vector2d zmp = zmp_of_wrench(moment, force);
+  EXPECT_NEAR(zmp.x(), com.x(), 1e-9);
+  EXPECT_NEAR(zmp.y(), com.y(), 1e-9);
+  // The whole body accelerating as one rigid body: x_zmp = x - z a_x / (g + a_z), the cart-table.
+  rates.vd_WB = Eigen::Vector3d(1.5, -0.7, 0.8);
+  r.required_wrench(p, rates, &moment, &force);
+  const Eigen::Vector2d moving = zmp_of_wrench(moment, force);
+  EXPECT_NEAR(moving.x(), com.x() - com.z() * 1.5 / (9.81 + 0.8), 1e-9);
+  EXPECT_NEAR(moving.y(), com.y() - com.z() * -0.7 / (9.81 + 0.8), 1e-9);
+  EXPECT_NEAR(force.z(), 58.0 * (9.81 + 0.8), 1e-9);
+}
+
+TEST(RobotModelTest, PointJacobianMatchesFiniteDifferences) {
+  RobotModel r = RobotModel::load(kRobot);
+  Posture p = r.zero_posture();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-0.3, 0.3);
+  for (int i = 0; i < r.num_joints(); ++i) p.q[i] = std::clamp(u(rng), r.joints()[i].lower, r.joints()[i].upper);
+  const int hand = r.require_link("RARM_LINK6");
+  const Eigen::Vector3d station(0.01, 0.02, -0.05);
+  r.set_posture(p);
+  const Eigen::MatrixXd J = r.point_jacobian(hand, station);
+  const Eigen::Vector3d p0 = r.link_pose(hand) * station;
+  const double h = 1e-6;
+  for (int j = 0; j < r.num_joints(); ++j) {
+    Posture q = p;
+    q.q[j] += h;
+    r.set_posture(q);
+    const Eigen::Vector3d d = (r.link_pose(hand) * station - p0) / h;
+    EXPECT_LT((d - J.col(6 + j)).norm(), 1e-5) << r.joints()[j].name;
+  }
+  // Base linear velocity moves every point one for one.
+  EXPECT_LT((J.block<3, 3>(0, 3) - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+}
+
+TEST(RobotModelTest, BadUrdfsAreNamed) {
+  auto error = [](const std::string& xml) {
+    try {
+      RobotModel::from_string(xml, "R.urdf");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error("not xml at all").find("R.urdf"), std::string::npos);
+  EXPECT_NE(error("<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='a'/></joint></robot>").find("R.urdf"),
+            std::string::npos);
+  EXPECT_NE(error("<robot name='x'><link name='a'/><link name='b'><inertial><mass value='1'/><inertia ixx='1' ixy='0' ixz='0' "
+                  "iyy='1' iyz='0' izz='1'/></inertial></link><joint name='j' type='planar'><parent link='a'/>"
+                  "<child link='b'/></joint></robot>")
+                .find("joint j"),
+            std::string::npos);
+  EXPECT_THROW(RobotModel::load("/nonexistent/robot.urdf"), InputError);
+  RobotModel r = RobotModel::load(kRobot);
+  try {
+    r.require_joint("NO_SUCH_JOINT");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("NO_SUCH_JOINT"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace gridwalk::loco
