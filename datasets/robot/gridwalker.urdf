@@ -21,12 +21,12 @@
   </link>
   <link name="CHEST">
     <inertial>
-      <origin xyz="-0.0100 0.0000 0.2000" rpy="0 0 0"/>
+      <origin xyz="-0.0100 0.0000 0.1900" rpy="0 0 0"/>
       <mass value="12.000"/>
-      <inertia ixx="0.274000" ixy="0" ixz="0" iyy="0.202000" iyz="0" izz="0.187200"/>
+      <inertia ixx="0.259200" ixy="0" ixz="0" iyy="0.187200" iyz="0" izz="0.187200"/>
     </inertial>
-    <visual><origin xyz="-0.0100 0.0000 0.2000" rpy="0 0 0"/><geometry><box size="0.2400 0.3600 0.3800"/></geometry></visual>
-    <collision><origin xyz="-0.0100 0.0000 0.2000" rpy="0 0 0"/><geometry><box size="0.2400 0.3600 0.3800"/></geometry></collision>
+    <visual><origin xyz="-0.0100 0.0000 0.1900" rpy="0 0 0"/><geometry><box size="0.2400 0.3600 0.3600"/></geometry></visual>
+    <collision><origin xyz="-0.0100 0.0000 0.1900" rpy="0 0 0"/><geometry><box size="0.2400 0.3600 0.3600"/></geometry></collision>
   </link>
   <link name="HEAD_Y_LINK">
     <inertial>
@@ -196,21 +196,21 @@
   </link>
   <link name="LLEG_LINK3">
     <inertial>
-      <origin xyz="0.0000 0.0000 -0.1500" rpy="0 0 0"/>
+      <origin xyz="0.0000 0.0000 -0.1600" rpy="0 0 0"/>
       <mass value="4.500"/>
-      <inertia ixx="0.038287" ixy="0" ixz="0" iyy="0.039150" iyz="0" izz="0.009938"/>
+      <inertia ixx="0.042937" ixy="0" ixz="0" iyy="0.043800" iyz="0" izz="0.009938"/>
     </inertial>
-    <visual><origin xyz="0.0000 0.0000 -0.1500" rpy="0 0 0"/><geometry><box size="0.1200 0.1100 0.3000"/></geometry></visual>
-    <collision><origin xyz="0.0000 0.0000 -0.1500" rpy="0 0 0"/><geometry><box size="0.1200 0.1100 0.3000"/></geometry></collision>
+    <visual><origin xyz="0.0000 0.0000 -0.1600" rpy="0 0 0"/><geometry><box size="0.1200 0.1100 0.3200"/></geometry></visual>
+    <collision><origin xyz="0.0000 0.0000 -0.1600" rpy="0 0 0"/><geometry><box size="0.1200 0.1100 0.3200"/></geometry></collision>
   </link>
   <link name="LLEG_LINK4">
     <inertial>
-      <origin xyz="0.0000 0.0000 -0.1500" rpy="0 0 0"/>
+      <origin xyz="0.0000 0.0000 -0.1600" rpy="0 0 0"/>
       <mass value="2.800"/>
-      <inertia ixx="0.023333" ixy="0" ixz="0" iyy="0.023823" iyz="0" izz="0.005157"/>
+      <inertia ixx="0.026227" ixy="0" ixz="0" iyy="0.026717" iyz="0" izz="0.005157"/>
     </inertial>
-    <visual><origin xyz="0.0000 0.0000 -0.1500" rpy="0 0 0"/><geometry><box size="0.1100 0.1000 0.3000"/></geometry></visual>
-    <collision><origin xyz="0.0000 0.0000 -0.1500" rpy="0 0 0"/><geometry><box size="0.1100 0.1000 0.3000"/></geometry></collision>
+    <visual><origin xyz="0.0000 0.0000 -0.1600" rpy="0 0 0"/><geometry><box size="0.1100 0.1000 0.3200"/></geometry></visual>
+    <collision><origin xyz="0.0000 0.0000 -0.1600" rpy="0 0 0"/><geometry><box size="0.1100 0.1000 0.3200"/></geometry></collision>
   </link>
   <link name="LLEG_LINK5">
     <inertial>
@@ -251,21 +251,21 @@
   </link>
   <link name="RLEG_LINK3">
     <inertial>
-      <origin xyz="0.0000 0.0000 -0.1500" rpy="0 0 0"/>
+      <origin xyz="0.0000 0.0000 -0.1600" rpy="0 0 0"/>
       <mass value="4.500"/>
-      <inertia ixx="0.038287" ixy="0" ixz="0" iyy="0.039150" iyz="0" izz="0.009938"/>
+      <inertia ixx="0.042937" ixy="0" ixz="0" iyy="0.043800" iyz="0" izz="0.009938"/>
     </inertial>
-    <visual><origin xyz="0.0000 0.0000 -0.1500" rpy="0 0 0"/><geometry><box size="0.1200 0.1100 0.3000"/></geometry></visual>
-    <collision><origin xyz="0.0000 0.0000 -0.1500" rpy="0 0 0"/><geometry><box size="0.1200 0.1100 0.3000"/></geometry></collision>
+    <visual><origin xyz="0.0000 0.0000 -0.1600" rpy="0 0 0"/><geometry><box size="0.1200 0.1100 0.3200"/></geometry></visual>
+    <collision><origin xyz="0.0000 0.0000 -0.1600" rpy="0 0 0"/><geometry><box size="0.1200 0.1100 0.3200"/></geometry></collision>
   </link>
   <link name="RLEG_LINK4">
     <inertial>
-      <origin xyz="0.0000 0.0000 -0.1500" rpy="0 0 0"/>
+      <origin xyz="0.0000 0.0000 -0.1600" rpy="0 0 0"/>
       <mass value="2.800"/>
-      <inertia ixx="0.023333" ixy="0" ixz="0" iyy="0.023823" iyz="0" izz="0.005157"/>
+      <inertia ixx="0.026227" ixy="0" ixz="0" iyy="0.026717" iyz="0" izz="0.005157"/>
     </inertial>
-    <visual><origin xyz="0.0000 0.0000 -0.1500" rpy="0 0 0"/><geometry><box size="0.1100 0.1000 0.3000"/></geometry></visual>
-    <collision><origin xyz="0.0000 0.0000 -0.1500" rpy="0 0 0"/><geometry><box size="0.1100 0.1000 0.3000"/></geometry></collision>
+    <visual><origin xyz="0.0000 0.0000 -0.1600" rpy="0 0 0"/><geometry><box size="0.1100 0.1000 0.3200"/></geometry></visual>
+    <collision><origin xyz="0.0000 0.0000 -0.1600" rpy="0 0 0"/><geometry><box size="0.1100 0.1000 0.3200"/></geometry></collision>
   </link>
   <link name="RLEG_LINK5">
     <inertial>
@@ -303,7 +303,7 @@
   <joint name="HEAD_Y" type="revolute">
     <parent link="CHEST"/>
     <child link="HEAD_Y_LINK"/>
-    <origin xyz="0.0000 0.0000 0.4000" rpy="0.000000 0.000000 0.000000"/>
+    <origin xyz="0.0000 0.0000 0.3800" rpy="0.000000 0.000000 0.000000"/>
     <axis xyz="0 0 1"/>
     <limit lower="-0.7854" upper="0.7854" effort="20.0" velocity="4.0"/>
   </joint>
@@ -444,7 +444,7 @@
     <child link="LLEG_LINK2"/>
     <origin xyz="0.0000 0.0000 0.0000" rpy="0.000000 0.000000 0.000000"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.4363" upper="0.6109" effort="300.0" velocity="4.0"/>
+    <limit lower="-0.5236" upper="0.7854" effort="300.0" velocity="4.0"/>
   </joint>
   <joint name="LLEG_HIP_P" type="revolute">
     <parent link="LLEG_LINK2"/>
@@ -456,14 +456,14 @@
   <joint name="LLEG_KNEE" type="revolute">
     <parent link="LLEG_LINK3"/>
     <child link="LLEG_LINK4"/>
-    <origin xyz="0.0000 0.0000 -0.3000" rpy="0.000000 0.000000 0.000000"/>
+    <origin xyz="0.0000 0.0000 -0.3200" rpy="0.000000 0.000000 0.000000"/>
     <axis xyz="0 1 0"/>
     <limit lower="0.0000" upper="2.6180" effort="300.0" velocity="4.0"/>
   </joint>
   <joint name="LLEG_ANKLE_P" type="revolute">
     <parent link="LLEG_LINK4"/>
     <child link="LLEG_LINK5"/>
-    <origin xyz="0.0000 0.0000 -0.3000" rpy="0.000000 0.000000 0.000000"/>
+    <origin xyz="0.0000 0.0000 -0.3200" rpy="0.000000 0.000000 0.000000"/>
     <axis xyz="0 1 0"/>
     <limit lower="-1.3090" upper="0.7330" effort="200.0" velocity="4.0"/>
   </joint>
@@ -472,7 +472,7 @@
     <child link="LLEG_FOOT"/>
     <origin xyz="0.0000 0.0000 0.0000" rpy="0.000000 0.000000 0.000000"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.6109" upper="0.3491" effort="200.0" velocity="4.0"/>
+    <limit lower="-0.6109" upper="0.6109" effort="200.0" velocity="4.0"/>
   </joint>
   <joint name="LLEG_SOLE_JOINT" type="fixed">
     <parent link="LLEG_FOOT"/>
@@ -491,7 +491,7 @@
     <child link="RLEG_LINK2"/>
     <origin xyz="0.0000 0.0000 0.0000" rpy="0.000000 0.000000 0.000000"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.6109" upper="0.4363" effort="300.0" velocity="4.0"/>
+    <limit lower="-0.7854" upper="0.5236" effort="300.0" velocity="4.0"/>
   </joint>
   <joint name="RLEG_HIP_P" type="revolute">
     <parent link="RLEG_LINK2"/>
@@ -503,14 +503,14 @@
   <joint name="RLEG_KNEE" type="revolute">
     <parent link="RLEG_LINK3"/>
     <child link="RLEG_LINK4"/>
-    <origin xyz="0.0000 0.0000 -0.3000" rpy="0.000000 0.000000 0.000000"/>
+    <origin xyz="0.0000 0.0000 -0.3200" rpy="0.000000 0.000000 0.000000"/>
     <axis xyz="0 1 0"/>
     <limit lower="0.0000" upper="2.6180" effort="300.0" velocity="4.0"/>
   </joint>
   <joint name="RLEG_ANKLE_P" type="revolute">
     <parent link="RLEG_LINK4"/>
     <child link="RLEG_LINK5"/>
-    <origin xyz="0.0000 0.0000 -0.3000" rpy="0.000000 0.000000 0.000000"/>
+    <origin xyz="0.0000 0.0000 -0.3200" rpy="0.000000 0.000000 0.000000"/>
     <axis xyz="0 1 0"/>
     <limit lower="-1.3090" upper="0.7330" effort="200.0" velocity="4.0"/>
   </joint>
@@ -519,7 +519,7 @@
     <child link="RLEG_FOOT"/>
     <origin xyz="0.0000 0.0000 0.0000" rpy="0.000000 0.000000 0.000000"/>
     <axis xyz="1 0 0"/>
-    <limit lower="-0.3491" upper="0.6109" effort="200.0" velocity="4.0"/>
+    <limit lower="-0.6109" upper="0.6109" effort="200.0" velocity="4.0"/>
   </joint>
   <joint name="RLEG_SOLE_JOINT" type="fixed">
     <parent link="RLEG_FOOT"/>

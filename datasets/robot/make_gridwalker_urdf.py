@@ -5,8 +5,9 @@ neck yaw and pitch, 6 per arm and a one-joint hand), stereo cameras 0.144 m apar
 
 Frames: every link frame is x forward, y left, z up when all joints are at zero (standing straight,
 arms down). Leg: hip yaw (z), roll (x), pitch (y) intersect at the hip; knee (y); ankle pitch (y)
-and roll (x) intersect at the ankle, 0.10 m above the sole. Thigh and shank are 0.30 m. Links are
-boxes of uniform density (visual = collision = the inertia's box).
+and roll (x) intersect at the ankle, 0.10 m above the sole. Thigh and shank are 0.32 m. Links are
+boxes of uniform density (visual = collision = the inertia's box). Standing straight the robot is
+1.56 m high; its standard walking posture (knees bent, waist 0.06 m lower) 1.50 m.
 
 Run: python3 make_gridwalker_urdf.py > gridwalker.urdf
 """
@@ -61,10 +62,10 @@ link("WAIST", 10.0, (0.20, 0.26, 0.16), (0.0, 0.0, 0.0))
 joint("CHEST_Y", "revolute", "WAIST", "CHEST_Y_LINK", (0, 0, 0.10), Z, -60 * deg, 60 * deg, 150, 4)
 link("CHEST_Y_LINK", 0.3, (0.06, 0.06, 0.04), (0, 0, 0))
 joint("CHEST_P", "revolute", "CHEST_Y_LINK", "CHEST", (0, 0, 0), Y, -5 * deg, 60 * deg, 150, 4)
-link("CHEST", 12.0, (0.24, 0.36, 0.38), (-0.01, 0.0, 0.20))
+link("CHEST", 12.0, (0.24, 0.36, 0.36), (-0.01, 0.0, 0.19))
 
 # Head: neck yaw and pitch (positive pitch looks down), two cameras 0.144 m apart.
-joint("HEAD_Y", "revolute", "CHEST", "HEAD_Y_LINK", (0, 0, 0.40), Z, -45 * deg, 45 * deg, 20, 4)
+joint("HEAD_Y", "revolute", "CHEST", "HEAD_Y_LINK", (0, 0, 0.38), Z, -45 * deg, 45 * deg, 20, 4)
 link("HEAD_Y_LINK", 0.3, (0.05, 0.05, 0.04), (0, 0, 0))
 joint("HEAD_P", "revolute", "HEAD_Y_LINK", "HEAD", (0, 0, 0), Y, -30 * deg, 45 * deg, 20, 4)
 link("HEAD", 2.2, (0.20, 0.18, 0.26), (0.01, 0.0, 0.13))
@@ -100,16 +101,16 @@ for side, s in (("L", 1), ("R", -1)):
     l = f"{side}LEG"
     joint(f"{l}_HIP_Y", "revolute", "WAIST", f"{l}_LINK1", (0, s * 0.095, -0.08), Z, -45 * deg, 45 * deg, 200, 4)
     link(f"{l}_LINK1", 0.7, (0.08, 0.06, 0.06), (0, 0, 0.02))
-    lo, hi = (-25 * deg, 35 * deg) if s > 0 else (-35 * deg, 25 * deg)
+    lo, hi = (-30 * deg, 45 * deg) if s > 0 else (-45 * deg, 30 * deg)
     joint(f"{l}_HIP_R", "revolute", f"{l}_LINK1", f"{l}_LINK2", (0, 0, 0), X, lo, hi, 300, 4)
     link(f"{l}_LINK2", 0.8, (0.08, 0.08, 0.08), (0, 0, 0))
     joint(f"{l}_HIP_P", "revolute", f"{l}_LINK2", f"{l}_LINK3", (0, 0, 0), Y, -125 * deg, 42 * deg, 300, 4)
-    link(f"{l}_LINK3", 4.5, (0.12, 0.11, 0.30), (0, 0, -0.15))
-    joint(f"{l}_KNEE", "revolute", f"{l}_LINK3", f"{l}_LINK4", (0, 0, -0.30), Y, 0 * deg, 150 * deg, 300, 4)
-    link(f"{l}_LINK4", 2.8, (0.11, 0.10, 0.30), (0, 0, -0.15))
-    joint(f"{l}_ANKLE_P", "revolute", f"{l}_LINK4", f"{l}_LINK5", (0, 0, -0.30), Y, -75 * deg, 42 * deg, 200, 4)
+    link(f"{l}_LINK3", 4.5, (0.12, 0.11, 0.32), (0, 0, -0.16))
+    joint(f"{l}_KNEE", "revolute", f"{l}_LINK3", f"{l}_LINK4", (0, 0, -0.32), Y, 0 * deg, 150 * deg, 300, 4)
+    link(f"{l}_LINK4", 2.8, (0.11, 0.10, 0.32), (0, 0, -0.16))
+    joint(f"{l}_ANKLE_P", "revolute", f"{l}_LINK4", f"{l}_LINK5", (0, 0, -0.32), Y, -75 * deg, 42 * deg, 200, 4)
     link(f"{l}_LINK5", 0.6, (0.07, 0.07, 0.06), (0, 0, 0))
-    lo, hi = (-20 * deg, 35 * deg) if s < 0 else (-35 * deg, 20 * deg)
+    lo, hi = -35 * deg, 35 * deg
     joint(f"{l}_ANKLE_R", "revolute", f"{l}_LINK5", f"{l}_FOOT", (0, 0, 0), X, lo, hi, 200, 4)
     link(f"{l}_FOOT", 1.8, (0.23, 0.14, 0.04), (0.0, 0.0, -0.08))
     joint(f"{l}_SOLE_JOINT", "fixed", f"{l}_FOOT", f"{l}_SOLE", (0, 0, -0.10))

@@ -63,17 +63,21 @@ RobotModel::RobotModel(RobotModel&&) noexcept = default;
 RobotModel& RobotModel::operator=(RobotModel&&) noexcept = default;
 RobotModel::~RobotModel() = default;
 
-RobotModel RobotModel::load(const std::string& urdf_path) { return from_string(read_file(urdf_path), urdf_path); }
+RobotModel RobotModel::load(const std::string& urdf_path) {
+  return from_string(read_file(urdf_path), urdf_path);
+}
 
 RobotModel RobotModel::from_string(const std::string& xml, const std::string& source) {
-  if (xml.find("<robot") == std::string::npos) throw InputError("not a URDF (no <robot> element): " + source);
+  if (xml.find("<robot") == std::string::npos)
+    throw InputError("not a URDF (no <robot> element): " + source);
   urdf::ModelInterfaceSharedPtr model;
   try {
     model = urdf::parseURDF(xml);
   } catch (const std::exception& e) {
     throw InputError("malformed URDF " + source + ": " + e.what());
   }
-  if (!model || !model->getRoot()) throw InputError("malformed URDF " + source + " (urdfdom could not parse it)");
+  if (!model || !model->getRoot())
+    throw InputError("malformed URDF " + source + " (urdfdom could not parse it)");
   auto impl = std::make_unique<Impl>();
   Impl& m = *impl;
   m.name = model->getName();
@@ -82,10 +86,11 @@ RobotModel RobotModel::from_string(const std::string& xml, const std::string& so
 
   // Links in depth-first order from the root, so that parents come first.
   std::vector<urdf::LinkConstSharedPtr> order;
-  std::function<void(const urdf::LinkConstSharedPtr&)> visit = [&](const urdf::LinkConstSharedPtr& l) {
-    order.push_back(l);
-    for (const urdf::LinkSharedPtr& c : l->child_links) visit(c);
-  };
+  std::function<void(const urdf::LinkConstSharedPtr&)> visit =
+      [&](const urdf::LinkConstSharedPtr& l) {
+        order.push_back(l);
+        for (const urdf::LinkSharedPtr& c : l->child_links) visit(c);
+      };
   visit(model->getRoot());
   for (const auto& l : order) {
     m.link_of[l->name] = static_cast<int>(m.links.size());
@@ -97,12 +102,14 @@ RobotModel RobotModel::from_string(const std::string& xml, const std::string& so
     if (!l->inertial) return SimTK::MassProperties(0, SimTK::Vec3(0), SimTK::Inertia(0));
     const urdf::Inertial& in = *l->inertial;
     if (!(in.mass >= 0) || !std::isfinite(in.mass)) {
-      throw InputError("URDF " + source + ": link " + l->name + " has mass " + format_number(in.mass));
+      throw InputError("URDF " + source + ": link " + l->name + " has mass " +
+                       format_number(in.mass));
     }
     *mass = in.mass;
     const SimTK::Transform X_LI = transform(in.origin);
     // Central inertia in the inertial frame, re-expressed in the link frame, then about the origin.
-    const SimTK::Inertia I_C_I(SimTK::Vec3(in.ixx, in.iyy, in.izz), SimTK::Vec3(in.ixy, in.ixz, in.iyz));
+    const SimTK::Inertia I_C_I(SimTK::Vec3(in.ixx, in.iyy, in.izz),
+                               SimTK::Vec3(in.ixy, in.ixz, in.iyz));
     const SimTK::Inertia I_C_L = I_C_I.reexpress(~X_LI.R());
     const SimTK::Vec3 com = X_LI.p();
     return SimTK::MassProperties(in.mass, com, I_C_L.shiftFromMassCenter(com, in.mass));
@@ -116,7 +123,8 @@ RobotModel RobotModel::from_string(const std::string& xml, const std::string& so
     m.link_mass.push_back(mass);
     const SimTK::Body::Rigid body(mp);
     if (l == model->getRoot()) {
-      m.base = SimTK::MobilizedBody::Free(m.matter.Ground(), SimTK::Transform(), body, SimTK::Transform());
+      m.base = SimTK::MobilizedBody::Free(m.matter.Ground(), SimTK::Transform(), body,
+                                          SimTK::Transform());
       m.mobod_of_link[li] = m.base;
     } else {
       const urdf::JointConstSharedPtr& j = l->parent_joint;
@@ -130,14 +138,17 @@ RobotModel RobotModel::from_string(const std::string& xml, const std::string& so
         case urdf::Joint::REVOLUTE:
         case urdf::Joint::CONTINUOUS:
         case urdf::Joint::PRISMATIC: {
-          if (axis.norm() < 1e-9) throw InputError("URDF " + source + ": joint " + j->name + " has a zero axis");
+          if (axis.norm() < 1e-9)
+            throw InputError("URDF " + source + ": joint " + j->name + " has a zero axis");
           const bool slide = j->type == urdf::Joint::PRISMATIC;
           const SimTK::Rotation R_JA = slide ? SimTK::Rotation(SimTK::UnitVec3(axis), SimTK::XAxis)
                                              : SimTK::Rotation(SimTK::UnitVec3(axis), SimTK::ZAxis);
           const SimTK::Transform X_PF = X_PJ * SimTK::Transform(R_JA), X_BM(R_JA);
           SimTK::MobilizedBody mb;
-          if (slide) mb = SimTK::MobilizedBody::Slider(parent, X_PF, body, X_BM);
-          else mb = SimTK::MobilizedBody::Pin(parent, X_PF, body, X_BM);
+          if (slide)
+            mb = SimTK::MobilizedBody::Slider(parent, X_PF, body, X_BM);
+          else
+            mb = SimTK::MobilizedBody::Pin(parent, X_PF, body, X_BM);
           m.mobod_of_link[li] = mb;
           JointInfo info;
           info.name = j->name;
@@ -147,8 +158,9 @@ RobotModel RobotModel::from_string(const std::string& xml, const std::string& so
           info.lower = limited ? j->limits->lower : -std::numeric_limits<double>::infinity();
           info.upper = limited ? j->limits->upper : std::numeric_limits<double>::infinity();
           if (limited && !(info.lower <= info.upper)) {
-            throw InputError("URDF " + source + ": joint " + j->name + " has lower limit " + format_number(info.lower) +
-                             " above upper " + format_number(info.upper));
+            throw InputError("URDF " + source + ": joint " + j->name + " has lower limit " +
+                             format_number(info.lower) + " above upper " +
+                             format_number(info.upper));
           }
           info.effort = j->limits ? j->limits->effort : 0;
           info.velocity = j->limits ? j->limits->velocity : 0;
@@ -158,7 +170,8 @@ RobotModel RobotModel::from_string(const std::string& xml, const std::string& so
           break;
         }
         default:
-          throw InputError("URDF " + source + ": joint " + j->name + " has an unsupported type (floating or planar)");
+          throw InputError("URDF " + source + ": joint " + j->name +
+                           " has an unsupported type (floating or planar)");
       }
     }
     // Collision geometry as boxes in the link frame.
@@ -200,7 +213,9 @@ const std::string& RobotModel::root_link() const { return impl_->root; }
 const std::vector<JointInfo>& RobotModel::joints() const { return impl_->joints; }
 const std::vector<std::string>& RobotModel::links() const { return impl_->links; }
 const std::vector<LinkBox>& RobotModel::collision_boxes() const { return impl_->boxes; }
-double RobotModel::link_mass(int link) const { return impl_->link_mass.at(static_cast<std::size_t>(link)); }
+double RobotModel::link_mass(int link) const {
+  return impl_->link_mass.at(static_cast<std::size_t>(link));
+}
 
 double RobotModel::mass() const {
   double m = 0;
@@ -233,15 +248,16 @@ int RobotModel::require_link(const std::string& name) const {
 Posture RobotModel::zero_posture() const {
   Posture p;
   p.q = Eigen::VectorXd::Zero(num_joints());
-  for (int i = 0; i < num_joints(); ++i) p.q[i] = std::clamp(0.0, joints()[i].lower, joints()[i].upper);
+  for (int i = 0; i < num_joints(); ++i)
+    p.q[i] = std::clamp(0.0, joints()[i].lower, joints()[i].upper);
   return p;
 }
 
 void RobotModel::set_posture(const Posture& posture) {
   Impl& m = *impl_;
   if (posture.q.size() != num_joints()) {
-    throw InputError("posture has " + std::to_string(posture.q.size()) + " joint values; robot " + m.source + " has " +
-                     std::to_string(num_joints()));
+    throw InputError("posture has " + std::to_string(posture.q.size()) + " joint values; robot " +
+                     m.source + " has " + std::to_string(num_joints()));
   }
   m.base.setQToFitTransform(m.state, simtk(posture.X_WB));
   for (int i = 0; i < num_joints(); ++i) m.mobod_of_joint[i].setOneQ(m.state, 0, posture.q[i]);
@@ -249,7 +265,8 @@ void RobotModel::set_posture(const Posture& posture) {
 }
 
 Eigen::Isometry3d RobotModel::link_pose(int link) const {
-  return eigen(impl_->mobod_of_link.at(static_cast<std::size_t>(link)).getBodyTransform(impl_->state));
+  return eigen(
+      impl_->mobod_of_link.at(static_cast<std::size_t>(link)).getBodyTransform(impl_->state));
 }
 
 Eigen::Vector3d RobotModel::com() const {
@@ -260,29 +277,35 @@ Eigen::Vector3d RobotModel::com() const {
 Eigen::MatrixXd RobotModel::point_jacobian(int link, const Eigen::Vector3d& p_L) const {
   const Impl& m = *impl_;
   SimTK::Matrix J;
-  m.matter.calcStationJacobian(m.state, m.mobod_of_link.at(static_cast<std::size_t>(link)).getMobilizedBodyIndex(),
-                               SimTK::Vec3(p_L.x(), p_L.y(), p_L.z()), J);
+  m.matter.calcStationJacobian(
+      m.state, m.mobod_of_link.at(static_cast<std::size_t>(link)).getMobilizedBodyIndex(),
+      SimTK::Vec3(p_L.x(), p_L.y(), p_L.z()), J);
   // Simbody's u order: the base (Free: w, v in the ground), then each joint's mobilizer.
   Eigen::MatrixXd out(3, 6 + num_joints());
   const SimTK::UIndex base_u = m.base.getFirstUIndex(m.state);
   for (int r = 0; r < 3; ++r) {
     for (int c = 0; c < 6; ++c) out(r, c) = J(r, base_u + c);
-    for (int j = 0; j < num_joints(); ++j) out(r, 6 + j) = J(r, m.mobod_of_joint[j].getFirstUIndex(m.state));
+    for (int j = 0; j < num_joints(); ++j)
+      out(r, 6 + j) = J(r, m.mobod_of_joint[j].getFirstUIndex(m.state));
   }
   return out;
 }
 
-void RobotModel::required_wrench(const Posture& posture, const PostureRates& rates, Eigen::Vector3d* moment_W,
-                                 Eigen::Vector3d* force_W, double gravity) {
+void RobotModel::required_wrench(const Posture& posture, const PostureRates& rates,
+                                 Eigen::Vector3d* moment_W, Eigen::Vector3d* force_W,
+                                 double gravity) {
   Impl& m = *impl_;
   set_posture(posture);
   const int n = num_joints();
   if (rates.qd.size() != n || rates.qdd.size() != n) {
-    throw InputError("posture rates have " + std::to_string(rates.qd.size()) + " joint values; expected " + std::to_string(n));
+    throw InputError("posture rates have " + std::to_string(rates.qd.size()) +
+                     " joint values; expected " + std::to_string(n));
   }
   // Free mobilizer speeds: angular velocity and origin velocity, both in the ground frame.
-  m.base.setUToFitAngularVelocity(m.state, SimTK::Vec3(rates.w_WB.x(), rates.w_WB.y(), rates.w_WB.z()));
-  m.base.setUToFitLinearVelocity(m.state, SimTK::Vec3(rates.v_WB.x(), rates.v_WB.y(), rates.v_WB.z()));
+  m.base.setUToFitAngularVelocity(m.state,
+                                  SimTK::Vec3(rates.w_WB.x(), rates.w_WB.y(), rates.w_WB.z()));
+  m.base.setUToFitLinearVelocity(m.state,
+                                 SimTK::Vec3(rates.v_WB.x(), rates.v_WB.y(), rates.v_WB.z()));
   for (int i = 0; i < n; ++i) m.mobod_of_joint[i].setOneU(m.state, 0, rates.qd[i]);
   m.system.realize(m.state, SimTK::Stage::Velocity);
   SimTK::Vector udot(m.state.getNU(), 0.0);
@@ -295,7 +318,8 @@ void RobotModel::required_wrench(const Posture& posture, const PostureRates& rat
   // for the Free mobilizer in the ground frame.
   for (int i = 0; i < n; ++i) udot[m.mobod_of_joint[i].getFirstUIndex(m.state)] = rates.qdd[i];
   // Gravity as applied body forces (at each body origin, in the ground frame).
-  SimTK::Vector_<SimTK::SpatialVec> body_forces(m.matter.getNumBodies(), SimTK::SpatialVec(SimTK::Vec3(0), SimTK::Vec3(0)));
+  SimTK::Vector_<SimTK::SpatialVec> body_forces(m.matter.getNumBodies(),
+                                                SimTK::SpatialVec(SimTK::Vec3(0), SimTK::Vec3(0)));
   for (const SimTK::MobilizedBody& mb : m.mobod_of_link) {
     const double mass = mb.getBodyMass(m.state);
     if (mass <= 0) continue;
@@ -304,7 +328,8 @@ void RobotModel::required_wrench(const Posture& posture, const PostureRates& rat
     body_forces[mb.getMobilizedBodyIndex()] = SimTK::SpatialVec(r % f, f);
   }
   SimTK::Vector residual;
-  m.matter.calcResidualForceIgnoringConstraints(m.state, SimTK::Vector(m.state.getNU(), 0.0), body_forces, udot, residual);
+  m.matter.calcResidualForceIgnoringConstraints(m.state, SimTK::Vector(m.state.getNU(), 0.0),
+                                                body_forces, udot, residual);
   // The base's residual is the wrench the environment must apply: moment about the base origin
   // and force, in the ground frame. Move the moment to the world origin.
   const SimTK::Vec3 tau(residual[base_u], residual[base_u + 1], residual[base_u + 2]);

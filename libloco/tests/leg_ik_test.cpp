@@ -12,8 +12,8 @@ namespace {
 TEST(LegIkTest, ReadsTheLegFromTheModel) {
   RobotModel r = RobotModel::load(GRIDWALK_ROBOT_URDF);
   const LegGeometry l = read_leg(r, "LLEG_");
-  EXPECT_NEAR(l.thigh, 0.30, 1e-12);
-  EXPECT_NEAR(l.shank, 0.30, 1e-12);
+  EXPECT_NEAR(l.thigh, 0.32, 1e-12);
+  EXPECT_NEAR(l.shank, 0.32, 1e-12);
   EXPECT_NEAR(l.hip_in_root.y(), 0.095, 1e-12);
   EXPECT_NEAR(l.hip_in_root.z(), -0.08, 1e-12);
   EXPECT_NEAR(l.sole_in_ankle.z(), -0.10, 1e-12);
@@ -38,7 +38,8 @@ TEST(LegIkTest, SolutionsReproduceTheTargetAcrossTheWorkspace) {
       }
       if (p.q[leg.joints[3]] < 0.05) continue;
       std::uniform_real_distribution<double> b(-1, 1);
-      p.X_WB = Eigen::Translation3d(b(rng), b(rng), 0.8 + 0.1 * b(rng)) * Eigen::AngleAxisd(b(rng), Eigen::Vector3d(b(rng), b(rng), 1).normalized());
+      p.X_WB = Eigen::Translation3d(b(rng), b(rng), 0.8 + 0.1 * b(rng)) *
+               Eigen::AngleAxisd(b(rng), Eigen::Vector3d(b(rng), b(rng), 1).normalized());
       r.set_posture(p);
       const Eigen::Isometry3d target = r.link_pose(leg.sole_link);
       std::array<double, 6> q;
@@ -64,10 +65,12 @@ TEST(LegIkTest, UnreachableTargetsAndLimitsAreNamed) {
   std::array<double, 6> q;
   std::string why;
   // The hip is 0.72 m above the floor; a sole 0.05 m below the floor is out of reach.
-  EXPECT_FALSE(solve_leg(leg, r, waist, Eigen::Isometry3d(Eigen::Translation3d(0, 0.095, -0.05)), &q, &why));
+  EXPECT_FALSE(
+      solve_leg(leg, r, waist, Eigen::Isometry3d(Eigen::Translation3d(0, 0.095, -0.05)), &q, &why));
   EXPECT_NE(why.find("out of reach by"), std::string::npos) << why;
   // A sole far to the side needs more hip roll than the joint allows.
-  EXPECT_FALSE(solve_leg(leg, r, waist, Eigen::Isometry3d(Eigen::Translation3d(0, 0.45, 0.3)), &q, &why));
+  EXPECT_FALSE(
+      solve_leg(leg, r, waist, Eigen::Isometry3d(Eigen::Translation3d(0, 0.45, 0.3)), &q, &why));
   EXPECT_NE(why.find("LLEG_"), std::string::npos) << why;
   EXPECT_NE(why.find("limit"), std::string::npos) << why;
   // A squat with the waist 0.35 m lower is within the limits (the robot must duck).

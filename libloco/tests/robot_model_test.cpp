@@ -32,23 +32,24 @@ void urdf_mass_and_com(const std::string& path, const Eigen::Isometry3d& X_WRoot
   ASSERT_TRUE(m);
   *mass = 0;
   Eigen::Vector3d moment = Eigen::Vector3d::Zero();
-  std::function<void(const urdf::LinkConstSharedPtr&, const Eigen::Isometry3d&)> walk = [&](const urdf::LinkConstSharedPtr& l,
-                                                                                              const Eigen::Isometry3d& X_WL) {
-    if (l->inertial) {
-      *mass += l->inertial->mass;
-      moment += l->inertial->mass * (X_WL * pose_of(l->inertial->origin).translation());
-    }
-    for (const urdf::LinkSharedPtr& c : l->child_links) {
-      const urdf::JointConstSharedPtr& j = c->parent_joint;
-      Eigen::Isometry3d X = X_WL * pose_of(j->parent_to_joint_origin_transform);
-      auto it = q.find(j->name);
-      const double angle = it == q.end() ? 0.0 : it->second;
-      if (j->type == urdf::Joint::REVOLUTE || j->type == urdf::Joint::CONTINUOUS) {
-        X.rotate(Eigen::AngleAxisd(angle, Eigen::Vector3d(j->axis.x, j->axis.y, j->axis.z).normalized()));
-      }
-      walk(c, X);
-    }
-  };
+  std::function<void(const urdf::LinkConstSharedPtr&, const Eigen::Isometry3d&)> walk =
+      [&](const urdf::LinkConstSharedPtr& l, const Eigen::Isometry3d& X_WL) {
+        if (l->inertial) {
+          *mass += l->inertial->mass;
+          moment += l->inertial->mass * (X_WL * pose_of(l->inertial->origin).translation());
+        }
+        for (const urdf::LinkSharedPtr& c : l->child_links) {
+          const urdf::JointConstSharedPtr& j = c->parent_joint;
+          Eigen::Isometry3d X = X_WL * pose_of(j->parent_to_joint_origin_transform);
+          auto it = q.find(j->name);
+          const double angle = it == q.end() ? 0.0 : it->second;
+          if (j->type == urdf::Joint::REVOLUTE || j->type == urdf::Joint::CONTINUOUS) {
+            X.rotate(Eigen::AngleAxisd(
+                angle, Eigen::Vector3d(j->axis.x, j->axis.y, j->axis.z).normalized()));
+          }
+          walk(c, X);
+        }
+      };
   walk(m->getRoot(), X_WRoot);
   *com = moment / *mass;
 }
@@ -57,7 +58,8 @@ TEST(RobotModelTest, TheProjectsRobotHasHrp2Figures) {
   RobotModel r = RobotModel::load(kRobot);
   EXPECT_EQ(r.num_joints(), 30);
   EXPECT_NEAR(r.mass(), 58.0, 1e-9);
-  for (const char* j : {"CHEST_Y", "CHEST_P", "HEAD_Y", "HEAD_P", "LLEG_KNEE", "RARM_ELBOW", "LARM_HAND"}) {
+  for (const char* j :
+       {"CHEST_Y", "CHEST_P", "HEAD_Y", "HEAD_P", "LLEG_KNEE", "RARM_ELBOW", "LARM_HAND"}) {
     EXPECT_GE(r.joint_index(j), 0) << j;
   }
   // The stereo cameras are 0.144 m apart.
@@ -82,9 +84,9 @@ TEST(RobotModelTest, Jvrc1MassAndHalfSittingCom) {
   RobotModel r = RobotModel::load(path);
   EXPECT_EQ(r.num_joints(), 44);
   // Half-sitting (REFERENCES.md): hip pitch -0.38, knee 0.72, ankle pitch -0.33, waist pitch 0.13.
-  const std::map<std::string, double> half_sitting = {{"R_HIP_P", -0.38}, {"L_HIP_P", -0.38}, {"R_KNEE", 0.72},
-                                                      {"L_KNEE", 0.72},   {"R_ANKLE_P", -0.33}, {"L_ANKLE_P", -0.33},
-                                                      {"WAIST_P", 0.13}};
+  const std::map<std::string, double> half_sitting = {
+      {"R_HIP_P", -0.38},   {"L_HIP_P", -0.38},   {"R_KNEE", 0.72}, {"L_KNEE", 0.72},
+      {"R_ANKLE_P", -0.33}, {"L_ANKLE_P", -0.33}, {"WAIST_P", 0.13}};
   Posture p = r.zero_posture();
   for (const auto& [name, v] : half_sitting) p.q[r.require_joint(name)] = v;
   p.X_WB.translation() = Eigen::Vector3d(0, 0, 0.8275);
@@ -103,7 +105,8 @@ TEST(RobotModelTest, StaticZmpIsTheComProjectionAndTranslationFollowsTheCartTabl
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-0.4, 0.4);
   Posture p = r.zero_posture();
-  for (int i = 0; i < r.num_joints(); ++i) p.q[i] = std::clamp(u(rng), r.joints()[i].lower, r.joints()[i].upper);
+  for (int i = 0; i < r.num_joints(); ++i)
+    p.q[i] = std::clamp(u(rng), r.joints()[i].lower, r.joints()[i].upper);
   p.X_WB = Eigen::Translation3d(0.3, -0.2, 0.75) * Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ());
   PostureRates rates;
   rates.qd = rates.qdd = Eigen::VectorXd::Zero(r.num_joints());
@@ -129,7 +132,8 @@ TEST(RobotModelTest, PointJacobianMatchesFiniteDifferences) {
   Posture p = r.zero_posture();
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-0.3, 0.3);
-  for (int i = 0; i < r.num_joints(); ++i) p.q[i] = std::clamp(u(rng), r.joints()[i].lower, r.joints()[i].upper);
+  for (int i = 0; i < r.num_joints(); ++i)
+    p.q[i] = std::clamp(u(rng), r.joints()[i].lower, r.joints()[i].upper);
   const int hand = r.require_link("RARM_LINK6");
   const Eigen::Vector3d station(0.01, 0.02, -0.05);
   r.set_posture(p);
@@ -157,10 +161,14 @@ TEST(RobotModelTest, BadUrdfsAreNamed) {
     return std::string();
   };
   EXPECT_NE(error("not xml at all").find("R.urdf"), std::string::npos);
-  EXPECT_NE(error("<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent link='a'/></joint></robot>").find("R.urdf"),
+  EXPECT_NE(error("<robot name='x'><link name='a'/><joint name='j' type='revolute'><parent "
+                  "link='a'/></joint></robot>")
+                .find("R.urdf"),
             std::string::npos);
-  EXPECT_NE(error("<robot name='x'><link name='a'/><link name='b'><inertial><mass value='1'/><inertia ixx='1' ixy='0' ixz='0' "
-                  "iyy='1' iyz='0' izz='1'/></inertial></link><joint name='j' type='planar'><parent link='a'/>"
+  EXPECT_NE(error("<robot name='x'><link name='a'/><link name='b'><inertial><mass "
+                  "value='1'/><inertia ixx='1' ixy='0' ixz='0' "
+                  "iyy='1' iyz='0' izz='1'/></inertial></link><joint name='j' "
+                  "type='planar'><parent link='a'/>"
                   "<child link='b'/></joint></robot>")
                 .find("joint j"),
             std::string::npos);

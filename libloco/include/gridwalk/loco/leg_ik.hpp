@@ -14,12 +14,14 @@ namespace gridwalk::loco {
 
 /// The leg as IK sees it, read from a model and checked against the structure above.
 struct LegGeometry {
-  std::array<int, 6> joints{};          //!< model joint indices: hip yaw, roll, pitch, knee, ankle pitch, roll
+  std::array<int, 6>
+      joints{};  //!< model joint indices: hip yaw, roll, pitch, knee, ankle pitch, roll
   std::array<std::string, 6> names;
   Eigen::Vector3d hip_in_root = Eigen::Vector3d::Zero();  //!< hip point in the root link frame [m]
-  double thigh = 0, shank = 0;          //!< hip to knee, knee to ankle [m]
-  Eigen::Vector3d sole_in_ankle = Eigen::Vector3d::Zero();  //!< sole frame origin in the ankle (foot) frame [m]
-  int sole_link = -1;                   //!< the link whose frame is the sole (or the foot)
+  double thigh = 0, shank = 0;                            //!< hip to knee, knee to ankle [m]
+  Eigen::Vector3d sole_in_ankle =
+      Eigen::Vector3d::Zero();  //!< sole frame origin in the ankle (foot) frame [m]
+  int sole_link = -1;           //!< the link whose frame is the sole (or the foot)
 };
 
 /// Reads a leg whose joints are named <prefix>HIP_Y, HIP_R, HIP_P, KNEE, ANKLE_P, ANKLE_R and

@@ -22,8 +22,9 @@ struct JointInfo {
 /// A box of a link's collision geometry (other URDF shapes are stored as their bounding boxes).
 struct LinkBox {
   int link = 0;
-  Eigen::Isometry3d X_LG = Eigen::Isometry3d::Identity();  //!< the box centre and axes in the link frame
-  Eigen::Vector3d size = Eigen::Vector3d::Zero();          //!< edge lengths [m]
+  Eigen::Isometry3d X_LG =
+      Eigen::Isometry3d::Identity();               //!< the box centre and axes in the link frame
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();  //!< edge lengths [m]
 };
 
 /// A whole-body configuration: the root link's pose and every joint's position (model order).
@@ -79,7 +80,8 @@ class RobotModel {
   Eigen::Isometry3d link_pose(int link) const;
   /// Centre of mass in the world frame [m].
   Eigen::Vector3d com() const;
-  /// d p_WP / d (base twist [w, v] in the world, joint rates) for a point fixed in a link: 3 x (6 + n).
+  /// d p_WP / d (base twist [w, v] in the world, joint rates) for a point fixed in a link: 3 x (6 +
+  /// n).
   Eigen::MatrixXd point_jacobian(int link, const Eigen::Vector3d& p_L) const;
 
   // --- inverse dynamics (Simbody) --------------------------------------------------------

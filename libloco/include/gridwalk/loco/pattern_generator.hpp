@@ -1,0 +1,97 @@
+#pragma once
+/// @file
+/// The whole-body pattern generator of the paper (Fig. 8): step information in; ZMP preview
+/// control of the mass point with a changing height; waist and feet trajectories; CoM
+/// compensation of the upper-body posture; leg IK; the whole-body posture every 5 ms.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "gridwalk/loco/leg_ik.hpp"
+#include "gridwalk/loco/preview_control.hpp"
+#include "gridwalk/loco/robot_model.hpp"
+#include "gridwalk/loco/walk_plan.hpp"
+
+namespace gridwalk::loco {
+
+struct PatternOptions {
+  PreviewOptions preview;
+  bool com_compensation = true;    //!< shift the waist by the CoM error of the upper body (Fig. 8)
+  double standard_height_m = 1.5;  //!< H of eq. 8 - 10
+  double camera_vfov_rad = 25.4 * M_PI / 180;  //!< theta of eq. 8 - 10
+  std::string camera_link = "CAMERA_L_OPTICAL";
+  std::string neck_pitch_joint = "HEAD_P";
+  std::string chest_pitch_joint = "CHEST_P";
+};
+
+enum class Support : std::uint8_t { kDouble = 0, kLeft, kRight };
+
+struct PatternSample {
+  double t = 0;
+  Eigen::Vector2d zmp_ref = Eigen::Vector2d::Zero();  //!< planned ZMP, world [m]
+  CartState com_plan;                                 //!< the mass point (x, y) [m, m/s, m/s^2]
+  double z = 0, zdd = 0;                              //!< its height and vertical acceleration
+  Eigen::Isometry3d X_WLsole = Eigen::Isometry3d::Identity(),
+                    X_WRsole = Eigen::Isometry3d::Identity();
+  Support support = Support::kDouble;
+  int step = -1;                                        //!< the step under way (-1 standing)
+  Eigen::Vector2d com_error = Eigen::Vector2d::Zero();  //!< c_err's horizontal part (world)
+  Posture posture;                                      //!< whole body
+};
+
+struct Pattern {
+  double dt = 0.005;
+  std::vector<PatternSample> samples;
+  double zmp_error_max_m = 0;  //!< cart-table ZMP (true moving height) against the plan
+};
+
+/// A sole's contact rectangle in its sole frame.
+struct SoleShape {
+  double x_min = -0.1, x_max = 0.1, y_min = -0.05, y_max = 0.05;
+};
+
+class PatternGenerator {
+ public:
+  /// Reads the legs (LLEG_ / RLEG_ joints, see read_leg) and the standard walking posture.
+  /// @throws InputError when the model lacks what the generator needs.
+  PatternGenerator(RobotModel& model, const PatternOptions& options = PatternOptions());
+
+  /// @throws InputError naming the step (and the time) when a foot pose is out of reach or needs
+  /// a joint beyond its limits, or when the plan names a joint the robot does not have.
+  Pattern generate(const WalkPlan& plan);
+
+  /// The standard walking posture: arms a little out, knees bent so that the robot is about
+  /// 1.5 m high (HRP-2's 0.75 m x 1.5 m), feet under the hips, standing at the origin.
+  Posture standard_posture();
+  /// z_c (the mass point's height) of the standard posture [m].
+  double standard_waist_height();
+  const SoleShape& sole() const { return sole_; }
+  RobotModel& model() { return model_; }
+
+ private:
+  Posture posture_at(double waist_z, const Eigen::Vector3d& left, const Eigen::Vector3d& right,
+                     const std::map<std::string, double>& upper, std::string* why);
+  RobotModel& model_;
+  PatternOptions options_;
+  LegGeometry left_, right_;
+  SoleShape sole_;
+  std::map<std::string, double> standard_upper_;
+  double straight_waist_z_ = 0;
+};
+
+/// The ZMP computed back from the multibody model (Simbody inverse dynamics along the joint
+/// trajectory, rates by central differences) and its margin to the support polygon's edges
+/// (positive inside, negative outside).
+struct MultibodyZmp {
+  std::vector<Eigen::Vector2d> zmp;
+  std::vector<double> margin;
+  double error_max_m = 0;  //!< against the planned ZMP
+  double min_margin_m = 0;
+};
+MultibodyZmp multibody_zmp(RobotModel& model, const Pattern& pattern, const SoleShape& sole);
+
+/// Signed distance from p to the edges of the convex support polygon of the sample [m].
+double support_margin(const PatternSample& s, const SoleShape& sole, const Eigen::Vector2d& p);
+
+}  // namespace gridwalk::loco

@@ -1,0 +1,22 @@
+#pragma once
+/// @file
+/// The robot's silhouette across and above its path: what the step planner fits into the
+/// movable space.
+
+#include "gridwalk/loco/robot_model.hpp"
+
+namespace gridwalk::loco {
+
+struct Silhouette {
+  double width = 0;   //!< extent across the heading (along the heading's left axis) [m]
+  double height = 0;  //!< highest point above the floor z = 0 [m]
+  double left = 0,
+         right = 0;  //!< extents left (+) and right (-) of the heading line through the root [m]
+  double front = 0, back = 0;  //!< extents ahead of and behind the root along the heading [m]
+};
+
+/// The bounding extents of every collision box of the model at `posture`, in the frame of the
+/// heading `yaw` (rotation about the world z axis) through the root link's origin.
+Silhouette silhouette(RobotModel& model, const Posture& posture, double yaw);
+
+}  // namespace gridwalk::loco

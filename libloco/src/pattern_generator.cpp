@@ -1,0 +1,407 @@
+#include "gridwalk/loco/pattern_generator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "gridwalk/core/error.hpp"
+#include "gridwalk/loco/view_control.hpp"
+
+namespace gridwalk::loco {
+namespace {
+
+// Quintic blend 0 -> 1 with zero velocity and acceleration at both ends, and its derivatives.
+inline double blend(double s) {
+  return s <= 0 ? 0 : s >= 1 ? 1 : s * s * s * (10 - 15 * s + 6 * s * s);
+}
+inline double blend_dd(double s) {
+  return s <= 0 || s >= 1 ? 0 : 60 * s - 180 * s * s + 120 * s * s * s;
+}
+
+Eigen::Isometry3d sole_pose(const Eigen::Vector3d& xyyaw, double z = 0) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = Eigen::AngleAxisd(xyyaw.z(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  X.translation() = Eigen::Vector3d(xyyaw.x(), xyyaw.y(), z);
+  return X;
+}
+
+double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+// One phase of the timeline.
+struct Phase {
+  double t0, t1;
+  int step;  // -1: standing
+  Support support;
+  Eigen::Vector2d zmp0, zmp1;                    // ZMP moves linearly from zmp0 to zmp1
+  Eigen::Vector3d left0, left1, right0, right1;  // soles at the start and end (x, y, yaw)
+  double z0, z1;    // mass-point height over the whole step (ds + ss): set on both phases
+  double zt0, zt1;  // the span of the height change
+};
+
+Eigen::Vector3d log_rotation(const Eigen::Matrix3d& R) {
+  const Eigen::AngleAxisd aa(R);
+  return aa.angle() * aa.axis();
+}
+
+std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> p) {
+  std::sort(p.begin(), p.end(), [](const auto& a, const auto& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
+  };
+  std::vector<Eigen::Vector2d> h(2 * p.size());
+  std::size_t k = 0;
+  for (const auto& q : p) {
+    while (k >= 2 && cross(h[k - 2], h[k - 1], q) <= 0) --k;
+    h[k++] = q;
+  }
+  for (std::size_t i = p.size() - 1, t = k + 1; i-- > 0;) {
+    while (k >= t && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
+    h[k++] = p[i];
+  }
+  h.resize(k - 1);
+  return h;  // counter-clockwise
+}
+
+}  // namespace
+
+PatternGenerator::PatternGenerator(RobotModel& model, const PatternOptions& options)
+    : model_(model),
+      options_(options),
+      left_(read_leg(model, "LLEG_")),
+      right_(read_leg(model, "RLEG_")) {
+  options_.preview.validate();
+  // The sole's contact rectangle: the footprint of the foot's collision boxes in the sole frame.
+  model_.set_posture(model_.zero_posture());
+  const int foot = model_.link_index(model_.joints()[left_.joints[5]].child_link);
+  const Eigen::Isometry3d X_SW = model_.link_pose(left_.sole_link).inverse();
+  bool found = false;
+  SoleShape s{1e9, -1e9, 1e9, -1e9};
+  for (const LinkBox& b : model_.collision_boxes()) {
+    if (b.link != foot) continue;
+    const Eigen::Isometry3d X = X_SW * model_.link_pose(foot) * b.X_LG;
+    for (int c = 0; c < 8; ++c) {
+      const Eigen::Vector3d p = X * Eigen::Vector3d(((c & 1) ? 0.5 : -0.5) * b.size.x(),
+                                                    ((c & 2) ? 0.5 : -0.5) * b.size.y(),
+                                                    ((c & 4) ? 0.5 : -0.5) * b.size.z());
+      s.x_min = std::min(s.x_min, p.x()), s.x_max = std::max(s.x_max, p.x());
+      s.y_min = std::min(s.y_min, p.y()), s.y_max = std::max(s.y_max, p.y());
+    }
+    found = true;
+  }
+  if (found) sole_ = s;
+  // The standard walking posture: arms a little out and bent (for the project's robot).
+  const std::map<std::string, double> standard = {
+      {"LARM_SHOULDER_R", 0.20}, {"RARM_SHOULDER_R", -0.20}, {"LARM_ELBOW", -0.30},
+      {"RARM_ELBOW", -0.30},     {"LARM_SHOULDER_P", 0.05},  {"RARM_SHOULDER_P", 0.05}};
+  for (const auto& [name, v] : standard) {
+    if (model_.joint_index(name) >= 0) standard_upper_[name] = v;
+  }
+  straight_waist_z_ =
+      -(left_.hip_in_root.z() - left_.thigh - left_.shank + left_.sole_in_ankle.z());
+}
+
+Posture PatternGenerator::posture_at(double waist_z, const Eigen::Vector3d& left,
+                                     const Eigen::Vector3d& right,
+                                     const std::map<std::string, double>& upper, std::string* why) {
+  Posture p = model_.zero_posture();
+  for (const auto& [name, v] : upper) p.q[model_.require_joint(name)] = v;
+  const double yaw = 0.5 * (left.z() + right.z());
+  p.X_WB = sole_pose(
+      Eigen::Vector3d(0.5 * (left.x() + right.x()), 0.5 * (left.y() + right.y()), yaw), waist_z);
+  std::array<double, 6> q;
+  std::string w;
+  const bool ok_l = solve_leg(left_, model_, p.X_WB, sole_pose(left), &q, &w);
+  for (int i = 0; i < 6; ++i) p.q[left_.joints[i]] = q[i];
+  if (!ok_l && why) *why = w;
+  const bool ok_r = solve_leg(right_, model_, p.X_WB, sole_pose(right), &q, &w);
+  for (int i = 0; i < 6; ++i) p.q[right_.joints[i]] = q[i];
+  if (!ok_r && why) *why = w;
+  return p;
+}
+
+Posture PatternGenerator::standard_posture() {
+  const Eigen::Vector3d l(0, left_.hip_in_root.y(), 0), r(0, right_.hip_in_root.y(), 0);
+  std::string why;
+  // Knees bent so that the waist is 0.06 m below its straight-leg height.
+  return posture_at(straight_waist_z_ - 0.06, l, r, standard_upper_, &why);
+}
+
+double PatternGenerator::standard_waist_height() {
+  model_.set_posture(standard_posture());
+  return model_.com().z();
+}
+
+Pattern PatternGenerator::generate(const WalkPlan& plan) {
+  const double dt = options_.preview.dt;
+  // Upper-body joints: the standard posture, then the plan's.
+  std::map<std::string, double> upper = standard_upper_;
+  for (const auto& [name, v] : plan.posture) {
+    model_.require_joint(name);
+    upper[name] = v;
+  }
+  for (const StepSpec& s : plan.steps) {
+    for (const auto& kv : s.upper_body) model_.require_joint(kv.first);
+  }
+  for (const UpperBodyMotion& m : plan.motions) {
+    for (const auto& kv : m.joints) model_.require_joint(kv.first);
+  }
+  const double z_start = plan.waist_height > 0 ? plan.waist_height : standard_waist_height();
+
+  // --- the timeline -----------------------------------------------------------------------
+  std::vector<Phase> phases;
+  Eigen::Vector3d left = plan.left_start, right = plan.right_start;
+  auto middle = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    return Eigen::Vector2d(0.5 * (a.x() + b.x()), 0.5 * (a.y() + b.y()));
+  };
+  double t = 0, z = z_start;
+  Eigen::Vector2d zmp = middle(left, right);
+  phases.push_back({0, plan.stand_before_s, -1, Support::kDouble, zmp, zmp, left, left, right,
+                    right, z, z, 0, 1});
+  t = plan.stand_before_s;
+  for (std::size_t i = 0; i < plan.steps.size(); ++i) {
+    const StepSpec& s = plan.steps[i];
+    const bool moving_left = s.foot == Foot::kLeft;
+    const Eigen::Vector3d& support = moving_left ? right : left;
+    const Eigen::Vector2d support_xy = support.head<2>();
+    const double z_next = s.waist_height > 0 ? s.waist_height : z;
+    const double t_end = t + s.double_support_s + s.single_support_s;
+    phases.push_back({t, t + s.double_support_s, static_cast<int>(i), Support::kDouble, zmp,
+                      support_xy, left, left, right, right, z, z_next, t, t_end});
+    Eigen::Vector3d to = s.to;
+    const Eigen::Vector3d& from = moving_left ? left : right;
+    to.z() = from.z() + wrap(to.z() - from.z());  // turn the short way
+    phases.push_back({t + s.double_support_s, t_end, static_cast<int>(i),
+                      moving_left ? Support::kRight : Support::kLeft, support_xy, support_xy, left,
+                      moving_left ? to : left, right, moving_left ? right : to, z, z_next, t,
+                      t_end});
+    (moving_left ? left : right) = to;
+    zmp = support_xy;
+    z = z_next;
+    t = t_end;
+  }
+  const double ds_final = plan.steps.empty() ? 0.1 : plan.steps.back().double_support_s;
+  const Eigen::Vector2d final_mid = middle(left, right);
+  phases.push_back({t, t + ds_final, -1, Support::kDouble, zmp, final_mid, left, left, right, right,
+                    z, z, 0, 1});
+  t += ds_final;
+  phases.push_back({t, t + plan.stand_after_s, -1, Support::kDouble, final_mid, final_mid, left,
+                    left, right, right, z, z, 0, 1});
+  t += plan.stand_after_s;
+
+  // --- references every dt ------------------------------------------------------------------
+  const std::size_t K = static_cast<std::size_t>(std::floor(t / dt + 1e-9)) + 1;
+  Pattern pattern;
+  pattern.dt = dt;
+  pattern.samples.resize(K);
+  std::vector<Eigen::Vector2d> ref(K);
+  std::vector<double> zs(K), zdds(K);
+  std::size_t ph = 0;
+  for (std::size_t k = 0; k < K; ++k) {
+    PatternSample& s = pattern.samples[k];
+    s.t = k * dt;
+    while (ph + 1 < phases.size() && s.t >= phases[ph].t1 - 1e-9) ++ph;
+    const Phase& p = phases[ph];
+    const double tau = p.t1 > p.t0 ? std::clamp((s.t - p.t0) / (p.t1 - p.t0), 0.0, 1.0) : 1.0;
+    s.zmp_ref = p.zmp0 + (p.zmp1 - p.zmp0) * blend(tau);  // smooth shifts: no corners to chase
+    s.support = p.support;
+    s.step = p.step;
+    const double b = blend(tau);
+    const double lift = p.support == Support::kDouble
+                            ? 0.0
+                            : plan.step_height * 0.5 * (1 - std::cos(2 * M_PI * tau));
+    const Eigen::Vector3d l = p.left0 + (p.left1 - p.left0) * b,
+                          r = p.right0 + (p.right1 - p.right0) * b;
+    s.X_WLsole = sole_pose(l, p.support == Support::kRight ? lift : 0.0);
+    s.X_WRsole = sole_pose(r, p.support == Support::kLeft ? lift : 0.0);
+    const double T = p.zt1 - p.zt0, u = T > 0 ? std::clamp((s.t - p.zt0) / T, 0.0, 1.0) : 1.0;
+    s.z = p.z0 + (p.z1 - p.z0) * blend(u);
+    s.zdd = T > 0 ? (p.z1 - p.z0) * blend_dd(u) / (T * T) : 0.0;
+    ref[k] = s.zmp_ref;
+    zs[k] = s.z;
+    zdds[k] = s.zdd;
+  }
+  const std::vector<CartState> com = run_preview_control(options_.preview, ref, zs, zdds);
+  pattern.zmp_error_max_m = max_zmp_error(com, ref, zs, zdds, options_.preview.gravity);
+
+  // --- the mass point's offset from the waist in the initial posture (c_i) -----------------
+  std::string why;
+  double waist_guess = z_start - 0.1;
+  Posture initial;
+  Eigen::Vector3d offset_i = Eigen::Vector3d::Zero();
+  for (int it = 0; it < 3;
+       ++it) {  // the legs' bend moves the CoM a little: settle the waist height
+    initial = posture_at(waist_guess, plan.left_start, plan.right_start, upper, &why);
+    model_.set_posture(initial);
+    offset_i = initial.X_WB.linear().transpose() * (model_.com() - initial.X_WB.translation());
+    waist_guess = z_start - offset_i.z();
+  }
+  const Eigen::Vector3d c_i_local = offset_i;  // c_i in the waist frame
+
+  // --- upper-body segments in time ------------------------------------------------------------
+  struct Segment {
+    double t0, t1;
+    int joint;
+    double target, from;
+    bool started;
+  };
+  std::vector<Segment> segments;
+  for (const Phase& p : phases) {
+    if (p.step >= 0 && p.support == Support::kDouble) {
+      for (const auto& [name, v] : plan.steps[p.step].upper_body)
+        segments.push_back({p.zt0, p.zt1, model_.require_joint(name), v, 0, false});
+    }
+  }
+  for (const UpperBodyMotion& m : plan.motions) {
+    for (const auto& [name, v] : m.joints)
+      segments.push_back(
+          {m.start_s, m.start_s + m.duration_s, model_.require_joint(name), v, 0, false});
+  }
+  std::stable_sort(segments.begin(), segments.end(),
+                   [](const Segment& a, const Segment& b) { return a.t0 < b.t0; });
+
+  // --- whole-body postures ------------------------------------------------------------------
+  Eigen::VectorXd q_upper = initial.q;  // only the upper-body entries are used
+  Eigen::VectorXd last_upper;
+  Eigen::Vector3d c_err_local = Eigen::Vector3d::Zero();
+  double camera_above_waist = 0;
+  const int camera = model_.link_index(options_.camera_link);
+  const int neck = model_.joint_index(options_.neck_pitch_joint);
+  const int chest_p = model_.joint_index(options_.chest_pitch_joint);
+  std::vector<bool> is_leg(model_.num_joints(), false);
+  for (int j : left_.joints) is_leg[j] = true;
+  for (int j : right_.joints) is_leg[j] = true;
+  for (std::size_t k = 0; k < K; ++k) {
+    PatternSample& s = pattern.samples[k];
+    s.com_plan = com[k];
+    for (Segment& g : segments) {
+      if (s.t < g.t0) continue;
+      if (!g.started) {
+        g.from = q_upper[g.joint];
+        g.started = true;
+      }
+      const double u = g.t1 > g.t0 ? (s.t - g.t0) / (g.t1 - g.t0) : 1.0;
+      q_upper[g.joint] = g.from + (g.target - g.from) * blend(u);
+    }
+    // c_err: the CoM of the initial posture with its upper body replaced by the current one.
+    if (last_upper.size() == 0 || (q_upper - last_upper).cwiseAbs().maxCoeff() > 1e-12) {
+      Posture with_upper = initial;
+      for (int j = 0; j < model_.num_joints(); ++j) {
+        if (!is_leg[j]) with_upper.q[j] = q_upper[j];
+      }
+      model_.set_posture(with_upper);
+      c_err_local =
+          initial.X_WB.linear().transpose() * (model_.com() - initial.X_WB.translation()) -
+          c_i_local;
+      if (camera >= 0)
+        camera_above_waist =
+            model_.link_pose(camera).translation().z() - initial.X_WB.translation().z();
+      last_upper = q_upper;
+    }
+    const double yaw_l = Eigen::AngleAxisd(s.X_WLsole.linear()).angle() *
+                         Eigen::AngleAxisd(s.X_WLsole.linear()).axis().z();
+    const double yaw_r = Eigen::AngleAxisd(s.X_WRsole.linear()).angle() *
+                         Eigen::AngleAxisd(s.X_WRsole.linear()).axis().z();
+    const double yaw = yaw_l + 0.5 * wrap(yaw_r - yaw_l);
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    Eigen::Vector3d waist(s.com_plan.x[0], s.com_plan.y[0], s.z);
+    waist -= R * c_i_local;
+    if (options_.com_compensation) {
+      const Eigen::Vector3d shift = R * Eigen::Vector3d(c_err_local.x(), c_err_local.y(), 0);
+      waist -= shift;
+      s.com_error = shift.head<2>();
+    }
+    Posture& P = s.posture;
+    P.X_WB = Eigen::Isometry3d::Identity();
+    P.X_WB.linear() = R;
+    P.X_WB.translation() = waist;
+    P.q = q_upper;
+    if (plan.view_control && neck >= 0 && camera >= 0) {
+      const double Hc = waist.z() + camera_above_waist;
+      if (Hc > 0 && Hc < options_.standard_height_m) {
+        const ViewDirection v =
+            view_direction(options_.standard_height_m, Hc, options_.camera_vfov_rad);
+        const double chest = chest_p >= 0 ? P.q[chest_p] : 0.0;
+        const JointInfo& nj = model_.joints()[neck];
+        P.q[neck] = std::clamp(v.neck_pitch - chest, nj.lower, nj.upper);
+      }
+    }
+    std::array<double, 6> q;
+    std::string w;
+    for (const auto* leg : {&left_, &right_}) {
+      const Eigen::Isometry3d& target = leg == &left_ ? s.X_WLsole : s.X_WRsole;
+      if (!solve_leg(*leg, model_, P.X_WB, target, &q, &w)) {
+        const std::string what =
+            s.step >= 0 ? "step " + std::to_string(s.step) : std::string("standing");
+        throw InputError("walk plan: " + what +
+                         " at t = " + format_number(std::round(s.t * 1000) / 1000) +
+                         " s: " + (leg == &left_ ? "left" : "right") + " leg: " + w);
+      }
+      for (int i = 0; i < 6; ++i) P.q[leg->joints[i]] = q[i];
+    }
+  }
+  return pattern;
+}
+
+double support_margin(const PatternSample& s, const SoleShape& sole, const Eigen::Vector2d& p) {
+  std::vector<Eigen::Vector2d> pts;
+  auto add = [&](const Eigen::Isometry3d& X) {
+    for (double x : {sole.x_min, sole.x_max}) {
+      for (double y : {sole.y_min, sole.y_max})
+        pts.push_back((X * Eigen::Vector3d(x, y, 0)).head<2>());
+    }
+  };
+  if (s.support != Support::kRight) add(s.X_WLsole);
+  if (s.support != Support::kLeft) add(s.X_WRsole);
+  const std::vector<Eigen::Vector2d> h = convex_hull(pts);
+  double margin = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    const Eigen::Vector2d a = h[i], b = h[(i + 1) % h.size()];
+    const Eigen::Vector2d e = (b - a).normalized();
+    const Eigen::Vector2d inward(-e.y(),
+                                 e.x());  // counter-clockwise hull: the inside is on the left
+    margin = std::min(margin, inward.dot(p - a));
+  }
+  return margin;
+}
+
+MultibodyZmp multibody_zmp(RobotModel& model, const Pattern& pattern, const SoleShape& sole) {
+  const std::vector<PatternSample>& s = pattern.samples;
+  const double dt = pattern.dt;
+  MultibodyZmp out;
+  out.zmp.resize(s.size(), Eigen::Vector2d::Zero());
+  out.margin.resize(s.size(), 0);
+  out.min_margin_m = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    const std::size_t a = k > 0 ? k - 1 : 0, c = std::min(k + 1, s.size() - 1);
+    const Posture& p0 = s[a].posture;
+    const Posture& p1 = s[k].posture;
+    const Posture& p2 = s[c].posture;
+    PostureRates r;
+    if (a == k || c == k) {  // the ends: at rest
+      r.qd = r.qdd = Eigen::VectorXd::Zero(p1.q.size());
+    } else {
+      r.qd = (p2.q - p0.q) / (2 * dt);
+      r.qdd = (p2.q - 2 * p1.q + p0.q) / (dt * dt);
+      r.v_WB = (p2.X_WB.translation() - p0.X_WB.translation()) / (2 * dt);
+      r.vd_WB =
+          (p2.X_WB.translation() - 2 * p1.X_WB.translation() + p0.X_WB.translation()) / (dt * dt);
+      const Eigen::Vector3d w_plus =
+          log_rotation(p2.X_WB.linear() * p1.X_WB.linear().transpose()) / dt;
+      const Eigen::Vector3d w_minus =
+          log_rotation(p1.X_WB.linear() * p0.X_WB.linear().transpose()) / dt;
+      r.w_WB = 0.5 * (w_plus + w_minus);
+      r.wd_WB = (w_plus - w_minus) / dt;
+    }
+    Eigen::Vector3d moment, force;
+    model.required_wrench(p1, r, &moment, &force);
+    out.zmp[k] = zmp_of_wrench(moment, force);
+    out.margin[k] = support_margin(s[k], sole, out.zmp[k]);
+    out.error_max_m = std::max(out.error_max_m, (out.zmp[k] - s[k].zmp_ref).norm());
+    out.min_margin_m = std::min(out.min_margin_m, out.margin[k]);
+  }
+  return out;
+}
+
+}  // namespace gridwalk::loco

@@ -1,0 +1,168 @@
+#include "gridwalk/loco/walk_plan.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <set>
+
+#include "gridwalk/core/atomic_file.hpp"
+#include "gridwalk/core/error.hpp"
+
+namespace gridwalk::loco {
+namespace {
+
+class Node {
+ public:
+  Node(const YAML::Node& n, std::string where, const std::set<std::string>& known)
+      : n_(n), where_(std::move(where)) {
+    if (!n.IsMap()) throw InputError(where_ + " (expected a map of keys)");
+    for (const auto& kv : n) {
+      const std::string key = kv.first.as<std::string>();
+      if (!known.count(key)) throw InputError(where_ + "." + key + ": unknown key");
+    }
+  }
+  bool has(const std::string& key) const { return static_cast<bool>(n_[key]); }
+  double number(const std::string& key) const {
+    const YAML::Node v = n_[key];
+    if (!v) throw InputError(where_ + "." + key + ": missing");
+    double d;
+    try {
+      d = v.as<double>();
+    } catch (const YAML::Exception&) {
+      throw InputError(where_ + "." + key + " = " + v.Scalar() + " (expected a number)");
+    }
+    if (!std::isfinite(d))
+      throw InputError(where_ + "." + key + " = " + v.Scalar() + " (expected a finite number)");
+    return d;
+  }
+  double number_or(const std::string& key, double fallback) const {
+    return has(key) ? number(key) : fallback;
+  }
+  double positive(const std::string& key, double fallback, bool allow_zero = false) const {
+    const double v = number_or(key, fallback);
+    if (allow_zero ? v < 0 : !(v > 0)) {
+      throw InputError(where_ + "." + key + " = " + format_number(v) + " (expected " +
+                       (allow_zero ? ">= 0" : "> 0") + ")");
+    }
+    return v;
+  }
+  Eigen::Vector3d vector3(const std::string& key) const {
+    const YAML::Node v = n_[key];
+    if (!v) throw InputError(where_ + "." + key + ": missing");
+    if (!v.IsSequence() || v.size() != 3)
+      throw InputError(where_ + "." + key + " (expected [x, y, yaw])");
+    Eigen::Vector3d out;
+    for (int i = 0; i < 3; ++i) {
+      try {
+        out[i] = v[i].as<double>();
+      } catch (const YAML::Exception&) {
+        throw InputError(where_ + "." + key + "[" + std::to_string(i) + "] = " + v[i].Scalar() +
+                         " (expected a number)");
+      }
+      if (!std::isfinite(out[i]))
+        throw InputError(where_ + "." + key + "[" + std::to_string(i) + "] is not finite");
+    }
+    return out;
+  }
+  std::map<std::string, double> joints(const std::string& key) const {
+    std::map<std::string, double> out;
+    const YAML::Node v = n_[key];
+    if (!v) return out;
+    if (!v.IsMap()) throw InputError(where_ + "." + key + " (expected a map of joint: angle)");
+    for (const auto& kv : v) {
+      const std::string name = kv.first.as<std::string>();
+      double a;
+      try {
+        a = kv.second.as<double>();
+      } catch (const YAML::Exception&) {
+        throw InputError(where_ + "." + key + "." + name + " = " + kv.second.Scalar() +
+                         " (expected an angle in rad)");
+      }
+      if (!std::isfinite(a)) throw InputError(where_ + "." + key + "." + name + " is not finite");
+      out[name] = a;
+    }
+    return out;
+  }
+  const YAML::Node& yaml() const { return n_; }
+  const std::string& where() const { return where_; }
+
+ private:
+  YAML::Node n_;
+  std::string where_;
+};
+
+}  // namespace
+
+WalkPlan parse_walk_plan(const std::string& text, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError("step file " + source + ": not YAML (line " + std::to_string(e.mark.line + 1) +
+                     ": " + e.msg + ")");
+  }
+  if (!root || root.IsNull()) throw InputError("step file " + source + " is empty");
+  const Node top(root, "step file " + source,
+                 {"start", "defaults", "steps", "motions", "stand_before", "stand_after",
+                  "step_height", "view_control"});
+  WalkPlan plan;
+  plan.stand_before_s = top.positive("stand_before", plan.stand_before_s, true);
+  plan.stand_after_s = top.positive("stand_after", plan.stand_after_s, true);
+  plan.step_height = top.positive("step_height", plan.step_height, true);
+  if (top.has("view_control")) plan.view_control = root["view_control"].as<bool>();
+  if (root["start"]) {
+    const Node s(root["start"], top.where() + ".start",
+                 {"left", "right", "waist_height", "posture"});
+    if (s.has("left")) plan.left_start = s.vector3("left");
+    if (s.has("right")) plan.right_start = s.vector3("right");
+    if (s.has("waist_height")) plan.waist_height = s.positive("waist_height", 0);
+    plan.posture = s.joints("posture");
+  }
+  double ss = 0.7, ds = 0.1;
+  if (root["defaults"]) {
+    const Node d(root["defaults"], top.where() + ".defaults", {"single_support", "double_support"});
+    ss = d.positive("single_support", ss);
+    ds = d.positive("double_support", ds);
+  }
+  const YAML::Node steps = root["steps"];
+  if (!steps) throw InputError(top.where() + ".steps: missing");
+  if (!steps.IsSequence()) throw InputError(top.where() + ".steps (expected a list)");
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    const Node n(steps[i], top.where() + ".steps[" + std::to_string(i) + "]",
+                 {"foot", "to", "waist_height", "single_support", "double_support", "upper_body"});
+    StepSpec st;
+    if (!n.has("foot")) throw InputError(n.where() + ".foot: missing");
+    const std::string foot = steps[i]["foot"].as<std::string>();
+    if (foot == "left")
+      st.foot = Foot::kLeft;
+    else if (foot == "right")
+      st.foot = Foot::kRight;
+    else
+      throw InputError(n.where() + ".foot = " + foot + " (expected left or right)");
+    st.to = n.vector3("to");
+    st.waist_height =
+        n.has("waist_height") ? n.positive("waist_height", 0) : -1;  // -1: keep the previous
+    st.single_support_s = n.positive("single_support", ss);
+    st.double_support_s = n.positive("double_support", ds);
+    st.upper_body = n.joints("upper_body");
+    plan.steps.push_back(st);
+  }
+  if (const YAML::Node motions = root["motions"]) {
+    if (!motions.IsSequence()) throw InputError(top.where() + ".motions (expected a list)");
+    for (std::size_t i = 0; i < motions.size(); ++i) {
+      const Node n(motions[i], top.where() + ".motions[" + std::to_string(i) + "]",
+                   {"start", "duration", "joints"});
+      UpperBodyMotion m;
+      m.start_s = n.positive("start", 0, true);
+      m.duration_s = n.positive("duration", 1);
+      m.joints = n.joints("joints");
+      if (m.joints.empty()) throw InputError(n.where() + ".joints: missing");
+      plan.motions.push_back(m);
+    }
+  }
+  return plan;
+}
+
+WalkPlan load_walk_plan(const std::string& path) { return parse_walk_plan(read_file(path), path); }
+
+}  // namespace gridwalk::loco
