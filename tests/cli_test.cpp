@@ -9,6 +9,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <string>
 
 #include "gridwalk/core/atomic_file.hpp"
 #include "gridwalk/stereo/image_io.hpp"
@@ -376,6 +377,67 @@ TEST_F(CliMapTest, BadScenesPosesAndGridsAreNamed) {
   expect_bad_input(args, {"band far = 2"});
   expect_bad_input({"map", "--dataset", path("nowhere"), "--out", path("map")}, {"nowhere"});
   expect_bad_input({"compare", path("nothing.gwm"), path("data/calib.yaml")}, {"nothing.gwm"});
+}
+
+TEST_F(CliTest, PatternWritesTheTrajectoryAndItsChecks) {
+  const std::string steps = std::string(GRIDWALK_SOURCE_DIR) + "/datasets/walks/duck_walk.yaml";
+  const Outcome r = run({"pattern", "--steps", steps, "--out", path("duck.csv")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  for (const char* k :
+       {"zmp_error_max_m", "multibody_zmp_error_max_m", "min_support_margin_m", "compute_ms"}) {
+    EXPECT_TRUE(j.contains(k)) << k;
+  }
+  EXPECT_LE(j["zmp_error_max_m"].get<double>(), 0.010);
+  EXPECT_GE(j["min_support_margin_m"].get<double>(), 0.020);
+  EXPECT_GT(j["zmp_error_max_m_by_preview_model"]["fixed"].get<double>(),
+            j["zmp_error_max_m"].get<double>());
+  const std::string csv = read_file(path("duck.csv"));
+  std::istringstream lines(csv);
+  std::string header, line;
+  std::getline(lines, header);
+  EXPECT_NE(header.find("LLEG_KNEE"), std::string::npos);
+  EXPECT_NE(header.find("zmp_multibody_x"), std::string::npos);
+  long rows = 0;
+  double lowest = 1e9;
+  const std::size_t base_z_column = 3;
+  while (std::getline(lines, line)) {
+    ++rows;
+    std::istringstream cells(line);
+    std::string cell;
+    for (std::size_t c = 0; c <= base_z_column; ++c) std::getline(cells, cell, ',');
+    lowest = std::min(lowest, std::stod(cell));
+  }
+  EXPECT_EQ(rows, j["samples"].get<long>());
+  EXPECT_NEAR(lowest, 0.76 - 0.15, 0.03);  // the waist goes down about 0.15 m
+}
+
+TEST_F(CliTest, PatternBadInputsAreNamed) {
+  const std::string steps = std::string(GRIDWALK_SOURCE_DIR) + "/datasets/walks/flat_walk.yaml";
+  write_bytes_atomically(path("missing.yaml"), "steps:\n  - {foot: right, waist_height: 0.7}\n");
+  write_bytes_atomically(path("negative.yaml"),
+                         "steps:\n  - {foot: right, to: [0.2, -0.095, 0], double_support: -0.1}\n");
+  write_bytes_atomically(path("far.yaml"), "steps:\n  - {foot: left, to: [0.9, 0.095, 0]}\n");
+  expect_bad_input({"pattern", "--steps", path("missing.yaml"), "--out", path("out.csv")},
+                   {"steps[0].to: missing"});
+  expect_bad_input({"pattern", "--steps", path("negative.yaml"), "--out", path("out.csv")},
+                   {"double_support = -0.1"});
+  expect_bad_input({"pattern", "--steps", path("far.yaml"), "--out", path("out.csv")},
+                   {"step 0", "left leg", "out of reach"});
+  expect_bad_input({"pattern", "--steps", path("nothing.yaml"), "--out", path("out.csv")},
+                   {"nothing.yaml"});
+  expect_bad_input(
+      {"pattern", "--steps", steps, "--out", path("out.csv"), "--preview-model", "magic"},
+      {"preview-model = magic"});
+  const std::string jvrc = std::string(GRIDWALK_SHARED_DIR) + "/datasets/jvrc1/urdf/jvrc1.urdf";
+  if (fs::exists(jvrc)) {
+    expect_bad_input({"pattern", "--steps", steps, "--out", path("out.csv"), "--robot", jvrc},
+                     {"jvrc1.urdf", "no joint LLEG_HIP_Y"});
+  }
+  write_bytes_atomically(path("broken.urdf"), "<robot name='x'><link name='a'>");
+  expect_bad_input(
+      {"pattern", "--steps", steps, "--out", path("out.csv"), "--robot", path("broken.urdf")},
+      {"broken.urdf"});
 }
 
 }  // namespace

@@ -1,9 +1,12 @@
 #include "gridwalk/loco/robot_model.hpp"
 
 #include <Simbody.h>
+#include <console_bridge/console.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <functional>
 #include <limits>
 #include <map>
@@ -71,6 +74,8 @@ RobotModel RobotModel::from_string(const std::string& xml, const std::string& so
   if (xml.find("<robot") == std::string::npos)
     throw InputError("not a URDF (no <robot> element): " + source);
   urdf::ModelInterfaceSharedPtr model;
+  // urdfdom reports through console_bridge on stderr; the error we throw says it once instead.
+  console_bridge::setLogLevel(console_bridge::CONSOLE_BRIDGE_LOG_NONE);
   try {
     model = urdf::parseURDF(xml);
   } catch (const std::exception& e) {
@@ -338,6 +343,13 @@ void RobotModel::required_wrench(const Posture& posture, const PostureRates& rat
   const SimTK::Vec3 tau0 = tau + o % f;
   *moment_W = Eigen::Vector3d(tau0[0], tau0[1], tau0[2]);
   *force_W = Eigen::Vector3d(f[0], f[1], f[2]);
+}
+
+std::string default_robot_path() {
+  if (const char* env = std::getenv("GRIDWALK_ROBOT_URDF"); env && *env) return env;
+  std::error_code ec;
+  if (std::filesystem::exists(GRIDWALK_ROBOT_URDF, ec)) return GRIDWALK_ROBOT_URDF;
+  return std::string(GRIDWALK_INSTALLED_ROBOT_URDF);
 }
 
 Eigen::Vector2d zmp_of_wrench(const Eigen::Vector3d& moment_W, const Eigen::Vector3d& force_W) {

@@ -96,6 +96,10 @@ class RobotModel {
   std::unique_ptr<Impl> impl_;
 };
 
+/// The project's own robot (datasets/robot/gridwalker.urdf): $GRIDWALK_ROBOT_URDF if set, else the
+/// source tree's copy, else the installed one (<prefix>/share/gridwalk/robot/gridwalker.urdf).
+std::string default_robot_path();
+
 /// The zero-moment point on the floor z = 0 of a wrench (moment about the world origin, force).
 Eigen::Vector2d zmp_of_wrench(const Eigen::Vector3d& moment_W, const Eigen::Vector3d& force_W);
 
