@@ -1,6 +1,11 @@
 find_package(yaml-cpp REQUIRED)
-gridwalk_library(sim SOURCES src/scene.cpp src/renderer.cpp)
-target_link_libraries(gridwalk_sim PUBLIC gridwalk::core gridwalk::stereo Eigen3::Eigen PRIVATE yaml-cpp Threads::Threads)
+find_package(Simbody REQUIRED)
+find_package(fcl REQUIRED)
+gridwalk_library(sim SOURCES src/scene.cpp src/renderer.cpp src/physics.cpp)
+target_link_libraries(gridwalk_sim PUBLIC gridwalk::core gridwalk::stereo gridwalk::loco Eigen3::Eigen
+                      PRIVATE yaml-cpp Threads::Threads ${Simbody_LIBRARIES} fcl)
+target_include_directories(gridwalk_sim SYSTEM PRIVATE ${Simbody_INCLUDE_DIR})
 if(GRIDWALK_BUILD_TESTS)
   gridwalk_test(sim_test SOURCES tests/scene_test.cpp tests/renderer_test.cpp LIBS gridwalk::sim)
+  gridwalk_test(physics_test SOURCES tests/physics_test.cpp LIBS gridwalk::sim gridwalk::loco)
 endif()

@@ -262,98 +262,116 @@ Pattern PatternGenerator::generate(const WalkPlan& plan) {
                    [](const Segment& a, const Segment& b) { return a.t0 < b.t0; });
 
   // --- whole-body postures ------------------------------------------------------------------
-  Eigen::VectorXd q_upper = initial.q;  // only the upper-body entries are used
-  Eigen::VectorXd last_upper;
-  Eigen::Vector3d c_err_local = Eigen::Vector3d::Zero();
-  double camera_above_waist = 0;
-  const int camera = model_.link_index(options_.camera_link);
-  const int neck = model_.joint_index(options_.neck_pitch_joint);
-  const int chest_p = model_.joint_index(options_.chest_pitch_joint);
-  std::vector<bool> is_leg(model_.num_joints(), false);
-  for (int j : left_.joints) is_leg[j] = true;
-  for (int j : right_.joints) is_leg[j] = true;
-  for (std::size_t k = 0; k < K; ++k) {
-    PatternSample& s = pattern.samples[k];
-    s.com_plan = com[k];
-    for (Segment& g : segments) {
-      if (s.t < g.t0) continue;
-      if (!g.started) {
-        g.from = q_upper[g.joint];
-        g.started = true;
+  std::vector<CartState> com_used = com;
+  auto build_postures = [&]() {
+    for (Segment& g : segments) g.started = false;
+    Eigen::VectorXd q_upper = initial.q;  // only the upper-body entries are used
+    Eigen::VectorXd last_upper;
+    Eigen::Vector3d c_err_local = Eigen::Vector3d::Zero();
+    double camera_above_waist = 0;
+    const int camera = model_.link_index(options_.camera_link);
+    const int neck = model_.joint_index(options_.neck_pitch_joint);
+    const int chest_p = model_.joint_index(options_.chest_pitch_joint);
+    std::vector<bool> is_leg(model_.num_joints(), false);
+    for (int j : left_.joints) is_leg[j] = true;
+    for (int j : right_.joints) is_leg[j] = true;
+    for (std::size_t k = 0; k < K; ++k) {
+      PatternSample& s = pattern.samples[k];
+      s.com_plan = com_used[k];
+      for (Segment& g : segments) {
+        if (s.t < g.t0) continue;
+        if (!g.started) {
+          g.from = q_upper[g.joint];
+          g.started = true;
+        }
+        const double u = g.t1 > g.t0 ? (s.t - g.t0) / (g.t1 - g.t0) : 1.0;
+        q_upper[g.joint] = g.from + (g.target - g.from) * blend(u);
       }
-      const double u = g.t1 > g.t0 ? (s.t - g.t0) / (g.t1 - g.t0) : 1.0;
-      q_upper[g.joint] = g.from + (g.target - g.from) * blend(u);
-    }
-    // c_err: the CoM of the initial posture with its upper body replaced by the current one.
-    if (last_upper.size() == 0 || (q_upper - last_upper).cwiseAbs().maxCoeff() > 1e-12) {
-      Posture with_upper = initial;
-      for (int j = 0; j < model_.num_joints(); ++j) {
-        if (!is_leg[j]) with_upper.q[j] = q_upper[j];
+      // c_err: the CoM of the initial posture with its upper body replaced by the current one.
+      if (last_upper.size() == 0 || (q_upper - last_upper).cwiseAbs().maxCoeff() > 1e-12) {
+        Posture with_upper = initial;
+        for (int j = 0; j < model_.num_joints(); ++j) {
+          if (!is_leg[j]) with_upper.q[j] = q_upper[j];
+        }
+        model_.set_posture(with_upper);
+        c_err_local =
+            initial.X_WB.linear().transpose() * (model_.com() - initial.X_WB.translation()) -
+            c_i_local;
+        if (camera >= 0)
+          camera_above_waist =
+              model_.link_pose(camera).translation().z() - initial.X_WB.translation().z();
+        last_upper = q_upper;
       }
-      model_.set_posture(with_upper);
-      c_err_local =
-          initial.X_WB.linear().transpose() * (model_.com() - initial.X_WB.translation()) -
-          c_i_local;
-      if (camera >= 0)
-        camera_above_waist =
-            model_.link_pose(camera).translation().z() - initial.X_WB.translation().z();
-      last_upper = q_upper;
-    }
-    const double yaw_l = Eigen::AngleAxisd(s.X_WLsole.linear()).angle() *
-                         Eigen::AngleAxisd(s.X_WLsole.linear()).axis().z();
-    const double yaw_r = Eigen::AngleAxisd(s.X_WRsole.linear()).angle() *
-                         Eigen::AngleAxisd(s.X_WRsole.linear()).axis().z();
-    const double yaw = yaw_l + 0.5 * wrap(yaw_r - yaw_l);
-    const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    Eigen::Vector3d waist(s.com_plan.x[0], s.com_plan.y[0], s.z);
-    waist -= R * c_i_local;
-    if (options_.com_compensation) {
-      const Eigen::Vector3d shift = R * Eigen::Vector3d(c_err_local.x(), c_err_local.y(), 0);
-      waist -= shift;
-      s.com_error = shift.head<2>();
-    }
-    Posture& P = s.posture;
-    P.X_WB = Eigen::Isometry3d::Identity();
-    P.X_WB.linear() = R;
-    P.X_WB.translation() = waist;
-    P.q = q_upper;
-    if (plan.view_control && neck >= 0 && camera >= 0) {
-      const double Hc = waist.z() + camera_above_waist;
-      if (Hc > 0 && Hc < options_.standard_height_m) {
-        const ViewDirection v =
-            view_direction(options_.standard_height_m, Hc, options_.camera_vfov_rad);
-        const double chest = chest_p >= 0 ? P.q[chest_p] : 0.0;
-        const JointInfo& nj = model_.joints()[neck];
-        P.q[neck] = std::clamp(v.neck_pitch - chest, nj.lower, nj.upper);
+      const double yaw_l = Eigen::AngleAxisd(s.X_WLsole.linear()).angle() *
+                           Eigen::AngleAxisd(s.X_WLsole.linear()).axis().z();
+      const double yaw_r = Eigen::AngleAxisd(s.X_WRsole.linear()).angle() *
+                           Eigen::AngleAxisd(s.X_WRsole.linear()).axis().z();
+      const double yaw = yaw_l + 0.5 * wrap(yaw_r - yaw_l);
+      const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      Eigen::Vector3d waist(s.com_plan.x[0], s.com_plan.y[0], s.z);
+      waist -= R * c_i_local;
+      if (options_.com_compensation) {
+        const Eigen::Vector3d shift = R * Eigen::Vector3d(c_err_local.x(), c_err_local.y(), 0);
+        waist -= shift;
+        s.com_error = shift.head<2>();
+      }
+      Posture& P = s.posture;
+      P.X_WB = Eigen::Isometry3d::Identity();
+      P.X_WB.linear() = R;
+      P.X_WB.translation() = waist;
+      P.q = q_upper;
+      if (plan.view_control && neck >= 0 && camera >= 0) {
+        const double Hc = waist.z() + camera_above_waist;
+        if (Hc > 0 && Hc < options_.standard_height_m) {
+          const ViewDirection v =
+              view_direction(options_.standard_height_m, Hc, options_.camera_vfov_rad);
+          const double chest = chest_p >= 0 ? P.q[chest_p] : 0.0;
+          const JointInfo& nj = model_.joints()[neck];
+          P.q[neck] = std::clamp(v.neck_pitch - chest, nj.lower, nj.upper);
+        }
+      }
+      std::array<double, 6> q;
+      std::string w;
+      for (const auto* leg : {&left_, &right_}) {
+        const Eigen::Isometry3d& target = leg == &left_ ? s.X_WLsole : s.X_WRsole;
+        if (!solve_leg(*leg, model_, P.X_WB, target, &q, &w)) {
+          const std::string what =
+              s.step >= 0 ? "step " + std::to_string(s.step) : std::string("standing");
+          throw InputError("walk plan: " + what +
+                           " at t = " + format_number(std::round(s.t * 1000) / 1000) +
+                           " s: " + (leg == &left_ ? "left" : "right") + " leg: " + w);
+        }
+        for (int i = 0; i < 6; ++i) P.q[leg->joints[i]] = q[i];
       }
     }
-    std::array<double, 6> q;
-    std::string w;
-    for (const auto* leg : {&left_, &right_}) {
-      const Eigen::Isometry3d& target = leg == &left_ ? s.X_WLsole : s.X_WRsole;
-      if (!solve_leg(*leg, model_, P.X_WB, target, &q, &w)) {
-        const std::string what =
-            s.step >= 0 ? "step " + std::to_string(s.step) : std::string("standing");
-        throw InputError("walk plan: " + what +
-                         " at t = " + format_number(std::round(s.t * 1000) / 1000) +
-                         " s: " + (leg == &left_ ? "left" : "right") + " leg: " + w);
-      }
-      for (int i = 0; i < 6; ++i) P.q[leg->joints[i]] = q[i];
+  };
+  build_postures();
+  // Kajita's second stage: the ZMP error of the multibody model, fed back through the same
+  // preview controller, corrects the mass point (and so the waist).
+  for (int pass = 0; pass < options_.multibody_passes; ++pass) {
+    const MultibodyZmp mb = multibody_zmp(model_, pattern, sole_);
+    std::vector<Eigen::Vector2d> dref(K);
+    for (std::size_t k = 0; k < K; ++k) dref[k] = ref[k] - mb.zmp[k];
+    const std::vector<CartState> dcom = run_preview_control(options_.preview, dref, zs, zdds);
+    for (std::size_t k = 0; k < K; ++k) {
+      com_used[k].x += dcom[k].x - Eigen::Vector3d(dref[0].x(), 0, 0);
+      com_used[k].y += dcom[k].y - Eigen::Vector3d(dref[0].y(), 0, 0);
     }
+    build_postures();
   }
   return pattern;
 }
 
-double support_margin(const PatternSample& s, const SoleShape& sole, const Eigen::Vector2d& p) {
+double support_margin(const std::vector<Eigen::Isometry3d>& soles, const SoleShape& sole,
+                      const Eigen::Vector2d& p) {
   std::vector<Eigen::Vector2d> pts;
-  auto add = [&](const Eigen::Isometry3d& X) {
+  for (const Eigen::Isometry3d& X : soles) {
     for (double x : {sole.x_min, sole.x_max}) {
       for (double y : {sole.y_min, sole.y_max})
         pts.push_back((X * Eigen::Vector3d(x, y, 0)).head<2>());
     }
-  };
-  if (s.support != Support::kRight) add(s.X_WLsole);
-  if (s.support != Support::kLeft) add(s.X_WRsole);
+  }
+  if (pts.empty()) return -std::numeric_limits<double>::infinity();
   const std::vector<Eigen::Vector2d> h = convex_hull(pts);
   double margin = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < h.size(); ++i) {
@@ -364,6 +382,13 @@ double support_margin(const PatternSample& s, const SoleShape& sole, const Eigen
     margin = std::min(margin, inward.dot(p - a));
   }
   return margin;
+}
+
+double support_margin(const PatternSample& s, const SoleShape& sole, const Eigen::Vector2d& p) {
+  std::vector<Eigen::Isometry3d> soles;
+  if (s.support != Support::kRight) soles.push_back(s.X_WLsole);
+  if (s.support != Support::kLeft) soles.push_back(s.X_WRsole);
+  return support_margin(soles, sole, p);
 }
 
 MultibodyZmp multibody_zmp(RobotModel& model, const Pattern& pattern, const SoleShape& sole) {

@@ -31,7 +31,7 @@ void add_stereo_commands(CLI::App& app);
 /// Registers render, map, compare and bench map (bench must exist: `bench` is shared).
 void add_map_commands(CLI::App& app, CLI::App* bench);
 
-/// Registers pattern.
+/// Registers pattern and walk.
 void add_loco_commands(CLI::App& app);
 
 /// Progress of a long run on stderr, at most twice a second, with an estimate of the time left.

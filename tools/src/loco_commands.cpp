@@ -1,6 +1,8 @@
 // gridwalk pattern.
 #include <cmath>
+#include <filesystem>
 #include <iomanip>
+#include <iostream>
 #include <memory>
 #include <sstream>
 
@@ -10,6 +12,8 @@
 #include "gridwalk/loco/pattern_generator.hpp"
 #include "gridwalk/loco/robot_model.hpp"
 #include "gridwalk/loco/walk_plan.hpp"
+#include "gridwalk/sim/physics.hpp"
+#include "gridwalk/sim/scene.hpp"
 
 namespace gridwalk::tools {
 namespace {
@@ -117,9 +121,104 @@ int run_pattern(const PatternArgs& a) {
   return 0;
 }
 
+struct WalkArgs {
+  std::string steps, scene, out, robot;
+  bool no_compensation = false, no_stabilizer = false;
+  sim::PhysicsOptions physics;
+};
+
+int run_walk(const WalkArgs& a) {
+  const WalkPlan plan = load_walk_plan(a.steps);
+  const sim::Scene scene = a.scene.empty() ? sim::Scene() : sim::load_scene(a.scene);
+  const std::string urdf = a.robot.empty() ? default_robot_path() : a.robot;
+  sim::PhysicsOptions po = a.physics;
+  po.stabilizer = !a.no_stabilizer;
+  po.validate();
+  std::error_code ec;
+  std::filesystem::create_directories(a.out, ec);
+  if (!std::filesystem::is_directory(a.out, ec))
+    throw InputError("--out = " + a.out + " (cannot create the folder)");
+  RobotModel model = RobotModel::load(urdf);
+  PatternOptions o;
+  o.com_compensation = !a.no_compensation;
+  PatternGenerator generator(model, o);
+  const Pattern pattern = generator.generate(plan);
+  sim::WalkSimulator simulator(urdf, scene, po);
+  std::cerr << "gridwalk walk: simulating "
+            << format_number(pattern.samples.back().t + po.extra_stand_s) << " s" << std::endl;
+  const sim::WalkResult r = simulator.run(pattern);
+  std::ostringstream csv;
+  csv << std::setprecision(9)
+      << "t,base_x,base_y,base_z,trunk_roll_deg,trunk_pitch_deg,cop_x,cop_y,cop_margin_m,normal_"
+         "force_left_n,"
+         "normal_force_right_n,slip_m,scene_contact,floor_contact_other\n";
+  for (const sim::TraceRow& t : r.trace) {
+    csv << t.t << ',' << t.base.x() << ',' << t.base.y() << ',' << t.base.z() << ','
+        << t.trunk_roll_deg << ',' << t.trunk_pitch_deg << ',' << t.cop.x() << ',' << t.cop.y()
+        << ',' << t.cop_margin_m << ',' << t.normal_force_left << ',' << t.normal_force_right << ','
+        << t.slip_m << ',' << (t.scene_contact ? 1 : 0) << ',' << (t.floor_contact_other ? 1 : 0)
+        << '\n';
+  }
+  const std::filesystem::path out(a.out);
+  write_bytes_atomically((out / "trace.csv").string(), csv.str());
+  const nlohmann::json summary = {
+      {"steps", a.steps},
+      {"scene", a.scene},
+      {"robot", urdf},
+      {"com_compensation", o.com_compensation},
+      {"stabilizer", po.stabilizer},
+      {"integrator", po.integrator},
+      {"accuracy", po.accuracy},
+      {"mass_scale", po.mass_scale},
+      {"fell", r.fell},
+      {"fall_reason", r.fall_reason},
+      {"fall_time_s", r.fall_time_s},
+      {"max_trunk_tilt_deg", r.max_trunk_tilt_deg},
+      {"max_trunk_roll_deg", r.max_trunk_roll_deg},
+      {"max_trunk_pitch_deg", r.max_trunk_pitch_deg},
+      {"max_slip_m", r.max_slip_m},
+      {"scene_contacts", r.scene_contacts},
+      {"scene_contact_links", r.scene_contact_links},
+      {"other_body_on_floor", r.other_body_on_floor},
+      {"standing_height_m", r.standing_height_m},
+      {"min_base_height_m", r.min_base_height_m},
+      {"min_cop_margin_m", r.min_cop_margin_m},
+      {"sim_time_s", r.sim_time_s},
+      {"wall_time_s", r.wall_time_s},
+      {"real_time_factor", r.wall_time_s > 0 ? r.sim_time_s / r.wall_time_s : 0.0},
+      {"integrator_steps", r.integrator_steps}};
+  write_bytes_atomically((out / "summary.json").string(), summary.dump(2) + "\n");
+  print_json(summary);
+  return 0;
+}
+
 }  // namespace
 
 void add_loco_commands(CLI::App& app) {
+  {
+    auto w = std::make_shared<WalkArgs>();
+    CLI::App* sub =
+        app.add_subcommand("walk", "the walking pattern of a step file in Simbody physics");
+    sub->add_option("--steps", w->steps, "step file (YAML)")->required();
+    sub->add_option("--scene", w->scene,
+                    "scene YAML whose boxes and gates are obstacles (touches are counted)");
+    sub->add_option("--out", w->out, "output folder: summary.json, trace.csv")->required();
+    sub->add_option("--robot", w->robot, "robot URDF (default: the project's gridwalker)");
+    sub->add_flag("--no-compensation", w->no_compensation,
+                  "do not compensate the upper body's CoM shift");
+    sub->add_flag("--no-stabilizer", w->no_stabilizer, "switch the ankle stabilizer off");
+    sub->add_option("--accuracy", w->physics.accuracy, "integrator accuracy")
+        ->capture_default_str();
+    sub->add_option("--integrator", w->physics.integrator,
+                    "semi-explicit-euler2, runge-kutta-merson or cpodes")
+        ->capture_default_str();
+    sub->add_option("--mass-scale", w->physics.mass_scale, "scale every link's mass")
+        ->capture_default_str();
+    sub->add_option("--extra-stand", w->physics.extra_stand_s,
+                    "seconds of standing after the pattern")
+        ->capture_default_str();
+    set_command(sub, [w] { return run_walk(*w); });
+  }
   auto a = std::make_shared<PatternArgs>();
   CLI::App* sub = app.add_subcommand(
       "pattern", "the whole-body walking pattern of a step file, checked on the multibody model");

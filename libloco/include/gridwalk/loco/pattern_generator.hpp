@@ -18,6 +18,9 @@ namespace gridwalk::loco {
 struct PatternOptions {
   PreviewOptions preview;
   bool com_compensation = true;    //!< shift the waist by the CoM error of the upper body (Fig. 8)
+  /// Passes of Kajita's second preview stage: the multibody model's ZMP error fed back through the
+  /// preview controller to correct the mass point (0: the paper's single mass point only).
+  int multibody_passes = 0;
   double standard_height_m = 1.5;  //!< H of eq. 8 - 10
   double camera_vfov_rad = 25.4 * M_PI / 180;  //!< theta of eq. 8 - 10
   std::string camera_link = "CAMERA_L_OPTICAL";
@@ -93,5 +96,7 @@ MultibodyZmp multibody_zmp(RobotModel& model, const Pattern& pattern, const Sole
 
 /// Signed distance from p to the edges of the convex support polygon of the sample [m].
 double support_margin(const PatternSample& s, const SoleShape& sole, const Eigen::Vector2d& p);
+/// The same for any set of sole poses (the convex hull of their rectangles).
+double support_margin(const std::vector<Eigen::Isometry3d>& soles, const SoleShape& sole, const Eigen::Vector2d& p);
 
 }  // namespace gridwalk::loco

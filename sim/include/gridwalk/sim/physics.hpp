@@ -1,0 +1,83 @@
+#pragma once
+/// @file
+/// The humanoid in Simbody physics: a free-floating base, joints driven by PD torques (with the
+/// URDF's effort limits) tracking a whole-body pattern, brick soles in compliant contact with the
+/// floor, an optional light stabilizer, and the measurements that decide whether it fell.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "gridwalk/loco/pattern_generator.hpp"
+#include "gridwalk/sim/scene.hpp"
+
+namespace gridwalk::sim {
+
+struct PhysicsOptions {
+  std::string integrator = "semi-explicit-euler2";  //!< or "runge-kutta-merson", "cpodes"
+  double accuracy = 1e-3;                           //!< integrator accuracy
+  double max_step_s = 1e-3;                         //!< largest integration step [s]
+  double record_dt_s = 0.005;                       //!< measurements and trace every 5 ms
+  double mass_scale = 1.0;  //!< every link's mass and inertia times this (robustness checks)
+  // Contact: Simbody's BrickHalfSpacePenalty between brick soles and the floor.
+  double contact_stiffness = 1e5;    //!< [N/m] per penetrating corner
+  double contact_dissipation = 2.0;  //!< Hunt-Crossley dissipation [s/m]
+  double static_friction = 1.0, dynamic_friction = 0.8;
+  /// [m/s] friction's stick-slip regularisation: loaded soles creep at a fraction of it; 1e-3
+  /// halves the slip but needs ten times smaller steps.
+  double transition_velocity = 1e-2;
+  // Joint servo: tau = kp (q_ref - q) + kd (qd_ref - qd), clamped to the URDF effort.
+  double kp_leg = 10000, kd_leg = 100;  //!< [N m/rad], [N m s/rad]
+  double kp_body = 600, kd_body = 12;   //!< trunk, neck and arms
+  /// The stabilizer: the stance ankles' references move with the trunk's tilt error and rate.
+  bool stabilizer = true;
+  double stabilizer_gain = 0.5, stabilizer_damping = 0.05;  //!< [rad/rad], [rad s/rad]
+  double extra_stand_s = 0.0;  //!< keep standing this long after the pattern ends
+  /// @throws InputError naming every bad field.
+  void validate() const;
+};
+
+/// One row of the trace (every record_dt_s).
+struct TraceRow {
+  double t = 0;
+  Eigen::Vector3d base = Eigen::Vector3d::Zero();  //!< root link origin, world [m]
+  double trunk_roll_deg = 0, trunk_pitch_deg = 0;
+  Eigen::Vector2d cop = Eigen::Vector2d::Zero();  //!< from the measured sole contact forces
+  double cop_margin_m = 0;  //!< CoP to the edges of the soles in contact (negative: outside)
+  double normal_force_left = 0, normal_force_right = 0;  //!< [N]
+  double slip_m = 0;  //!< horizontal drift of the stance soles since the stance began
+  bool scene_contact = false, floor_contact_other = false;
+};
+
+struct WalkResult {
+  bool fell = false;
+  std::string fall_reason;
+  double fall_time_s = -1;
+  double max_trunk_tilt_deg = 0, max_trunk_roll_deg = 0, max_trunk_pitch_deg = 0;
+  double max_slip_m = 0;   //!< largest drift of a sole during one stance [m]
+  int scene_contacts = 0;  //!< samples with a robot link touching a scene body
+  std::vector<std::string> scene_contact_links;
+  bool other_body_on_floor = false;
+  double standing_height_m = 0, min_base_height_m = 0;
+  double min_cop_margin_m = 0;  //!< over samples with at least one sole loaded
+  double sim_time_s = 0, wall_time_s = 0;
+  long integrator_steps = 0, force_evaluations = 0;
+  std::vector<TraceRow> trace;
+};
+
+/// Runs a pattern in physics. The robot is the URDF's; its legs as the pattern generator reads
+/// them; the scene's boxes and gates are obstacles whose touches are counted.
+class WalkSimulator {
+ public:
+  /// @throws InputError when the URDF, scene or options are bad.
+  WalkSimulator(const std::string& urdf_path, const Scene& scene, const PhysicsOptions& options);
+  ~WalkSimulator();
+  WalkResult run(const loco::Pattern& pattern);
+
+  struct Impl;  // (public so that the servo force element in the .cpp can see it)
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace gridwalk::sim

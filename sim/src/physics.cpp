@@ -1,0 +1,435 @@
+#include "gridwalk/sim/physics.hpp"
+
+#include <fcl/narrowphase/collision.h>
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "gridwalk/core/atomic_file.hpp"
+#include "gridwalk/core/error.hpp"
+#include "gridwalk/loco/simbody_robot.hpp"
+
+namespace gridwalk::sim {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / M_PI;
+
+double wall_seconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
+void PhysicsOptions::validate() const {
+  FieldErrors e;
+  if (!(accuracy > 0 && accuracy < 1)) e.add("accuracy", format_number(accuracy), "0 to 1");
+  if (integrator != "semi-explicit-euler2" && integrator != "runge-kutta-merson" &&
+      integrator != "cpodes") {
+    e.add("integrator", integrator, "semi-explicit-euler2, runge-kutta-merson or cpodes");
+  }
+  if (!(max_step_s > 0 && max_step_s <= 0.01))
+    e.add("max-step", format_number(max_step_s), "0 to 0.01 s");
+  if (!(record_dt_s >= max_step_s && record_dt_s <= 0.1))
+    e.add("record-dt", format_number(record_dt_s), "max step to 0.1 s");
+  if (!(mass_scale > 0.1 && mass_scale < 10))
+    e.add("mass-scale", format_number(mass_scale), "0.1 to 10");
+  if (!(contact_stiffness > 0)) e.add("contact-stiffness", format_number(contact_stiffness), "> 0");
+  if (!(contact_dissipation >= 0))
+    e.add("contact-dissipation", format_number(contact_dissipation), ">= 0");
+  if (!(static_friction >= dynamic_friction && dynamic_friction >= 0)) {
+    e.add("friction", format_number(static_friction) + "/" + format_number(dynamic_friction),
+          "static >= dynamic >= 0");
+  }
+  if (!(transition_velocity > 0))
+    e.add("transition-velocity", format_number(transition_velocity), "> 0");
+  if (!(kp_leg > 0 && kd_leg >= 0 && kp_body > 0 && kd_body >= 0))
+    e.add("gains", "non-positive", "kp > 0, kd >= 0");
+  if (!(extra_stand_s >= 0)) e.add("extra-stand", format_number(extra_stand_s), ">= 0");
+  e.throw_if_any("bad physics options");
+}
+
+struct WalkSimulator::Impl {
+  PhysicsOptions o;
+  Scene scene;
+  std::vector<Box> solids;
+  loco::RobotDescription d;
+  SimTK::MultibodySystem system;
+  SimTK::SimbodyMatterSubsystem matter{system};
+  SimTK::GeneralForceSubsystem forces{system};
+  SimTK::ContactTrackerSubsystem tracker{system};
+  SimTK::CompliantContactSubsystem contact{system, tracker};
+  loco::SimbodyRobot robot;
+  int root = 0, left_foot = -1, right_foot = -1, left_sole = -1, right_sole = -1;
+  int left_ankle_p = -1, left_ankle_r = -1, right_ankle_p = -1, right_ankle_r = -1;
+  std::vector<bool> is_leg;
+  std::vector<double> kp, kd;  // per joint, set at the start of a run
+  loco::SoleShape sole;
+  SimTK::Transform X_foot_sole_left, X_foot_sole_right;  // sole frame in the foot link
+  const loco::Pattern* pattern = nullptr;
+  double t_end = 0;
+  std::vector<std::unique_ptr<fcl::CollisionGeometryd>> scene_shapes;
+
+  // The reference at time t: joint positions and rates, the planned root yaw, the support.
+  void reference(double t, Eigen::VectorXd* q, Eigen::VectorXd* qd, double* yaw,
+                 loco::Support* support) const {
+    const std::vector<loco::PatternSample>& s = pattern->samples;
+    const double dt = pattern->dt;
+    const double f = std::max(0.0, t / dt);
+    std::size_t k = static_cast<std::size_t>(std::floor(f));
+    if (k + 1 >= s.size()) {
+      *q = s.back().posture.q;
+      *qd = Eigen::VectorXd::Zero(q->size());
+      k = s.size() - 1;
+    } else {
+      const double a = f - static_cast<double>(k);
+      *q = s[k].posture.q + a * (s[k + 1].posture.q - s[k].posture.q);
+      *qd = (s[k + 1].posture.q - s[k].posture.q) / dt;
+    }
+    const Eigen::Matrix3d R = s[k].posture.X_WB.linear();
+    *yaw = std::atan2(R(1, 0), R(0, 0));
+    *support = s[k].support;
+  }
+};
+
+namespace {
+
+// PD servos on every joint, with the stabilizer on the stance ankles.
+class Servo : public SimTK::Force::Custom::Implementation {
+ public:
+  explicit Servo(const WalkSimulator::Impl* m) : m_(m) {}
+  void calcForce(const SimTK::State& s, SimTK::Vector_<SimTK::SpatialVec>&,
+                 SimTK::Vector_<SimTK::Vec3>&, SimTK::Vector& mobility) const override {
+    const WalkSimulator::Impl& m = *m_;
+    Eigen::VectorXd q, qd;
+    double yaw;
+    loco::Support support;
+    m.reference(s.getTime(), &q, &qd, &yaw, &support);
+    if (m.o.stabilizer) {
+      // Tilt of the root in the planned heading frame, and its rate.
+      const SimTK::Rotation R = m.robot.base.getBodyRotation(s);
+      const SimTK::Rotation Ryaw(yaw, SimTK::ZAxis);
+      const SimTK::Mat33 E = (~Ryaw * R).asMat33();
+      const double roll = std::atan2(E(2, 1), E(2, 2)), pitch = std::atan2(-E(2, 0), E(2, 2));
+      const SimTK::Vec3 w = ~Ryaw * m.robot.base.getBodyAngularVelocity(s);
+      const double dp = m.o.stabilizer_gain * pitch + m.o.stabilizer_damping * w[1];
+      const double dr = m.o.stabilizer_gain * roll + m.o.stabilizer_damping * w[0];
+      if (support != loco::Support::kRight) {
+        q[m.left_ankle_p] += dp;
+        q[m.left_ankle_r] += dr;
+      }
+      if (support != loco::Support::kLeft) {
+        q[m.right_ankle_p] += dp;
+        q[m.right_ankle_r] += dr;
+      }
+    }
+    for (std::size_t j = 0; j < m.robot.joint.size(); ++j) {
+      const SimTK::MobilizedBody& mb = m.robot.joint[j];
+      double tau = m.kp[j] * (q[j] - mb.getOneQ(s, 0)) + m.kd[j] * (qd[j] - mb.getOneU(s, 0));
+      const double limit = m.d.joints[j].effort;
+      if (limit > 0) tau = std::clamp(tau, -limit, limit);
+      mb.applyOneMobilityForce(s, 0, tau, mobility);
+    }
+  }
+  SimTK::Real calcPotentialEnergy(const SimTK::State&) const override { return 0; }
+
+ private:
+  const WalkSimulator::Impl* m_;
+};
+
+fcl::Transform3d fcl_transform(const Eigen::Isometry3d& X) {
+  fcl::Transform3d T = fcl::Transform3d::Identity();
+  T.linear() = X.linear();
+  T.translation() = X.translation();
+  return T;
+}
+
+}  // namespace
+
+WalkSimulator::WalkSimulator(const std::string& urdf_path, const Scene& scene,
+                             const PhysicsOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  options.validate();
+  m.o = options;
+  m.scene = scene;
+  m.solids = scene.solids();
+  m.robot =
+      loco::add_urdf_robot(read_file(urdf_path), urdf_path, m.matter, &m.d, options.mass_scale);
+  auto joint = [&](const std::string& name) {
+    auto it = m.d.joint_of.find(name);
+    if (it == m.d.joint_of.end()) throw InputError("robot " + urdf_path + " has no joint " + name);
+    return it->second;
+  };
+  auto link = [&](const std::string& name) {
+    auto it = m.d.link_of.find(name);
+    if (it == m.d.link_of.end()) throw InputError("robot " + urdf_path + " has no link " + name);
+    return it->second;
+  };
+  m.root = link(m.d.root);
+  m.is_leg.assign(m.d.joints.size(), false);
+  for (const char* side : {"LLEG_", "RLEG_"}) {
+    for (const char* j : {"HIP_Y", "HIP_R", "HIP_P", "KNEE", "ANKLE_P", "ANKLE_R"})
+      m.is_leg[joint(std::string(side) + j)] = true;
+  }
+  m.left_ankle_p = joint("LLEG_ANKLE_P");
+  m.left_ankle_r = joint("LLEG_ANKLE_R");
+  m.right_ankle_p = joint("RLEG_ANKLE_P");
+  m.right_ankle_r = joint("RLEG_ANKLE_R");
+  m.left_foot = link(m.d.joints[m.left_ankle_r].child_link);
+  m.right_foot = link(m.d.joints[m.right_ankle_r].child_link);
+  m.left_sole = link("LLEG_SOLE");
+  m.right_sole = link("RLEG_SOLE");
+
+  // The floor: a half-space (Simbody's occupies x > 0 of its frame: turn x to -z).
+  const SimTK::ContactMaterial material(options.contact_stiffness, options.contact_dissipation,
+                                        options.static_friction, options.dynamic_friction);
+  m.contact.setTransitionVelocity(options.transition_velocity);
+  m.contact.adoptForceGenerator(new SimTK::ContactForceGenerator::BrickHalfSpacePenalty());
+  m.matter.Ground().updBody().addContactSurface(
+      SimTK::Transform(SimTK::Rotation(SimTK::Pi / 2, SimTK::YAxis)),
+      SimTK::ContactSurface(SimTK::ContactGeometry::HalfSpace(), material));
+  // Brick soles: the collision boxes of the feet.
+  bool found[2] = {false, false};
+  for (const loco::LinkBox& b : m.d.boxes) {
+    const int which = b.link == m.left_foot ? 0 : b.link == m.right_foot ? 1 : -1;
+    if (which < 0) continue;
+    const SimTK::Vec3 half(0.5 * b.size.x(), 0.5 * b.size.y(), 0.5 * b.size.z());
+    m.robot.link[b.link].updBody().addContactSurface(
+        loco::to_simtk(b.X_LG),
+        SimTK::ContactSurface(SimTK::ContactGeometry::Brick(half), material));
+    found[which] = true;
+  }
+  if (!found[0] || !found[1])
+    throw InputError("robot " + urdf_path + ": the feet have no collision boxes for the soles");
+  SimTK::Force::Gravity(m.forces, m.matter, SimTK::UnitVec3(0, 0, -1), 9.81);
+  SimTK::Force::Custom(m.forces, new Servo(&m));
+  for (const Box& b : m.solids) {
+    const Eigen::Vector3d size = b.max - b.min;
+    m.scene_shapes.push_back(std::make_unique<fcl::Boxd>(size.x(), size.y(), size.z()));
+  }
+}
+
+WalkSimulator::~WalkSimulator() = default;
+
+WalkResult WalkSimulator::run(const loco::Pattern& pattern) {
+  Impl& m = *impl_;
+  if (pattern.samples.empty()) throw InputError("empty pattern");
+  m.pattern = &pattern;
+  m.t_end = pattern.samples.back().t + m.o.extra_stand_s;
+  SimTK::State state = m.system.realizeTopology();
+  // The first posture, soles on the floor.
+  const loco::Posture& p0 = pattern.samples.front().posture;
+  m.robot.base.setQToFitTransform(state, loco::to_simtk(p0.X_WB));
+  for (std::size_t j = 0; j < m.robot.joint.size(); ++j)
+    m.robot.joint[j].setOneQ(state, 0, p0.q[j]);
+  m.system.realize(state, SimTK::Stage::Position);
+
+  // Sole shape and sole frames, from the model.
+  {
+    loco::SoleShape s{1e9, -1e9, 1e9, -1e9};
+    const SimTK::Transform X_GS = m.robot.link[m.left_sole].getBodyTransform(state);
+    for (const loco::LinkBox& b : m.d.boxes) {
+      if (b.link != m.left_foot) continue;
+      const SimTK::Transform X =
+          ~X_GS * m.robot.link[b.link].getBodyTransform(state) * loco::to_simtk(b.X_LG);
+      for (int c = 0; c < 8; ++c) {
+        const SimTK::Vec3 p = X * SimTK::Vec3(((c & 1) ? 0.5 : -0.5) * b.size.x(),
+                                              ((c & 2) ? 0.5 : -0.5) * b.size.y(),
+                                              ((c & 4) ? 0.5 : -0.5) * b.size.z());
+        s.x_min = std::min(s.x_min, p[0]), s.x_max = std::max(s.x_max, p[0]);
+        s.y_min = std::min(s.y_min, p[1]), s.y_max = std::max(s.y_max, p[1]);
+      }
+    }
+    m.sole = s;
+  }
+
+  // Servo gains: the group's, capped by each joint's own inertia I (the mass matrix's diagonal at
+  // the first posture: its outboard links about its axis): kp <= I w^2 with w = 1000 rad/s and
+  // kd <= I / 1 ms, so that light wrists and hands do not force microsecond steps.
+  {
+    m.system.realize(state, SimTK::Stage::Position);
+    SimTK::Matrix M;
+    m.matter.calcM(state, M);
+    const double tau_min = 0.001, omega_max = 1000.0;
+    m.kp.resize(m.robot.joint.size());
+    m.kd.resize(m.robot.joint.size());
+    for (std::size_t j = 0; j < m.robot.joint.size(); ++j) {
+      const int u = m.robot.joint[j].getFirstUIndex(state);
+      const double inertia = M(u, u);
+      const bool leg = m.is_leg[j];
+      m.kp[j] = std::min(leg ? m.o.kp_leg : m.o.kp_body, inertia * omega_max * omega_max);
+      m.kd[j] = std::min(leg ? m.o.kd_leg : m.o.kd_body, inertia / tau_min);
+    }
+  }
+  std::unique_ptr<SimTK::Integrator> integ;
+  if (m.o.integrator == "runge-kutta-merson")
+    integ = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(m.system);
+  else if (m.o.integrator == "cpodes")
+    integ = std::make_unique<SimTK::CPodesIntegrator>(m.system);
+  else
+    integ = std::make_unique<SimTK::SemiExplicitEuler2Integrator>(m.system);
+  SimTK::Integrator& integrator = *integ;
+  integrator.setAccuracy(m.o.accuracy);
+  integrator.setMaximumStepSize(m.o.max_step_s);
+  SimTK::TimeStepper stepper(m.system, integrator);
+  stepper.initialize(state);
+
+  WalkResult r;
+  r.standing_height_m = p0.X_WB.translation().z();
+  r.min_base_height_m = r.standing_height_m;
+  r.min_cop_margin_m = std::numeric_limits<double>::infinity();
+  // Slip: where each sole stood when its stance began.
+  Eigen::Vector2d stance_start[2] = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+  bool in_stance[2] = {false, false};
+  std::vector<bool> scene_link_seen(m.d.links.size(), false);
+  const double wall0 = wall_seconds();
+  const int steps = static_cast<int>(std::floor(m.t_end / m.o.record_dt_s + 1e-9));
+  for (int k = 0; k <= steps; ++k) {
+    const double t = k * m.o.record_dt_s;
+    if (k > 0) {
+      try {
+        stepper.stepTo(t);
+      } catch (const std::exception& e) {
+        r.fell = true;
+        r.fall_reason = std::string("the integration failed: ") + e.what();
+        r.fall_time_s = t;
+        break;
+      }
+    }
+    const SimTK::State& s = integrator.getState();
+    m.system.realize(s, SimTK::Stage::Dynamics);
+    TraceRow row;
+    row.t = t;
+    const SimTK::Transform X_root = m.robot.base.getBodyTransform(s);
+    row.base = Eigen::Vector3d(X_root.p()[0], X_root.p()[1], X_root.p()[2]);
+    const SimTK::Mat33 R = X_root.R().asMat33();
+    row.trunk_roll_deg = std::atan2(R(2, 1), R(2, 2)) * kRadToDeg;
+    row.trunk_pitch_deg = std::atan2(-R(2, 0), std::hypot(R(2, 1), R(2, 2))) * kRadToDeg;
+    const double tilt = std::acos(std::clamp(R(2, 2), -1.0, 1.0)) * kRadToDeg;
+
+    // Contact forces on the soles: normal loads and the CoP.
+    Eigen::Vector3d moment = Eigen::Vector3d::Zero(), force = Eigen::Vector3d::Zero();
+    const int n = m.contact.getNumContactForces(s);
+    const SimTK::ContactSnapshot& active = m.tracker.getActiveContacts(s);
+    for (int i = 0; i < n; ++i) {
+      const SimTK::ContactForce& cf = m.contact.getContactForce(s, i);
+      const SimTK::Contact& c = active.getContactById(cf.getContactId());
+      const SimTK::MobilizedBodyIndex b1 =
+          m.tracker.getMobilizedBody(c.getSurface1()).getMobilizedBodyIndex();
+      const SimTK::MobilizedBodyIndex b2 =
+          m.tracker.getMobilizedBody(c.getSurface2()).getMobilizedBodyIndex();
+      // The force on the robot's body (the other one is Ground).
+      const bool robot_is_2 = b1 == SimTK::GroundIndex;
+      const SimTK::MobilizedBodyIndex body = robot_is_2 ? b2 : b1;
+      const SimTK::SpatialVec F2 = cf.getForceOnSurface2();
+      const double sign = robot_is_2 ? 1.0 : -1.0;
+      const SimTK::Vec3 f = sign * F2[1], mo = sign * F2[0];
+      const SimTK::Vec3 p = cf.getContactPoint();
+      const SimTK::Vec3 m0 = mo + p % f;
+      moment += Eigen::Vector3d(m0[0], m0[1], m0[2]);
+      force += Eigen::Vector3d(f[0], f[1], f[2]);
+      if (body == m.robot.link[m.left_foot].getMobilizedBodyIndex()) row.normal_force_left += f[2];
+      if (body == m.robot.link[m.right_foot].getMobilizedBodyIndex())
+        row.normal_force_right += f[2];
+    }
+    std::vector<Eigen::Isometry3d> loaded;
+    const Eigen::Isometry3d X_l = loco::to_eigen(m.robot.link[m.left_sole].getBodyTransform(s));
+    const Eigen::Isometry3d X_r = loco::to_eigen(m.robot.link[m.right_sole].getBodyTransform(s));
+    if (row.normal_force_left > 10) loaded.push_back(X_l);
+    if (row.normal_force_right > 10) loaded.push_back(X_r);
+    if (force.z() > 10 && !loaded.empty()) {
+      row.cop = Eigen::Vector2d(-moment.y() / force.z(), moment.x() / force.z());
+      row.cop_margin_m = loco::support_margin(loaded, m.sole, row.cop);
+      r.min_cop_margin_m = std::min(r.min_cop_margin_m, row.cop_margin_m);
+    }
+
+    // Slip of the stance soles: a sole in its planned stance that carries load (over 10 % of
+    // the weight) is anchored where it first did; its slip is how far it has moved since.
+    Eigen::VectorXd q_ref, qd_ref;
+    double yaw;
+    loco::Support support;
+    m.reference(t, &q_ref, &qd_ref, &yaw, &support);
+    const Eigen::Isometry3d* soles[2] = {&X_l, &X_r};
+    const double loads[2] = {row.normal_force_left, row.normal_force_right};
+    const double weight = m.matter.calcSystemMass(s) * 9.81;
+    for (int f = 0; f < 2; ++f) {
+      const bool planned =
+          f == 0 ? support != loco::Support::kRight : support != loco::Support::kLeft;
+      const bool stance = planned && loads[f] > 0.1 * weight;
+      const Eigen::Vector2d xy = soles[f]->translation().head<2>();
+      if (stance && !in_stance[f]) stance_start[f] = xy;
+      in_stance[f] = stance;
+      if (stance) row.slip_m = std::max(row.slip_m, (xy - stance_start[f]).norm());
+    }
+
+    // Bodies other than the feet on the floor; links touching scene bodies.
+    for (const loco::LinkBox& b : m.d.boxes) {
+      const Eigen::Isometry3d X = loco::to_eigen(m.robot.link[b.link].getBodyTransform(s)) * b.X_LG;
+      if (b.link != m.left_foot && b.link != m.right_foot) {
+        double lowest = std::numeric_limits<double>::infinity();
+        for (int c = 0; c < 8; ++c) {
+          const Eigen::Vector3d p = X * Eigen::Vector3d(((c & 1) ? 0.5 : -0.5) * b.size.x(),
+                                                        ((c & 2) ? 0.5 : -0.5) * b.size.y(),
+                                                        ((c & 4) ? 0.5 : -0.5) * b.size.z());
+          lowest = std::min(lowest, p.z());
+        }
+        if (lowest < 0.003) row.floor_contact_other = true;
+      }
+      if (!m.solids.empty()) {
+        const fcl::Boxd shape(b.size.x(), b.size.y(), b.size.z());
+        const double radius = 0.5 * b.size.norm();
+        for (std::size_t i = 0; i < m.solids.size(); ++i) {
+          const Box& sb = m.solids[i];
+          const Eigen::Vector3d c = X.translation();
+          if ((c - c.cwiseMax(sb.min).cwiseMin(sb.max)).norm() > radius) continue;  // far apart
+          fcl::CollisionRequestd request;
+          fcl::CollisionResultd result;
+          const Eigen::Isometry3d X_box(Eigen::Translation3d(0.5 * (sb.min + sb.max)));
+          fcl::collide(&shape, fcl_transform(X), m.scene_shapes[i].get(), fcl_transform(X_box),
+                       request, result);
+          if (result.isCollision()) {
+            row.scene_contact = true;
+            if (!scene_link_seen[b.link]) {
+              scene_link_seen[b.link] = true;
+              r.scene_contact_links.push_back(m.d.links[b.link]);
+            }
+          }
+        }
+      }
+    }
+    r.scene_contacts += row.scene_contact ? 1 : 0;
+    r.other_body_on_floor = r.other_body_on_floor || row.floor_contact_other;
+    r.max_trunk_tilt_deg = std::max(r.max_trunk_tilt_deg, tilt);
+    r.max_trunk_roll_deg = std::max(r.max_trunk_roll_deg, std::abs(row.trunk_roll_deg));
+    r.max_trunk_pitch_deg = std::max(r.max_trunk_pitch_deg, std::abs(row.trunk_pitch_deg));
+    r.max_slip_m = std::max(r.max_slip_m, row.slip_m);
+    r.min_base_height_m = std::min(r.min_base_height_m, row.base.z());
+    r.trace.push_back(row);
+    r.sim_time_s = t;
+    // The fall verdict: tilt over 20 deg, base under 60 % of its standing height, a body other
+    // than the soles on the floor.
+    std::string why;
+    if (tilt > 20)
+      why = "trunk tilt " + format_number(std::round(tilt * 10) / 10) + " deg > 20 deg";
+    else if (row.base.z() < 0.6 * r.standing_height_m)
+      why = "base height " + format_number(std::round(row.base.z() * 1000) / 1000) +
+            " m < 60 % of standing";
+    else if (row.floor_contact_other)
+      why = "a body other than the soles touched the floor";
+    if (!why.empty()) {
+      r.fell = true;
+      r.fall_reason = why;
+      r.fall_time_s = t;
+      break;
+    }
+  }
+  r.wall_time_s = wall_seconds() - wall0;
+  r.integrator_steps = integrator.getNumStepsTaken();
+  r.force_evaluations = integrator.getNumRealizations();
+  if (!std::isfinite(r.min_cop_margin_m)) r.min_cop_margin_m = 0;
+  m.pattern = nullptr;
+  return r;
+}
+
+}  // namespace gridwalk::sim

@@ -1,0 +1,150 @@
+// The generated walks in Simbody physics (issue: sim part 1). Each case prints its figures.
+#include "gridwalk/sim/physics.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "gridwalk/core/error.hpp"
+#include "gridwalk/loco/silhouette.hpp"
+
+namespace gridwalk::sim {
+namespace {
+
+std::string walk(const std::string& name) {
+  return std::string(GRIDWALK_SOURCE_DIR) + "/datasets/walks/" + name;
+}
+
+struct Simulated {
+  loco::Pattern pattern;
+  WalkResult result;
+};
+
+Simulated simulate(const std::string& file, bool compensation, PhysicsOptions o,
+                   const Scene& scene = Scene()) {
+  loco::RobotModel model = loco::RobotModel::load(loco::default_robot_path());
+  loco::PatternOptions po;
+  po.com_compensation = compensation;
+  loco::PatternGenerator g(model, po);
+  Simulated r;
+  r.pattern = g.generate(loco::load_walk_plan(walk(file)));
+  WalkSimulator sim(loco::default_robot_path(), scene, o);
+  r.result = sim.run(r.pattern);
+  return r;
+}
+
+void print(const char* what, const WalkResult& r) {
+  std::printf(
+      "%s: fell %s%s%s, max tilt %.2f deg (roll %.2f, pitch %.2f), slip %.1f mm, CoP margin %.1f "
+      "mm, "
+      "sim %.2f s in %.2f s (real-time factor %.2f)\n",
+      what, r.fell ? "yes at " : "no", r.fell ? std::to_string(r.fall_time_s).c_str() : "",
+      r.fell ? (" (" + r.fall_reason + ")").c_str() : "", r.max_trunk_tilt_deg,
+      r.max_trunk_roll_deg, r.max_trunk_pitch_deg, 1e3 * r.max_slip_m, 1e3 * r.min_cop_margin_m,
+      r.sim_time_s, r.wall_time_s, r.sim_time_s / r.wall_time_s);
+}
+
+// Largest |roll| and |pitch| of the trunk in a time window [deg].
+std::pair<double, double> inclination(const WalkResult& r, double t0, double t1) {
+  double roll = 0, pitch = 0;
+  for (const TraceRow& t : r.trace) {
+    if (t.t < t0 || t.t > t1) continue;
+    roll = std::max(roll, std::abs(t.trunk_roll_deg));
+    pitch = std::max(pitch, std::abs(t.trunk_pitch_deg));
+  }
+  return {roll, pitch};
+}
+
+TEST(PhysicsTest, ThreeMetreWalkThenStanding) {
+  const Simulated on = simulate("flat_3m_walk.yaml", true, PhysicsOptions());
+  print("3 m walk + 3 s standing, stabilizer on", on.result);
+  EXPECT_FALSE(on.result.fell) << on.result.fall_reason;
+  EXPECT_LT(on.result.max_trunk_tilt_deg, 5.0);
+  EXPECT_LT(on.result.max_slip_m, 0.005);
+  EXPECT_EQ(on.result.scene_contacts, 0);
+  EXPECT_NEAR(on.result.sim_time_s, on.pattern.samples.back().t, 1e-9);
+  EXPECT_NEAR(on.result.trace.back().base.x(), 3.0, 0.1);  // it went where the steps said
+  PhysicsOptions off;
+  off.stabilizer = false;
+  const Simulated no = simulate("flat_3m_walk.yaml", true, off);
+  print("3 m walk + 3 s standing, stabilizer off", no.result);
+}
+
+TEST(PhysicsTest, DuckingUnder1Point2Metres) {
+  loco::RobotModel model = loco::RobotModel::load(loco::default_robot_path());
+  const Simulated r = simulate("duck_deep_walk.yaml", true, PhysicsOptions());
+  // The robot's height along the pattern: under 1.2 m for at least two steps' time.
+  double below = 0, lowest = 1e9;
+  for (std::size_t k = 0; k < r.pattern.samples.size(); k += 4) {
+    const loco::PatternSample& s = r.pattern.samples[k];
+    const double h = loco::silhouette(model, s.posture, 0.0).height;
+    lowest = std::min(lowest, h);
+    if (h < 1.2) below += 4 * r.pattern.dt;
+  }
+  std::printf("deep duck: lowest height %.3f m, under 1.2 m for %.2f s\n", lowest, below);
+  print("deep duck, stabilizer on", r.result);
+  EXPECT_GE(below, 2 * 0.95);
+  EXPECT_FALSE(r.result.fell) << r.result.fall_reason;
+}
+
+TEST(PhysicsTest, Fig9ArmsWithAndWithoutCompensation) {
+  // The paper's case with the stabilizer off: walk 3 m; from 3 s, the right arm forward and the
+  // left arm leftward over 5 s.
+  PhysicsOptions off;
+  off.stabilizer = false;
+  const Simulated with = simulate("arms_walk.yaml", true, off);
+  const Simulated without = simulate("arms_walk.yaml", false, off);
+  print("Fig. 9 with compensation, stabilizer off", with.result);
+  print("Fig. 9 without compensation, stabilizer off", without.result);
+  const auto iw = inclination(with.result, 3.0, 8.0), io = inclination(without.result, 3.0, 8.0);
+  std::printf(
+      "inclination while the arms move (3-8 s): roll %.2f / %.2f deg, pitch %.2f / %.2f deg (with "
+      "/ without)\n",
+      iw.first, io.first, iw.second, io.second);
+  for (double t = 0; t <= 15; t += 1.0) {
+    const auto a = inclination(with.result, t - 0.5, t + 0.5),
+               b = inclination(without.result, t - 0.5, t + 0.5);
+    std::printf("  t %4.1f s: roll %5.2f / %5.2f deg, pitch %5.2f / %5.2f deg\n", t, a.first,
+                b.first, a.second, b.second);
+  }
+  // Compensation suppresses the inclination and keeps the robot up longer (or for good).
+  EXPECT_LT(std::max(iw.first, iw.second), std::max(io.first, io.second));
+  const double up_with = with.result.fell ? with.result.fall_time_s : 1e9;
+  const double up_without = without.result.fell ? without.result.fall_time_s : 1e9;
+  EXPECT_GT(up_with, up_without);
+  EXPECT_GT(up_with, 8.0 + 2.0);  // standing well past the end of the arm motion
+}
+
+TEST(PhysicsTest, VerdictsHoldForTighterAccuracyAndHeavierOrLighterLinks) {
+  for (const auto& [name, accuracy, mass] :
+       {std::tuple<const char*, double, double>{"accuracy 1e-4", 1e-4, 1.0},
+        {"masses +10 %", 1e-3, 1.1},
+        {"masses -10 %", 1e-3, 0.9}}) {
+    PhysicsOptions o;
+    o.accuracy = accuracy;
+    o.mass_scale = mass;
+    const Simulated r = simulate("flat_3m_walk.yaml", true, o);
+    print(name, r.result);
+    EXPECT_FALSE(r.result.fell) << name << ": " << r.result.fall_reason;
+    EXPECT_LT(r.result.max_trunk_tilt_deg, 5.0) << name;
+    EXPECT_LT(r.result.max_slip_m, 0.005) << name;
+  }
+}
+
+TEST(PhysicsTest, TouchesOfSceneBodiesAreCounted) {
+  Scene scene;
+  scene.boxes.push_back({Eigen::Vector3d(0.55, -0.3, 0.9),
+                         Eigen::Vector3d(0.75, 0.3, 1.0)});  // a bar across the chest
+  PhysicsOptions o;
+  const Simulated r = simulate("flat_walk.yaml", true, o, scene);
+  print("walk into a bar", r.result);
+  EXPECT_GT(r.result.scene_contacts, 0);
+  EXPECT_FALSE(r.result.scene_contact_links.empty());
+  EXPECT_THROW(WalkSimulator("/nonexistent/robot.urdf", Scene(), o), InputError);
+  PhysicsOptions bad;
+  bad.accuracy = 0;
+  EXPECT_THROW(WalkSimulator(loco::default_robot_path(), Scene(), bad), InputError);
+}
+
+}  // namespace
+}  // namespace gridwalk::sim
