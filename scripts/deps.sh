@@ -5,7 +5,7 @@ set -euo pipefail
 PACKAGES=(
   cmake make g++ pkg-config
   libopencv-dev libpcl-dev libeigen3-dev liboctomap-dev libyaml-cpp-dev zlib1g-dev
-  libsimbody-dev liburdfdom-dev
+  libsimbody-dev liburdfdom-dev libfcl-dev
   libcli11-dev nlohmann-json3-dev
   libgtest-dev libbenchmark-dev
 )

@@ -146,6 +146,7 @@ SimbodyRobot add_urdf_robot(const std::string& xml, const std::string& source,
           }
           info.effort = j->limits ? j->limits->effort : 0;
           info.velocity = j->limits ? j->limits->velocity : 0;
+          info.axis = Eigen::Vector3d(axis[0], axis[1], axis[2]).normalized();
           m.joint_of[info.name] = static_cast<int>(m.joints.size());
           m.joints.push_back(info);
           robot.joint.push_back(mb);

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 
 #include "gridwalk/core/atomic_file.hpp"
 #include "gridwalk/core/error.hpp"
@@ -60,8 +61,15 @@ struct WalkSimulator::Impl {
   SimTK::ContactTrackerSubsystem tracker{system};
   SimTK::CompliantContactSubsystem contact{system, tracker};
   loco::SimbodyRobot robot;
-  int root = 0, left_foot = -1, right_foot = -1, left_sole = -1, right_sole = -1;
+  int root = 0, left_foot = -1, right_foot = -1;
+  // The stabilizer's joints: per foot the ankle pitch and roll, with the sign of their axis.
   int left_ankle_p = -1, left_ankle_r = -1, right_ankle_p = -1, right_ankle_r = -1;
+  double left_sign_p = 1, left_sign_r = 1, right_sign_p = 1, right_sign_r = 1;
+  // The sole bricks: in their foot link (centre and axes), half sizes; the sole frames at their
+  // bottom faces.
+  SimTK::Transform X_FB[2];
+  SimTK::Vec3 half[2];
+  Eigen::Isometry3d X_FS[2];
   std::vector<bool> is_leg;
   std::vector<double> kp, kd;  // per joint, set at the start of a run
   loco::SoleShape sole;
@@ -115,12 +123,12 @@ class Servo : public SimTK::Force::Custom::Implementation {
       const double dp = m.o.stabilizer_gain * pitch + m.o.stabilizer_damping * w[1];
       const double dr = m.o.stabilizer_gain * roll + m.o.stabilizer_damping * w[0];
       if (support != loco::Support::kRight) {
-        q[m.left_ankle_p] += dp;
-        q[m.left_ankle_r] += dr;
+        if (m.left_ankle_p >= 0) q[m.left_ankle_p] += m.left_sign_p * dp;
+        if (m.left_ankle_r >= 0) q[m.left_ankle_r] += m.left_sign_r * dr;
       }
       if (support != loco::Support::kLeft) {
-        q[m.right_ankle_p] += dp;
-        q[m.right_ankle_r] += dr;
+        if (m.right_ankle_p >= 0) q[m.right_ankle_p] += m.right_sign_p * dp;
+        if (m.right_ankle_r >= 0) q[m.right_ankle_r] += m.right_sign_r * dr;
       }
     }
     for (std::size_t j = 0; j < m.robot.joint.size(); ++j) {
@@ -167,19 +175,36 @@ WalkSimulator::WalkSimulator(const std::string& urdf_path, const Scene& scene,
     return it->second;
   };
   m.root = link(m.d.root);
+  m.left_foot = link(!options.left_foot.empty() ? options.left_foot
+                                                : m.d.joints[joint("LLEG_ANKLE_R")].child_link);
+  m.right_foot = link(!options.right_foot.empty() ? options.right_foot
+                                                  : m.d.joints[joint("RLEG_ANKLE_R")].child_link);
+  // The legs: the joints on the chains from the feet up to the root; the ankles: the joints
+  // nearest to each foot that turn about its y (pitch) and x (roll) axes.
   m.is_leg.assign(m.d.joints.size(), false);
-  for (const char* side : {"LLEG_", "RLEG_"}) {
-    for (const char* j : {"HIP_Y", "HIP_R", "HIP_P", "KNEE", "ANKLE_P", "ANKLE_R"})
-      m.is_leg[joint(std::string(side) + j)] = true;
+  std::map<std::string, int> joint_of_child;
+  for (std::size_t j = 0; j < m.d.joints.size(); ++j)
+    joint_of_child[m.d.joints[j].child_link] = static_cast<int>(j);
+  for (int side = 0; side < 2; ++side) {
+    std::string l = m.d.links[side == 0 ? m.left_foot : m.right_foot];
+    int& pitch = side == 0 ? m.left_ankle_p : m.right_ankle_p;
+    int& roll = side == 0 ? m.left_ankle_r : m.right_ankle_r;
+    double& sp = side == 0 ? m.left_sign_p : m.right_sign_p;
+    double& sr = side == 0 ? m.left_sign_r : m.right_sign_r;
+    for (int depth = 0; joint_of_child.count(l); ++depth) {
+      const int j = joint_of_child[l];
+      m.is_leg[j] = true;
+      const Eigen::Vector3d& a = m.d.joints[j].axis;
+      if (depth < 3 && pitch < 0 && std::abs(a.y()) > 0.99) pitch = j, sp = a.y() > 0 ? 1 : -1;
+      if (depth < 3 && roll < 0 && std::abs(a.x()) > 0.99) roll = j, sr = a.x() > 0 ? 1 : -1;
+      l = m.d.joints[j].parent_link;
+    }
   }
-  m.left_ankle_p = joint("LLEG_ANKLE_P");
-  m.left_ankle_r = joint("LLEG_ANKLE_R");
-  m.right_ankle_p = joint("RLEG_ANKLE_P");
-  m.right_ankle_r = joint("RLEG_ANKLE_R");
-  m.left_foot = link(m.d.joints[m.left_ankle_r].child_link);
-  m.right_foot = link(m.d.joints[m.right_ankle_r].child_link);
-  m.left_sole = link("LLEG_SOLE");
-  m.right_sole = link("RLEG_SOLE");
+  if (options.stabilizer &&
+      (m.left_ankle_p < 0 || m.left_ankle_r < 0 || m.right_ankle_p < 0 || m.right_ankle_r < 0)) {
+    throw InputError("robot " + urdf_path +
+                     ": no ankle pitch and roll joints next to the feet for the stabilizer");
+  }
 
   // The floor: a half-space (Simbody's occupies x > 0 of its frame: turn x to -z).
   const SimTK::ContactMaterial material(options.contact_stiffness, options.contact_dissipation,
@@ -189,19 +214,35 @@ WalkSimulator::WalkSimulator(const std::string& urdf_path, const Scene& scene,
   m.matter.Ground().updBody().addContactSurface(
       SimTK::Transform(SimTK::Rotation(SimTK::Pi / 2, SimTK::YAxis)),
       SimTK::ContactSurface(SimTK::ContactGeometry::HalfSpace(), material));
-  // Brick soles: the collision boxes of the feet.
-  bool found[2] = {false, false};
-  for (const loco::LinkBox& b : m.d.boxes) {
-    const int which = b.link == m.left_foot ? 0 : b.link == m.right_foot ? 1 : -1;
-    if (which < 0) continue;
-    const SimTK::Vec3 half(0.5 * b.size.x(), 0.5 * b.size.y(), 0.5 * b.size.z());
-    m.robot.link[b.link].updBody().addContactSurface(
-        loco::to_simtk(b.X_LG),
-        SimTK::ContactSurface(SimTK::ContactGeometry::Brick(half), material));
-    found[which] = true;
+  // Brick soles: given ones, or the collision boxes of the feet (the lowest one of each).
+  for (int side = 0; side < 2; ++side) {
+    const int foot = side == 0 ? m.left_foot : m.right_foot;
+    if (options.sole_half_size.minCoeff() > 0) {
+      const Eigen::Vector3d& c = side == 0 ? options.left_sole_center : options.right_sole_center;
+      m.X_FB[side] = SimTK::Transform(SimTK::Vec3(c.x(), c.y(), c.z()));
+      m.half[side] = SimTK::Vec3(options.sole_half_size.x(), options.sole_half_size.y(),
+                                 options.sole_half_size.z());
+    } else {
+      bool found = false;
+      double lowest = std::numeric_limits<double>::infinity();
+      for (const loco::LinkBox& b : m.d.boxes) {
+        if (b.link != foot || b.X_LG.translation().z() >= lowest) continue;
+        lowest = b.X_LG.translation().z();
+        m.X_FB[side] = loco::to_simtk(b.X_LG);
+        m.half[side] = SimTK::Vec3(0.5 * b.size.x(), 0.5 * b.size.y(), 0.5 * b.size.z());
+        found = true;
+      }
+      if (!found) {
+        throw InputError(
+            "robot " + urdf_path + ": foot " + m.d.links[foot] +
+            " has no collision box for its sole (give the sole bricks in the options)");
+      }
+    }
+    m.robot.link[foot].updBody().addContactSurface(
+        m.X_FB[side], SimTK::ContactSurface(SimTK::ContactGeometry::Brick(m.half[side]), material));
+    m.X_FS[side] =
+        loco::to_eigen(m.X_FB[side] * SimTK::Transform(SimTK::Vec3(0, 0, -m.half[side][2])));
   }
-  if (!found[0] || !found[1])
-    throw InputError("robot " + urdf_path + ": the feet have no collision boxes for the soles");
   SimTK::Force::Gravity(m.forces, m.matter, SimTK::UnitVec3(0, 0, -1), 9.81);
   SimTK::Force::Custom(m.forces, new Servo(&m));
   for (const Box& b : m.solids) {
@@ -225,24 +266,8 @@ WalkResult WalkSimulator::run(const loco::Pattern& pattern) {
     m.robot.joint[j].setOneQ(state, 0, p0.q[j]);
   m.system.realize(state, SimTK::Stage::Position);
 
-  // Sole shape and sole frames, from the model.
-  {
-    loco::SoleShape s{1e9, -1e9, 1e9, -1e9};
-    const SimTK::Transform X_GS = m.robot.link[m.left_sole].getBodyTransform(state);
-    for (const loco::LinkBox& b : m.d.boxes) {
-      if (b.link != m.left_foot) continue;
-      const SimTK::Transform X =
-          ~X_GS * m.robot.link[b.link].getBodyTransform(state) * loco::to_simtk(b.X_LG);
-      for (int c = 0; c < 8; ++c) {
-        const SimTK::Vec3 p = X * SimTK::Vec3(((c & 1) ? 0.5 : -0.5) * b.size.x(),
-                                              ((c & 2) ? 0.5 : -0.5) * b.size.y(),
-                                              ((c & 4) ? 0.5 : -0.5) * b.size.z());
-        s.x_min = std::min(s.x_min, p[0]), s.x_max = std::max(s.x_max, p[0]);
-        s.y_min = std::min(s.y_min, p[1]), s.y_max = std::max(s.y_max, p[1]);
-      }
-    }
-    m.sole = s;
-  }
+  // The soles' contact rectangle in their sole frames.
+  m.sole = loco::SoleShape{-m.half[0][0], m.half[0][0], -m.half[0][1], m.half[0][1]};
 
   // Servo gains: the group's, capped by each joint's own inertia I (the mass matrix's diagonal at
   // the first posture: its outboard links about its axis): kp <= I w^2 with w = 1000 rad/s and
@@ -272,7 +297,9 @@ WalkResult WalkSimulator::run(const loco::Pattern& pattern) {
   SimTK::Integrator& integrator = *integ;
   integrator.setAccuracy(m.o.accuracy);
   integrator.setMaximumStepSize(m.o.max_step_s);
+  integrator.setReturnEveryInternalStep(true);
   SimTK::TimeStepper stepper(m.system, integrator);
+  stepper.setReportAllSignificantStates(true);  // return after each internal step
   stepper.initialize(state);
 
   WalkResult r;
@@ -284,20 +311,26 @@ WalkResult WalkSimulator::run(const loco::Pattern& pattern) {
   bool in_stance[2] = {false, false};
   std::vector<bool> scene_link_seen(m.d.links.size(), false);
   const double wall0 = wall_seconds();
-  const int steps = static_cast<int>(std::floor(m.t_end / m.o.record_dt_s + 1e-9));
-  for (int k = 0; k <= steps; ++k) {
-    const double t = k * m.o.record_dt_s;
-    if (k > 0) {
+  // Measured after every internal integration step (see setReturnEveryInternalStep above); a
+  // trace row every record_dt_s.
+  int next_record = 0;
+  long measured = 0;
+  for (bool first = true;; first = false) {
+    const double target = next_record * m.o.record_dt_s;
+    if (!first) {
       try {
-        stepper.stepTo(t);
+        stepper.stepTo(target);
       } catch (const std::exception& e) {
         r.fell = true;
         r.fall_reason = std::string("the integration failed: ") + e.what();
-        r.fall_time_s = t;
+        r.fall_time_s = integrator.getState().getTime();
         break;
       }
     }
     const SimTK::State& s = integrator.getState();
+    const double t = s.getTime();
+    ++measured;
+    const bool record = std::abs(t - target) < 1e-9;
     m.system.realize(s, SimTK::Stage::Dynamics);
     TraceRow row;
     row.t = t;
@@ -334,8 +367,10 @@ WalkResult WalkSimulator::run(const loco::Pattern& pattern) {
         row.normal_force_right += f[2];
     }
     std::vector<Eigen::Isometry3d> loaded;
-    const Eigen::Isometry3d X_l = loco::to_eigen(m.robot.link[m.left_sole].getBodyTransform(s));
-    const Eigen::Isometry3d X_r = loco::to_eigen(m.robot.link[m.right_sole].getBodyTransform(s));
+    const Eigen::Isometry3d X_l =
+        loco::to_eigen(m.robot.link[m.left_foot].getBodyTransform(s)) * m.X_FS[0];
+    const Eigen::Isometry3d X_r =
+        loco::to_eigen(m.robot.link[m.right_foot].getBodyTransform(s)) * m.X_FS[1];
     if (row.normal_force_left > 10) loaded.push_back(X_l);
     if (row.normal_force_right > 10) loaded.push_back(X_r);
     if (force.z() > 10 && !loaded.empty()) {
@@ -405,7 +440,10 @@ WalkResult WalkSimulator::run(const loco::Pattern& pattern) {
     r.max_trunk_pitch_deg = std::max(r.max_trunk_pitch_deg, std::abs(row.trunk_pitch_deg));
     r.max_slip_m = std::max(r.max_slip_m, row.slip_m);
     r.min_base_height_m = std::min(r.min_base_height_m, row.base.z());
-    r.trace.push_back(row);
+    if (record) {
+      r.trace.push_back(row);
+      ++next_record;
+    }
     r.sim_time_s = t;
     // The fall verdict: tilt over 20 deg, base under 60 % of its standing height, a body other
     // than the soles on the floor.
@@ -421,11 +459,14 @@ WalkResult WalkSimulator::run(const loco::Pattern& pattern) {
       r.fell = true;
       r.fall_reason = why;
       r.fall_time_s = t;
+      if (!record) r.trace.push_back(row);
       break;
     }
+    if (next_record * m.o.record_dt_s > m.t_end + 1e-9) break;
   }
   r.wall_time_s = wall_seconds() - wall0;
   r.integrator_steps = integrator.getNumStepsTaken();
+  r.measured_steps = measured;
   r.force_evaluations = integrator.getNumRealizations();
   if (!std::isfinite(r.min_cop_margin_m)) r.min_cop_margin_m = 0;
   m.pattern = nullptr;

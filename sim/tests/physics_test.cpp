@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <map>
 
 #include "gridwalk/core/error.hpp"
 #include "gridwalk/loco/silhouette.hpp"
@@ -144,6 +146,52 @@ TEST(PhysicsTest, TouchesOfSceneBodiesAreCounted) {
   PhysicsOptions bad;
   bad.accuracy = 0;
   EXPECT_THROW(WalkSimulator(loco::default_robot_path(), Scene(), bad), InputError);
+}
+
+TEST(PhysicsTest, Jvrc1StandsInHalfSitting) {
+  const std::string path = std::string(GRIDWALK_SHARED_DIR) + "/datasets/jvrc1/urdf/jvrc1.urdf";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not found (../shared is absent)";
+  loco::RobotModel model = loco::RobotModel::load(path);
+  // Half-sitting (REFERENCES.md) with the soles (JVRC-1's contact surfaces: +-0.10 x +-0.04 m
+  // around (0.030, -+0.001, -0.108) in the ankle frame) on the floor.
+  loco::Posture p = model.zero_posture();
+  for (const auto& [name, v] : std::map<std::string, double>{{"R_HIP_P", -0.38},
+                                                             {"L_HIP_P", -0.38},
+                                                             {"R_KNEE", 0.72},
+                                                             {"L_KNEE", 0.72},
+                                                             {"R_ANKLE_P", -0.33},
+                                                             {"L_ANKLE_P", -0.33},
+                                                             {"WAIST_P", 0.13}}) {
+    p.q[model.require_joint(name)] = v;
+  }
+  model.set_posture(p);
+  const double sole_z =
+      (model.link_pose(model.require_link("R_ANKLE_P_S")) * Eigen::Vector3d(0.030, -0.001, -0.108))
+          .z();
+  p.X_WB.translation().z() -= sole_z;
+  loco::Pattern standing;
+  for (int k = 0; k <= 400; ++k) {  // 2 s
+    loco::PatternSample s;
+    s.t = k * standing.dt;
+    s.posture = p;
+    standing.samples.push_back(s);
+  }
+  PhysicsOptions o;
+  o.left_foot = "L_ANKLE_P_S";
+  o.right_foot = "R_ANKLE_P_S";
+  o.left_sole_center = Eigen::Vector3d(0.030, 0.001, -0.098);
+  o.right_sole_center = Eigen::Vector3d(0.030, -0.001, -0.098);
+  o.sole_half_size = Eigen::Vector3d(0.10, 0.04, 0.01);
+  WalkSimulator sim(path, Scene(), o);
+  const WalkResult r = sim.run(standing);
+  print("JVRC-1 standing in half-sitting, stabilizer on", r);
+  EXPECT_FALSE(r.fell) << r.fall_reason;
+  EXPECT_LT(r.max_trunk_tilt_deg, 2.0);
+  EXPECT_LT(r.max_slip_m, 0.002);
+  // It stands on its soles: the measured load is its weight.
+  const TraceRow& last = r.trace.back();
+  EXPECT_NEAR(last.normal_force_left + last.normal_force_right, model.mass() * 9.81,
+              0.02 * model.mass() * 9.81);
 }
 
 }  // namespace

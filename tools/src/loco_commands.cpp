@@ -186,7 +186,8 @@ int run_walk(const WalkArgs& a) {
       {"sim_time_s", r.sim_time_s},
       {"wall_time_s", r.wall_time_s},
       {"real_time_factor", r.wall_time_s > 0 ? r.sim_time_s / r.wall_time_s : 0.0},
-      {"integrator_steps", r.integrator_steps}};
+      {"integrator_steps", r.integrator_steps},
+      {"measured_steps", r.measured_steps}};
   write_bytes_atomically((out / "summary.json").string(), summary.dump(2) + "\n");
   print_json(summary);
   return 0;

@@ -17,6 +17,7 @@ struct JointInfo {
   double lower = 0, upper = 0;  //!< position limits [rad or m] (+-inf when continuous)
   double effort = 0;            //!< torque or force limit [N m or N] (0 = none given)
   double velocity = 0;          //!< speed limit [rad/s or m/s] (0 = none given)
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  //!< unit axis in the child link's frame
 };
 
 /// A box of a link's collision geometry (other URDF shapes are stored as their bounding boxes).

@@ -33,6 +33,13 @@ struct PhysicsOptions {
   bool stabilizer = true;
   double stabilizer_gain = 0.5, stabilizer_damping = 0.05;  //!< [rad/rad], [rad s/rad]
   double extra_stand_s = 0.0;  //!< keep standing this long after the pattern ends
+  /// The feet: links named here, or (empty) the children of LLEG_ANKLE_R and RLEG_ANKLE_R.
+  std::string left_foot, right_foot;
+  /// The sole bricks in the foot link frames (centre, half sizes) for robots whose feet carry no
+  /// collision box (meshes); size zero: the feet's collision boxes.
+  Eigen::Vector3d left_sole_center = Eigen::Vector3d::Zero(),
+                  right_sole_center = Eigen::Vector3d::Zero();
+  Eigen::Vector3d sole_half_size = Eigen::Vector3d::Zero();
   /// @throws InputError naming every bad field.
   void validate() const;
 };
@@ -62,6 +69,7 @@ struct WalkResult {
   double min_cop_margin_m = 0;  //!< over samples with at least one sole loaded
   double sim_time_s = 0, wall_time_s = 0;
   long integrator_steps = 0, force_evaluations = 0;
+  long measured_steps = 0;  //!< states measured: every internal integration step
   std::vector<TraceRow> trace;
 };
 
