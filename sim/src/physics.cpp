@@ -77,6 +77,7 @@ struct WalkSimulator::Impl {
   const loco::Pattern* pattern = nullptr;
   double t_end = 0;
   std::vector<std::unique_ptr<fcl::CollisionGeometryd>> scene_shapes;
+  SimTK::Force::Custom servo;
 
   // The reference at time t: joint positions and rates, the planned root yaw, the support.
   void reference(double t, Eigen::VectorXd* q, Eigen::VectorXd* qd, double* yaw,
@@ -244,7 +245,7 @@ WalkSimulator::WalkSimulator(const std::string& urdf_path, const Scene& scene,
         loco::to_eigen(m.X_FB[side] * SimTK::Transform(SimTK::Vec3(0, 0, -m.half[side][2])));
   }
   SimTK::Force::Gravity(m.forces, m.matter, SimTK::UnitVec3(0, 0, -1), 9.81);
-  SimTK::Force::Custom(m.forces, new Servo(&m));
+  m.servo = SimTK::Force::Custom(m.forces, new Servo(&m));
   for (const Box& b : m.solids) {
     const Eigen::Vector3d size = b.max - b.min;
     m.scene_shapes.push_back(std::make_unique<fcl::Boxd>(size.x(), size.y(), size.z()));
@@ -315,6 +316,10 @@ WalkResult WalkSimulator::run(const loco::Pattern& pattern) {
   // trace row every record_dt_s.
   int next_record = 0;
   long measured = 0;
+  std::vector<long> saturated(m.robot.joint.size(), 0);
+  SimTK::Vector_<SimTK::SpatialVec> body_forces;
+  SimTK::Vector_<SimTK::Vec3> particle_forces;
+  SimTK::Vector mobility_forces;
   for (bool first = true;; first = false) {
     const double target = next_record * m.o.record_dt_s;
     if (!first) {
@@ -433,6 +438,13 @@ WalkResult WalkSimulator::run(const loco::Pattern& pattern) {
         }
       }
     }
+    // Joints whose servo torque sits at the URDF's effort limit.
+    m.servo.calcForceContribution(s, body_forces, particle_forces, mobility_forces);
+    for (std::size_t j = 0; j < m.robot.joint.size(); ++j) {
+      const double limit = m.d.joints[j].effort;
+      const double tau = mobility_forces[m.robot.joint[j].getFirstUIndex(s)];
+      if (limit > 0 && std::abs(tau) >= limit * (1 - 1e-9)) ++saturated[j];
+    }
     r.scene_contacts += row.scene_contact ? 1 : 0;
     r.other_body_on_floor = r.other_body_on_floor || row.floor_contact_other;
     r.max_trunk_tilt_deg = std::max(r.max_trunk_tilt_deg, tilt);
@@ -467,6 +479,10 @@ WalkResult WalkSimulator::run(const loco::Pattern& pattern) {
   r.wall_time_s = wall_seconds() - wall0;
   r.integrator_steps = integrator.getNumStepsTaken();
   r.measured_steps = measured;
+  for (std::size_t j = 0; j < saturated.size(); ++j)
+    if (saturated[j] > 0)
+      r.saturated_joints.emplace_back(m.d.joints[j].name,
+                                      static_cast<double>(saturated[j]) / std::max(1L, measured));
   r.force_evaluations = integrator.getNumRealizations();
   if (!std::isfinite(r.min_cop_margin_m)) r.min_cop_margin_m = 0;
   m.pattern = nullptr;

@@ -64,6 +64,7 @@ TEST(PhysicsTest, ThreeMetreWalkThenStanding) {
   EXPECT_LT(on.result.max_trunk_tilt_deg, 5.0);
   EXPECT_LT(on.result.max_slip_m, 0.005);
   EXPECT_EQ(on.result.scene_contacts, 0);
+  EXPECT_TRUE(on.result.saturated_joints.empty());  // no servo at its effort limit
   EXPECT_NEAR(on.result.sim_time_s, on.pattern.samples.back().t, 1e-9);
   EXPECT_NEAR(on.result.trace.back().base.x(), 3.0, 0.1);  // it went where the steps said
   PhysicsOptions off;
@@ -130,6 +131,19 @@ TEST(PhysicsTest, VerdictsHoldForTighterAccuracyAndHeavierOrLighterLinks) {
     EXPECT_FALSE(r.result.fell) << name << ": " << r.result.fall_reason;
     EXPECT_LT(r.result.max_trunk_tilt_deg, 5.0) << name;
     EXPECT_LT(r.result.max_slip_m, 0.005) << name;
+    // The Fig. 9 verdict, stabilizer off: compensation keeps the robot up longer and leans less
+    // while the arms move. (Whether the compensated robot stays up to the end is not robust:
+    // with 10 % lighter links it falls at 9.3 s, still after the uncompensated one.)
+    o.stabilizer = false;
+    const Simulated with = simulate("arms_walk.yaml", true, o);
+    const Simulated without = simulate("arms_walk.yaml", false, o);
+    print((std::string(name) + ", Fig. 9 with compensation").c_str(), with.result);
+    print((std::string(name) + ", Fig. 9 without compensation").c_str(), without.result);
+    const double up_with = with.result.fell ? with.result.fall_time_s : 1e9;
+    const double up_without = without.result.fell ? without.result.fall_time_s : 1e9;
+    EXPECT_GT(up_with, up_without) << name;
+    const auto iw = inclination(with.result, 3.0, 8.0), io = inclination(without.result, 3.0, 8.0);
+    EXPECT_LT(std::max(iw.first, iw.second), std::max(io.first, io.second)) << name;
   }
 }
 
@@ -190,6 +204,12 @@ TEST(PhysicsTest, Jvrc1StandsInHalfSitting) {
   EXPECT_LT(r.max_slip_m, 0.002);
   // It stands on its soles: the measured load is its weight.
   const TraceRow& last = r.trace.back();
+  // Once settled (the last second), the CoP stays well inside the soles.
+  double settled_margin = 1;
+  for (const TraceRow& t : r.trace)
+    if (t.t >= 1.0) settled_margin = std::min(settled_margin, t.cop_margin_m);
+  std::printf("JVRC-1 settled CoP margin %.1f mm\n", 1e3 * settled_margin);
+  EXPECT_GT(settled_margin, 0.02);
   EXPECT_NEAR(last.normal_force_left + last.normal_force_right, model.mass() * 9.81,
               0.02 * model.mass() * 9.81);
 }

@@ -161,7 +161,7 @@ int run_walk(const WalkArgs& a) {
   }
   const std::filesystem::path out(a.out);
   write_bytes_atomically((out / "trace.csv").string(), csv.str());
-  const nlohmann::json summary = {
+  nlohmann::json summary = {
       {"steps", a.steps},
       {"scene", a.scene},
       {"robot", urdf},
@@ -188,6 +188,9 @@ int run_walk(const WalkArgs& a) {
       {"real_time_factor", r.wall_time_s > 0 ? r.sim_time_s / r.wall_time_s : 0.0},
       {"integrator_steps", r.integrator_steps},
       {"measured_steps", r.measured_steps}};
+  nlohmann::json saturated = nlohmann::json::object();
+  for (const auto& [name, share] : r.saturated_joints) saturated[name] = share;
+  summary["saturated_joints"] = saturated;
   write_bytes_atomically((out / "summary.json").string(), summary.dump(2) + "\n");
   print_json(summary);
   return 0;

@@ -6,6 +6,7 @@
 
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "gridwalk/loco/pattern_generator.hpp"
@@ -70,6 +71,8 @@ struct WalkResult {
   double sim_time_s = 0, wall_time_s = 0;
   long integrator_steps = 0, force_evaluations = 0;
   long measured_steps = 0;  //!< states measured: every internal integration step
+  /// Joints whose servo hit the URDF's effort limit, with the share of measured steps it did.
+  std::vector<std::pair<std::string, double>> saturated_joints;
   std::vector<TraceRow> trace;
 };
 
