@@ -133,8 +133,30 @@ double PatternGenerator::standard_waist_height() {
   return model_.com().z();
 }
 
-Pattern PatternGenerator::generate(const WalkPlan& plan) {
+Pattern PatternGenerator::generate(const WalkPlan& plan, const Continuation* from) {
   const double dt = options_.preview.dt;
+  const PatternSample* s0 = nullptr;  // the sample a continuation starts from
+  std::size_t k0 = 0;                 // the index of the first sample (t = k0 dt)
+  if (from) {
+    if (!from->pattern || from->sample >= from->pattern->samples.size())
+      throw InputError("pattern continuation: no sample " + std::to_string(from->sample));
+    if (std::abs(from->pattern->dt - dt) > 1e-12)
+      throw InputError("pattern continuation: the pattern's period " +
+                       format_number(from->pattern->dt) + " s differs from the generator's");
+    const std::vector<PatternSample>& ps = from->pattern->samples;
+    s0 = &ps[from->sample];
+    k0 = from->pattern->first_index + from->sample;
+    // The height's rate from central differences (it is zero at a step's start; the differences
+    // see the quintic's jerk: about 1e-6 m for 0.15 m over a step).
+    const bool z_at_rest = from->sample == 0 || from->sample + 1 >= ps.size() ||
+                           std::abs(ps[from->sample + 1].z - ps[from->sample - 1].z) < 1e-5;
+    if (s0->support != Support::kDouble || !z_at_rest ||
+        std::abs(s0->X_WLsole.translation().z()) > 1e-9 ||
+        std::abs(s0->X_WRsole.translation().z()) > 1e-9) {
+      throw InputError("pattern continuation at t = " + format_number(s0->t) +
+                       " s: not a sample in double support with the height at rest");
+    }
+  }
   // Upper-body joints: the standard posture, then the plan's.
   std::map<std::string, double> upper = standard_upper_;
   for (const auto& [name, v] : plan.posture) {
@@ -147,19 +169,27 @@ Pattern PatternGenerator::generate(const WalkPlan& plan) {
   for (const UpperBodyMotion& m : plan.motions) {
     for (const auto& kv : m.joints) model_.require_joint(kv.first);
   }
-  const double z_start = plan.waist_height > 0 ? plan.waist_height : standard_waist_height();
+  const double z_start = s0                      ? s0->z
+                         : plan.waist_height > 0 ? plan.waist_height
+                                                 : standard_waist_height();
+  auto xy_yaw = [](const Eigen::Isometry3d& X) {
+    return Eigen::Vector3d(X.translation().x(), X.translation().y(),
+                           std::atan2(X.linear()(1, 0), X.linear()(0, 0)));
+  };
 
   // --- the timeline -----------------------------------------------------------------------
   std::vector<Phase> phases;
-  Eigen::Vector3d left = plan.left_start, right = plan.right_start;
+  Eigen::Vector3d left = s0 ? xy_yaw(s0->X_WLsole) : plan.left_start,
+                  right = s0 ? xy_yaw(s0->X_WRsole) : plan.right_start;
   auto middle = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
     return Eigen::Vector2d(0.5 * (a.x() + b.x()), 0.5 * (a.y() + b.y()));
   };
-  double t = 0, z = z_start;
-  Eigen::Vector2d zmp = middle(left, right);
-  phases.push_back({0, plan.stand_before_s, -1, Support::kDouble, zmp, zmp, left, left, right,
+  const double t_first = static_cast<double>(k0) * dt;
+  double t = t_first, z = z_start;
+  Eigen::Vector2d zmp = s0 ? s0->zmp_ref : middle(left, right);
+  phases.push_back({t, t + plan.stand_before_s, -1, Support::kDouble, zmp, zmp, left, left, right,
                     right, z, z, 0, 1});
-  t = plan.stand_before_s;
+  t += plan.stand_before_s;
   for (std::size_t i = 0; i < plan.steps.size(); ++i) {
     const StepSpec& s = plan.steps[i];
     const bool moving_left = s.foot == Foot::kLeft;
@@ -170,8 +200,8 @@ Pattern PatternGenerator::generate(const WalkPlan& plan) {
     phases.push_back({t, t + s.double_support_s, static_cast<int>(i), Support::kDouble, zmp,
                       support_xy, left, left, right, right, z, z_next, t, t_end});
     Eigen::Vector3d to = s.to;
-    const Eigen::Vector3d& from = moving_left ? left : right;
-    to.z() = from.z() + wrap(to.z() - from.z());  // turn the short way
+    const Eigen::Vector3d& from_pose = moving_left ? left : right;
+    to.z() = from_pose.z() + wrap(to.z() - from_pose.z());  // turn the short way
     phases.push_back({t + s.double_support_s, t_end, static_cast<int>(i),
                       moving_left ? Support::kRight : Support::kLeft, support_xy, support_xy, left,
                       moving_left ? to : left, right, moving_left ? right : to, z, z_next, t,
@@ -191,16 +221,17 @@ Pattern PatternGenerator::generate(const WalkPlan& plan) {
   t += plan.stand_after_s;
 
   // --- references every dt ------------------------------------------------------------------
-  const std::size_t K = static_cast<std::size_t>(std::floor(t / dt + 1e-9)) + 1;
+  const std::size_t K = static_cast<std::size_t>(std::floor((t - t_first) / dt + 1e-9)) + 1;
   Pattern pattern;
   pattern.dt = dt;
+  pattern.first_index = k0;
   pattern.samples.resize(K);
   std::vector<Eigen::Vector2d> ref(K);
   std::vector<double> zs(K), zdds(K);
   std::size_t ph = 0;
   for (std::size_t k = 0; k < K; ++k) {
     PatternSample& s = pattern.samples[k];
-    s.t = k * dt;
+    s.t = static_cast<double>(k0 + k) * dt;
     while (ph + 1 < phases.size() && s.t >= phases[ph].t1 - 1e-9) ++ph;
     const Phase& p = phases[ph];
     const double tau = p.t1 > p.t0 ? std::clamp((s.t - p.t0) / (p.t1 - p.t0), 0.0, 1.0) : 1.0;
@@ -222,22 +253,30 @@ Pattern PatternGenerator::generate(const WalkPlan& plan) {
     zs[k] = s.z;
     zdds[k] = s.zdd;
   }
-  const std::vector<CartState> com = run_preview_control(options_.preview, ref, zs, zdds);
+  const std::vector<CartState> com =
+      run_preview_control(options_.preview, ref, zs, zdds, s0 ? &s0->com_plan : nullptr);
   pattern.zmp_error_max_m = max_zmp_error(com, ref, zs, zdds, options_.preview.gravity);
 
   // --- the mass point's offset from the waist in the initial posture (c_i) -----------------
-  std::string why;
-  double waist_guess = z_start - 0.1;
-  Posture initial;
-  Eigen::Vector3d offset_i = Eigen::Vector3d::Zero();
-  for (int it = 0; it < 3;
-       ++it) {  // the legs' bend moves the CoM a little: settle the waist height
-    initial = posture_at(waist_guess, plan.left_start, plan.right_start, upper, &why);
-    model_.set_posture(initial);
-    offset_i = initial.X_WB.linear().transpose() * (model_.com() - initial.X_WB.translation());
-    waist_guess = z_start - offset_i.z();
+  if (from) {
+    pattern.initial = from->pattern->initial;
+    pattern.c_i_local = from->pattern->c_i_local;
+  } else {
+    std::string why;
+    double waist_guess = z_start - 0.1;
+    Eigen::Vector3d offset_i = Eigen::Vector3d::Zero();
+    for (int it = 0; it < 3;
+         ++it) {  // the legs' bend moves the CoM a little: settle the waist height
+      pattern.initial = posture_at(waist_guess, plan.left_start, plan.right_start, upper, &why);
+      model_.set_posture(pattern.initial);
+      offset_i = pattern.initial.X_WB.linear().transpose() *
+                 (model_.com() - pattern.initial.X_WB.translation());
+      waist_guess = z_start - offset_i.z();
+    }
+    pattern.c_i_local = offset_i;
   }
-  const Eigen::Vector3d c_i_local = offset_i;  // c_i in the waist frame
+  const Posture& initial = pattern.initial;
+  const Eigen::Vector3d c_i_local = pattern.c_i_local;  // c_i in the waist frame
 
   // --- upper-body segments in time ------------------------------------------------------------
   struct Segment {
@@ -265,7 +304,18 @@ Pattern PatternGenerator::generate(const WalkPlan& plan) {
   std::vector<CartState> com_used = com;
   auto build_postures = [&]() {
     for (Segment& g : segments) g.started = false;
-    Eigen::VectorXd q_upper = initial.q;  // only the upper-body entries are used
+    // Only the upper-body entries are used.
+    Eigen::VectorXd q_upper = s0 ? s0->q_upper : initial.q;
+    if (s0) {
+      // Motions under way at the continuation: their start value, from where they are now.
+      for (Segment& g : segments) {
+        if (g.t0 >= s0->t - 1e-12) continue;
+        const double u = g.t1 > g.t0 ? (s0->t - g.t0) / (g.t1 - g.t0) : 1.0;
+        const double b = blend(u);
+        g.started = true;
+        g.from = b < 1 ? (q_upper[g.joint] - g.target * b) / (1 - b) : g.target;
+      }
+    }
     Eigen::VectorXd last_upper;
     Eigen::Vector3d c_err_local = Eigen::Vector3d::Zero();
     double camera_above_waist = 0;
@@ -320,6 +370,7 @@ Pattern PatternGenerator::generate(const WalkPlan& plan) {
       P.X_WB.linear() = R;
       P.X_WB.translation() = waist;
       P.q = q_upper;
+      s.q_upper = q_upper;
       if (plan.view_control && neck >= 0 && camera >= 0) {
         const double Hc = waist.z() + camera_above_waist;
         if (Hc > 0 && Hc < options_.standard_height_m) {
@@ -348,7 +399,7 @@ Pattern PatternGenerator::generate(const WalkPlan& plan) {
   build_postures();
   // Kajita's second stage: the ZMP error of the multibody model, fed back through the same
   // preview controller, corrects the mass point (and so the waist).
-  for (int pass = 0; pass < options_.multibody_passes; ++pass) {
+  for (int pass = 0; pass < (from ? 0 : options_.multibody_passes); ++pass) {
     const MultibodyZmp mb = multibody_zmp(model_, pattern, sole_);
     std::vector<Eigen::Vector2d> dref(K);
     for (std::size_t k = 0; k < K; ++k) dref[k] = ref[k] - mb.zmp[k];
@@ -360,6 +411,21 @@ Pattern PatternGenerator::generate(const WalkPlan& plan) {
     build_postures();
   }
   return pattern;
+}
+
+void splice(Pattern* base, const Pattern& continuation) {
+  if (continuation.first_index < base->first_index ||
+      continuation.first_index > base->first_index + base->samples.size() ||
+      std::abs(continuation.dt - base->dt) > 1e-12) {
+    throw InputError("pattern splice: the continuation starts at sample " +
+                     std::to_string(continuation.first_index) + ", outside the pattern's " +
+                     std::to_string(base->first_index) + ".." +
+                     std::to_string(base->first_index + base->samples.size()));
+  }
+  base->samples.resize(continuation.first_index - base->first_index);
+  base->samples.insert(base->samples.end(), continuation.samples.begin(),
+                       continuation.samples.end());
+  base->zmp_error_max_m = std::max(base->zmp_error_max_m, continuation.zmp_error_max_m);
 }
 
 double support_margin(const std::vector<Eigen::Isometry3d>& soles, const SoleShape& sole,

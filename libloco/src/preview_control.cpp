@@ -112,7 +112,8 @@ void PreviewOptions::validate() const {
 std::vector<CartState> run_preview_control(const PreviewOptions& o,
                                            const std::vector<Eigen::Vector2d>& ref,
                                            const std::vector<double>& z,
-                                           const std::vector<double>& zdd) {
+                                           const std::vector<double>& zdd,
+                                           const CartState* initial) {
   o.validate();
   const std::size_t K = ref.size();
   if (K == 0 || z.size() != K || zdd.size() != K) {
@@ -134,6 +135,7 @@ std::vector<CartState> run_preview_control(const PreviewOptions& o,
   CartState s;
   s.x = Vec3(ref[0].x(), 0, 0);
   s.y = Vec3(ref[0].y(), 0, 0);
+  if (initial) s = *initial;
 
   if (o.model == PreviewModel::kTimeVarying) {
     // Kajita's cost, q e^2 + r (du)^2 with e_k = C_k x_k - r_k, on the exact time-varying
@@ -172,7 +174,7 @@ std::vector<CartState> run_preview_control(const PreviewOptions& o,
       return P;
     };
     std::map<long, Mat4> tails;  // P_inf by the window end's effective height, 0.1 mm steps
-    double ux_prev = 0, uy_prev = 0;
+    double ux_prev = s.jerk.x(), uy_prev = s.jerk.y();
     for (std::size_t k = 0; k < K; ++k) {
       const Eigen::RowVector4d Hn = H(k + N);
       const long key = std::lround(-Hn(2) * o.gravity * 1e4);
@@ -210,6 +212,7 @@ std::vector<CartState> run_preview_control(const PreviewOptions& o,
       s.y = m.A * s.y + m.B * uy;
       ux_prev = ux;
       uy_prev = uy;
+      s.jerk = Eigen::Vector2d(ux, uy);
     }
     return out;
   }
@@ -222,7 +225,7 @@ std::vector<CartState> run_preview_control(const PreviewOptions& o,
     if (it == cache.end()) it = cache.emplace(key, fixed_gains(m, key * 1e-4, o, N)).first;
     return it->second;
   };
-  double ex = 0, ey = 0;
+  double ex = s.error_sum.x(), ey = s.error_sum.y();
   for (std::size_t k = 0; k < K; ++k) {
     const FixedGains& g = gains_for(o.model == PreviewModel::kFixedGains ? z[0] : z[k]);
     const double zc = o.model == PreviewModel::kFixedGains ? z[0] : z[k];
@@ -238,6 +241,8 @@ std::vector<CartState> run_preview_control(const PreviewOptions& o,
     const double ux = -g.gi * ex - g.gx.dot(s.x) - px, uy = -g.gi * ey - g.gx.dot(s.y) - py;
     s.x = m.A * s.x + m.B * ux;
     s.y = m.A * s.y + m.B * uy;
+    s.jerk = Eigen::Vector2d(ux, uy);
+    s.error_sum = Eigen::Vector2d(ex, ey);
   }
   return out;
 }

@@ -109,6 +109,79 @@ TEST(PatternTest, ArmsCaseStaysInsideTheSupportOnlyWithCompensation) {
   EXPECT_GT(off.mb.error_max_m, on.mb.error_max_m + 0.01);
 }
 
+// The online generator's continuation: regenerating from the start of a step with the same steps
+// ahead reproduces the pattern (the mass point, the controller's memory, an arm motion under way,
+// a height change ahead), and a pattern spliced with other steps stays continuous.
+TEST(PatternTest, ContinuationFromAStepReproducesThePattern) {
+  RobotModel r = RobotModel::load(GRIDWALK_ROBOT_URDF);
+  PatternGenerator g(r);
+  for (const char* file : {"arms_walk.yaml", "duck_walk.yaml"}) {
+    const WalkPlan plan = load_walk_plan(walk(file));
+    const Pattern full = g.generate(plan);
+    for (int step : {1, 3}) {
+      std::size_t k = 0;
+      while (full.samples[k].step != step) ++k;
+      WalkPlan rest = plan;
+      rest.stand_before_s = 0;
+      rest.steps.erase(rest.steps.begin(), rest.steps.begin() + step);
+      const Continuation from{&full, k};
+      const Pattern cont = g.generate(rest, &from);
+      ASSERT_EQ(cont.first_index, k) << file;
+      ASSERT_EQ(cont.samples.size(), full.samples.size() - k) << file;
+      double dq = 0, dx = 0, dc = 0;
+      for (std::size_t i = 0; i < cont.samples.size(); ++i) {
+        const PatternSample& a = full.samples[k + i];
+        const PatternSample& b = cont.samples[i];
+        EXPECT_DOUBLE_EQ(a.t, b.t);
+        dq = std::max(dq, (a.posture.q - b.posture.q).cwiseAbs().maxCoeff());
+        dx = std::max(dx, (a.posture.X_WB.translation() - b.posture.X_WB.translation()).norm());
+        dc = std::max(dc, std::max((a.com_plan.x - b.com_plan.x).norm(),
+                                   (a.com_plan.y - b.com_plan.y).norm()));
+      }
+      std::printf("%s from step %d: max differences q %.2e rad, waist %.2e m, CoM %.2e\n", file,
+                  step, dq, dx, dc);
+      EXPECT_LT(dq, 1e-9) << file << " step " << step;
+      EXPECT_LT(dx, 1e-9) << file << " step " << step;
+      EXPECT_LT(dc, 1e-9) << file << " step " << step;
+    }
+  }
+  // Other steps ahead: shorter steps from step 2 on. The waist stays continuous at the splice
+  // (its change over one sample no larger than the largest one of the original walk).
+  const WalkPlan plan = load_walk_plan(walk("flat_walk.yaml"));
+  Pattern p = g.generate(plan);
+  std::size_t k = 0;
+  while (p.samples[k].step != 2) ++k;
+  WalkPlan rest = plan;
+  rest.stand_before_s = 0;
+  rest.steps.erase(rest.steps.begin(), rest.steps.begin() + 2);
+  for (StepSpec& s : rest.steps) s.to.x() = p.samples[k].X_WLsole.translation().x() + 0.1;
+  const Continuation from{&p, k};
+  const Pattern cont = g.generate(rest, &from);
+  double max_change = 0;
+  for (std::size_t i = 1; i < p.samples.size(); ++i)
+    max_change = std::max(max_change, (p.samples[i].posture.X_WB.translation() -
+                                       p.samples[i - 1].posture.X_WB.translation())
+                                          .norm());
+  splice(&p, cont);
+  ASSERT_EQ(p.samples.size(), k + cont.samples.size());
+  double worst = 0;
+  for (std::size_t i = k - 5; i < k + 5; ++i) {
+    worst = std::max(worst, (p.samples[i + 1].posture.X_WB.translation() -
+                             p.samples[i].posture.X_WB.translation())
+                                .norm());
+    EXPECT_NEAR(p.samples[i + 1].t - p.samples[i].t, p.dt, 1e-12);
+  }
+  EXPECT_LE(worst, max_change);
+  // It ends where the new steps said.
+  EXPECT_NEAR(p.samples.back().X_WLsole.translation().x(),
+              p.samples[k].X_WLsole.translation().x() + 0.1, 1e-9);
+  // Not from a single-support sample.
+  std::size_t ss = 0;
+  while (p.samples[ss].support == Support::kDouble) ++ss;
+  const Continuation bad{&p, ss};
+  EXPECT_THROW(g.generate(rest, &bad), InputError);
+}
+
 TEST(PatternTest, BadPlansAreNamed) {
   RobotModel r = RobotModel::load(GRIDWALK_ROBOT_URDF);
   PatternGenerator g(r);

@@ -17,11 +17,11 @@ namespace gridwalk::loco {
 
 struct PatternOptions {
   PreviewOptions preview;
-  bool com_compensation = true;    //!< shift the waist by the CoM error of the upper body (Fig. 8)
+  bool com_compensation = true;  //!< shift the waist by the CoM error of the upper body (Fig. 8)
   /// Passes of Kajita's second preview stage: the multibody model's ZMP error fed back through the
   /// preview controller to correct the mass point (0: the paper's single mass point only).
   int multibody_passes = 0;
-  double standard_height_m = 1.5;  //!< H of eq. 8 - 10
+  double standard_height_m = 1.5;              //!< H of eq. 8 - 10
   double camera_vfov_rad = 25.4 * M_PI / 180;  //!< theta of eq. 8 - 10
   std::string camera_link = "CAMERA_L_OPTICAL";
   std::string neck_pitch_joint = "HEAD_P";
@@ -41,13 +41,34 @@ struct PatternSample {
   int step = -1;                                        //!< the step under way (-1 standing)
   Eigen::Vector2d com_error = Eigen::Vector2d::Zero();  //!< c_err's horizontal part (world)
   Posture posture;                                      //!< whole body
+  /// The joints as the upper-body motions set them, before view control moves the neck and IK the
+  /// legs (a continuation starts from them).
+  Eigen::VectorXd q_upper;
 };
 
 struct Pattern {
   double dt = 0.005;
-  std::vector<PatternSample> samples;
+  std::vector<PatternSample> samples;  //!< samples[i].t = (first_index + i) dt
+  std::size_t first_index = 0;
   double zmp_error_max_m = 0;  //!< cart-table ZMP (true moving height) against the plan
+  /// The walk's initial posture q_i and its CoM c_i in the waist frame (Fig. 8): c_err is taken
+  /// against them for the whole walk, continuations included.
+  Posture initial;
+  Eigen::Vector3d c_i_local = Eigen::Vector3d::Zero();
 };
+
+/// Where a pattern continues an earlier one: the online generation of the gate simulation, which
+/// replans the steps ahead at every step. The state of the sample (the mass point and the
+/// controller's memory, the soles, the upper body) is kept, so that with the same steps ahead the
+/// continuation reproduces the earlier pattern.
+struct Continuation {
+  const Pattern* pattern = nullptr;
+  std::size_t sample = 0;  //!< index into pattern->samples: double support, the height at rest
+};
+
+/// Replaces the samples of `base` from the continuation's first one on by it.
+/// @throws InputError when `continuation` does not start inside `base`.
+void splice(Pattern* base, const Pattern& continuation);
 
 /// A sole's contact rectangle in its sole frame.
 struct SoleShape {
@@ -62,7 +83,10 @@ class PatternGenerator {
 
   /// @throws InputError naming the step (and the time) when a foot pose is out of reach or needs
   /// a joint beyond its limits, or when the plan names a joint the robot does not have.
-  Pattern generate(const WalkPlan& plan);
+  /// With `from`, the plan continues that pattern at that sample: its start soles, height and
+  /// posture are the sample's (the plan's are ignored), its times are absolute, and its steps are
+  /// those after the sample; multibody passes are not run.
+  Pattern generate(const WalkPlan& plan, const Continuation* from = nullptr);
 
   /// The standard walking posture: arms a little out, knees bent so that the robot is about
   /// 1.5 m high (HRP-2's 0.75 m x 1.5 m), feet under the hips, standing at the origin.
@@ -97,6 +121,7 @@ MultibodyZmp multibody_zmp(RobotModel& model, const Pattern& pattern, const Sole
 /// Signed distance from p to the edges of the convex support polygon of the sample [m].
 double support_margin(const PatternSample& s, const SoleShape& sole, const Eigen::Vector2d& p);
 /// The same for any set of sole poses (the convex hull of their rectangles).
-double support_margin(const std::vector<Eigen::Isometry3d>& soles, const SoleShape& sole, const Eigen::Vector2d& p);
+double support_margin(const std::vector<Eigen::Isometry3d>& soles, const SoleShape& sole,
+                      const Eigen::Vector2d& p);
 
 }  // namespace gridwalk::loco

@@ -31,6 +31,10 @@ struct PreviewOptions {
 struct CartState {
   Eigen::Vector3d x = Eigen::Vector3d::Zero();  //!< [m, m/s, m/s^2]
   Eigen::Vector3d y = Eigen::Vector3d::Zero();
+  // The controller's memory at this sample, so that a run can continue from it exactly: the jerk
+  // applied up to it (time-varying model) and the summed ZMP error before it (Kajita's servo).
+  Eigen::Vector2d jerk = Eigen::Vector2d::Zero();
+  Eigen::Vector2d error_sum = Eigen::Vector2d::Zero();
 };
 
 /// The ZMP of the cart-table with a moving height: p = c - z / (g + z'') c''.
@@ -39,12 +43,14 @@ inline double cart_table_zmp(double c, double cdd, double z, double zdd, double 
 }
 
 /// Runs the controller over a whole reference: zmp_ref[k] (x, y) and the height z[k], z''[k] at
-/// t = k dt, k = 0..K-1. The preview past the end repeats the last sample. The first state is at
-/// rest above zmp_ref[0]. Returns the mass point's state at every sample.
+/// t = k dt, k = 0..K-1. The preview past the end repeats the last sample. The first state is
+/// `initial` (a state an earlier run returned: the run continues it exactly), or at rest above
+/// zmp_ref[0]. Returns the mass point's state at every sample.
 std::vector<CartState> run_preview_control(const PreviewOptions& options,
                                            const std::vector<Eigen::Vector2d>& zmp_ref,
                                            const std::vector<double>& z,
-                                           const std::vector<double>& zdd);
+                                           const std::vector<double>& zdd,
+                                           const CartState* initial = nullptr);
 
 /// The largest distance between the reference and the cart-table ZMP of the states (with the true
 /// moving height) [m].
