@@ -133,6 +133,32 @@ double PatternGenerator::standard_waist_height() {
   return model_.com().z();
 }
 
+Posture PatternGenerator::balanced_posture(double waist_height,
+                                           const std::map<std::string, double>& upper) {
+  std::map<std::string, double> all = standard_upper_;
+  for (const auto& [name, v] : upper) all[name] = v;
+  const Eigen::Vector3d l(0, left_.hip_in_root.y(), 0), r(0, right_.hip_in_root.y(), 0);
+  Posture p;
+  Eigen::Vector3d shift = Eigen::Vector3d::Zero();  // waist position relative to the CoM target
+  std::string why;
+  for (int it = 0; it < 4; ++it) {
+    p = posture_at(waist_height, l, r, all, &why);  // legs solved for the waist placed below
+    p.X_WB.translation() = Eigen::Vector3d(0, 0, waist_height) + shift;
+    std::array<double, 6> q;
+    for (const auto* leg : {&left_, &right_}) {
+      const Eigen::Vector3d& foot = leg == &left_ ? l : r;
+      if (!solve_leg(*leg, model_, p.X_WB, sole_pose(foot), &q, &why)) {
+        throw InputError("standing with the mass point at " + format_number(waist_height) +
+                         " m: " + (leg == &left_ ? "left" : "right") + " leg: " + why);
+      }
+      for (int i = 0; i < 6; ++i) p.q[leg->joints[i]] = q[i];
+    }
+    model_.set_posture(p);
+    shift -= model_.com() - Eigen::Vector3d(0, 0, waist_height);
+  }
+  return p;
+}
+
 Pattern PatternGenerator::generate(const WalkPlan& plan, const Continuation* from) {
   const double dt = options_.preview.dt;
   const PatternSample* s0 = nullptr;  // the sample a continuation starts from

@@ -93,6 +93,13 @@ class PatternGenerator {
   Posture standard_posture();
   /// z_c (the mass point's height) of the standard posture [m].
   double standard_waist_height();
+  /// Standing at the origin with the soles under the hips: the standard upper body with `upper`
+  /// over it, the waist placed so that the CoM is at `waist_height` right above the mid-soles
+  /// point (as CoM compensation keeps it). @throws InputError naming the leg and joint when the
+  /// height is out of reach.
+  Posture balanced_posture(double waist_height, const std::map<std::string, double>& upper);
+  /// The upper-body joints of the standard walking posture.
+  const std::map<std::string, double>& standard_upper() const { return standard_upper_; }
   const SoleShape& sole() const { return sole_; }
   RobotModel& model() { return model_; }
 

@@ -1,0 +1,126 @@
+#include "gridwalk/loco/movable_space.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "gridwalk/core/error.hpp"
+
+namespace gridwalk::loco {
+namespace {
+
+// Cell coordinates on the grid's lattice (they extend past the grid, where the prior applies).
+struct Lattice {
+  const FreeSpaceGrid& g;
+  int cell(double v, int axis) const {
+    return static_cast<int>(std::lround((v - g.origin[axis]) / g.resolution));
+  }
+  double center(int c, int axis) const { return g.origin[axis] + c * g.resolution; }
+  bool free(int i, int j, int k) const {
+    if (j < 0 || k < 0 || j >= g.size.y() || k >= g.size.z()) return false;
+    if (center(i, 0) + 0.5 * g.resolution <= g.prior_free_below_x) return true;
+    if (i < 0 || i >= g.size.x()) return false;
+    const std::size_t index =
+        static_cast<std::size_t>(i) +
+        static_cast<std::size_t>(g.size.x()) *
+            (static_cast<std::size_t>(j) + static_cast<std::size_t>(g.size.y()) * k);
+    return g.free[index] != 0;
+  }
+};
+
+}  // namespace
+
+bool FreeSpaceGrid::free_at(const Eigen::Vector3d& p) const {
+  const Lattice l{*this};
+  return l.free(l.cell(p.x(), 0), l.cell(p.y(), 1), l.cell(p.z(), 2));
+}
+
+void FreeSpaceGrid::validate() const {
+  FieldErrors e;
+  if (!(resolution > 0) || !std::isfinite(resolution))
+    e.add("resolution", format_number(resolution), "> 0");
+  if (size.minCoeff() <= 0)
+    e.add(
+        "size",
+        std::to_string(size.x()) + "x" + std::to_string(size.y()) + "x" + std::to_string(size.z()),
+        "> 0 along each axis");
+  else if (free.size() != static_cast<std::size_t>(size.x()) * size.y() * size.z())
+    e.add("cells", std::to_string(free.size()), "size.x * size.y * size.z");
+  e.throw_if_any("bad free-space grid");
+}
+
+double free_height(const FreeSpaceGrid& grid, const SpaceQuery& q, double x, double y_center,
+                   double width) {
+  const Lattice l{grid};
+  const int i = l.cell(x, 0);
+  const int j0 = l.cell(y_center - 0.5 * width, 1), j1 = l.cell(y_center + 0.5 * width, 1);
+  // Rows from the one holding the floor clearance up to the ceiling.
+  const int k0 = l.cell(q.floor_clearance_m, 2), k1 = l.cell(q.ceiling_m, 2);
+  for (int k = k0; k <= k1; ++k) {
+    for (int j = j0; j <= j1; ++j) {
+      if (!l.free(i, j, k)) return std::max(0.0, l.center(k, 2) - 0.5 * grid.resolution);
+    }
+  }
+  return q.ceiling_m;
+}
+
+std::pair<double, double> free_interval(const FreeSpaceGrid& grid, const SpaceQuery& q, double x,
+                                        double y_center, double height) {
+  const Lattice l{grid};
+  const int i = l.cell(x, 0);
+  const int k0 = l.cell(q.floor_clearance_m, 2);
+  const int k1 = l.cell(std::min(height, q.ceiling_m) - 1e-9, 2);
+  auto column_free = [&](int j) {
+    for (int k = k0; k <= k1; ++k) {
+      if (!l.free(i, j, k)) return false;
+    }
+    return true;
+  };
+  const int jc = l.cell(y_center, 1);
+  if (!column_free(jc)) return {y_center, y_center};
+  int lo = jc, hi = jc;
+  while (column_free(hi + 1)) ++hi;
+  while (column_free(lo - 1)) --lo;
+  return {l.center(hi, 1) + 0.5 * grid.resolution, l.center(lo, 1) - 0.5 * grid.resolution};
+}
+
+std::vector<std::pair<double, double>> free_intervals(const FreeSpaceGrid& grid,
+                                                      const SpaceQuery& q, double x,
+                                                      double height) {
+  const Lattice l{grid};
+  const int i = l.cell(x, 0);
+  const int k0 = l.cell(q.floor_clearance_m, 2);
+  const int k1 = l.cell(std::min(height, q.ceiling_m) - 1e-9, 2);
+  std::vector<std::pair<double, double>> out;
+  int start = -1;
+  for (int j = 0; j <= grid.size.y(); ++j) {
+    bool free = j < grid.size.y();
+    for (int k = k0; free && k <= k1; ++k) free = l.free(i, j, k);
+    if (free && start < 0) start = j;
+    if (!free && start >= 0) {
+      out.emplace_back(l.center(j - 1, 1) + 0.5 * grid.resolution,
+                       l.center(start, 1) - 0.5 * grid.resolution);
+      start = -1;
+    }
+  }
+  return out;
+}
+
+bool best_center(const FreeSpaceGrid& grid, const SpaceQuery& q, double x, double y, double width,
+                 double height, double* center) {
+  const auto intervals = free_intervals(grid, q, x, height);
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& [left, right] : intervals) {
+    const double half = 0.5 * width;
+    const double c =
+        left - right >= width ? std::clamp(y, right + half, left - half) : 0.5 * (left + right);
+    // Prefer intervals that hold the band; among them the nearest.
+    const double cost = std::abs(c - y) + (left - right >= width ? 0.0 : 1e3 - (left - right));
+    if (cost < best) {
+      best = cost;
+      *center = c;
+    }
+  }
+  return std::isfinite(best);
+}
+
+}  // namespace gridwalk::loco

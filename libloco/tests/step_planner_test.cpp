@@ -1,0 +1,205 @@
+// Movable space and step planning (paper IV-B) on free-space grids made from known boards.
+#include "gridwalk/loco/step_planner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "gridwalk/core/error.hpp"
+
+namespace gridwalk::loco {
+namespace {
+
+struct Board {
+  double x, thickness, opening_width, opening_height, opening_center_y;
+};
+
+// The paper's map (x 3.5 to 10.5 m, y -1 to 1 m, z 0 to 1.7 m at 2 cm) with the boards' cells
+// and the floor's row not free, everything else free; nothing blocks before 3.5 m.
+FreeSpaceGrid grid_with(const std::vector<Board>& boards) {
+  FreeSpaceGrid g;
+  g.resolution = 0.02;
+  g.origin = Eigen::Vector3d(3.51, -0.99, 0.01);
+  g.size = Eigen::Vector3i(350, 100, 85);
+  g.prior_free_below_x = 3.5;
+  g.free.assign(static_cast<std::size_t>(g.size.prod()), 1);
+  for (int k = 0; k < g.size.z(); ++k) {
+    for (int j = 0; j < g.size.y(); ++j) {
+      for (int i = 0; i < g.size.x(); ++i) {
+        const Eigen::Vector3d p = g.origin + g.resolution * Eigen::Vector3d(i, j, k);
+        bool solid = k == 0;
+        for (const Board& b : boards) {
+          if (p.x() < b.x || p.x() > b.x + b.thickness) continue;
+          const bool in_opening = std::abs(p.y() - b.opening_center_y) < 0.5 * b.opening_width &&
+                                  p.z() < b.opening_height;
+          solid = solid || !in_opening;
+        }
+        if (solid) g.free[static_cast<std::size_t>(i + g.size.x() * (j + g.size.y() * k))] = 0;
+      }
+    }
+  }
+  return g;
+}
+
+std::vector<Board> paper_boards() {
+  return {{4.0, 0.05, 1.0, 1.2, 0.0}, {7.0, 0.05, 0.8, 1.6, 0.0}, {10.0, 0.05, 0.8, 1.6, 0.0}};
+}
+
+TEST(MovableSpaceTest, FreeHeightAndWidthOfABoard) {
+  const FreeSpaceGrid g = grid_with({{4.0, 0.05, 1.0, 1.2, 0.3}});
+  const SpaceQuery q;
+  // In the board's slice: the opening's height over a band inside it, its width up to a height.
+  EXPECT_NEAR(free_height(g, q, 4.02, 0.3, 0.5), 1.2, 0.02);
+  EXPECT_NEAR(free_height(g, q, 4.02, 0.3, 1.2), 0.10, 1e-9);  // the band reaches the board
+  const auto [left, right] = free_interval(g, q, 4.02, 0.3, 1.0);
+  EXPECT_NEAR(left, 0.8, 0.02);
+  EXPECT_NEAR(right, -0.2, 0.02);
+  const auto [l2, r2] = free_interval(g, q, 4.02, 0.3, 1.3);  // above the opening: nothing
+  EXPECT_LE(l2 - r2, 1e-9);
+  // Before the map, a priori free over the map's span; past the map, not free.
+  EXPECT_NEAR(free_height(g, q, 2.0, 0.0, 0.6), 1.70, 1e-9);  // the grid's top
+  EXPECT_NEAR(free_height(g, q, 11.0, 0.0, 0.6), 0.10, 1e-9);
+  EXPECT_TRUE(g.free_at(Eigen::Vector3d(5, 0, 1)));
+  EXPECT_FALSE(g.free_at(Eigen::Vector3d(4.02, 0.9, 0.5)));
+}
+
+class PlannerTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    model_ = new RobotModel(RobotModel::load(GRIDWALK_ROBOT_URDF));
+    generator_ = new PatternGenerator(*model_);
+    planner_ = new StepPlanner(*generator_);
+  }
+  static void TearDownTestSuite() {
+    delete planner_;
+    delete generator_;
+    delete model_;
+  }
+  // Walks the planner alone: each plan's first step is taken, then it plans again.
+  static std::vector<PlannedStep> walk(const FreeSpaceGrid& g, StepPlan* last, double goal) {
+    PlannerOptions o = planner_->options();
+    std::vector<PlannedStep> taken;
+    PlannerState s;
+    const StepPlanner planner(*generator_, [&] {
+      o.goal_x_m = goal;
+      return o;
+    }());
+    for (int i = 0; i < 200; ++i) {
+      *last = planner.plan(s, g);
+      if (last->steps.empty()) break;
+      const PlannedStep& p = last->steps.front();
+      taken.push_back(p);
+      (p.spec.foot == Foot::kLeft ? s.left : s.right) = p.spec.to;
+      s.next_foot = p.spec.foot == Foot::kLeft ? Foot::kRight : Foot::kLeft;
+      s.duck = p.duck;
+      s.narrow = p.narrow;
+      if ((last->stop || last->goal_reached) && last->steps.size() == 1) break;
+    }
+    return taken;
+  }
+  static RobotModel* model_;
+  static PatternGenerator* generator_;
+  static StepPlanner* planner_;
+};
+RobotModel* PlannerTest::model_ = nullptr;
+PatternGenerator* PlannerTest::generator_ = nullptr;
+StepPlanner* PlannerTest::planner_ = nullptr;
+
+TEST_F(PlannerTest, PostureFamilySpansTheGates) {
+  const StepPlanner& p = *planner_;
+  const int L = p.levels();
+  const PostureLevel& standard = p.level(0, 0);
+  EXPECT_NEAR(standard.width, 0.763, 0.01);
+  EXPECT_NEAR(standard.height, 1.50, 0.01);
+  std::printf("standard %.3f x %.3f m, lowest %.3f m high, narrowest %.3f m wide\n", standard.width,
+              standard.height, p.level(L, 0).height, p.level(0, L).width);
+  // Low enough for the 1.2 m opening and narrow enough for the 0.8 m one, with the clearance
+  // and the sway.
+  const PlannerOptions& o = p.options();
+  EXPECT_LT(p.level(L, 0).height, 1.2 - o.clearance_m);
+  EXPECT_LT(p.level(0, L).width, 0.8 - 2 * (o.clearance_m + o.lateral_sway_m));
+  for (int k = 1; k <= L; ++k) {
+    EXPECT_LT(p.level(k, 0).height, p.level(k - 1, 0).height) << k;
+    EXPECT_LT(p.level(0, k).width, p.level(0, k - 1).width) << k;
+    EXPECT_LE(p.level(k, 0).step_length, p.level(k - 1, 0).step_length) << k;
+  }
+}
+
+TEST_F(PlannerTest, ThePapersGatesFromTheTrueFreeSpace) {
+  StepPlan last;
+  const std::vector<PlannedStep> steps =
+      walk(grid_with(paper_boards()), &last,
+           10.5 - planner_->front() - planner_->options().safe_distance_m - 0.01);
+  ASSERT_FALSE(steps.empty());
+  EXPECT_TRUE(last.goal_reached);
+  EXPECT_FALSE(last.stop) << last.stop_reason;
+  const PlannerOptions& o = planner_->options();
+  double lowest_at_gate1 = 9, narrowest_at_gate2 = 9, height_between = 0, width_at_gate1 = 0;
+  for (const PlannedStep& s : steps) {
+    EXPECT_LE(s.robot_height, s.free_height - o.clearance_m + 1e-9) << "x " << s.x;
+    EXPECT_LE(s.robot_width, s.free_width - 2 * (o.clearance_m + o.lateral_sway_m) + 1e-9)
+        << "x " << s.x;
+    std::printf("  x %.3f y %.3f: %.3f x %.3f m in %.3f x %.3f m, z_c %.3f\n", s.x, s.y,
+                s.robot_width, s.robot_height, s.free_width, s.free_height, s.spec.waist_height);
+    if (std::abs(s.x - 4.0) < 0.3) {
+      lowest_at_gate1 = std::min(lowest_at_gate1, s.robot_height);
+      width_at_gate1 = std::max(width_at_gate1, s.robot_width);
+    }
+    if (std::abs(s.x - 7.0) < 0.3) narrowest_at_gate2 = std::min(narrowest_at_gate2, s.robot_width);
+    if (s.x > 5.2 && s.x < 5.8) height_between = std::max(height_between, s.robot_height);
+  }
+  std::printf(
+      "%zu steps; at gate 1 %.3f m high, %.3f m wide; at gate 2 %.3f m wide; between "
+      "%.3f m high\n",
+      steps.size(), lowest_at_gate1, width_at_gate1, narrowest_at_gate2, height_between);
+  // Lower only as much as the first opening needs (1.2 m less the clearance, within one level),
+  // not narrower there; up again between the gates; narrow at the second.
+  EXPECT_LT(lowest_at_gate1, 1.2 - o.clearance_m);
+  EXPECT_GT(lowest_at_gate1, 1.2 - o.clearance_m - 0.05);
+  EXPECT_NEAR(width_at_gate1, planner_->level(0, 0).width, 0.02);
+  EXPECT_NEAR(height_between, planner_->level(0, 0).height, 0.01);
+  EXPECT_LT(narrowest_at_gate2, 0.8 - 2 * (o.clearance_m + o.lateral_sway_m));
+  // Smoothly: the waist changes over several steps, never by more than one step's share.
+  for (std::size_t i = 1; i < steps.size(); ++i)
+    EXPECT_LT(std::abs(steps[i].spec.waist_height - steps[i - 1].spec.waist_height), 0.08) << i;
+}
+
+TEST_F(PlannerTest, StopsBeforeAGateTooSmall) {
+  StepPlan last;
+  const std::vector<PlannedStep> steps = walk(grid_with({{5.0, 0.05, 0.5, 1.0, 0.0}}), &last, 10.3);
+  ASSERT_FALSE(steps.empty());
+  EXPECT_TRUE(last.stop);
+  EXPECT_NE(last.stop_reason.find("no posture passes at x = 5"), std::string::npos)
+      << last.stop_reason;
+  const double x_end = steps.back().x;
+  std::printf("stopped at x %.3f m: %s\n", x_end, last.stop_reason.c_str());
+  EXPECT_LE(x_end + planner_->front(), 5.0 - planner_->options().safe_distance_m + 0.02);
+  EXPECT_GT(x_end + planner_->front(), 5.0 - planner_->options().safe_distance_m - 0.3);
+}
+
+TEST_F(PlannerTest, SteersToAnOffsetOpening) {
+  StepPlan last;
+  const std::vector<PlannedStep> steps = walk(grid_with({{5.0, 0.05, 1.0, 1.6, 0.35}}), &last, 7.0);
+  EXPECT_TRUE(last.goal_reached) << last.stop_reason;
+  for (const PlannedStep& s : steps) {
+    if (std::abs(s.x - 5.0) < 0.2) {
+      EXPECT_NEAR(s.y, 0.35, 0.06) << "x " << s.x;
+    }
+  }
+}
+
+TEST(PlannerOptionsTest, BadOptionsAreNamed) {
+  PlannerOptions o;
+  o.planning_length_m = 0;
+  o.levels = 0;
+  try {
+    o.validate();
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("planning-length"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("levels"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace gridwalk::loco
