@@ -1,6 +1,7 @@
 #include "gridwalk/sim/physics.hpp"
 
 #include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/distance.h>
 
 #include <chrono>
 #include <cmath>
@@ -75,9 +76,29 @@ struct WalkSimulator::Impl {
   loco::SoleShape sole;
   SimTK::Transform X_foot_sole_left, X_foot_sole_right;  // sole frame in the foot link
   const loco::Pattern* pattern = nullptr;
-  double t_end = 0;
   std::vector<std::unique_ptr<fcl::CollisionGeometryd>> scene_shapes;
   SimTK::Force::Custom servo;
+
+  // A run under way (start() to finish()).
+  struct Run {
+    std::unique_ptr<SimTK::Integrator> integrator;
+    std::unique_ptr<SimTK::TimeStepper> stepper;
+    WalkResult r;
+    Eigen::Vector2d stance_start[2] = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
+    bool in_stance[2] = {false, false};
+    std::vector<bool> scene_link_seen;
+    double wall0 = 0, wall_spent = 0;
+    int next_record = 0;
+    long measured = 0;
+    std::vector<long> saturated;
+    SimTK::Vector_<SimTK::SpatialVec> body_forces;
+    SimTK::Vector_<SimTK::Vec3> particle_forces;
+    SimTK::Vector mobility_forces;
+    bool done = false;  // fell, or the integration failed
+  };
+  std::unique_ptr<Run> run;
+  // Measures the integrator's current state; returns false when the robot fell.
+  bool measure(bool record);
 
   // The reference at time t: joint positions and rates, the planned root yaw, the support.
   void reference(double t, Eigen::VectorXd* q, Eigen::VectorXd* qd, double* yaw,
@@ -254,11 +275,172 @@ WalkSimulator::WalkSimulator(const std::string& urdf_path, const Scene& scene,
 
 WalkSimulator::~WalkSimulator() = default;
 
-WalkResult WalkSimulator::run(const loco::Pattern& pattern) {
+bool WalkSimulator::Impl::measure(bool record) {
+  Impl& m = *this;
+  Run& u = *run;
+  WalkResult& r = u.r;
+  auto& stance_start = u.stance_start;
+  auto& in_stance = u.in_stance;
+  auto& scene_link_seen = u.scene_link_seen;
+  auto& saturated = u.saturated;
+  auto& body_forces = u.body_forces;
+  auto& particle_forces = u.particle_forces;
+  auto& mobility_forces = u.mobility_forces;
+  const SimTK::State& s = u.integrator->getState();
+  const double t = s.getTime();
+  ++u.measured;
+  m.system.realize(s, SimTK::Stage::Dynamics);
+  TraceRow row;
+  row.t = t;
+  const SimTK::Transform X_root = m.robot.base.getBodyTransform(s);
+  row.base = Eigen::Vector3d(X_root.p()[0], X_root.p()[1], X_root.p()[2]);
+  const SimTK::Mat33 R = X_root.R().asMat33();
+  row.trunk_roll_deg = std::atan2(R(2, 1), R(2, 2)) * kRadToDeg;
+  row.trunk_pitch_deg = std::atan2(-R(2, 0), std::hypot(R(2, 1), R(2, 2))) * kRadToDeg;
+  const double tilt = std::acos(std::clamp(R(2, 2), -1.0, 1.0)) * kRadToDeg;
+
+  // Contact forces on the soles: normal loads and the CoP.
+  Eigen::Vector3d moment = Eigen::Vector3d::Zero(), force = Eigen::Vector3d::Zero();
+  const int n = m.contact.getNumContactForces(s);
+  const SimTK::ContactSnapshot& active = m.tracker.getActiveContacts(s);
+  for (int i = 0; i < n; ++i) {
+    const SimTK::ContactForce& cf = m.contact.getContactForce(s, i);
+    const SimTK::Contact& c = active.getContactById(cf.getContactId());
+    const SimTK::MobilizedBodyIndex b1 =
+        m.tracker.getMobilizedBody(c.getSurface1()).getMobilizedBodyIndex();
+    const SimTK::MobilizedBodyIndex b2 =
+        m.tracker.getMobilizedBody(c.getSurface2()).getMobilizedBodyIndex();
+    // The force on the robot's body (the other one is Ground).
+    const bool robot_is_2 = b1 == SimTK::GroundIndex;
+    const SimTK::MobilizedBodyIndex body = robot_is_2 ? b2 : b1;
+    const SimTK::SpatialVec F2 = cf.getForceOnSurface2();
+    const double sign = robot_is_2 ? 1.0 : -1.0;
+    const SimTK::Vec3 f = sign * F2[1], mo = sign * F2[0];
+    const SimTK::Vec3 p = cf.getContactPoint();
+    const SimTK::Vec3 m0 = mo + p % f;
+    moment += Eigen::Vector3d(m0[0], m0[1], m0[2]);
+    force += Eigen::Vector3d(f[0], f[1], f[2]);
+    if (body == m.robot.link[m.left_foot].getMobilizedBodyIndex()) row.normal_force_left += f[2];
+    if (body == m.robot.link[m.right_foot].getMobilizedBodyIndex()) row.normal_force_right += f[2];
+  }
+  std::vector<Eigen::Isometry3d> loaded;
+  const Eigen::Isometry3d X_l =
+      loco::to_eigen(m.robot.link[m.left_foot].getBodyTransform(s)) * m.X_FS[0];
+  const Eigen::Isometry3d X_r =
+      loco::to_eigen(m.robot.link[m.right_foot].getBodyTransform(s)) * m.X_FS[1];
+  if (row.normal_force_left > 10) loaded.push_back(X_l);
+  if (row.normal_force_right > 10) loaded.push_back(X_r);
+  if (force.z() > 10 && !loaded.empty()) {
+    row.cop = Eigen::Vector2d(-moment.y() / force.z(), moment.x() / force.z());
+    row.cop_margin_m = loco::support_margin(loaded, m.sole, row.cop);
+    r.min_cop_margin_m = std::min(r.min_cop_margin_m, row.cop_margin_m);
+  }
+
+  // Slip of the stance soles: a sole in its planned stance that carries load (over 10 % of
+  // the weight) is anchored where it first did; its slip is how far it has moved since.
+  Eigen::VectorXd q_ref, qd_ref;
+  double yaw;
+  loco::Support support;
+  m.reference(t, &q_ref, &qd_ref, &yaw, &support);
+  const Eigen::Isometry3d* soles[2] = {&X_l, &X_r};
+  const double loads[2] = {row.normal_force_left, row.normal_force_right};
+  const double weight = m.matter.calcSystemMass(s) * 9.81;
+  for (int f = 0; f < 2; ++f) {
+    const bool planned =
+        f == 0 ? support != loco::Support::kRight : support != loco::Support::kLeft;
+    const bool stance = planned && loads[f] > 0.1 * weight;
+    const Eigen::Vector2d xy = soles[f]->translation().head<2>();
+    if (stance && !in_stance[f]) stance_start[f] = xy;
+    in_stance[f] = stance;
+    if (stance) row.slip_m = std::max(row.slip_m, (xy - stance_start[f]).norm());
+  }
+
+  // Bodies other than the feet on the floor; links touching scene bodies.
+  for (const loco::LinkBox& b : m.d.boxes) {
+    const Eigen::Isometry3d X = loco::to_eigen(m.robot.link[b.link].getBodyTransform(s)) * b.X_LG;
+    if (b.link != m.left_foot && b.link != m.right_foot) {
+      double lowest = std::numeric_limits<double>::infinity();
+      for (int c = 0; c < 8; ++c) {
+        const Eigen::Vector3d p = X * Eigen::Vector3d(((c & 1) ? 0.5 : -0.5) * b.size.x(),
+                                                      ((c & 2) ? 0.5 : -0.5) * b.size.y(),
+                                                      ((c & 4) ? 0.5 : -0.5) * b.size.z());
+        lowest = std::min(lowest, p.z());
+      }
+      if (lowest < 0.003) row.floor_contact_other = true;
+    }
+    if (!m.solids.empty()) {
+      const fcl::Boxd shape(b.size.x(), b.size.y(), b.size.z());
+      const double radius = 0.5 * b.size.norm();
+      for (std::size_t i = 0; i < m.solids.size(); ++i) {
+        const Box& sb = m.solids[i];
+        const Eigen::Vector3d c = X.translation();
+        const double apart = (c - c.cwiseMax(sb.min).cwiseMin(sb.max)).norm() - radius;
+        const Eigen::Isometry3d X_box(Eigen::Translation3d(0.5 * (sb.min + sb.max)));
+        if (record && apart < r.min_clearance_m) {  // the clearance, every record
+          fcl::DistanceRequestd request;
+          fcl::DistanceResultd result;
+          fcl::distance(&shape, fcl_transform(X), m.scene_shapes[i].get(), fcl_transform(X_box),
+                        request, result);
+          r.min_clearance_m = std::min(r.min_clearance_m, std::max(0.0, result.min_distance));
+        }
+        if (apart > 0) continue;  // far apart
+        fcl::CollisionRequestd request;
+        fcl::CollisionResultd result;
+        fcl::collide(&shape, fcl_transform(X), m.scene_shapes[i].get(), fcl_transform(X_box),
+                     request, result);
+        if (result.isCollision()) {
+          row.scene_contact = true;
+          if (!scene_link_seen[b.link]) {
+            scene_link_seen[b.link] = true;
+            r.scene_contact_links.push_back(m.d.links[b.link]);
+          }
+        }
+      }
+    }
+  }
+  // Joints whose servo torque sits at the URDF's effort limit.
+  m.servo.calcForceContribution(s, body_forces, particle_forces, mobility_forces);
+  for (std::size_t j = 0; j < m.robot.joint.size(); ++j) {
+    const double limit = m.d.joints[j].effort;
+    const double tau = mobility_forces[m.robot.joint[j].getFirstUIndex(s)];
+    if (limit > 0 && std::abs(tau) >= limit * (1 - 1e-9)) ++saturated[j];
+  }
+  r.scene_contacts += row.scene_contact ? 1 : 0;
+  r.other_body_on_floor = r.other_body_on_floor || row.floor_contact_other;
+  r.max_trunk_tilt_deg = std::max(r.max_trunk_tilt_deg, tilt);
+  r.max_trunk_roll_deg = std::max(r.max_trunk_roll_deg, std::abs(row.trunk_roll_deg));
+  r.max_trunk_pitch_deg = std::max(r.max_trunk_pitch_deg, std::abs(row.trunk_pitch_deg));
+  r.max_slip_m = std::max(r.max_slip_m, row.slip_m);
+  r.min_base_height_m = std::min(r.min_base_height_m, row.base.z());
+  if (record) {
+    r.trace.push_back(row);
+    ++u.next_record;
+  }
+  r.sim_time_s = t;
+  // The fall verdict: tilt over 20 deg, base under 60 % of its standing height, a body other
+  // than the soles on the floor.
+  std::string why;
+  if (tilt > 20)
+    why = "trunk tilt " + format_number(std::round(tilt * 10) / 10) + " deg > 20 deg";
+  else if (row.base.z() < 0.6 * r.standing_height_m)
+    why = "base height " + format_number(std::round(row.base.z() * 1000) / 1000) +
+          " m < 60 % of standing";
+  else if (row.floor_contact_other)
+    why = "a body other than the soles touched the floor";
+  if (!why.empty()) {
+    r.fell = true;
+    r.fall_reason = why;
+    r.fall_time_s = t;
+    if (!record) r.trace.push_back(row);
+    return false;
+  }
+  return true;
+}
+
+void WalkSimulator::start(const loco::Pattern& pattern) {
   Impl& m = *impl_;
   if (pattern.samples.empty()) throw InputError("empty pattern");
   m.pattern = &pattern;
-  m.t_end = pattern.samples.back().t + m.o.extra_stand_s;
   SimTK::State state = m.system.realizeTopology();
   // The first posture, soles on the floor.
   const loco::Posture& p0 = pattern.samples.front().posture;
@@ -288,7 +470,9 @@ WalkResult WalkSimulator::run(const loco::Pattern& pattern) {
       m.kd[j] = std::min(leg ? m.o.kd_leg : m.o.kd_body, inertia / tau_min);
     }
   }
-  std::unique_ptr<SimTK::Integrator> integ;
+  m.run = std::make_unique<Impl::Run>();
+  Impl::Run& u = *m.run;
+  std::unique_ptr<SimTK::Integrator>& integ = u.integrator;
   if (m.o.integrator == "runge-kutta-merson")
     integ = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(m.system);
   else if (m.o.integrator == "cpodes")
@@ -299,184 +483,83 @@ WalkResult WalkSimulator::run(const loco::Pattern& pattern) {
   integrator.setAccuracy(m.o.accuracy);
   integrator.setMaximumStepSize(m.o.max_step_s);
   integrator.setReturnEveryInternalStep(true);
-  SimTK::TimeStepper stepper(m.system, integrator);
-  stepper.setReportAllSignificantStates(true);  // return after each internal step
-  stepper.initialize(state);
+  u.stepper = std::make_unique<SimTK::TimeStepper>(m.system, integrator);
+  u.stepper->setReportAllSignificantStates(true);  // return after each internal step
+  u.stepper->initialize(state);
 
-  WalkResult r;
+  WalkResult& r = u.r;
   r.standing_height_m = p0.X_WB.translation().z();
   r.min_base_height_m = r.standing_height_m;
   r.min_cop_margin_m = std::numeric_limits<double>::infinity();
-  // Slip: where each sole stood when its stance began.
-  Eigen::Vector2d stance_start[2] = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
-  bool in_stance[2] = {false, false};
-  std::vector<bool> scene_link_seen(m.d.links.size(), false);
-  const double wall0 = wall_seconds();
+  r.min_clearance_m = std::numeric_limits<double>::infinity();
+  u.scene_link_seen.assign(m.d.links.size(), false);
+  u.saturated.assign(m.robot.joint.size(), 0);
   // Measured after every internal integration step (see setReturnEveryInternalStep above); a
   // trace row every record_dt_s.
-  int next_record = 0;
-  long measured = 0;
-  std::vector<long> saturated(m.robot.joint.size(), 0);
-  SimTK::Vector_<SimTK::SpatialVec> body_forces;
-  SimTK::Vector_<SimTK::Vec3> particle_forces;
-  SimTK::Vector mobility_forces;
-  for (bool first = true;; first = false) {
-    const double target = next_record * m.o.record_dt_s;
-    if (!first) {
-      try {
-        stepper.stepTo(target);
-      } catch (const std::exception& e) {
-        r.fell = true;
-        r.fall_reason = std::string("the integration failed: ") + e.what();
-        r.fall_time_s = integrator.getState().getTime();
-        break;
-      }
-    }
-    const SimTK::State& s = integrator.getState();
-    const double t = s.getTime();
-    ++measured;
-    const bool record = std::abs(t - target) < 1e-9;
-    m.system.realize(s, SimTK::Stage::Dynamics);
-    TraceRow row;
-    row.t = t;
-    const SimTK::Transform X_root = m.robot.base.getBodyTransform(s);
-    row.base = Eigen::Vector3d(X_root.p()[0], X_root.p()[1], X_root.p()[2]);
-    const SimTK::Mat33 R = X_root.R().asMat33();
-    row.trunk_roll_deg = std::atan2(R(2, 1), R(2, 2)) * kRadToDeg;
-    row.trunk_pitch_deg = std::atan2(-R(2, 0), std::hypot(R(2, 1), R(2, 2))) * kRadToDeg;
-    const double tilt = std::acos(std::clamp(R(2, 2), -1.0, 1.0)) * kRadToDeg;
+  const double w0 = wall_seconds();
+  if (!m.measure(true)) u.done = true;
+  u.wall_spent += wall_seconds() - w0;
+}
 
-    // Contact forces on the soles: normal loads and the CoP.
-    Eigen::Vector3d moment = Eigen::Vector3d::Zero(), force = Eigen::Vector3d::Zero();
-    const int n = m.contact.getNumContactForces(s);
-    const SimTK::ContactSnapshot& active = m.tracker.getActiveContacts(s);
-    for (int i = 0; i < n; ++i) {
-      const SimTK::ContactForce& cf = m.contact.getContactForce(s, i);
-      const SimTK::Contact& c = active.getContactById(cf.getContactId());
-      const SimTK::MobilizedBodyIndex b1 =
-          m.tracker.getMobilizedBody(c.getSurface1()).getMobilizedBodyIndex();
-      const SimTK::MobilizedBodyIndex b2 =
-          m.tracker.getMobilizedBody(c.getSurface2()).getMobilizedBodyIndex();
-      // The force on the robot's body (the other one is Ground).
-      const bool robot_is_2 = b1 == SimTK::GroundIndex;
-      const SimTK::MobilizedBodyIndex body = robot_is_2 ? b2 : b1;
-      const SimTK::SpatialVec F2 = cf.getForceOnSurface2();
-      const double sign = robot_is_2 ? 1.0 : -1.0;
-      const SimTK::Vec3 f = sign * F2[1], mo = sign * F2[0];
-      const SimTK::Vec3 p = cf.getContactPoint();
-      const SimTK::Vec3 m0 = mo + p % f;
-      moment += Eigen::Vector3d(m0[0], m0[1], m0[2]);
-      force += Eigen::Vector3d(f[0], f[1], f[2]);
-      if (body == m.robot.link[m.left_foot].getMobilizedBodyIndex()) row.normal_force_left += f[2];
-      if (body == m.robot.link[m.right_foot].getMobilizedBodyIndex())
-        row.normal_force_right += f[2];
-    }
-    std::vector<Eigen::Isometry3d> loaded;
-    const Eigen::Isometry3d X_l =
-        loco::to_eigen(m.robot.link[m.left_foot].getBodyTransform(s)) * m.X_FS[0];
-    const Eigen::Isometry3d X_r =
-        loco::to_eigen(m.robot.link[m.right_foot].getBodyTransform(s)) * m.X_FS[1];
-    if (row.normal_force_left > 10) loaded.push_back(X_l);
-    if (row.normal_force_right > 10) loaded.push_back(X_r);
-    if (force.z() > 10 && !loaded.empty()) {
-      row.cop = Eigen::Vector2d(-moment.y() / force.z(), moment.x() / force.z());
-      row.cop_margin_m = loco::support_margin(loaded, m.sole, row.cop);
-      r.min_cop_margin_m = std::min(r.min_cop_margin_m, row.cop_margin_m);
-    }
-
-    // Slip of the stance soles: a sole in its planned stance that carries load (over 10 % of
-    // the weight) is anchored where it first did; its slip is how far it has moved since.
-    Eigen::VectorXd q_ref, qd_ref;
-    double yaw;
-    loco::Support support;
-    m.reference(t, &q_ref, &qd_ref, &yaw, &support);
-    const Eigen::Isometry3d* soles[2] = {&X_l, &X_r};
-    const double loads[2] = {row.normal_force_left, row.normal_force_right};
-    const double weight = m.matter.calcSystemMass(s) * 9.81;
-    for (int f = 0; f < 2; ++f) {
-      const bool planned =
-          f == 0 ? support != loco::Support::kRight : support != loco::Support::kLeft;
-      const bool stance = planned && loads[f] > 0.1 * weight;
-      const Eigen::Vector2d xy = soles[f]->translation().head<2>();
-      if (stance && !in_stance[f]) stance_start[f] = xy;
-      in_stance[f] = stance;
-      if (stance) row.slip_m = std::max(row.slip_m, (xy - stance_start[f]).norm());
-    }
-
-    // Bodies other than the feet on the floor; links touching scene bodies.
-    for (const loco::LinkBox& b : m.d.boxes) {
-      const Eigen::Isometry3d X = loco::to_eigen(m.robot.link[b.link].getBodyTransform(s)) * b.X_LG;
-      if (b.link != m.left_foot && b.link != m.right_foot) {
-        double lowest = std::numeric_limits<double>::infinity();
-        for (int c = 0; c < 8; ++c) {
-          const Eigen::Vector3d p = X * Eigen::Vector3d(((c & 1) ? 0.5 : -0.5) * b.size.x(),
-                                                        ((c & 2) ? 0.5 : -0.5) * b.size.y(),
-                                                        ((c & 4) ? 0.5 : -0.5) * b.size.z());
-          lowest = std::min(lowest, p.z());
-        }
-        if (lowest < 0.003) row.floor_contact_other = true;
-      }
-      if (!m.solids.empty()) {
-        const fcl::Boxd shape(b.size.x(), b.size.y(), b.size.z());
-        const double radius = 0.5 * b.size.norm();
-        for (std::size_t i = 0; i < m.solids.size(); ++i) {
-          const Box& sb = m.solids[i];
-          const Eigen::Vector3d c = X.translation();
-          if ((c - c.cwiseMax(sb.min).cwiseMin(sb.max)).norm() > radius) continue;  // far apart
-          fcl::CollisionRequestd request;
-          fcl::CollisionResultd result;
-          const Eigen::Isometry3d X_box(Eigen::Translation3d(0.5 * (sb.min + sb.max)));
-          fcl::collide(&shape, fcl_transform(X), m.scene_shapes[i].get(), fcl_transform(X_box),
-                       request, result);
-          if (result.isCollision()) {
-            row.scene_contact = true;
-            if (!scene_link_seen[b.link]) {
-              scene_link_seen[b.link] = true;
-              r.scene_contact_links.push_back(m.d.links[b.link]);
-            }
-          }
-        }
-      }
-    }
-    // Joints whose servo torque sits at the URDF's effort limit.
-    m.servo.calcForceContribution(s, body_forces, particle_forces, mobility_forces);
-    for (std::size_t j = 0; j < m.robot.joint.size(); ++j) {
-      const double limit = m.d.joints[j].effort;
-      const double tau = mobility_forces[m.robot.joint[j].getFirstUIndex(s)];
-      if (limit > 0 && std::abs(tau) >= limit * (1 - 1e-9)) ++saturated[j];
-    }
-    r.scene_contacts += row.scene_contact ? 1 : 0;
-    r.other_body_on_floor = r.other_body_on_floor || row.floor_contact_other;
-    r.max_trunk_tilt_deg = std::max(r.max_trunk_tilt_deg, tilt);
-    r.max_trunk_roll_deg = std::max(r.max_trunk_roll_deg, std::abs(row.trunk_roll_deg));
-    r.max_trunk_pitch_deg = std::max(r.max_trunk_pitch_deg, std::abs(row.trunk_pitch_deg));
-    r.max_slip_m = std::max(r.max_slip_m, row.slip_m);
-    r.min_base_height_m = std::min(r.min_base_height_m, row.base.z());
-    if (record) {
-      r.trace.push_back(row);
-      ++next_record;
-    }
-    r.sim_time_s = t;
-    // The fall verdict: tilt over 20 deg, base under 60 % of its standing height, a body other
-    // than the soles on the floor.
-    std::string why;
-    if (tilt > 20)
-      why = "trunk tilt " + format_number(std::round(tilt * 10) / 10) + " deg > 20 deg";
-    else if (row.base.z() < 0.6 * r.standing_height_m)
-      why = "base height " + format_number(std::round(row.base.z() * 1000) / 1000) +
-            " m < 60 % of standing";
-    else if (row.floor_contact_other)
-      why = "a body other than the soles touched the floor";
-    if (!why.empty()) {
-      r.fell = true;
-      r.fall_reason = why;
-      r.fall_time_s = t;
-      if (!record) r.trace.push_back(row);
+bool WalkSimulator::advance_to(double t_stop) {
+  Impl& m = *impl_;
+  if (!m.run) throw InputError("walk simulation: advance_to() before start()");
+  Impl::Run& u = *m.run;
+  if (u.done) return false;
+  const double w0 = wall_seconds();
+  while (u.next_record * m.o.record_dt_s <= t_stop + 1e-9) {
+    const double target = u.next_record * m.o.record_dt_s;
+    try {
+      u.stepper->stepTo(target);
+    } catch (const std::exception& e) {
+      u.r.fell = true;
+      u.r.fall_reason = std::string("the integration failed: ") + e.what();
+      u.r.fall_time_s = u.integrator->getState().getTime();
+      u.done = true;
       break;
     }
-    if (next_record * m.o.record_dt_s > m.t_end + 1e-9) break;
+    const double t = u.integrator->getState().getTime();
+    if (!m.measure(std::abs(t - target) < 1e-9)) {
+      u.done = true;
+      break;
+    }
   }
-  r.wall_time_s = wall_seconds() - wall0;
+  u.wall_spent += wall_seconds() - w0;
+  return !u.done;
+}
+
+double WalkSimulator::time() const {
+  return impl_->run ? impl_->run->integrator->getState().getTime() : 0.0;
+}
+
+const WalkResult& WalkSimulator::result() const {
+  if (!impl_->run) throw InputError("walk simulation: result() before start()");
+  return impl_->run->r;
+}
+
+int WalkSimulator::link_index(const std::string& name) const {
+  const auto it = impl_->d.link_of.find(name);
+  if (it == impl_->d.link_of.end()) throw InputError("the robot has no link " + name);
+  return it->second;
+}
+
+Eigen::Isometry3d WalkSimulator::link_pose(int link) const {
+  const Impl& m = *impl_;
+  if (!m.run) throw InputError("walk simulation: link_pose() before start()");
+  const SimTK::State& s = m.run->integrator->getState();
+  m.system.realize(s, SimTK::Stage::Position);
+  return loco::to_eigen(m.robot.link[static_cast<std::size_t>(link)].getBodyTransform(s));
+}
+
+WalkResult WalkSimulator::finish() {
+  Impl& m = *impl_;
+  if (!m.run) throw InputError("walk simulation: finish() before start()");
+  Impl::Run& u = *m.run;
+  WalkResult r = std::move(u.r);
+  const SimTK::Integrator& integrator = *u.integrator;
+  const std::vector<long>& saturated = u.saturated;
+  const long measured = u.measured;
+  r.wall_time_s = u.wall_spent;
   r.integrator_steps = integrator.getNumStepsTaken();
   r.measured_steps = measured;
   for (std::size_t j = 0; j < saturated.size(); ++j)
@@ -485,8 +568,16 @@ WalkResult WalkSimulator::run(const loco::Pattern& pattern) {
                                       static_cast<double>(saturated[j]) / std::max(1L, measured));
   r.force_evaluations = integrator.getNumRealizations();
   if (!std::isfinite(r.min_cop_margin_m)) r.min_cop_margin_m = 0;
+  if (!std::isfinite(r.min_clearance_m)) r.min_clearance_m = -1;
+  m.run.reset();
   m.pattern = nullptr;
   return r;
+}
+
+WalkResult WalkSimulator::run(const loco::Pattern& pattern) {
+  start(pattern);
+  advance_to(pattern.samples.back().t + impl_->o.extra_stand_s);
+  return finish();
 }
 
 }  // namespace gridwalk::sim

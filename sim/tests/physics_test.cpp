@@ -162,6 +162,29 @@ TEST(PhysicsTest, TouchesOfSceneBodiesAreCounted) {
   EXPECT_THROW(WalkSimulator(loco::default_robot_path(), Scene(), bad), InputError);
 }
 
+// The clearance to a box beside the path, two ways: FCL on the simulated links every 5 ms, and
+// the planned postures' silhouettes (their left extent) while the robot is alongside the box.
+TEST(PhysicsTest, ClearanceToABoxBesideThePath) {
+  Scene scene;
+  const Box box{Eigen::Vector3d(0.3, 0.55, 0.0), Eigen::Vector3d(0.9, 0.8, 1.6)};
+  scene.boxes.push_back(box);
+  const Simulated r = simulate("flat_walk.yaml", true, PhysicsOptions(), scene);
+  print("walk beside a box", r.result);
+  loco::RobotModel model = loco::RobotModel::load(loco::default_robot_path());
+  double planned = 1e9;
+  for (const loco::PatternSample& s : r.pattern.samples) {
+    const loco::Silhouette sil = loco::silhouette(model, s.posture, 0.0);
+    const Eigen::Vector3d base = s.posture.X_WB.translation();
+    if (base.x() + sil.front < box.min.x() || base.x() + sil.back > box.max.x()) continue;
+    planned = std::min(planned, box.min.y() - (base.y() + sil.left));
+  }
+  std::printf("clearance to the box: simulated %.4f m, planned silhouettes %.4f m\n",
+              r.result.min_clearance_m, planned);
+  EXPECT_EQ(r.result.scene_contacts, 0);
+  EXPECT_GT(planned, 0.05);
+  EXPECT_NEAR(r.result.min_clearance_m, planned, 0.015);
+}
+
 TEST(PhysicsTest, Jvrc1StandsInHalfSitting) {
   const std::string path = std::string(GRIDWALK_SHARED_DIR) + "/datasets/jvrc1/urdf/jvrc1.urdf";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not found (../shared is absent)";

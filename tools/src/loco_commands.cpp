@@ -178,6 +178,7 @@ int run_walk(const WalkArgs& a) {
       {"max_trunk_pitch_deg", r.max_trunk_pitch_deg},
       {"max_slip_m", r.max_slip_m},
       {"scene_contacts", r.scene_contacts},
+      {"min_clearance_m", r.min_clearance_m},
       {"scene_contact_links", r.scene_contact_links},
       {"other_body_on_floor", r.other_body_on_floor},
       {"standing_height_m", r.standing_height_m},

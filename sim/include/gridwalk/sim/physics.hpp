@@ -64,6 +64,9 @@ struct WalkResult {
   double max_trunk_tilt_deg = 0, max_trunk_roll_deg = 0, max_trunk_pitch_deg = 0;
   double max_slip_m = 0;   //!< largest drift of a sole during one stance [m]
   int scene_contacts = 0;  //!< samples with a robot link touching a scene body
+  /// The smallest distance between a robot link's collision box and a scene body, every 5 ms
+  /// (0 while touching; -1 without scene bodies) [m].
+  double min_clearance_m = -1;
   std::vector<std::string> scene_contact_links;
   bool other_body_on_floor = false;
   double standing_height_m = 0, min_base_height_m = 0;
@@ -83,7 +86,19 @@ class WalkSimulator {
   /// @throws InputError when the URDF, scene or options are bad.
   WalkSimulator(const std::string& urdf_path, const Scene& scene, const PhysicsOptions& options);
   ~WalkSimulator();
+  /// The whole pattern (and options().extra_stand_s), then the summary.
   WalkResult run(const loco::Pattern& pattern);
+
+  // Step by step, for a closed loop: start() at the pattern's first posture; advance_to() as far
+  // as wanted (false once the robot fell); the pattern may grow or be spliced between calls past
+  // the current time (it is read by reference); finish() for the summary.
+  void start(const loco::Pattern& pattern);
+  bool advance_to(double t);
+  WalkResult finish();
+  double time() const;
+  const WalkResult& result() const;  //!< so far
+  int link_index(const std::string& name) const;
+  Eigen::Isometry3d link_pose(int link) const;  //!< now, in the world
 
   struct Impl;  // (public so that the servo force element in the .cpp can see it)
 
