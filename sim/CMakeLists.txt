@@ -1,11 +1,12 @@
 find_package(yaml-cpp REQUIRED)
 find_package(Simbody REQUIRED)
 find_package(fcl REQUIRED)
-gridwalk_library(sim SOURCES src/scene.cpp src/renderer.cpp src/physics.cpp)
-target_link_libraries(gridwalk_sim PUBLIC gridwalk::core gridwalk::stereo gridwalk::loco Eigen3::Eigen
+gridwalk_library(sim SOURCES src/scene.cpp src/renderer.cpp src/physics.cpp src/gate_simulation.cpp)
+target_link_libraries(gridwalk_sim PUBLIC gridwalk::core gridwalk::stereo gridwalk::map gridwalk::loco Eigen3::Eigen
                       PRIVATE yaml-cpp Threads::Threads ${Simbody_LIBRARIES} fcl)
 target_include_directories(gridwalk_sim SYSTEM PRIVATE ${Simbody_INCLUDE_DIR})
 if(GRIDWALK_BUILD_TESTS)
   gridwalk_test(sim_test SOURCES tests/scene_test.cpp tests/renderer_test.cpp LIBS gridwalk::sim)
   gridwalk_test(physics_test SOURCES tests/physics_test.cpp LIBS gridwalk::sim gridwalk::loco)
+  gridwalk_test(gate_sim_test SOURCES tests/gate_simulation_test.cpp LIBS gridwalk::sim gridwalk::loco)
 endif()

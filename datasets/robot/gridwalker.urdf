@@ -312,7 +312,7 @@
     <child link="HEAD"/>
     <origin xyz="0.0000 0.0000 0.0000" rpy="0.000000 0.000000 0.000000"/>
     <axis xyz="0 1 0"/>
-    <limit lower="-0.5236" upper="0.7854" effort="20.0" velocity="4.0"/>
+    <limit lower="-1.0472" upper="0.7854" effort="20.0" velocity="4.0"/>
   </joint>
   <joint name="CAMERA_L_JOINT" type="fixed">
     <parent link="HEAD"/>

@@ -143,9 +143,11 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
     if (sl.passable < 0) {
       sl.passable = 0;
       for (int d = 0; d <= L && !sl.passable; ++d) {
-        const PostureLevel& p = level(d, L);
-        if (p.height <= sl.height - o.clearance_m && free_width(i, d, L) - 2 * margin >= p.width)
-          sl.passable = 1;
+        for (int n = 0; n <= L && !sl.passable; ++n) {
+          const PostureLevel& p = level(d, n);
+          if (p.height <= sl.height - o.clearance_m && free_width(i, d, n) - 2 * margin >= p.width)
+            sl.passable = 1;
+        }
       }
     }
     return sl.passable == 1;
@@ -239,7 +241,11 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
     return w;
   };
 
-  for (int guard = 0; guard < 1000; ++guard) {
+  // Steps that do not advance (sideways into an opening) are few; a plan has at most this many.
+  const int max_steps =
+      static_cast<int>(std::ceil(o.planning_length_m / (0.5 * o.low_step_length_m))) + 4;
+  int in_place = 0;
+  for (int guard = 0; guard < max_steps && in_place < 3; ++guard) {
     if (X >= o.goal_x_m - 0.02) {
       out.goal_reached = true;
       feet_together();
@@ -277,11 +283,11 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
       double h_target;
       if (rate > 0) {
         h_target = now.height - rate * dx;
-      } else {  // up again, no faster than rise_rate, and never where it must come down faster
+      } else {  // up again, no faster than rise_rate, and never above what the space ahead allows
         h_target = std::min(level(0, n).height, now.height + o.rise_rate * dx);
         for (const Slice& sl : slices) {
           if (sl.x < X_next || sl.x > X_reach) continue;
-          h_target = std::min(h_target, allowed_height(sl.x) + o.rise_rate * (sl.x - X_next));
+          h_target = std::min(h_target, allowed_height(sl.x));
         }
       }
       d_next = L;
@@ -321,8 +327,7 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
     if (rate_w <= 0) {
       for (const Slice& sl : slices) {
         if (sl.x < X_next || sl.x > X_reach) continue;
-        w_target = std::min(w_target, allowed_width(sl.x, duck_at(sl.x), n, nullptr) +
-                                          o.rise_rate * (sl.x - X_next));
+        w_target = std::min(w_target, allowed_width(sl.x, duck_at(sl.x), n, nullptr));
       }
     }
     int n_next = L;
@@ -333,10 +338,9 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
       }
     }
     // Sideways towards the middle of the tightest opening ahead.
-    const double y_next =
-        std::isfinite(tightest)
-            ? y + std::clamp(center - y, -o.max_lateral_step_m, o.max_lateral_step_m)
-            : y;
+    double y_next = std::isfinite(tightest)
+                        ? y + std::clamp(center - y, -o.max_lateral_step_m, o.max_lateral_step_m)
+                        : y;
     // Quantised levels and the rates' sampling: make sure the posture fits where the step ends,
     // and that the robot, where it stands across the path, is inside the free interval; if it is
     // not, the step only moves it sideways.
@@ -345,10 +349,66 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
            level(d_next, n_next).width > allowed_width(X_next, d_next, n_next, nullptr)) {
       ++n_next;
     }
-    if (offset_width(X_next, y_next, d_next, n_next) < level(d_next, n_next).width) X_next = X;
+    // Where the robot stands across the path it must be inside the free interval: off the
+    // opening's middle a narrower or lower posture may still fit; if none does, the step only
+    // moves it sideways.
+    auto fit_at = [&](double Xp, double yp, bool change, int* dd, int* nn) {
+      const double h = allowed_height(Xp);
+      for (int a = *dd; a <= (change ? L : *dd); ++a) {
+        for (int b = *nn; b <= (change ? L : *nn); ++b) {
+          const PostureLevel& p = level(a, b);
+          if (p.height <= h && offset_width(Xp, yp, a, b) >= p.width) {
+            *dd = a;
+            *nn = b;
+            return true;
+          }
+        }
+      }
+      return false;
+    };
+    // Towards the tightest opening ahead, as far as the robot still fits where the step ends, or
+    // towards the middle of the free interval there; the posture as planned if it can,
+    // otherwise lower or narrower.
+    double middle = y;
+    allowed_width(X_next, d_next, n_next, &middle);
+    const double y_middle = y + std::clamp(middle - y, -o.max_lateral_step_m, o.max_lateral_step_m);
+    bool fits = false;
+    for (int change = 0; change < 2 && !fits; ++change) {
+      for (double f : {1.0, 0.75, 0.5, 0.25, 0.0, -1.0}) {
+        const double yc = f >= 0 ? y + f * (y_next - y) : y_middle;
+        int a = d_next, b = n_next;
+        if (fit_at(X_next, yc, change == 1, &a, &b)) {
+          y_next = yc;
+          d_next = a;
+          n_next = b;
+          fits = true;
+          break;
+        }
+      }
+    }
+    if (fits && 2 * (X_next - support_x) > level(d_next, n_next).step_length + 1e-9) {
+      // A lower posture takes shorter steps.
+      X_next = std::max(X, support_x + 0.5 * level(d_next, n_next).step_length);
+      int a = d_next, b = n_next;
+      fits = fit_at(X_next, y_next, false, &a, &b);
+    }
+    if (!fits) {  // in place, sideways if that fits, and no higher or wider than now
+      X_next = X;
+      int a = std::min(d, d_next), b = std::min(n, n_next);
+      if (fit_at(X, y_middle, true, &a, &b)) {
+        d_next = a;
+        n_next = b;
+        y_next = y_middle;
+      } else {  // nothing fits there either: stay as it is
+        d_next = d;
+        n_next = n;
+        y_next = y;
+      }
+    }
     const double side = moving == 0 ? 0.5 : -0.5;
     const double foot_x = 2 * X_next - support_x;
     add_step(foot_x, y_next + side * o.foot_spacing_m, level(d_next, n_next), X_next, y_next);
+    in_place = X_next > X + 1e-6 ? 0 : in_place + 1;
     X = X_next;
     y = y_next;
     d = d_next;

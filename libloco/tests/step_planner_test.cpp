@@ -183,7 +183,10 @@ TEST_F(PlannerTest, SteersToAnOffsetOpening) {
   EXPECT_TRUE(last.goal_reached) << last.stop_reason;
   for (const PlannedStep& s : steps) {
     if (std::abs(s.x - 5.0) < 0.2) {
-      EXPECT_NEAR(s.y, 0.35, 0.06) << "x " << s.x;
+      // Steered towards the opening (1.0 m wide about y = 0.35) and inside it with its width,
+      // the clearance and the sway (a narrower posture where it is off the middle).
+      EXPECT_GT(s.y, 0.2) << "x " << s.x;
+      EXPECT_LE(std::abs(s.y - 0.35) + 0.5 * s.robot_width, 0.5 - 0.07 + 1e-9) << "x " << s.x;
     }
   }
 }
@@ -199,6 +202,59 @@ TEST(PlannerOptionsTest, BadOptionsAreNamed) {
     EXPECT_NE(std::string(e.what()).find("planning-length"), std::string::npos);
     EXPECT_NE(std::string(e.what()).find("levels"), std::string::npos);
   }
+}
+
+}  // namespace
+}  // namespace gridwalk::loco
+
+namespace gridwalk::loco {
+namespace {
+
+// Online: replanning at every step (one step ahead of the walk) and continuing the pattern gives
+// the pattern the same steps planned at once would (the preview window only sees steps already
+// known at each replanning).
+TEST_F(PlannerTest, ReplanningEveryStepMatchesTheStepsPlannedAtOnce) {
+  const FreeSpaceGrid g = grid_with({});
+  WalkPlan start;
+  start.stand_after_s = 0;
+  Pattern online = generator_->generate(start);
+  PlannerState s;
+  double T = start.stand_before_s;
+  std::vector<StepSpec> taken;
+  for (int i = 0; i < 12; ++i) {
+    // The first steps are known from the start (the standing before them is one preview).
+    const std::size_t k = i == 0 ? 0 : static_cast<std::size_t>(std::lround(T / online.dt));
+    const PatternSample& at = online.samples[k];
+    s.left = Eigen::Vector3d(at.X_WLsole.translation().x(), at.X_WLsole.translation().y(), 0);
+    s.right = Eigen::Vector3d(at.X_WRsole.translation().x(), at.X_WRsole.translation().y(), 0);
+    const StepPlan p = planner_->plan(s, g);
+    ASSERT_FALSE(p.steps.empty());
+    WalkPlan rest;
+    rest.stand_before_s = i == 0 ? start.stand_before_s : 0;
+    for (const PlannedStep& ps : p.steps) rest.steps.push_back(ps.spec);
+    const Continuation from{&online, k};
+    splice(&online, generator_->generate(rest, &from));
+    taken.push_back(p.steps.front().spec);
+    s.next_foot = taken.back().foot == Foot::kLeft ? Foot::kRight : Foot::kLeft;
+    T += taken.back().double_support_s + taken.back().single_support_s;
+  }
+  // Up to where the preview (1.6 s) of the online pattern starts to see steps the one planned at
+  // once does not have (it stops after the taken steps).
+  WalkPlan once = start;
+  once.steps = taken;
+  once.stand_after_s = 2.0;
+  const Pattern at_once = generator_->generate(once);
+  const std::size_t K = static_cast<std::size_t>(std::lround((T - 1.6) / online.dt));
+  double dq = 0, dc = 0;
+  for (std::size_t k = 0; k < K; ++k) {
+    dq = std::max(
+        dq, (online.samples[k].posture.q - at_once.samples[k].posture.q).cwiseAbs().maxCoeff());
+    dc = std::max(dc, (online.samples[k].com_plan.x - at_once.samples[k].com_plan.x).norm() +
+                          (online.samples[k].com_plan.y - at_once.samples[k].com_plan.y).norm());
+  }
+  std::printf("online vs at once over %.1f s: q %.2e rad, CoM %.2e m\n", K * online.dt, dq, dc);
+  EXPECT_LT(dq, 1e-6);
+  EXPECT_LT(dc, 1e-6);
 }
 
 }  // namespace

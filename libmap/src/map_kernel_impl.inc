@@ -26,6 +26,9 @@ void PROJECT_ROW(const RowProjection& p, int i0, int i1, std::uint8_t* __restric
     const bool finite = Z < 1e30f;  // depths are positive or +inf (NaN compares false too)
     std::uint8_t c = z < Z ? kVacant : kHidden;
     c = std::fabs(Z - z) < p.tolerance ? kOccupied : c;
+    // Negative: no surface known, but nothing before -Z (free up to there, no range beyond).
+    const std::uint8_t c_free = z < -Z - p.tolerance ? kVacant : kNoRange;
+    c = Z < 0.0f ? c_free : c;
     c = finite ? c : kNoRange;
     codes[i - i0] = in ? c : kSkip;
   }
@@ -44,8 +47,8 @@ void ACCUMULATE_ROW(const std::uint8_t* __restrict codes, std::uint32_t* __restr
     o += occ;
     v += vac;
     std::uint32_t s = (occ | vac) ? kObs : state;
-    s = ((c == kNoRange) & (state != kObs)) ? kUnk : s;       // no range: Unknown unless Observed
-    s = ((c == kHidden) & (state == kOov)) ? kHid : s;         // behind: Hidden unless seen otherwise
+    s = ((c == kNoRange) & (state != kObs)) ? kUnk : s;  // no range: Unknown unless Observed
+    s = ((c == kHidden) & (state == kOov)) ? kHid : s;   // behind: Hidden unless seen otherwise
     cells[i] = s | (o << 2) | (v << 17);
   }
 }

@@ -1,5 +1,7 @@
 #include "gridwalk/map/stereo_depth.hpp"
 
+#include <opencv2/imgproc.hpp>
+
 #include <cmath>
 #include <limits>
 
@@ -11,6 +13,12 @@ namespace gridwalk::map {
 namespace {
 
 stereo::MatcherOptions with_range(const stereo::StereoCalibration& c, const StereoDepthOptions& o) {
+  FieldErrors e;
+  if (o.edge_free_radius_px < 1 || o.edge_free_radius_px > 100)
+    e.add("edge-free-radius", std::to_string(o.edge_free_radius_px), "1 to 100 px");
+  if (!(o.edge_free_margin_m >= 0) || !std::isfinite(o.edge_free_margin_m))
+    e.add("edge-free-margin", format_number(o.edge_free_margin_m), ">= 0 m");
+  e.throw_if_any("bad stereo depth options");
   const stereo::DisparityRange r = stereo::disparity_range_for_depths(
       stereo::Rectifier(c).geometry(), o.depth_near_m, o.depth_far_m);
   stereo::MatcherOptions m = o.matcher;
@@ -57,8 +65,26 @@ Status StereoDepth::compute(const cv::Mat& left, const cv::Mat& right,
   for (int y = 0; y < range.p_C.rows; ++y) {
     const cv::Vec3f* p = range.p_C[y];
     float* z = out->depth_m[y];
-    for (int x = 0; x < range.p_C.cols; ++x)
+    const std::uint8_t* far = d.beyond_range[y];
+    const float far_depth = static_cast<float>(options_.depth_far_m);
+    for (int x = 0; x < range.p_C.cols; ++x) {
       z[x] = std::isfinite(p[x][2]) ? p[x][2] : std::numeric_limits<float>::infinity();
+      if (options_.beyond_range_as_far && far[x]) z[x] = far_depth;
+    }
+  }
+  if (options_.edge_free_space) {
+    // The nearest range around every pixel (invalid ones are +inf and never the minimum).
+    const int k = 2 * options_.edge_free_radius_px + 1;
+    cv::Mat1f nearest;
+    cv::erode(out->depth_m, nearest, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k)));
+    const float margin = static_cast<float>(options_.edge_free_margin_m);
+    for (int y = 0; y < nearest.rows; ++y) {
+      float* z = out->depth_m[y];
+      const float* n = nearest[y];
+      for (int x = 0; x < nearest.cols; ++x) {
+        if (!std::isfinite(z[x]) && std::isfinite(n[x]) && n[x] > margin) z[x] = -(n[x] - margin);
+      }
+    }
   }
   out->camera = camera_;
   // p_rect = R p_raw, so the rectified camera is X_WL R^T.

@@ -48,6 +48,7 @@ FrameLabel reference_label(const GridSpec& g, const DepthFrame& f, std::int64_t 
     return FrameLabel::kOutOfView;
   const double Z = f.depth_m(iv, iu);
   if (!std::isfinite(Z)) return FrameLabel::kUnknown;
+  if (Z < 0) return p.z() < -Z - g.resolution ? FrameLabel::kVacant : FrameLabel::kUnknown;
   if (std::abs(Z - p.z()) < g.resolution) return FrameLabel::kOccupied;
   return p.z() < Z ? FrameLabel::kVacant : FrameLabel::kHidden;
 }
@@ -77,6 +78,38 @@ TEST(DenseMapTest, FrameLabelsMatchTheDefinitionCellByCell) {
   EXPECT_EQ(labels[g.index(c)], FrameLabel::kVacant);
   ASSERT_TRUE(g.key_of(Eigen::Vector3d(3.5, 0.1, 1.0), &c));
   EXPECT_EQ(labels[g.index(c)], FrameLabel::kHidden);
+}
+
+TEST(DenseMapTest, FreeOnlyLinesOfSightMatchTheDefinitionCellByCell) {
+  // A negative depth: nothing before -Z, no surface known (stereo along depth edges).
+  const GridSpec g =
+      GridSpec::from_bounds(Eigen::Vector3d(1.0, -1.0, 0.0), Eigen::Vector3d(4.0, 1.0, 2.0), 0.05);
+  DepthFrame f = wall_frame(3.0, looking_forward(Eigen::Vector3d(0, 0.1, 1.0)));
+  f.depth_m(cv::Rect(60, 40, 30, 20)).setTo(-2.0f);
+  std::vector<FrameLabel> labels;
+  DenseGridMap::label_frame(g, f, -1, &labels);
+  std::int64_t mismatches = 0;
+  for (std::int64_t i = 0; i < g.cell_count(); ++i)
+    mismatches += labels[i] != reference_label(g, f, i);
+  EXPECT_LE(mismatches, g.cell_count() / 10000);
+  // Pixel (75, 50) looks 0.075 left and 0.05 up per metre of depth.
+  CellKey c;
+  ASSERT_TRUE(g.key_of(Eigen::Vector3d(1.5, 0.1 + 0.075 * 1.5 + 0.01, 1.0 + 0.05 * 1.5), &c));
+  EXPECT_EQ(labels[g.index(c)], FrameLabel::kVacant);
+  ASSERT_TRUE(g.key_of(Eigen::Vector3d(2.5, 0.1 + 0.075 * 2.5 + 0.01, 1.0 + 0.05 * 2.5), &c));
+  EXPECT_EQ(labels[g.index(c)], FrameLabel::kUnknown);  // beyond the free part: no evidence
+  // The same in the map, with both kernels.
+  for (bool simd : {true, false}) {
+    MapOptions o;
+    o.band_near_m = 0.5;
+    o.simd = simd;
+    DenseGridMap m(g, o);
+    m.integrate(f);
+    ASSERT_TRUE(g.key_of(Eigen::Vector3d(1.5, 0.1 + 0.075 * 1.5 + 0.01, 1.0 + 0.05 * 1.5), &c));
+    EXPECT_EQ(m.occupancy(g.index(c)), Occupancy::kFree) << simd;
+    ASSERT_TRUE(g.key_of(Eigen::Vector3d(2.5, 0.1 + 0.075 * 2.5 + 0.01, 1.0 + 0.05 * 2.5), &c));
+    EXPECT_EQ(m.state(g.index(c)), CellState::kUnknown) << simd;
+  }
 }
 
 class AccumulationTest : public ::testing::Test {
@@ -213,7 +246,8 @@ TEST(DenseMapTest, ThreadsAndKernelsGiveIdenticalMaps) {
   o.simd = false;  // the portable kernel labels and counts alike
   DenseGridMap c(g, o);
   for (double z : {2.2, 2.6, 3.1}) {
-    c.integrate(wall_frame(z, looking_forward(Eigen::Vector3d(0, 0.05 * z, 1.0)), cv::Rect(10, 10, 20, 30)));
+    c.integrate(wall_frame(z, looking_forward(Eigen::Vector3d(0, 0.05 * z, 1.0)),
+                           cv::Rect(10, 10, 20, 30)));
   }
   EXPECT_EQ(a.raw(), c.raw());
 }

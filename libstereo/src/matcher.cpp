@@ -402,6 +402,19 @@ Status SadMatcher::compute(const cv::Mat& left, const cv::Mat& right, DisparityI
     for (std::thread& t : pool) t.join();
   }
 
+  // Beyond the range: removed by the limit filter at the smallest disparity.
+  out->beyond_range.create(H, W);
+  {
+    const std::uint8_t kLim = static_cast<std::uint8_t>(Rejection::kLimit);
+    for (int y = 0; y < H; ++y) {
+      const std::uint8_t* __restrict reason = out->rejection[y];
+      const std::int16_t* __restrict best = ws.best.data() + static_cast<std::size_t>(y) * W;
+      std::uint8_t* __restrict far = out->beyond_range[y];
+      const bool computed_row = y >= y_begin && y < y_end;
+      for (int x = 0; x < W; ++x)
+        far[x] = computed_row && reason[x] == kLim && best[x] == 0 ? 255 : 0;
+    }
+  }
   FilterCounts counts;
   if (o.spike_filter) {
     // Fixed point (1/16 px) over the computed area; the border has no disparity to connect.

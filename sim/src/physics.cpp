@@ -381,7 +381,12 @@ bool WalkSimulator::Impl::measure(bool record) {
           fcl::DistanceResultd result;
           fcl::distance(&shape, fcl_transform(X), m.scene_shapes[i].get(), fcl_transform(X_box),
                         request, result);
-          r.min_clearance_m = std::min(r.min_clearance_m, std::max(0.0, result.min_distance));
+          const double dist = std::max(0.0, result.min_distance);
+          if (dist < r.min_clearance_m) {
+            r.min_clearance_m = dist;
+            r.min_clearance_link = m.d.links[b.link];
+            r.min_clearance_t_s = s.getTime();
+          }
         }
         if (apart > 0) continue;  // far apart
         fcl::CollisionRequestd request;
@@ -549,6 +554,25 @@ Eigen::Isometry3d WalkSimulator::link_pose(int link) const {
   const SimTK::State& s = m.run->integrator->getState();
   m.system.realize(s, SimTK::Stage::Position);
   return loco::to_eigen(m.robot.link[static_cast<std::size_t>(link)].getBodyTransform(s));
+}
+
+void WalkSimulator::link_bounds(Eigen::Vector3d* min, Eigen::Vector3d* max) const {
+  const Impl& m = *impl_;
+  if (!m.run) throw InputError("walk simulation: link_bounds() before start()");
+  const SimTK::State& s = m.run->integrator->getState();
+  m.system.realize(s, SimTK::Stage::Position);
+  *min = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  *max = -*min;
+  for (const loco::LinkBox& b : m.d.boxes) {
+    const Eigen::Isometry3d X = loco::to_eigen(m.robot.link[b.link].getBodyTransform(s)) * b.X_LG;
+    for (int c = 0; c < 8; ++c) {
+      const Eigen::Vector3d p = X * Eigen::Vector3d(((c & 1) ? 0.5 : -0.5) * b.size.x(),
+                                                    ((c & 2) ? 0.5 : -0.5) * b.size.y(),
+                                                    ((c & 4) ? 0.5 : -0.5) * b.size.z());
+      *min = min->cwiseMin(p);
+      *max = max->cwiseMax(p);
+    }
+  }
 }
 
 WalkResult WalkSimulator::finish() {

@@ -89,6 +89,8 @@ Renderer::Renderer(const Scene& scene, const CameraModel& camera, const RenderOp
     e.add("noise_sigma", format_number(options.noise_sigma), "0 to 100");
   if (!(options.texture_scale_m > 0))
     e.add("texture_scale_m", format_number(options.texture_scale_m), "> 0");
+  if (!(options.sky_texture_rad > 0))
+    e.add("sky_texture_rad", format_number(options.sky_texture_rad), "> 0");
   if (options.threads < 1 || options.threads > 64)
     e.add("threads", std::to_string(options.threads), "1 to 64");
   e.throw_if_any("bad render options");
@@ -163,8 +165,17 @@ void Renderer::render_view(const Eigen::Isometry3d& X_WC, cv::Mat1b* image,
       for (int x = 0; x < W; ++x) {
         const Hit& h = hits[x];
         if (h.solid == -2) {
-          img[x] = 96;  // a plain sky: nothing to match
           dep[x] = std::numeric_limits<float>::infinity();
+          if (!options_.textured_sky) {
+            img[x] = 96;  // a plain sky: nothing to match
+            continue;
+          }
+          // A panorama at infinity: texture by direction (the same in both cameras).
+          const Eigen::Vector3d& d = dirs[x];
+          const double az = std::atan2(d.y(), d.x()), el = std::atan2(d.z(), d.head<2>().norm());
+          const double n =
+              layered_noise(az, el, options_.sky_texture_rad, seed * 7919u + 17u, 1.0 / f);
+          img[x] = cv::saturate_cast<std::uint8_t>(0.8 * (128.0 + 220.0 * (n - 0.5)));
           continue;
         }
         const Eigen::Vector3d& d = dirs[x];

@@ -249,6 +249,12 @@ Scene paper_gate_scene() {
   return s;
 }
 
+Scene paper_gate_room() {
+  Scene s = paper_gate_scene();
+  s.boxes.push_back({Eigen::Vector3d(13.0, -3.0, 0.0), Eigen::Vector3d(13.2, 3.0, 3.0)});
+  return s;
+}
+
 Scene paper_figure_scene() {
   // An HRP-2-sized figure at the origin, facing -x: legs, trunk, arms, head (1.54 m tall).
   Scene s;

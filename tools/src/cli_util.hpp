@@ -33,6 +33,8 @@ void add_map_commands(CLI::App& app, CLI::App* bench);
 
 /// Registers pattern and walk.
 void add_loco_commands(CLI::App& app);
+/// Registers simulate.
+void add_sim_commands(CLI::App& app);
 
 /// Progress of a long run on stderr, at most twice a second, with an estimate of the time left.
 class Progress {

@@ -179,6 +179,8 @@ int run_walk(const WalkArgs& a) {
       {"max_slip_m", r.max_slip_m},
       {"scene_contacts", r.scene_contacts},
       {"min_clearance_m", r.min_clearance_m},
+      {"min_clearance_link", r.min_clearance_link},
+      {"min_clearance_t_s", r.min_clearance_t_s},
       {"scene_contact_links", r.scene_contact_links},
       {"other_body_on_floor", r.other_body_on_floor},
       {"standing_height_m", r.standing_height_m},

@@ -25,7 +25,7 @@ struct PlannerOptions {
   double single_support_s = 0.7, double_support_s = 0.1;
   /// The lowest posture: the mass point this much below the standard one, the trunk bent forward
   /// by the chest pitch (lower levels interpolate).
-  double lowest_waist_drop_m = 0.25;
+  double lowest_waist_drop_m = 0.24;
   double lowest_chest_pitch_rad = 0.85;
   std::string chest_pitch_joint = "CHEST_P", chest_yaw_joint = "CHEST_Y";
   /// The narrowest posture: the trunk twisted, the arms folded to these joints.

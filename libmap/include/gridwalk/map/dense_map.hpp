@@ -46,7 +46,9 @@ struct PinholeCamera {
 
 /// A depth image with its camera and pose.
 struct DepthFrame {
-  cv::Mat1f depth_m;  //!< distance along the optical axis [m]; not finite = no range
+  /// Distance along the optical axis [m]; not finite: no range; negative: no surface known,
+  /// but the line of sight is free up to -depth (the cells beyond get no evidence).
+  cv::Mat1f depth_m;
   PinholeCamera camera;
   Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();  //!< camera C in world W
 };

@@ -16,6 +16,19 @@ struct StereoDepthOptions {
   stereo::MatcherOptions matcher = paper_matcher();  //!< its disparity range is set from the depths
   double depth_near_m = 1.0;                         //!< searched depths (paper: 1 m to 10 m)
   double depth_far_m = 10.0;
+  /// (Extension) pixels whose best match is at the smallest disparity searched (the surface is
+  /// farther than depth_far) get the depth depth_far, so that the map sees the space in front
+  /// of them as vacant; off, they have no range (the paper) and that space stays Unknown.
+  bool beyond_range_as_far = false;
+  /// (Extension) pixels without a range that have ranged pixels within edge_free_radius_px
+  /// (along depth edges, where the SAD window straddles two surfaces) get a free-only line of
+  /// sight up to the nearest of those ranges less edge_free_margin_m (a negative depth, see
+  /// DepthFrame): whatever the pixel sees is at least that far. Off (the paper), such lines of
+  /// sight stay Unknown. An obstacle smaller than the radius with no ranged pixel of its own
+  /// would be missed.
+  bool edge_free_space = false;
+  int edge_free_radius_px = 7;
+  double edge_free_margin_m = 0.1;
   /// The paper's settings for its 616 x 472 images: window 15, otherwise the matcher's defaults.
   static stereo::MatcherOptions paper_matcher();
 };

@@ -108,6 +108,9 @@ struct FilterCounts {
 struct DisparityImage {
   cv::Mat1f disparity_px;  //!< +infinity where invalid
   cv::Mat1b rejection;     //!< Rejection of every pixel
+  /// 255 where the limit filter removed a pixel whose best match was the smallest disparity
+  /// searched: its surface lies beyond the search range (farther than the depth it stands for).
+  cv::Mat1b beyond_range;
   FilterCounts counts;
   int min_disparity = 0;
   int num_disparities = 0;

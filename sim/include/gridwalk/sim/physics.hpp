@@ -67,6 +67,8 @@ struct WalkResult {
   /// The smallest distance between a robot link's collision box and a scene body, every 5 ms
   /// (0 while touching; -1 without scene bodies) [m].
   double min_clearance_m = -1;
+  std::string min_clearance_link;  //!< the robot link and when [s]
+  double min_clearance_t_s = 0;
   std::vector<std::string> scene_contact_links;
   bool other_body_on_floor = false;
   double standing_height_m = 0, min_base_height_m = 0;
@@ -99,6 +101,8 @@ class WalkSimulator {
   const WalkResult& result() const;  //!< so far
   int link_index(const std::string& name) const;
   Eigen::Isometry3d link_pose(int link) const;  //!< now, in the world
+  /// The world-frame bounds of every link's collision box now.
+  void link_bounds(Eigen::Vector3d* min, Eigen::Vector3d* max) const;
 
   struct Impl;  // (public so that the servo force element in the .cpp can see it)
 

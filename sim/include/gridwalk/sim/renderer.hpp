@@ -37,6 +37,10 @@ struct RenderOptions {
   double noise_sigma = 1.0;       //!< Gaussian image noise [grey levels]
   std::uint32_t noise_seed = 1;   //!< with the frame index, seeds the noise of each image
   double texture_scale_m = 0.02;  //!< size of the finest texture blob [m]
+  /// Where rays hit nothing: a textured panorama at infinity (disparity 0, as a distant world
+  /// would give), or a plain grey that stereo cannot match. The true depth is +inf either way.
+  bool textured_sky = false;
+  double sky_texture_rad = 0.01;  //!< size of the panorama's finest blob [rad]
   int threads = 1;
 };
 

@@ -64,6 +64,12 @@ std::string format_scene(const Scene& scene);
 /// centred, from the floor.
 Scene paper_gate_scene();
 
+/// The gate simulation's default scene: the paper's gates in a room whose back wall (6 m wide,
+/// 3 m high, 0.2 m thick) stands 13 m from the start. Through the openings the cameras see it,
+/// as they saw the laboratory behind the boards; without it, rays through the openings end on the
+/// floor far beyond the stereo range, and the space behind each opening stays unobserved.
+Scene paper_gate_room();
+
 /// The paper's accumulation experiment (Fig. 7): a human-sized figure (1.54 m tall, about 0.6 m
 /// across the shoulders) made of boxes, standing at the origin.
 Scene paper_figure_scene();

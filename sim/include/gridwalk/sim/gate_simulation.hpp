@@ -1,0 +1,136 @@
+#pragma once
+/// @file
+/// The paper's gate simulation (sections IV-B and V) in a closed loop: at every step the head
+/// cameras' stereo pair is rendered from the simulated robot, run through libstereo and
+/// accumulated into the grid map; the movable space found in the map plans the next steps; the
+/// pattern generator continues the walk with them; Simbody walks it. Nothing but the renderer
+/// and the contact model reads the scene's geometry.
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "gridwalk/loco/pattern_generator.hpp"
+#include "gridwalk/loco/step_planner.hpp"
+#include "gridwalk/map/dense_map.hpp"
+#include "gridwalk/map/stereo_depth.hpp"
+#include "gridwalk/sim/physics.hpp"
+#include "gridwalk/sim/renderer.hpp"
+#include "gridwalk/sim/scene.hpp"
+
+namespace gridwalk::sim {
+
+struct GateSimOptions {
+  std::string robot_urdf;  //!< empty: the project's robot
+  /// The map (paper: 3.5 m to 10.5 m ahead, 2 m wide, at 2 cm). Here 12 m long, so that the
+  /// walk can go on past the third board at 10 m, and 1.7 m high, not 1.5 m, so that the 1.6 m
+  /// openings' tops are in it. Nothing blocks before its near end (a priori free).
+  Eigen::Vector3d map_min{3.5, -1.0, 0.0}, map_max{12.0, 1.0, 1.7};
+  double resolution_m = 0.02;
+  map::MapOptions map;       //!< band 2 m to 4 m, p_thd 80 % (the paper's)
+  int min_observations = 1;  //!< a cell counts as free when observed this often, below p_thd
+  int fill_gaps = 3;         //!< see free_space_of (0: off)
+  /// Stereo: the paper's matcher; depths searched from 1 m to 40 m (the paper: 10 m), so that
+  /// rays through the openings that end on the far floor still show the space before them as
+  /// vacant (the map only takes 2 m to 4 m; precision far away does not matter); pixels beyond
+  /// that range count as far (beyond_range_as_far), and lines of sight along depth edges as
+  /// free up to the nearer surface (edge_free_space).
+  map::StereoDepthOptions stereo = [] {
+    map::StereoDepthOptions s;
+    s.depth_far_m = 40.0;
+    s.beyond_range_as_far = true;
+    s.edge_free_space = true;
+    return s;
+  }();
+  CameraModel camera;
+  RenderOptions render;
+  std::string camera_link = "CAMERA_L_OPTICAL";
+  /// The pattern generator's; H of the view control (eq. 8 - 10) is the robot's height plus
+  /// 0.15 m here (the paper: the height itself), so that the map sees the space just above the
+  /// robot's head, which the planner needs free with its clearance.
+  loco::PatternOptions pattern = [] {
+    loco::PatternOptions p;
+    p.standard_height_m = 1.65;
+    return p;
+  }();
+  /// Stereo views per step: one where each step is planned, the others during the step.
+  int frames_per_step = 2;
+  loco::PlannerOptions planner;  //!< goal_x_m: < 0 (default) is the map's far end less the
+                                 //!< robot's front and the safe distance
+  PhysicsOptions physics;
+  double stand_before_s = 1.6;  //!< standing at the start (one preview horizon)
+  double stand_after_s = 2.0;   //!< standing at the end (goal reached or stopped)
+  double max_time_s = 300;      //!< simulated time limit
+  /// @throws InputError naming every bad field.
+  void validate() const;
+};
+
+/// One step as planned (the paper's Fig. 13 green points).
+struct StepRecord {
+  double t = 0;         //!< when the step starts [s]
+  double x = 0, y = 0;  //!< the mid-soles point at its end [m]
+  double waist_height_m = 0;
+  double robot_width_m = 0, robot_height_m = 0;
+  double free_width_m = 0, free_height_m = 0;  //!< the movable space there, from the map
+  int duck = 0, narrow = 0;                    //!< posture levels
+};
+
+/// The movable space along the path as the map showed it (the paper's Fig. 13 red line): the
+/// last estimate of each slice while it was in the planning space.
+struct SpaceRecord {
+  double x = 0;
+  double free_height_m = 0;  //!< at the minimum walking width
+  double free_width_m = 0;   //!< at the robot's height then
+};
+
+struct StageTimes {
+  double render_s = 0, stereo_s = 0, map_s = 0, plan_s = 0, pattern_s = 0, physics_s = 0;
+};
+
+struct GateSimResult {
+  int gates_total = 0, gates_passed = 0;
+  bool stopped = false;  //!< stopped in front of something no posture passes
+  std::string stop_reason;
+  bool goal_reached = false;
+  bool fell = false;
+  std::string fall_reason;
+  int scene_contacts = 0;
+  double min_clearance_m = -1;  //!< between the robot's links and any scene body [m]
+  double final_x_m = 0;         //!< the simulated robot's root at the end
+  double sim_time_s = 0, wall_time_s = 0;
+  int frames = 0;  //!< stereo pairs mapped
+  StageTimes times;
+  std::vector<StepRecord> steps;
+  std::vector<SpaceRecord> space;
+  WalkResult physics;     //!< the walk's measurements and 5 ms trace
+  loco::Pattern pattern;  //!< the whole pattern walked
+};
+
+/// The map's cells that count as free for the movable space: observed at least
+/// `min_observations` times with p below p_thd; space before the map's near end is free a priori.
+/// With `fill_gaps`, a cell without a range (Unknown, or observed free too rarely; not Hidden)
+/// also counts as free when free cells flank it across the path within `fill_gaps` cells on both
+/// sides and no occupied cell touches it: stereo drops pixels along lines of sight that graze depth
+/// edges, which leaves streaks one or two cells wide in free space.
+loco::FreeSpaceGrid free_space_of(const map::DenseGridMap& map, int min_observations,
+                                  int fill_gaps = 0);
+
+/// Progress: simulated time, the robot's x, and a line of what happened.
+using GateProgress = std::function<void(double t, double x, const std::string& what)>;
+
+class GateSimulation {
+ public:
+  /// @throws InputError on bad options, robot or scene.
+  GateSimulation(const Scene& scene, const GateSimOptions& options);
+  ~GateSimulation();
+  GateSimResult run(const GateProgress& progress = GateProgress());
+  const map::DenseGridMap& map() const;
+  const loco::StepPlanner& planner() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace gridwalk::sim

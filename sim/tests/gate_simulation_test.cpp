@@ -1,0 +1,146 @@
+// The closed-loop gate simulation (issue: the full gate simulation) and the perception pieces it
+// adds: free space from the map (gap filling), free lines of sight along depth edges.
+#include "gridwalk/sim/gate_simulation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "gridwalk/core/error.hpp"
+#include "gridwalk/loco/movable_space.hpp"
+
+namespace gridwalk::sim {
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+// A camera at `position` looking along world +x (x right = -y, y down = -z).
+Eigen::Isometry3d looking_forward(const Eigen::Vector3d& position) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  X.translation() = position;
+  return X;
+}
+
+bool free_at(const loco::FreeSpaceGrid& g, const map::GridSpec& spec, const Eigen::Vector3d& p) {
+  map::CellKey c;
+  EXPECT_TRUE(spec.key_of(p, &c));
+  return g.free[static_cast<std::size_t>(spec.index(c))] != 0;
+}
+
+TEST(FreeSpaceTest, NarrowStreaksWithoutRangeAreFilledWideHolesAndSurfacesAreNot) {
+  // A wall 3 m ahead seen by a camera at (0, 0, 0.5); a 2-pixel column without range (a depth
+  // edge's invalid pixels) and a 40-pixel block without range.
+  const map::GridSpec spec = map::GridSpec::from_bounds(Eigen::Vector3d(1.5, -0.6, 0.2),
+                                                        Eigen::Vector3d(3.5, 1.3, 0.8), 0.02);
+  map::MapOptions mo;
+  mo.band_near_m = 1.0;
+  map::DenseGridMap m(spec, mo);
+  map::DepthFrame f;
+  f.camera = map::PinholeCamera{100, 100, 99.5, 49.5, 200, 100};
+  f.depth_m = cv::Mat1f(100, 200, 3.0f);
+  f.depth_m.colRange(100, 102).setTo(kInf);  // y from -0.005 x to -0.025 x
+  f.depth_m.colRange(20, 60).setTo(kInf);    // y from +0.395 x to +0.795 x
+  f.X_WC = looking_forward(Eigen::Vector3d(0, 0, 0.5));
+  m.integrate(f);
+  // The streak 2.5 m ahead is 0.05 m (2.5 cells) wide, at y -0.0125 to -0.0625.
+  const Eigen::Vector3d streak(2.5, -0.03, 0.5);
+  map::CellKey c;
+  ASSERT_TRUE(spec.key_of(streak, &c));
+  ASSERT_EQ(m.state(spec.index(c)), map::CellState::kUnknown);
+  const loco::FreeSpaceGrid none = free_space_of(m, 1, 0), filled = free_space_of(m, 1, 3);
+  EXPECT_FALSE(free_at(none, spec, streak));
+  EXPECT_TRUE(free_at(filled, spec, streak));
+  EXPECT_TRUE(free_at(filled, spec, Eigen::Vector3d(2.5, -0.2, 0.5)));  // seen free
+  // The 40-pixel hole is 0.64 m wide 1.6 m ahead (y 0.63 to 1.27): still not free.
+  EXPECT_FALSE(free_at(filled, spec, Eigen::Vector3d(1.6, 0.595 * 1.6, 0.5)));
+  // The wall (occupied, x 2.98 to 3.02) stays not free.
+  EXPECT_FALSE(free_at(filled, spec, Eigen::Vector3d(3.0, -0.2, 0.5)));
+  // Over the whole grid: filling only adds cells, only Unknown ones, none next to an occupied
+  // cell.
+  std::int64_t added = 0, next_to_occupied = 0;
+  for (std::int64_t i = 0; i < spec.cell_count(); ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    ASSERT_LE(none.free[k], filled.free[k]);
+    if (!filled.free[k] || none.free[k]) continue;
+    ++added;
+    EXPECT_EQ(m.state(i), map::CellState::kUnknown);
+    const Eigen::Vector3d p = spec.center(i);
+    for (int dx = -1; dx <= 1; ++dx) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dz = -1; dz <= 1; ++dz) {
+          map::CellKey n;
+          if (spec.key_of(p + spec.resolution * Eigen::Vector3d(dx, dy, dz), &n))
+            next_to_occupied += m.occupancy(spec.index(n)) == map::Occupancy::kOccupied;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(next_to_occupied, 0);
+  // The streak: about 2.5 cells wide over x 1.5 to 2.96, 0.6 m high: some 2000 cells.
+  EXPECT_GT(added, 1000);
+}
+
+// Stereo of the paper's first board from 1.5 m in front of it, with and without the free lines
+// of sight along depth edges; checked against the scene's solids.
+TEST(EdgeFreeSpaceTest, SeesThroughAnOpeningWithoutCarvingIntoSolids) {
+  const Scene scene = paper_gate_room();
+  const CameraModel cam;
+  const Renderer renderer(scene, cam);
+  const Eigen::Isometry3d X_WC = camera_pose(Eigen::Vector3d(1.2, 0.05, 1.25), 0.0, 0.12);
+  const RenderedFrame frame = renderer.render_stereo(X_WC, 3);
+  const map::GridSpec spec = map::GridSpec::from_bounds(Eigen::Vector3d(3.2, -1.0, 0.0),
+                                                        Eigen::Vector3d(5.2, 1.0, 1.7), 0.02);
+  const GateSimOptions defaults;
+  std::int64_t unknown_in_opening[2] = {0, 0}, free_in_solid[2] = {0, 0}, free_cells[2] = {0, 0};
+  for (int on = 0; on < 2; ++on) {
+    map::StereoDepthOptions so = defaults.stereo;
+    so.edge_free_space = on == 1;
+    map::StereoDepth stereo(cam.calibration(), so);
+    map::DepthFrame d;
+    ASSERT_TRUE(stereo.compute(frame.left, frame.right, X_WC, &d));
+    map::DenseGridMap m(spec, defaults.map);
+    m.integrate(d);
+    for (std::int64_t i = 0; i < spec.cell_count(); ++i) {
+      const Eigen::Vector3d p = spec.center(i);
+      const bool free =
+          m.state(i) == map::CellState::kObserved && m.occupancy(i) == map::Occupancy::kFree;
+      free_cells[on] += free;
+      // Closer than a cell to a surface, the cell is the surface's (its occupied layer).
+      if (free && scene.inside_solid(p) && scene.surface_distance(p) > spec.resolution)
+        ++free_in_solid[on];
+      // In the opening's volume just behind the board, seen through it.
+      if (p.x() > 4.1 && p.x() < 4.6 && std::abs(p.y()) < 0.4 && p.z() > 0.1 && p.z() < 1.1)
+        unknown_in_opening[on] += m.state(i) == map::CellState::kUnknown;
+    }
+  }
+  std::printf(
+      "edge-free off/on: free cells %lld / %lld, in solids %lld / %lld, unknown behind the "
+      "opening %lld / %lld\n",
+      static_cast<long long>(free_cells[0]), static_cast<long long>(free_cells[1]),
+      static_cast<long long>(free_in_solid[0]), static_cast<long long>(free_in_solid[1]),
+      static_cast<long long>(unknown_in_opening[0]), static_cast<long long>(unknown_in_opening[1]));
+  EXPECT_GT(free_cells[1], free_cells[0]);
+  EXPECT_LE(free_in_solid[1], free_in_solid[0] + free_cells[1] / 10000);
+  EXPECT_LT(unknown_in_opening[1], unknown_in_opening[0] / 2);
+}
+
+TEST(GateSimOptionsTest, BadOptionsAreNamed) {
+  GateSimOptions o;
+  o.resolution_m = 0;
+  o.frames_per_step = 0;
+  o.max_time_s = -1;
+  try {
+    o.validate();
+    FAIL();
+  } catch (const InputError& e) {
+    const std::string w = e.what();
+    EXPECT_NE(w.find("resolution"), std::string::npos) << w;
+    EXPECT_NE(w.find("frames-per-step"), std::string::npos) << w;
+    EXPECT_NE(w.find("max-time"), std::string::npos) << w;
+  }
+}
+
+}  // namespace
+}  // namespace gridwalk::sim

@@ -1,0 +1,275 @@
+// gridwalk simulate: the closed-loop gate simulation.
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "cli_util.hpp"
+#include "gridwalk/core/atomic_file.hpp"
+#include "gridwalk/core/error.hpp"
+#include "gridwalk/loco/movable_space.hpp"
+#include "gridwalk/loco/step_planner.hpp"
+#include "gridwalk/map/map_export.hpp"
+#include "gridwalk/map/octomap_layer.hpp"
+#include "gridwalk/sim/gate_simulation.hpp"
+#include "gridwalk/sim/scene.hpp"
+
+namespace gridwalk::tools {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct SimulateArgs {
+  std::string scene, out, robot;
+  double max_time = 300;
+  double noise = 1.0;
+  int seed = 1;
+  int threads = 1;
+  bool no_stabilizer = false;
+};
+
+double round_to(double v, double unit) { return std::round(v / unit) * unit; }
+
+int run_simulate(const SimulateArgs& a) {
+  const sim::Scene scene = a.scene.empty() ? sim::paper_gate_room() : sim::load_scene(a.scene);
+  sim::GateSimOptions o;
+  o.robot_urdf = a.robot;
+  o.max_time_s = a.max_time;
+  o.render.noise_sigma = a.noise;
+  o.render.noise_seed = static_cast<std::uint32_t>(a.seed);
+  o.render.threads = a.threads;
+  o.stereo.matcher.threads = a.threads;
+  o.physics.stabilizer = !a.no_stabilizer;
+  std::error_code ec;
+  fs::create_directories(a.out, ec);
+  if (!fs::is_directory(a.out, ec))
+    throw InputError("--out = " + a.out + " (cannot create the folder)");
+  const fs::path out(a.out);
+  sim::GateSimulation simulation(scene, o);
+  std::cerr << "gridwalk simulate: " << scene.gates.size() << " gates, walking to x = "
+            << format_number(round_to(simulation.planner().options().goal_x_m, 0.01)) << " m"
+            << std::endl;
+  const double wall0 = now_s();
+  double last_print = -1;
+  const double goal = simulation.planner().options().goal_x_m;
+  const sim::GateSimResult r = simulation.run([&](double t, double x, const std::string& what) {
+    const double now = now_s();
+    if (now - last_print < 0.5) return;
+    last_print = now;
+    const double done = std::clamp(x / std::max(goal, 1e-9), 0.0, 1.0);
+    const double left = done > 0.02 ? (now - wall0) * (1 - done) / done : -1;
+    std::cerr << "gridwalk simulate: t " << std::fixed << std::setprecision(1) << t << " s, x "
+              << std::setprecision(2) << x << " m (" << std::setprecision(0) << 100 * done
+              << " %), " << what;
+    if (left >= 0) std::cerr << ", about " << std::setprecision(0) << left << " s left";
+    std::cerr << std::defaultfloat << std::endl;
+  });
+
+  // The map.
+  map::write_octree((out / "map.bt").string(), simulation.map());
+  map::write_occupied_pcd((out / "occupied.pcd").string(), simulation.map());
+  simulation.map().save((out / "map.gwm").string());
+  // The physics trace.
+  std::ostringstream trace;
+  trace << std::setprecision(9)
+        << "t,base_x,base_y,base_z,trunk_roll_deg,trunk_pitch_deg,cop_x,cop_y,cop_margin_m,"
+           "normal_force_left_n,normal_force_right_n,slip_m,scene_contact,floor_contact_other\n";
+  for (const sim::TraceRow& t : r.physics.trace) {
+    trace << t.t << ',' << t.base.x() << ',' << t.base.y() << ',' << t.base.z() << ','
+          << t.trunk_roll_deg << ',' << t.trunk_pitch_deg << ',' << t.cop.x() << ',' << t.cop.y()
+          << ',' << t.cop_margin_m << ',' << t.normal_force_left << ',' << t.normal_force_right
+          << ',' << t.slip_m << ',' << (t.scene_contact ? 1 : 0) << ','
+          << (t.floor_contact_other ? 1 : 0) << '\n';
+  }
+  write_bytes_atomically((out / "trace.csv").string(), trace.str());
+  // The paper's Fig. 13: the movable space along the path, the robot at each step, the gates.
+  std::ostringstream space, steps, gates;
+  space << std::setprecision(6) << "x_m,free_height_m,free_width_m\n";
+  for (const sim::SpaceRecord& s : r.space)
+    space << s.x << ',' << s.free_height_m << ',' << s.free_width_m << '\n';
+  steps << std::setprecision(6)
+        << "t_s,x_m,y_m,waist_height_m,robot_width_m,robot_height_m,free_width_m,free_height_m,"
+           "duck_level,narrow_level\n";
+  nlohmann::json step_list = nlohmann::json::array();
+  for (const sim::StepRecord& s : r.steps) {
+    steps << s.t << ',' << s.x << ',' << s.y << ',' << s.waist_height_m << ',' << s.robot_width_m
+          << ',' << s.robot_height_m << ',' << s.free_width_m << ',' << s.free_height_m << ','
+          << s.duck << ',' << s.narrow << '\n';
+    step_list.push_back({{"t", s.t},
+                         {"x", s.x},
+                         {"y", s.y},
+                         {"waist_height_m", s.waist_height_m},
+                         {"robot_width_m", s.robot_width_m},
+                         {"robot_height_m", s.robot_height_m},
+                         {"free_width_m", s.free_width_m},
+                         {"free_height_m", s.free_height_m}});
+  }
+  gates << std::setprecision(6)
+        << "x_front_m,x_back_m,opening_width_m,opening_height_m,opening_center_y_m,"
+           "opening_bottom_m\n";
+  for (const sim::Gate& g : scene.gates) {
+    gates << g.x << ',' << g.x + g.thickness << ',' << g.opening_width << ',' << g.opening_height
+          << ',' << g.opening_center_y << ',' << g.opening_bottom << '\n';
+  }
+  write_bytes_atomically((out / "fig13_space.csv").string(), space.str());
+  write_bytes_atomically((out / "fig13_steps.csv").string(), steps.str());
+  write_bytes_atomically((out / "fig13_gates.csv").string(), gates.str());
+  write_bytes_atomically((out / "scene.yaml").string(), sim::format_scene(scene));
+
+  const double physics_s = r.times.physics_s;
+  const double total = r.wall_time_s > 0 ? r.wall_time_s : 1;
+  nlohmann::json summary = {
+      {"scene", a.scene.empty() ? std::string("(the paper's gates, back wall at 13 m)") : a.scene},
+      {"gates_total", r.gates_total},
+      {"gates_passed", r.gates_passed},
+      {"stopped", r.stopped},
+      {"stop_reason", r.stop_reason},
+      {"goal_reached", r.goal_reached},
+      {"goal_x_m", goal},
+      {"fell", r.fell},
+      {"fall_reason", r.fall_reason},
+      {"scene_contacts", r.scene_contacts},
+      {"scene_contact_links", r.physics.scene_contact_links},
+      {"min_clearance_m", r.min_clearance_m},
+      {"min_clearance_link", r.physics.min_clearance_link},
+      {"min_clearance_t_s", r.physics.min_clearance_t_s},
+      {"final_x_m", r.final_x_m},
+      {"max_trunk_tilt_deg", r.physics.max_trunk_tilt_deg},
+      {"max_slip_m", r.physics.max_slip_m},
+      {"stabilizer", o.physics.stabilizer},
+      {"frames", r.frames},
+      {"sim_time_s", r.sim_time_s},
+      {"wall_time_s", r.wall_time_s},
+      {"real_time_factor", r.sim_time_s / total},
+      {"stage_wall_s",
+       {{"render", r.times.render_s},
+        {"stereo", r.times.stereo_s},
+        {"map", r.times.map_s},
+        {"plan", r.times.plan_s},
+        {"pattern", r.times.pattern_s},
+        {"physics", physics_s}}},
+      {"stage_share",
+       {{"render", r.times.render_s / total},
+        {"stereo", r.times.stereo_s / total},
+        {"map", r.times.map_s / total},
+        {"plan", r.times.plan_s / total},
+        {"pattern", r.times.pattern_s / total},
+        {"physics", physics_s / total}}},
+      {"steps", step_list}};
+  write_bytes_atomically((out / "summary.json").string(), summary.dump(2) + "\n");
+  nlohmann::json brief = summary;
+  brief.erase("steps");
+  brief["steps"] = r.steps.size();
+  brief["out"] = a.out;
+  print_json(brief);
+  return 0;
+}
+
+struct SpaceArgs {
+  std::string map;
+  double from = 0, to = 0, y = 0, width = 0.45, height = 1.2, plan_from = -1;
+  int plan_duck = 0, plan_narrow = 0;
+  int min_observations = 1;
+  int fill_gaps = 3;
+  double p_thd = -1;
+};
+
+int run_space(const SpaceArgs& a) {
+  map::DenseGridMap m = map::DenseGridMap::load(a.map);
+  if (a.p_thd >= 0) m.set_p_thd(a.p_thd);
+  if (a.min_observations < 1)
+    throw InputError("--min-observations = " + std::to_string(a.min_observations) + " (>= 1)");
+  const loco::FreeSpaceGrid g = sim::free_space_of(m, a.min_observations, a.fill_gaps);
+  const loco::SpaceQuery q;
+  const double x0 = a.to > a.from ? a.from : m.spec().min_corner().x();
+  const double x1 = a.to > a.from ? a.to : m.spec().max_corner().x();
+  std::ostringstream csv;
+  csv << std::setprecision(6) << "x_m,free_height_m,left_y_m,right_y_m,free_width_m\n";
+  for (double x = x0; x <= x1 + 1e-9; x += g.resolution) {
+    const double h = loco::free_height(g, q, x, a.y, a.width);
+    const auto [left, right] = loco::free_interval(g, q, x, a.y, a.height);
+    csv << x << ',' << h << ',' << left << ',' << right << ',' << std::max(0.0, left - right)
+        << '\n';
+  }
+  std::cout << csv.str();
+  if (a.plan_from >= 0) {
+    loco::RobotModel model = loco::RobotModel::load(loco::default_robot_path());
+    loco::PatternGenerator generator(model);
+    const loco::StepPlanner planner(generator);
+    loco::PlannerState s;
+    s.left.x() = s.right.x() = a.plan_from;
+    s.left.y() += a.y;
+    s.right.y() += a.y;
+    if (a.plan_duck < 0 || a.plan_duck > planner.levels() || a.plan_narrow < 0 ||
+        a.plan_narrow > planner.levels())
+      throw InputError("--plan-levels = " + std::to_string(a.plan_duck) + "," +
+                       std::to_string(a.plan_narrow) + " (0 to " +
+                       std::to_string(planner.levels()) + ")");
+    s.duck = a.plan_duck;
+    s.narrow = a.plan_narrow;
+    const loco::StepPlan p = planner.plan(s, g);
+    for (const loco::PlannedStep& st : p.steps) {
+      std::cerr << "step to x " << st.x << " y " << st.y << ": robot " << st.robot_width << " x "
+                << st.robot_height << " m in " << st.free_width << " x " << st.free_height
+                << " m, levels " << st.duck << "/" << st.narrow << std::endl;
+    }
+    if (p.stop) std::cerr << "stop: " << p.stop_reason << std::endl;
+  }
+  return 0;
+}
+
+}  // namespace
+
+void add_sim_commands(CLI::App& app) {
+  {
+    auto a = std::make_shared<SpaceArgs>();
+    CLI::App* sub = app.add_subcommand(
+        "space", "the movable space along the path in a map (.gwm): CSV of free height and width");
+    sub->add_option("--map", a->map, "map file (.gwm)")->required();
+    sub->add_option("--from", a->from, "first x [m] (default: the map's)");
+    sub->add_option("--to", a->to, "last x [m]");
+    sub->add_option("--y", a->y, "the path's y [m]")->capture_default_str();
+    sub->add_option("--width", a->width, "band width the free height is found over [m]")
+        ->capture_default_str();
+    sub->add_option("--height", a->height, "height the free width is found up to [m]")
+        ->capture_default_str();
+    sub->add_option("--min-observations", a->min_observations,
+                    "views a cell needs to count as free")
+        ->capture_default_str();
+    sub->add_option("--p-thd", a->p_thd, "occupancy threshold [%] (default: the map's)");
+    sub->add_option("--fill-gaps", a->fill_gaps,
+                    "cells without a range flanked by free ones within this many cells count as "
+                    "free (0: off)")
+        ->capture_default_str();
+    sub->add_option("--plan-from", a->plan_from,
+                    "also plan steps from feet side by side at this x, about --y (printed on "
+                    "stderr)");
+    sub->add_option("--plan-duck", a->plan_duck, "the posture's height level there")
+        ->capture_default_str();
+    sub->add_option("--plan-narrow", a->plan_narrow, "the posture's width level there")
+        ->capture_default_str();
+    set_command(sub, [a] { return run_space(*a); });
+  }
+  auto a = std::make_shared<SimulateArgs>();
+  CLI::App* sub = app.add_subcommand(
+      "simulate",
+      "the gate simulation: rendered stereo -> map -> movable space -> steps -> pattern -> "
+      "Simbody walk, in a closed loop");
+  sub->add_option("--scene", a->scene, "scene YAML (default: the paper's three gates)");
+  sub->add_option("--out", a->out,
+                  "output folder: summary.json, map.bt, occupied.pcd, map.gwm, trace.csv, "
+                  "fig13_*.csv")
+      ->required();
+  sub->add_option("--robot", a->robot, "robot URDF (default: the project's gridwalker)");
+  sub->add_option("--max-time", a->max_time, "simulated time limit [s]")->capture_default_str();
+  sub->add_option("--noise", a->noise, "image noise [grey levels]")->capture_default_str();
+  sub->add_option("--seed", a->seed, "image noise seed")->capture_default_str();
+  sub->add_option("--threads", a->threads, "threads for rendering and stereo")
+      ->capture_default_str();
+  sub->add_flag("--no-stabilizer", a->no_stabilizer, "switch the ankle stabilizer off");
+  set_command(sub, [a] { return run_simulate(*a); });
+}
+
+}  // namespace gridwalk::tools
