@@ -73,6 +73,8 @@ StepPlanner::StepPlanner(PatternGenerator& generator, const PlannerOptions& opti
       const Silhouette s = silhouette(model, posture, 0.0);
       p.width = s.width;
       p.height = s.height;
+      p.left = s.left + posture.X_WB.translation().y();
+      p.right = s.right + posture.X_WB.translation().y();
       p.front = s.front + posture.X_WB.translation().x();
       p.back = s.back + posture.X_WB.translation().x();
       front_ = std::max(front_, p.front);
@@ -228,15 +230,17 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
       add_step(support.x(), y + side * o.foot_spacing_m, level(d, n), support.x(), y);
   };
   const double X_reach = std::min(x_plan_end, X_limit);  // positions the rates look at
-  // The width a robot standing at y across the path has (twice its distance to the nearer edge
-  // of the interval holding it), less the margins.
-  auto offset_width = [&](double Xp, double yp, int dd, int nn) {
+  // The room a robot standing at y across the path has: the smallest slack between its
+  // silhouette (left and right of the path line, which a twisted, bent trunk makes
+  // asymmetric) with the margins and the edges of the interval holding it.
+  auto lateral_slack = [&](double Xp, double yp, int dd, int nn) {
     int i0, i1;
     covered(Xp, &i0, &i1);
+    const PostureLevel& p = level(dd, nn);
     double w = std::numeric_limits<double>::infinity();
     for (int i = i0; i <= i1; ++i) {
       const auto [left, right] = interval(i, dd, nn);
-      w = std::min(w, 2 * std::min(left - yp, yp - right) - 2 * margin);
+      w = std::min(w, std::min(left - (yp + p.left) - margin, (yp + p.right) - right - margin));
     }
     return w;
   };
@@ -357,7 +361,7 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
       for (int a = *dd; a <= (change ? L : *dd); ++a) {
         for (int b = *nn; b <= (change ? L : *nn); ++b) {
           const PostureLevel& p = level(a, b);
-          if (p.height <= h && offset_width(Xp, yp, a, b) >= p.width) {
+          if (p.height <= h && lateral_slack(Xp, yp, a, b) >= 0) {
             *dd = a;
             *nn = b;
             return true;
@@ -367,14 +371,29 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
       return false;
     };
     // Towards the tightest opening ahead, as far as the robot still fits where the step ends, or
-    // towards the middle of the free interval there; the posture as planned if it can,
-    // otherwise lower or narrower.
+    // towards the middle of the free space it will cover half a step further on (a step that
+    // cannot advance, the trailing foot catching up, looks there first); the posture as planned
+    // if it can, otherwise lower or narrower.
+    const double X_look = std::max(X_next, X + 0.5 * level(d_next, n_next).step_length);
     double middle = y;
-    allowed_width(X_next, d_next, n_next, &middle);
+    {
+      int i0, i1;
+      covered(X_look, &i0, &i1);
+      double lo = -std::numeric_limits<double>::infinity(), hi = -lo;
+      for (int i = i0; i <= i1; ++i) {
+        const auto [left, right] = interval(i, d_next, n_next);
+        hi = std::min(hi, left);
+        lo = std::max(lo, right);
+      }
+      const PostureLevel& p = level(d_next, n_next);
+      if (hi > lo) middle = 0.5 * (hi + lo) - 0.5 * (p.left + p.right);
+    }
     const double y_middle = y + std::clamp(middle - y, -o.max_lateral_step_m, o.max_lateral_step_m);
+    const bool advances = X_next > X + 1e-9;
     bool fits = false;
     for (int change = 0; change < 2 && !fits; ++change) {
-      for (double f : {1.0, 0.75, 0.5, 0.25, 0.0, -1.0}) {
+      for (double f : {-1.0, 1.0, 0.75, 0.5, 0.25, 0.0, -2.0}) {
+        if ((f == -1.0 && advances) || (f == -2.0 && !advances)) continue;
         const double yc = f >= 0 ? y + f * (y_next - y) : y_middle;
         int a = d_next, b = n_next;
         if (fit_at(X_next, yc, change == 1, &a, &b)) {

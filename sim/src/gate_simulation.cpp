@@ -58,12 +58,16 @@ loco::FreeSpaceGrid free_space_of(const map::DenseGridMap& m, int min_observatio
             st == map::CellState::kUnknown ||
             (st == map::CellState::kObserved && m.occupancy(c) == map::Occupancy::kFree);
         if (!no_evidence) continue;
-        bool left = false, right = false;
+        bool left = false, right = false, above = false, below = false;
         for (int s = 1; s <= fill_gaps && !left; ++s)
           left = j + s < ny && g->free[static_cast<std::size_t>(at(i, j + s, k))];
         for (int s = 1; s <= fill_gaps && !right; ++s)
           right = j - s >= 0 && g->free[static_cast<std::size_t>(at(i, j - s, k))];
-        if (!left || !right) continue;
+        for (int s = 1; s <= fill_gaps && !above; ++s)
+          above = k + s < nz && g->free[static_cast<std::size_t>(at(i, j, k + s))];
+        for (int s = 1; s <= fill_gaps && !below; ++s)
+          below = k - s >= 0 && g->free[static_cast<std::size_t>(at(i, j, k - s))];
+        if (!(left && right) && !(above && below)) continue;
         bool touches_occupied = false;
         for (int dk = -1; dk <= 1 && !touches_occupied; ++dk) {
           for (int dj = -1; dj <= 1 && !touches_occupied; ++dj) {
@@ -91,6 +95,7 @@ void GateSimOptions::validate() const {
     e.add("stand-before", format_number(stand_before_s), ">= one control period");
   if (!(stand_after_s >= 0)) e.add("stand-after", format_number(stand_after_s), ">= 0");
   if (!(max_time_s > 0)) e.add("max-time", format_number(max_time_s), "> 0");
+  if (max_stalled_steps < 1) e.add("max-stalled-steps", std::to_string(max_stalled_steps), ">= 1");
   if (frames_per_step < 1 || frames_per_step > 10)
     e.add("frames-per-step", std::to_string(frames_per_step), "1 to 10");
   e.throw_if_any("bad gate simulation options");
@@ -167,6 +172,8 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
   std::map<long, SpaceRecord> space;  // by slice
   bool fell = false;
   std::uint64_t frame_index = 0;
+  int stalled = 0;  // plans in a row whose first step does not get further
+  double furthest_x = -std::numeric_limits<double>::infinity();
   auto perceive = [&](std::uint64_t /*decision*/) {
     double t0 = now_s();
     const Eigen::Isometry3d X_WC = physics.link_pose(camera);
@@ -210,13 +217,32 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
     r.times.plan_s += t4 - t3;
 
     // Continue the pattern there with the planned steps.
+    // Stepping without getting anywhere: the planner finds no room to advance into.
+    bool stalled_out = false;
+    if (!plan.steps.empty() && !plan.stop && !plan.goal_reached) {
+      const loco::PlannedStep& s = plan.steps.front();
+      stalled = s.x > furthest_x + 1e-3 ? 0 : stalled + 1;
+      furthest_x = std::max(furthest_x, s.x);
+      if (stalled >= o.max_stalled_steps) {
+        stalled_out = true;
+        r.stop_reason = "no progress for " + std::to_string(stalled) +
+                        " steps at x = " + format_number(std::round(s.x * 1000) / 1000) +
+                        " m: the movable space ahead has no room for any posture to advance into "
+                        "(there: free height " +
+                        format_number(std::round(s.free_height * 1000) / 1000) + " m, free width " +
+                        format_number(std::round(s.free_width * 1000) / 1000) + " m; the robot " +
+                        format_number(std::round(s.robot_height * 1000) / 1000) + " x " +
+                        format_number(std::round(s.robot_width * 1000) / 1000) + " m)";
+      }
+    }
     loco::WalkPlan rest;
     rest.stand_before_s = decision == 0 ? o.stand_before_s : 0;
     rest.stand_after_s = o.stand_after_s;
-    for (const loco::PlannedStep& s : plan.steps) rest.steps.push_back(s.spec);
+    if (!stalled_out)
+      for (const loco::PlannedStep& s : plan.steps) rest.steps.push_back(s.spec);
     const loco::Continuation from{&pattern, k};
     loco::Pattern cont;
-    bool unwalkable = false;
+    bool unwalkable = stalled_out;
     try {
       cont = m.generator->generate(rest, &from);
     } catch (const InputError& e) {

@@ -144,3 +144,148 @@ TEST(GateSimOptionsTest, BadOptionsAreNamed) {
 
 }  // namespace
 }  // namespace gridwalk::sim
+
+namespace gridwalk::sim {
+namespace {
+
+// One board 4 m ahead and a wall behind it; the map (and the walk) ends 6.5 m ahead.
+Scene one_gate(double width, double height, double center_y) {
+  Scene s;
+  Gate g;
+  g.x = 4.0;
+  g.opening_width = width;
+  g.opening_height = height;
+  g.opening_center_y = center_y;
+  s.gates.push_back(g);
+  s.boxes.push_back({Eigen::Vector3d(9.0, -3.0, 0.0), Eigen::Vector3d(9.2, 3.0, 3.0)});
+  return s;
+}
+
+GateSimOptions short_walk() {
+  GateSimOptions o;
+  o.map_max.x() = 6.5;
+  o.max_time_s = 60;
+  return o;
+}
+
+TEST(GateSimulationTest, StopsInFrontOfAGateTooSmallToPassWithoutTouchingIt) {
+  // 0.4 m x 0.9 m: lower than the lowest posture (1.07 m), narrower than the narrowest (0.43 m).
+  const Scene scene = one_gate(0.4, 0.9, 0.0);
+  GateSimulation sim(scene, short_walk());
+  const GateSimResult r = sim.run();
+  std::printf("too small: stopped %d (%s), final x %.3f, clearance %.3f m, %d frames, %.1f s\n",
+              r.stopped, r.stop_reason.c_str(), r.final_x_m, r.min_clearance_m, r.frames,
+              r.sim_time_s);
+  EXPECT_TRUE(r.stopped);
+  EXPECT_NE(r.stop_reason.find("no posture passes"), std::string::npos) << r.stop_reason;
+  EXPECT_FALSE(r.fell) << r.fall_reason;
+  EXPECT_EQ(r.scene_contacts, 0);
+  EXPECT_EQ(r.gates_passed, 0);
+  // It stands at the safe distance (0.15 m) from the board, give or take the last step.
+  EXPECT_GT(r.min_clearance_m, 0.08);
+  EXPECT_LT(r.min_clearance_m, 0.5);
+  EXPECT_LT(r.final_x_m, 4.0);
+}
+
+TEST(GateSimulationTest, PassesAnOffsetOpeningSteeringIntoIt) {
+  // 1.0 m x 1.6 m, its middle 0.3 m to the left of the path.
+  const Scene scene = one_gate(1.0, 1.6, 0.3);
+  GateSimulation sim(scene, short_walk());
+  const GateSimResult r = sim.run();
+  std::printf("offset: gates %d/%d, goal %d, stop '%s', clearance %.3f m (%s), final x %.3f\n",
+              r.gates_passed, r.gates_total, r.goal_reached, r.stop_reason.c_str(),
+              r.min_clearance_m, r.physics.min_clearance_link.c_str(), r.final_x_m);
+  EXPECT_TRUE(r.goal_reached) << r.stop_reason;
+  EXPECT_EQ(r.gates_passed, 1);
+  EXPECT_FALSE(r.fell) << r.fall_reason;
+  EXPECT_EQ(r.scene_contacts, 0);
+  EXPECT_GT(r.min_clearance_m, 0.02);
+  for (const StepRecord& s : r.steps) {
+    EXPECT_LE(s.robot_width_m, s.free_width_m + 1e-9) << "x " << s.x;
+    EXPECT_LE(s.robot_height_m, s.free_height_m + 1e-9) << "x " << s.x;
+    if (std::abs(s.x - 4.0) < 0.2) {
+      EXPECT_GT(s.y, 0.15) << "x " << s.x;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace gridwalk::sim
+
+namespace gridwalk::sim {
+namespace {
+
+TEST(GateSimulationTest, PassesANarrowOpeningTwistingTheTrunkAndFoldingTheArms) {
+  // The paper's second board alone: 0.8 m x 1.6 m, narrower than the walking posture (0.76 m
+  // with the margins of 0.07 m a side).
+  const Scene scene = one_gate(0.8, 1.6, 0.0);
+  GateSimulation sim(scene, short_walk());
+  const GateSimResult r = sim.run();
+  double narrowest = 1e9;
+  for (const StepRecord& s : r.steps) narrowest = std::min(narrowest, s.robot_width_m);
+  std::printf("narrow: gates %d/%d, goal %d, stop '%s', clearance %.3f m (%s), narrowest %.3f m\n",
+              r.gates_passed, r.gates_total, r.goal_reached, r.stop_reason.c_str(),
+              r.min_clearance_m, r.physics.min_clearance_link.c_str(), narrowest);
+  EXPECT_TRUE(r.goal_reached) << r.stop_reason;
+  EXPECT_EQ(r.gates_passed, 1);
+  EXPECT_FALSE(r.fell) << r.fall_reason;
+  EXPECT_EQ(r.scene_contacts, 0);
+  EXPECT_GT(r.min_clearance_m, 0.02);
+  EXPECT_LE(narrowest, 0.8 - 2 * 0.07);
+  for (const StepRecord& s : r.steps) {
+    EXPECT_LE(s.robot_width_m, s.free_width_m + 1e-9) << "x " << s.x;
+    EXPECT_LE(s.robot_height_m, s.free_height_m + 1e-9) << "x " << s.x;
+  }
+}
+
+}  // namespace
+}  // namespace gridwalk::sim
+
+namespace gridwalk::sim {
+namespace {
+
+TEST(GateSimulationTest, DucksUnderALowOpeningOnlyAsMuchAsItNeedsAndRisesAfter) {
+  // The paper's first board alone, 1.0 m x 1.2 m; the map and walk go on to 8.5 m.
+  const Scene scene = one_gate(1.0, 1.2, 0.0);
+  GateSimOptions o = short_walk();
+  o.map_max.x() = 8.5;
+  GateSimulation sim(scene, o);
+  const GateSimResult r = sim.run();
+  double lowest = 1e9, lowest_x = 0;
+  for (const StepRecord& s : r.steps) {
+    if (s.robot_height_m < lowest) {
+      lowest = s.robot_height_m;
+      lowest_x = s.x;
+    }
+  }
+  const StepRecord& last = r.steps.back();
+  std::printf(
+      "low: gates %d/%d, goal %d, stop '%s', clearance %.3f m (%s), lowest %.3f m at x "
+      "%.2f, last %.3f m at x %.2f\n",
+      r.gates_passed, r.gates_total, r.goal_reached, r.stop_reason.c_str(), r.min_clearance_m,
+      r.physics.min_clearance_link.c_str(), lowest, lowest_x, last.robot_height_m, last.x);
+  EXPECT_TRUE(r.goal_reached) << r.stop_reason;
+  // Standing until the opening is within reach of the smallest rate, then down: to under the
+  // opening less the clearance, but not to the lowest posture (1.072 m); up again after it.
+  for (const StepRecord& s : r.steps) {
+    if (s.x < 2.5) {
+      EXPECT_GT(s.robot_height_m, 1.49) << "x " << s.x;
+    }
+  }
+  EXPECT_LE(lowest, 1.2 - 0.03);
+  EXPECT_GT(lowest, 1.08);
+  EXPECT_GT(lowest_x, 3.5);
+  EXPECT_LT(lowest_x, 4.3);
+  EXPECT_GT(last.robot_height_m, 1.45);
+  EXPECT_EQ(r.gates_passed, 1);
+  EXPECT_FALSE(r.fell) << r.fall_reason;
+  EXPECT_EQ(r.scene_contacts, 0);
+  EXPECT_GT(r.min_clearance_m, 0.02);
+  for (const StepRecord& s : r.steps) {
+    EXPECT_LE(s.robot_width_m, s.free_width_m + 1e-9) << "x " << s.x;
+    EXPECT_LE(s.robot_height_m, s.free_height_m + 1e-9) << "x " << s.x;
+  }
+}
+
+}  // namespace
+}  // namespace gridwalk::sim

@@ -171,6 +171,8 @@ struct SpaceArgs {
   std::string map;
   double from = 0, to = 0, y = 0, width = 0.45, height = 1.2, plan_from = -1;
   int plan_duck = 0, plan_narrow = 0;
+  std::vector<double> plan_feet;  // xl, yl, xr, yr
+  std::string plan_next = "right";
   int min_observations = 1;
   int fill_gaps = 3;
   double p_thd = -1;
@@ -209,6 +211,16 @@ int run_space(const SpaceArgs& a) {
                        std::to_string(planner.levels()) + ")");
     s.duck = a.plan_duck;
     s.narrow = a.plan_narrow;
+    if (!a.plan_feet.empty()) {
+      if (a.plan_feet.size() != 4)
+        throw InputError("--plan-feet: " + std::to_string(a.plan_feet.size()) +
+                         " values (4: left x, y, right x, y)");
+      s.left = Eigen::Vector3d(a.plan_feet[0], a.plan_feet[1], 0);
+      s.right = Eigen::Vector3d(a.plan_feet[2], a.plan_feet[3], 0);
+    }
+    if (a.plan_next != "left" && a.plan_next != "right")
+      throw InputError("--plan-next = " + a.plan_next + " (left or right)");
+    s.next_foot = a.plan_next == "left" ? loco::Foot::kLeft : loco::Foot::kRight;
     const loco::StepPlan p = planner.plan(s, g);
     for (const loco::PlannedStep& st : p.steps) {
       std::cerr << "step to x " << st.x << " y " << st.y << ": robot " << st.robot_width << " x "
@@ -249,6 +261,11 @@ void add_sim_commands(CLI::App& app) {
     sub->add_option("--plan-duck", a->plan_duck, "the posture's height level there")
         ->capture_default_str();
     sub->add_option("--plan-narrow", a->plan_narrow, "the posture's width level there")
+        ->capture_default_str();
+    sub->add_option("--plan-feet", a->plan_feet,
+                    "the soles instead: left x y right x y [m] (with --plan-from any value)")
+        ->expected(4);
+    sub->add_option("--plan-next", a->plan_next, "the foot that steps first: left or right")
         ->capture_default_str();
     set_command(sub, [a] { return run_space(*a); });
   }

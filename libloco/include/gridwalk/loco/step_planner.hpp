@@ -52,6 +52,7 @@ struct PostureLevel {
   std::map<std::string, double> upper;
   double width = 0, height = 0;  //!< silhouette [m]
   double front = 0, back = 0;    //!< extents ahead of and behind the mid-soles point [m]
+  double left = 0, right = 0;    //!< extents left (+) and right (-) of the mid-soles point [m]
   double step_length = 0;
 };
 

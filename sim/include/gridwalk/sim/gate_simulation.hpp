@@ -62,6 +62,8 @@ struct GateSimOptions {
   double stand_before_s = 1.6;  //!< standing at the start (one preview horizon)
   double stand_after_s = 2.0;   //!< standing at the end (goal reached or stopped)
   double max_time_s = 300;      //!< simulated time limit
+  /// Plans in a row whose first step gets no further before the robot stops and says why.
+  int max_stalled_steps = 8;
   /// @throws InputError naming every bad field.
   void validate() const;
 };
@@ -110,9 +112,9 @@ struct GateSimResult {
 /// The map's cells that count as free for the movable space: observed at least
 /// `min_observations` times with p below p_thd; space before the map's near end is free a priori.
 /// With `fill_gaps`, a cell without a range (Unknown, or observed free too rarely; not Hidden)
-/// also counts as free when free cells flank it across the path within `fill_gaps` cells on both
-/// sides and no occupied cell touches it: stereo drops pixels along lines of sight that graze depth
-/// edges, which leaves streaks one or two cells wide in free space.
+/// also counts as free when free cells flank it within `fill_gaps` cells on both sides across
+/// the path, or above and below, and no occupied cell touches it: stereo drops pixels along lines
+/// of sight that graze depth edges, which leaves streaks one or two cells wide in free space.
 loco::FreeSpaceGrid free_space_of(const map::DenseGridMap& map, int min_observations,
                                   int fill_gaps = 0);
 
