@@ -305,7 +305,7 @@
     <child link="HEAD_Y_LINK"/>
     <origin xyz="0.0000 0.0000 0.3800" rpy="0.000000 0.000000 0.000000"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-0.7854" upper="0.7854" effort="20.0" velocity="4.0"/>
+    <limit lower="-1.2217" upper="1.2217" effort="20.0" velocity="4.0"/>
   </joint>
   <joint name="HEAD_P" type="revolute">
     <parent link="HEAD_Y_LINK"/>

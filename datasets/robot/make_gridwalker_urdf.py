@@ -65,7 +65,7 @@ joint("CHEST_P", "revolute", "CHEST_Y_LINK", "CHEST", (0, 0, 0), Y, -5 * deg, 60
 link("CHEST", 12.0, (0.24, 0.36, 0.36), (-0.01, 0.0, 0.19))
 
 # Head: neck yaw and pitch (positive pitch looks down), two cameras 0.144 m apart.
-joint("HEAD_Y", "revolute", "CHEST", "HEAD_Y_LINK", (0, 0, 0.38), Z, -45 * deg, 45 * deg, 20, 4)
+joint("HEAD_Y", "revolute", "CHEST", "HEAD_Y_LINK", (0, 0, 0.38), Z, -70 * deg, 70 * deg, 20, 4)
 link("HEAD_Y_LINK", 0.3, (0.05, 0.05, 0.04), (0, 0, 0))
 joint("HEAD_P", "revolute", "HEAD_Y_LINK", "HEAD", (0, 0, 0), Y, -60 * deg, 45 * deg, 20, 4)
 link("HEAD", 2.2, (0.20, 0.18, 0.26), (0.01, 0.0, 0.13))

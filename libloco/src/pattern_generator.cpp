@@ -348,6 +348,8 @@ Pattern PatternGenerator::generate(const WalkPlan& plan, const Continuation* fro
     const int camera = model_.link_index(options_.camera_link);
     const int neck = model_.joint_index(options_.neck_pitch_joint);
     const int chest_p = model_.joint_index(options_.chest_pitch_joint);
+    const int neck_y = model_.joint_index(options_.neck_yaw_joint);
+    const int chest_y = model_.joint_index(options_.chest_yaw_joint);
     std::vector<bool> is_leg(model_.num_joints(), false);
     for (int j : left_.joints) is_leg[j] = true;
     for (int j : right_.joints) is_leg[j] = true;
@@ -405,6 +407,10 @@ Pattern PatternGenerator::generate(const WalkPlan& plan, const Continuation* fro
           const double chest = chest_p >= 0 ? P.q[chest_p] : 0.0;
           const JointInfo& nj = model_.joints()[neck];
           P.q[neck] = std::clamp(v.neck_pitch - chest, nj.lower, nj.upper);
+        }
+        if (neck_y >= 0 && chest_y >= 0) {
+          const JointInfo& yj = model_.joints()[neck_y];
+          P.q[neck_y] = std::clamp(-P.q[chest_y], yj.lower, yj.upper);
         }
       }
       std::array<double, 6> q;

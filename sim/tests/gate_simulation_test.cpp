@@ -289,3 +289,47 @@ TEST(GateSimulationTest, DucksUnderALowOpeningOnlyAsMuchAsItNeedsAndRisesAfter) 
 
 }  // namespace
 }  // namespace gridwalk::sim
+
+namespace gridwalk::sim {
+namespace {
+
+TEST(GateSimulationTest, ThePapersGatesAllPassedSeeingThemOnlyThroughStereo) {
+  // The default scene of gridwalk simulate: 1.0 x 1.2 m at 4 m, 0.8 x 1.6 m at 7 m and 10 m.
+  const Scene scene = paper_gate_room();
+  GateSimulation sim(scene, GateSimOptions());
+  const GateSimResult r = sim.run();
+  double lowest = 1e9, lowest_x = 0, narrowest_at_7 = 1e9;
+  for (const StepRecord& s : r.steps) {
+    if (s.robot_height_m < lowest) {
+      lowest = s.robot_height_m;
+      lowest_x = s.x;
+    }
+    if (std::abs(s.x - 7.0) < 0.2) narrowest_at_7 = std::min(narrowest_at_7, s.robot_width_m);
+  }
+  std::printf(
+      "paper gates: %d/%d passed, goal %d, fell %d, contacts %d, clearance %.3f m (%s at %.2f s), "
+      "final x %.3f, lowest %.3f m at x %.2f, narrowest at gate 2 %.3f m, %d frames, sim %.1f s, "
+      "wall %.1f s\n",
+      r.gates_passed, r.gates_total, r.goal_reached, r.fell, r.scene_contacts, r.min_clearance_m,
+      r.physics.min_clearance_link.c_str(), r.physics.min_clearance_t_s, r.final_x_m, lowest,
+      lowest_x, narrowest_at_7, r.frames, r.sim_time_s, r.wall_time_s);
+  EXPECT_EQ(r.gates_total, 3);
+  EXPECT_EQ(r.gates_passed, 3) << r.stop_reason;
+  EXPECT_TRUE(r.goal_reached) << r.stop_reason;
+  EXPECT_FALSE(r.fell) << r.fall_reason;
+  EXPECT_EQ(r.scene_contacts, 0);
+  EXPECT_GT(r.min_clearance_m, 0.02);
+  for (const StepRecord& s : r.steps) {
+    EXPECT_LE(s.robot_width_m, s.free_width_m + 1e-9) << "x " << s.x;
+    EXPECT_LE(s.robot_height_m, s.free_height_m + 1e-9) << "x " << s.x;
+  }
+  // Down for the first board only, narrow for the second; standing straight at the end.
+  EXPECT_LT(lowest, 1.2 - 0.04 + 1e-9);
+  EXPECT_GT(lowest_x, 3.5);
+  EXPECT_LT(lowest_x, 4.5);
+  EXPECT_LE(narrowest_at_7, 0.8 - 2 * 0.08 + 1e-9);
+  EXPECT_GT(r.steps.back().robot_height_m, 1.49);
+}
+
+}  // namespace
+}  // namespace gridwalk::sim

@@ -27,6 +27,8 @@ struct SimulateArgs {
   double noise = 1.0;
   int seed = 1;
   int threads = 1;
+  int frames_per_step = sim::GateSimOptions().frames_per_step;
+  double map_end = sim::GateSimOptions().map_max.x();
   bool no_stabilizer = false;
 };
 
@@ -42,6 +44,8 @@ int run_simulate(const SimulateArgs& a) {
   o.render.threads = a.threads;
   o.stereo.matcher.threads = a.threads;
   o.physics.stabilizer = !a.no_stabilizer;
+  o.frames_per_step = a.frames_per_step;
+  o.map_max.x() = a.map_end;
   std::error_code ec;
   fs::create_directories(a.out, ec);
   if (!fs::is_directory(a.out, ec))
@@ -284,6 +288,13 @@ void add_sim_commands(CLI::App& app) {
   sub->add_option("--noise", a->noise, "image noise [grey levels]")->capture_default_str();
   sub->add_option("--seed", a->seed, "image noise seed")->capture_default_str();
   sub->add_option("--threads", a->threads, "threads for rendering and stereo")
+      ->capture_default_str();
+  sub->add_option("--frames-per-step", a->frames_per_step,
+                  "stereo views mapped per step (one where it is planned, the others during it)")
+      ->capture_default_str();
+  sub->add_option("--map-end", a->map_end,
+                  "far end of the map [m]; the walk's goal is short of it by the robot's front "
+                  "and the safe distance")
       ->capture_default_str();
   sub->add_flag("--no-stabilizer", a->no_stabilizer, "switch the ankle stabilizer off");
   set_command(sub, [a] { return run_simulate(*a); });

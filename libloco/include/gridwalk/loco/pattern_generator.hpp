@@ -26,6 +26,10 @@ struct PatternOptions {
   std::string camera_link = "CAMERA_L_OPTICAL";
   std::string neck_pitch_joint = "HEAD_P";
   std::string chest_pitch_joint = "CHEST_P";
+  /// With view control, the neck yaw undoes the trunk's twist so that the cameras keep looking
+  /// along the path (empty names: off).
+  std::string neck_yaw_joint = "HEAD_Y";
+  std::string chest_yaw_joint = "CHEST_Y";
 };
 
 enum class Support : std::uint8_t { kDouble = 0, kLeft, kRight };

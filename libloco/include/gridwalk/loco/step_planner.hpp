@@ -17,7 +17,7 @@ namespace gridwalk::loco {
 
 struct PlannerOptions {
   double planning_length_m = 1.0;   //!< the walking planning space: up to this far ahead (paper)
-  double clearance_m = 0.03;        //!< kept between the robot and the free space's bounds
+  double clearance_m = 0.04;        //!< kept between the robot and the free space's bounds
   double lateral_sway_m = 0.04;     //!< the upper body's sideways sway while walking, each side
   double step_length_m = 0.25;      //!< a foot's advance past the other at the standard height
   double low_step_length_m = 0.15;  //!< ... at the lowest waist

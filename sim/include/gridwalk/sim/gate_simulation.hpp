@@ -55,7 +55,7 @@ struct GateSimOptions {
     return p;
   }();
   /// Stereo views per step: one where each step is planned, the others during the step.
-  int frames_per_step = 2;
+  int frames_per_step = 4;
   loco::PlannerOptions planner;  //!< goal_x_m: < 0 (default) is the map's far end less the
                                  //!< robot's front and the safe distance
   PhysicsOptions physics;
