@@ -26,7 +26,7 @@ struct SimulateArgs {
   double max_time = 300;
   double noise = 1.0;
   int seed = 1;
-  int threads = 1;
+  int threads = 2;
   int frames_per_step = sim::GateSimOptions().frames_per_step;
   double map_end = sim::GateSimOptions().map_max.x();
   bool no_stabilizer = false;
@@ -287,7 +287,9 @@ void add_sim_commands(CLI::App& app) {
   sub->add_option("--max-time", a->max_time, "simulated time limit [s]")->capture_default_str();
   sub->add_option("--noise", a->noise, "image noise [grey levels]")->capture_default_str();
   sub->add_option("--seed", a->seed, "image noise seed")->capture_default_str();
-  sub->add_option("--threads", a->threads, "threads for rendering and stereo")
+  sub->add_option("--threads", a->threads,
+                  "threads for rendering and stereo (the physics runs on one; the results do not "
+                  "depend on it)")
       ->capture_default_str();
   sub->add_option("--frames-per-step", a->frames_per_step,
                   "stereo views mapped per step (one where it is planned, the others during it)")
