@@ -440,5 +440,82 @@ TEST_F(CliTest, PatternBadInputsAreNamed) {
       {"broken.urdf"});
 }
 
+TEST_F(CliTest, SimulateWritesTheRunItsMapAndTheFigureData) {
+  // A board whose 0.4 x 0.9 m opening no posture passes: the robot stops in front of it.
+  write_bytes_atomically(path("small.yaml"),
+                         "gates:\n  - {x: 4.0, thickness: 0.05, board_width: 2.0, board_height: "
+                         "2.0, opening_width: 0.4, opening_height: 0.9, opening_center_y: 0.0, "
+                         "opening_bottom: 0.0}\n"
+                         "boxes:\n  - {min: [8.0, -3.0, 0.0], max: [8.2, 3.0, 3.0]}\n");
+  const Outcome r = run({"simulate", "--scene", path("small.yaml"), "--out", path("sim"),
+                         "--map-end", "5.5", "--max-time", "40"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("left"), std::string::npos) << "no progress lines: " << r.err;
+  const nlohmann::json j = nlohmann::json::parse(read_file(path("sim/summary.json")));
+  EXPECT_EQ(j["gates_total"], 1);
+  EXPECT_EQ(j["gates_passed"], 0);
+  EXPECT_EQ(j["stopped"], true);
+  EXPECT_NE(j["stop_reason"].get<std::string>().find("no posture passes"), std::string::npos);
+  EXPECT_EQ(j["fell"], false);
+  EXPECT_EQ(j["scene_contacts"], 0);
+  EXPECT_GT(j["min_clearance_m"].get<double>(), 0.08);
+  EXPECT_LT(j["final_x_m"].get<double>(), 4.0);
+  ASSERT_GT(j["steps"].size(), 5u);
+  for (const char* k : {"t", "x", "waist_height_m", "robot_width_m", "robot_height_m",
+                        "free_width_m", "free_height_m"}) {
+    EXPECT_TRUE(j["steps"][0].contains(k)) << k;
+  }
+  double shares = 0;
+  for (const auto& kv : j["stage_share"].items()) shares += kv.value().get<double>();
+  EXPECT_NEAR(shares, 1.0, 1e-6);
+  // The trace has a row every 5 ms of the simulated time.
+  const std::string trace = read_file(path("sim/trace.csv"));
+  const long rows = static_cast<long>(std::count(trace.begin(), trace.end(), '\n')) - 1;
+  EXPECT_NEAR(rows, j["sim_time_s"].get<double>() / 0.005, 2);
+  // The .bt holds the native map's cells exactly (read back by OctoMap in compare).
+  const Outcome c = run({"compare", path("sim/map.gwm"), path("sim/map.bt")});
+  ASSERT_EQ(c.code, 0) << c.err;
+  EXPECT_EQ(nlohmann::json::parse(c.out)["occupied_jaccard"].get<double>(), 1.0);
+  // Occupied cells lie in the map space, and some on the board's face (x 4.0).
+  const auto cloud = stereo::read_pcd(path("sim/occupied.pcd"));
+  ASSERT_GT(cloud.size(), 1000u);
+  long on_board = 0;
+  for (const auto& p : cloud.points) {
+    EXPECT_GE(p.x, 3.5 - 0.02);
+    EXPECT_LE(p.x, 5.5 + 0.02);
+    on_board += std::abs(p.x - 4.0) < 0.04;
+  }
+  EXPECT_GT(on_board, 500);
+  for (const char* f :
+       {"sim/fig13_space.csv", "sim/fig13_steps.csv", "sim/fig13_gates.csv", "sim/scene.yaml"}) {
+    EXPECT_TRUE(fs::exists(path(f))) << f;
+  }
+  // The space command reads the saved map: at the board the free height is the opening's.
+  const Outcome sp = run({"space", "--map", path("sim/map.gwm"), "--from", "4.02", "--to", "4.02"});
+  ASSERT_EQ(sp.code, 0) << sp.err;
+  std::istringstream lines(sp.out);
+  std::string header, row;
+  std::getline(lines, header);
+  std::getline(lines, row);
+  EXPECT_EQ(header, "x_m,free_height_m,left_y_m,right_y_m,free_width_m");
+  const double free_height = std::stod(row.substr(row.find(',') + 1));
+  EXPECT_LE(free_height, 0.9 + 0.02) << row;
+}
+
+TEST_F(CliTest, SimulateAndSpaceBadInputsAreNamed) {
+  write_bytes_atomically(path("typo.yaml"), "gates:\n  - {x: 4.0, widht: 1.0}\n");
+  write_bytes_atomically(path("junk.gwm"), "not a map");
+  const std::string out = path("sim");
+  expect_bad_input({"simulate", "--scene", path("nothing.yaml"), "--out", out}, {"nothing.yaml"});
+  expect_bad_input({"simulate", "--scene", path("typo.yaml"), "--out", out},
+                   {"typo.yaml", "gates[0].widht", "unknown key"});
+  expect_bad_input({"simulate", "--out", out, "--frames-per-step", "0"}, {"frames-per-step = 0"});
+  expect_bad_input({"simulate", "--out", out, "--map-end", "2"}, {"map-end x = 2", "3.5"});
+  expect_bad_input({"simulate", "--out", out, "--max-time", "-1"}, {"max-time = -1"});
+  EXPECT_FALSE(fs::exists(out)) << "the output folder was made for a run that did not start";
+  expect_bad_input({"space", "--map", path("nothing.gwm")}, {"nothing.gwm"});
+  expect_bad_input({"space", "--map", path("junk.gwm")}, {"junk.gwm"});
+}
+
 }  // namespace
 }  // namespace gridwalk

@@ -88,7 +88,11 @@ loco::FreeSpaceGrid free_space_of(const map::DenseGridMap& m, int min_observatio
 
 void GateSimOptions::validate() const {
   FieldErrors e;
-  if (!(map_max.array() > map_min.array()).all()) e.add("map", "min >= max", "min < max");
+  for (int a = 0; a < 3; ++a) {
+    if (!(map_max[a] > map_min[a]) || !std::isfinite(map_max[a]) || !std::isfinite(map_min[a]))
+      e.add(std::string("map-end ") + "xyz"[a], format_number(map_max[a]),
+            "> the map's near end " + format_number(map_min[a]));
+  }
   if (!(resolution_m > 0)) e.add("resolution", format_number(resolution_m), "> 0");
   if (min_observations < 1) e.add("min-observations", std::to_string(min_observations), ">= 1");
   if (!(stand_before_s >= pattern.preview.dt))

@@ -221,6 +221,9 @@ void add_loco_commands(CLI::App& app) {
         ->capture_default_str();
     sub->add_option("--mass-scale", w->physics.mass_scale, "scale every link's mass")
         ->capture_default_str();
+    sub->add_option("--transition-velocity", w->physics.transition_velocity,
+                    "friction's stick-slip regularisation [m/s]: smaller slips less, runs slower")
+        ->capture_default_str();
     sub->add_option("--extra-stand", w->physics.extra_stand_s,
                     "seconds of standing after the pattern")
         ->capture_default_str();

@@ -28,6 +28,7 @@ struct SimulateArgs {
   int seed = 1;
   int threads = 2;
   int frames_per_step = sim::GateSimOptions().frames_per_step;
+  double transition_velocity = sim::GateSimOptions().physics.transition_velocity;
   double map_end = sim::GateSimOptions().map_max.x();
   bool no_stabilizer = false;
 };
@@ -45,13 +46,14 @@ int run_simulate(const SimulateArgs& a) {
   o.stereo.matcher.threads = a.threads;
   o.physics.stabilizer = !a.no_stabilizer;
   o.frames_per_step = a.frames_per_step;
+  o.physics.transition_velocity = a.transition_velocity;
   o.map_max.x() = a.map_end;
+  sim::GateSimulation simulation(scene, o);  // checks everything before anything is written
   std::error_code ec;
   fs::create_directories(a.out, ec);
   if (!fs::is_directory(a.out, ec))
     throw InputError("--out = " + a.out + " (cannot create the folder)");
   const fs::path out(a.out);
-  sim::GateSimulation simulation(scene, o);
   std::cerr << "gridwalk simulate: " << scene.gates.size() << " gates, walking to x = "
             << format_number(round_to(simulation.planner().options().goal_x_m, 0.01)) << " m"
             << std::endl;
@@ -124,6 +126,10 @@ int run_simulate(const SimulateArgs& a) {
 
   const double physics_s = r.times.physics_s;
   const double total = r.wall_time_s > 0 ? r.wall_time_s : 1;
+  // What the stages do not account for: free space, bookkeeping, progress.
+  const double other_s =
+      std::max(0.0, total - (r.times.render_s + r.times.stereo_s + r.times.map_s + r.times.plan_s +
+                             r.times.pattern_s + physics_s));
   nlohmann::json summary = {
       {"scene", a.scene.empty() ? std::string("(the paper's gates, back wall at 13 m)") : a.scene},
       {"gates_total", r.gates_total},
@@ -153,14 +159,16 @@ int run_simulate(const SimulateArgs& a) {
         {"map", r.times.map_s},
         {"plan", r.times.plan_s},
         {"pattern", r.times.pattern_s},
-        {"physics", physics_s}}},
+        {"physics", physics_s},
+        {"other", other_s}}},
       {"stage_share",
        {{"render", r.times.render_s / total},
         {"stereo", r.times.stereo_s / total},
         {"map", r.times.map_s / total},
         {"plan", r.times.plan_s / total},
         {"pattern", r.times.pattern_s / total},
-        {"physics", physics_s / total}}},
+        {"physics", physics_s / total},
+        {"other", other_s / total}}},
       {"steps", step_list}};
   write_bytes_atomically((out / "summary.json").string(), summary.dump(2) + "\n");
   nlohmann::json brief = summary;
@@ -173,7 +181,7 @@ int run_simulate(const SimulateArgs& a) {
 
 struct SpaceArgs {
   std::string map;
-  double from = 0, to = 0, y = 0, width = 0.45, height = 1.2, plan_from = -1;
+  double from = std::nan(""), to = std::nan(""), y = 0, width = 0.45, height = 1.2, plan_from = -1;
   int plan_duck = 0, plan_narrow = 0;
   std::vector<double> plan_feet;  // xl, yl, xr, yr
   std::string plan_next = "right";
@@ -189,8 +197,10 @@ int run_space(const SpaceArgs& a) {
     throw InputError("--min-observations = " + std::to_string(a.min_observations) + " (>= 1)");
   const loco::FreeSpaceGrid g = sim::free_space_of(m, a.min_observations, a.fill_gaps);
   const loco::SpaceQuery q;
-  const double x0 = a.to > a.from ? a.from : m.spec().min_corner().x();
-  const double x1 = a.to > a.from ? a.to : m.spec().max_corner().x();
+  const double x0 = std::isnan(a.from) ? m.spec().min_corner().x() : a.from;
+  const double x1 = std::isnan(a.to) ? m.spec().max_corner().x() : a.to;
+  if (!(x1 >= x0))
+    throw InputError("--to = " + format_number(x1) + " (>= --from " + format_number(x0) + ")");
   std::ostringstream csv;
   csv << std::setprecision(6) << "x_m,free_height_m,left_y_m,right_y_m,free_width_m\n";
   for (double x = x0; x <= x1 + 1e-9; x += g.resolution) {
@@ -297,6 +307,9 @@ void add_sim_commands(CLI::App& app) {
   sub->add_option("--map-end", a->map_end,
                   "far end of the map [m]; the walk's goal is short of it by the robot's front "
                   "and the safe distance")
+      ->capture_default_str();
+  sub->add_option("--transition-velocity", a->transition_velocity,
+                  "friction's stick-slip regularisation [m/s]: smaller slips less, runs slower")
       ->capture_default_str();
   sub->add_flag("--no-stabilizer", a->no_stabilizer, "switch the ankle stabilizer off");
   set_command(sub, [a] { return run_simulate(*a); });

@@ -58,7 +58,13 @@ struct GateSimOptions {
   int frames_per_step = 4;
   loco::PlannerOptions planner;  //!< goal_x_m: < 0 (default) is the map's far end less the
                                  //!< robot's front and the safe distance
-  PhysicsOptions physics;
+  /// Simbody as for gridwalk walk, but friction's stick-slip regularisation at 0.02 m/s (0.01 m/s
+  /// there): the 3 m walk slips 4.7 mm a step instead of 3.0 mm and runs 1.8 times faster.
+  PhysicsOptions physics = [] {
+    PhysicsOptions p;
+    p.transition_velocity = 0.02;
+    return p;
+  }();
   double stand_before_s = 1.6;  //!< standing at the start (one preview horizon)
   double stand_after_s = 2.0;   //!< standing at the end (goal reached or stopped)
   double max_time_s = 300;      //!< simulated time limit
