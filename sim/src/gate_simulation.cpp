@@ -99,6 +99,8 @@ void GateSimOptions::validate() const {
     e.add("stand-before", format_number(stand_before_s), ">= one control period");
   if (!(stand_after_s >= 0)) e.add("stand-after", format_number(stand_after_s), ">= 0");
   if (!(max_time_s > 0)) e.add("max-time", format_number(max_time_s), "> 0");
+  if (fill_gaps < 0 || fill_gaps > 10)
+    e.add("fill-gaps", std::to_string(fill_gaps), "0 to 10 cells");
   if (max_stalled_steps < 1) e.add("max-stalled-steps", std::to_string(max_stalled_steps), ">= 1");
   if (frames_per_step < 1 || frames_per_step > 10)
     e.add("frames-per-step", std::to_string(frames_per_step), "1 to 10");

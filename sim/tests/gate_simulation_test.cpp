@@ -333,3 +333,37 @@ TEST(GateSimulationTest, ThePapersGatesAllPassedSeeingThemOnlyThroughStereo) {
 
 }  // namespace
 }  // namespace gridwalk::sim
+
+namespace gridwalk::sim {
+namespace {
+
+TEST(GateSimulationTest, TheSameInputsGiveBitIdenticalMapsAndTrajectoriesOnAnyThreads) {
+  const Scene scene = one_gate(1.0, 1.2, 0.0);
+  GateSimOptions o = short_walk();
+  o.max_time_s = 8;
+  std::vector<std::uint32_t> cells[2];
+  std::vector<TraceRow> trace[2];
+  for (int run = 0; run < 2; ++run) {
+    o.render.threads = 1 + run;
+    o.stereo.matcher.threads = 1 + run;
+    o.map.threads = 1 + run;
+    GateSimulation sim(scene, o);
+    const GateSimResult r = sim.run();
+    cells[run] = sim.map().raw();
+    trace[run] = r.physics.trace;
+  }
+  ASSERT_EQ(cells[0].size(), cells[1].size());
+  EXPECT_TRUE(cells[0] == cells[1]);
+  ASSERT_EQ(trace[0].size(), trace[1].size());
+  ASSERT_GT(trace[0].size(), 1000u);
+  std::size_t differing = 0;
+  for (std::size_t i = 0; i < trace[0].size(); ++i) {
+    const TraceRow &a = trace[0][i], &b = trace[1][i];
+    differing += a.t != b.t || a.base != b.base || a.trunk_roll_deg != b.trunk_roll_deg ||
+                 a.trunk_pitch_deg != b.trunk_pitch_deg || a.cop != b.cop;
+  }
+  EXPECT_EQ(differing, 0u);
+}
+
+}  // namespace
+}  // namespace gridwalk::sim

@@ -29,6 +29,7 @@ struct SimulateArgs {
   int threads = 2;
   int frames_per_step = sim::GateSimOptions().frames_per_step;
   double transition_velocity = sim::GateSimOptions().physics.transition_velocity;
+  int fill_gaps = sim::GateSimOptions().fill_gaps;
   double map_end = sim::GateSimOptions().map_max.x();
   bool no_stabilizer = false;
 };
@@ -47,6 +48,7 @@ int run_simulate(const SimulateArgs& a) {
   o.physics.stabilizer = !a.no_stabilizer;
   o.frames_per_step = a.frames_per_step;
   o.physics.transition_velocity = a.transition_velocity;
+  o.fill_gaps = a.fill_gaps;
   o.map_max.x() = a.map_end;
   sim::GateSimulation simulation(scene, o);  // checks everything before anything is written
   std::error_code ec;
@@ -310,6 +312,9 @@ void add_sim_commands(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--transition-velocity", a->transition_velocity,
                   "friction's stick-slip regularisation [m/s]: smaller slips less, runs slower")
+      ->capture_default_str();
+  sub->add_option("--fill-gaps", a->fill_gaps,
+                  "Unknown streaks up to this many cells between free cells count as free (0: off)")
       ->capture_default_str();
   sub->add_flag("--no-stabilizer", a->no_stabilizer, "switch the ankle stabilizer off");
   set_command(sub, [a] { return run_simulate(*a); });
