@@ -502,6 +502,39 @@ TEST_F(CliTest, SimulateWritesTheRunItsMapAndTheFigureData) {
   EXPECT_LE(free_height, 0.9 + 0.02) << row;
 }
 
+TEST_F(CliTest, SimulateStoppedByCtrlCWritesCompleteReadableOutputs) {
+  const std::string out = path("sim");
+  const std::string script = quote(GRIDWALK_EXE) + " simulate --out " + quote(out) + " >" +
+                             quote(path("o.txt")) + " 2>" + quote(path("e.txt")) +
+                             " & pid=$!; sleep 8; kill -INT $pid; wait $pid; echo $? >" +
+                             quote(path("rc.txt"));
+  ASSERT_EQ(std::system(("sh -c " + quote(script)).c_str()), 0);
+  EXPECT_EQ(std::stoi(read_file(path("rc.txt"))), 130) << read_file(path("e.txt"));
+  EXPECT_NE(read_file(path("e.txt")).find("interrupted"), std::string::npos);
+  const nlohmann::json j = nlohmann::json::parse(read_file(path("sim/summary.json")));
+  EXPECT_EQ(j["interrupted"], true);
+  EXPECT_EQ(j["stopped"], true);
+  EXPECT_NE(j["stop_reason"].get<std::string>().find("interrupted"), std::string::npos);
+  EXPECT_GT(j["sim_time_s"].get<double>(), 1.0);
+  EXPECT_LT(j["sim_time_s"].get<double>(), 40.0);
+  // The map files hold the same cells; the trace has every 5 ms row, each complete.
+  const Outcome c = run({"compare", path("sim/map.gwm"), path("sim/map.bt")});
+  ASSERT_EQ(c.code, 0) << c.err;
+  EXPECT_EQ(nlohmann::json::parse(c.out)["occupied_jaccard"].get<double>(), 1.0);
+  std::istringstream trace(read_file(path("sim/trace.csv")));
+  std::string line;
+  std::getline(trace, line);
+  const long columns = static_cast<long>(std::count(line.begin(), line.end(), ',')) + 1;
+  long rows = 0;
+  while (std::getline(trace, line)) {
+    ++rows;
+    ASSERT_EQ(static_cast<long>(std::count(line.begin(), line.end(), ',')) + 1, columns) << rows;
+  }
+  EXPECT_NEAR(rows, j["sim_time_s"].get<double>() / 0.005, 2);
+  for (const auto& e : fs::directory_iterator(out))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+}
+
 TEST_F(CliTest, SimulateAndSpaceBadInputsAreNamed) {
   write_bytes_atomically(path("typo.yaml"), "gates:\n  - {x: 4.0, widht: 1.0}\n");
   write_bytes_atomically(path("junk.gwm"), "not a map");

@@ -313,7 +313,14 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
                     " m, waist " +
                     format_number(std::round(plan.steps.front().spec.waist_height * 1000) / 1000) +
                     " m";
-      progress(physics.time(), physics.result().trace.back().base.x(), what);
+      if (!progress(physics.time(), physics.result().trace.back().base.x(), what) && !last &&
+          !fell) {
+        r.interrupted = true;
+        r.stopped = true;
+        r.stop_reason =
+            "interrupted at t = " + format_number(std::round(physics.time() * 100) / 100) + " s";
+        break;
+      }
     }
     if (fell || last || physics.time() >= o.max_time_s - 1e-9) break;
     T = std::max(T_next, T + dt);

@@ -1,5 +1,7 @@
 #include "cli_util.hpp"
 
+#include <csignal>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -67,6 +69,25 @@ void Progress::finish() {
   std::cerr << what_ << ": done in " << format_number(std::round((now_s() - start_s_) * 10) / 10)
             << " s" << std::endl;
 }
+
+namespace {
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void on_interrupt(int sig) {
+  if (g_interrupted) {  // the second one: now
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+    return;
+  }
+  g_interrupted = 1;
+}
+}  // namespace
+
+void install_interrupt_handler() {
+  std::signal(SIGINT, on_interrupt);
+  std::signal(SIGTERM, on_interrupt);
+}
+
+bool interrupted() { return g_interrupted != 0; }
 
 double median(std::vector<double> v) {
   if (v.empty()) return 0;

@@ -52,4 +52,11 @@ class Progress {
 
 /// Seconds on a steady clock.
 double now_s();
+
+/// Ctrl-C (SIGINT) and SIGTERM set a flag that long runs check between frames or steps: they stop
+/// there, write what they have (complete files) and exit with 130. A second Ctrl-C ends the
+/// process at once.
+void install_interrupt_handler();
+bool interrupted();
+constexpr int kInterruptedExit = 130;
 }  // namespace gridwalk::tools

@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
     std::cerr << "gridwalk: error: " << e.what() << std::endl;
     return 2;
   }
+  gridwalk::tools::install_interrupt_handler();
   const gridwalk::tools::CommandFn* command = gridwalk::tools::selected_command(app);
   if (!command) {
     std::cerr << "gridwalk: error: no command given (see gridwalk --help)" << std::endl;

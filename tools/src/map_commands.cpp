@@ -122,7 +122,14 @@ int run_map(const MapArgs& a) {
   nlohmann::json failed = nlohmann::json::array();
   std::vector<double> total_ms, depth_ms, map_ms, octo_ms;
   Progress progress("map", dataset.size());
+  std::size_t stopped_at = dataset.size();
   for (std::size_t i = 0; i < dataset.size(); ++i) {
+    if (interrupted()) {
+      stopped_at = i;
+      std::cerr << "gridwalk map: interrupted after " << i << " of " << dataset.size()
+                << " frames; writing what there is" << std::endl;
+      break;
+    }
     const double t0 = now_s();
     map::DepthFrame frame;
     try {
@@ -200,6 +207,7 @@ int run_map(const MapArgs& a) {
       {"dataset", a.dataset},
       {"frames", total_ms.size()},
       {"frames_total", dataset.size()},
+      {"interrupted", stopped_at < dataset.size()},
       {"frames_failed", failed},
       {"frames_in_map", dense->frames()},
       {"source", a.true_depth ? "true depth" : "stereo"},
@@ -233,7 +241,7 @@ int run_map(const MapArgs& a) {
   write_json((out / "summary.json").string(), summary);
   progress.finish();
   print_json(summary);
-  return 0;
+  return stopped_at < dataset.size() ? kInterruptedExit : 0;
 }
 
 // --- gridwalk compare ----------------------------------------------------------------------

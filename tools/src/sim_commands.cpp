@@ -63,8 +63,9 @@ int run_simulate(const SimulateArgs& a) {
   double last_print = -1;
   const double goal = simulation.planner().options().goal_x_m;
   const sim::GateSimResult r = simulation.run([&](double t, double x, const std::string& what) {
+    if (interrupted()) return false;
     const double now = now_s();
-    if (now - last_print < 0.5) return;
+    if (now - last_print < 0.5) return true;
     last_print = now;
     const double done = std::clamp(x / std::max(goal, 1e-9), 0.0, 1.0);
     const double left = done > 0.02 ? (now - wall0) * (1 - done) / done : -1;
@@ -73,7 +74,10 @@ int run_simulate(const SimulateArgs& a) {
               << " %), " << what;
     if (left >= 0) std::cerr << ", about " << std::setprecision(0) << left << " s left";
     std::cerr << std::defaultfloat << std::endl;
+    return true;
   });
+  if (r.interrupted)
+    std::cerr << "gridwalk simulate: interrupted; writing what there is" << std::endl;
 
   // The map.
   map::write_octree((out / "map.bt").string(), simulation.map());
@@ -137,6 +141,7 @@ int run_simulate(const SimulateArgs& a) {
       {"gates_total", r.gates_total},
       {"gates_passed", r.gates_passed},
       {"stopped", r.stopped},
+      {"interrupted", r.interrupted},
       {"stop_reason", r.stop_reason},
       {"goal_reached", r.goal_reached},
       {"goal_x_m", goal},
@@ -178,7 +183,7 @@ int run_simulate(const SimulateArgs& a) {
   brief["steps"] = r.steps.size();
   brief["out"] = a.out;
   print_json(brief);
-  return 0;
+  return r.interrupted ? kInterruptedExit : 0;
 }
 
 struct SpaceArgs {

@@ -98,7 +98,8 @@ struct StageTimes {
 
 struct GateSimResult {
   int gates_total = 0, gates_passed = 0;
-  bool stopped = false;  //!< stopped in front of something no posture passes
+  bool stopped = false;      //!< stopped in front of something no posture passes
+  bool interrupted = false;  //!< ended early by the progress callback
   std::string stop_reason;
   bool goal_reached = false;
   bool fell = false;
@@ -124,8 +125,9 @@ struct GateSimResult {
 loco::FreeSpaceGrid free_space_of(const map::DenseGridMap& map, int min_observations,
                                   int fill_gaps = 0);
 
-/// Progress: simulated time, the robot's x, and a line of what happened.
-using GateProgress = std::function<void(double t, double x, const std::string& what)>;
+/// Progress after every step: simulated time, the robot's x, and a line of what happened. It
+/// returns false to end the run there (the result then says "interrupted").
+using GateProgress = std::function<bool(double t, double x, const std::string& what)>;
 
 class GateSimulation {
  public:
