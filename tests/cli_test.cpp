@@ -326,6 +326,54 @@ TEST_F(CliMapTest, RenderMapAndCompareWriteWhatTheyPromise) {
   EXPECT_EQ(nlohmann::json::parse(again.out)["frames_in_map"], 6);
 }
 
+TEST_F(CliMapTest, MapStoppedByCtrlCWritesTheFramesSoFar) {
+  // 400 views (the three rendered ones repeated); with the OctoMap cross-check the run takes long
+  // enough to be interrupted part way.
+  render_dataset("data");
+  fs::copy(path("data"), path("many"), fs::copy_options::recursive);
+  std::string poses;
+  for (int i = 0; i < 400; ++i)
+    poses += std::to_string(i) + " " + std::to_string(0.001 * i) + " 0 1.2 0.5 -0.5 0.5 -0.5\n";
+  write_bytes_atomically(path("many/poses.txt"), poses);
+  for (int i = 3; i < 400; ++i) {
+    char name[16];
+    std::snprintf(name, sizeof(name), "%06d", i);
+    for (const char* side : {"left", "right"}) {
+      fs::copy_file(path(std::string("many/") + side + "/00000" + std::to_string(i % 3) + ".png"),
+                    path(std::string("many/") + side + "/" + name + ".png"));
+    }
+  }
+  auto args = map_args("many", "map");
+  args.push_back("--octomap");
+  std::string cmd = quote(GRIDWALK_EXE);
+  for (const std::string& a : args) cmd += " " + quote(a);
+  const std::string script =
+      cmd + " >" + quote(path("o.txt")) + " 2>" + quote(path("e.txt")) +
+      " & pid=$!; i=0; while [ $i -lt 600 ] && ! grep -q 'map: [1-9]' " + quote(path("e.txt")) +
+      "; do sleep 0.1; i=$((i+1)); done; kill -INT $pid; wait $pid; echo $? >" +
+      quote(path("rc.txt"));
+  ASSERT_EQ(std::system(("sh -c " + quote(script)).c_str()), 0);
+  const std::string err = read_file(path("e.txt"));
+  ASSERT_EQ(std::stoi(read_file(path("rc.txt"))), 130) << err;
+  EXPECT_NE(err.find("interrupted after"), std::string::npos) << err;
+  const nlohmann::json j = nlohmann::json::parse(read_file(path("map/summary.json")));
+  EXPECT_EQ(j["interrupted"], true);
+  EXPECT_GT(j["frames"].get<int>(), 0);
+  EXPECT_LT(j["frames"].get<int>(), 400);
+  EXPECT_EQ(j["frames_in_map"], j["frames"]);
+  // The saved map resumes: the frames so far, then the three of the small dataset.
+  const Outcome c = run({"compare", path("map/map.gwm"), path("map/map.bt")});
+  ASSERT_EQ(c.code, 0) << c.err;
+  EXPECT_EQ(nlohmann::json::parse(c.out)["occupied_jaccard"].get<double>(), 1.0);
+  auto again = map_args("data", "map2");
+  again.insert(again.end(), {"--resume", path("map/map.gwm")});
+  const Outcome r = run(again);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["frames_in_map"].get<int>(), j["frames"].get<int>() + 3);
+  for (const auto& e : fs::directory_iterator(path("map")))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+}
+
 TEST_F(CliMapTest, BadFramesAreReportedAndTheRestMapped) {
   render_dataset("data");
   fs::remove(path("data/left/000001.png"));

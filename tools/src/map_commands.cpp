@@ -185,6 +185,11 @@ int run_map(const MapArgs& a) {
                                " ms, map " + std::to_string(static_cast<int>(map_ms.back())) +
                                " ms");
   }
+  if (total_ms.empty() && stopped_at < dataset.size()) {
+    std::cerr << "gridwalk map: interrupted before any frame was mapped; nothing written"
+              << std::endl;
+    return kInterruptedExit;
+  }
   if (total_ms.empty()) {
     throw InputError("no frame of " + a.dataset + " could be mapped (first problem: " +
                      (failed.empty() ? std::string("the dataset has no frames")
