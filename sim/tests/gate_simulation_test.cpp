@@ -168,6 +168,20 @@ GateSimOptions short_walk() {
   return o;
 }
 
+// What every passing run must show: the goal reached through `gates` gates, no fall, no touch, the
+// clearance, and at every step the robot inside the free space the map showed there.
+void expect_passed(const GateSimResult& r, int gates) {
+  EXPECT_TRUE(r.goal_reached) << r.stop_reason;
+  EXPECT_EQ(r.gates_passed, gates) << r.stop_reason;
+  EXPECT_FALSE(r.fell) << r.fall_reason;
+  EXPECT_EQ(r.scene_contacts, 0);
+  EXPECT_GT(r.min_clearance_m, 0.02);
+  for (const StepRecord& s : r.steps) {
+    EXPECT_LE(s.robot_width_m, s.free_width_m + 1e-9) << "x " << s.x;
+    EXPECT_LE(s.robot_height_m, s.free_height_m + 1e-9) << "x " << s.x;
+  }
+}
+
 TEST(GateSimulationTest, StopsInFrontOfAGateTooSmallToPassWithoutTouchingIt) {
   // 0.4 m x 0.9 m: lower than the lowest posture (1.07 m), narrower than the narrowest (0.43 m).
   const Scene scene = one_gate(0.4, 0.9, 0.0);
@@ -195,14 +209,8 @@ TEST(GateSimulationTest, PassesAnOffsetOpeningSteeringIntoIt) {
   std::printf("offset: gates %d/%d, goal %d, stop '%s', clearance %.3f m (%s), final x %.3f\n",
               r.gates_passed, r.gates_total, r.goal_reached, r.stop_reason.c_str(),
               r.min_clearance_m, r.physics.min_clearance_link.c_str(), r.final_x_m);
-  EXPECT_TRUE(r.goal_reached) << r.stop_reason;
-  EXPECT_EQ(r.gates_passed, 1);
-  EXPECT_FALSE(r.fell) << r.fall_reason;
-  EXPECT_EQ(r.scene_contacts, 0);
-  EXPECT_GT(r.min_clearance_m, 0.02);
+  expect_passed(r, 1);
   for (const StepRecord& s : r.steps) {
-    EXPECT_LE(s.robot_width_m, s.free_width_m + 1e-9) << "x " << s.x;
-    EXPECT_LE(s.robot_height_m, s.free_height_m + 1e-9) << "x " << s.x;
     if (std::abs(s.x - 4.0) < 0.2) {
       EXPECT_GT(s.y, 0.15) << "x " << s.x;
     }
@@ -226,16 +234,8 @@ TEST(GateSimulationTest, PassesANarrowOpeningTwistingTheTrunkAndFoldingTheArms) 
   std::printf("narrow: gates %d/%d, goal %d, stop '%s', clearance %.3f m (%s), narrowest %.3f m\n",
               r.gates_passed, r.gates_total, r.goal_reached, r.stop_reason.c_str(),
               r.min_clearance_m, r.physics.min_clearance_link.c_str(), narrowest);
-  EXPECT_TRUE(r.goal_reached) << r.stop_reason;
-  EXPECT_EQ(r.gates_passed, 1);
-  EXPECT_FALSE(r.fell) << r.fall_reason;
-  EXPECT_EQ(r.scene_contacts, 0);
-  EXPECT_GT(r.min_clearance_m, 0.02);
+  expect_passed(r, 1);
   EXPECT_LE(narrowest, 0.8 - 2 * 0.07);
-  for (const StepRecord& s : r.steps) {
-    EXPECT_LE(s.robot_width_m, s.free_width_m + 1e-9) << "x " << s.x;
-    EXPECT_LE(s.robot_height_m, s.free_height_m + 1e-9) << "x " << s.x;
-  }
 }
 
 }  // namespace
@@ -264,7 +264,7 @@ TEST(GateSimulationTest, DucksUnderALowOpeningOnlyAsMuchAsItNeedsAndRisesAfter) 
       "%.2f, last %.3f m at x %.2f\n",
       r.gates_passed, r.gates_total, r.goal_reached, r.stop_reason.c_str(), r.min_clearance_m,
       r.physics.min_clearance_link.c_str(), lowest, lowest_x, last.robot_height_m, last.x);
-  EXPECT_TRUE(r.goal_reached) << r.stop_reason;
+  expect_passed(r, 1);
   // Standing until the opening is within reach of the smallest rate, then down: to under the
   // opening less the clearance, but not to the lowest posture (1.072 m); up again after it.
   for (const StepRecord& s : r.steps) {
@@ -277,14 +277,6 @@ TEST(GateSimulationTest, DucksUnderALowOpeningOnlyAsMuchAsItNeedsAndRisesAfter) 
   EXPECT_GT(lowest_x, 3.5);
   EXPECT_LT(lowest_x, 4.3);
   EXPECT_GT(last.robot_height_m, 1.45);
-  EXPECT_EQ(r.gates_passed, 1);
-  EXPECT_FALSE(r.fell) << r.fall_reason;
-  EXPECT_EQ(r.scene_contacts, 0);
-  EXPECT_GT(r.min_clearance_m, 0.02);
-  for (const StepRecord& s : r.steps) {
-    EXPECT_LE(s.robot_width_m, s.free_width_m + 1e-9) << "x " << s.x;
-    EXPECT_LE(s.robot_height_m, s.free_height_m + 1e-9) << "x " << s.x;
-  }
 }
 
 }  // namespace
@@ -314,15 +306,7 @@ TEST(GateSimulationTest, ThePapersGatesAllPassedSeeingThemOnlyThroughStereo) {
       r.physics.min_clearance_link.c_str(), r.physics.min_clearance_t_s, r.final_x_m, lowest,
       lowest_x, narrowest_at_7, r.frames, r.sim_time_s, r.wall_time_s);
   EXPECT_EQ(r.gates_total, 3);
-  EXPECT_EQ(r.gates_passed, 3) << r.stop_reason;
-  EXPECT_TRUE(r.goal_reached) << r.stop_reason;
-  EXPECT_FALSE(r.fell) << r.fall_reason;
-  EXPECT_EQ(r.scene_contacts, 0);
-  EXPECT_GT(r.min_clearance_m, 0.02);
-  for (const StepRecord& s : r.steps) {
-    EXPECT_LE(s.robot_width_m, s.free_width_m + 1e-9) << "x " << s.x;
-    EXPECT_LE(s.robot_height_m, s.free_height_m + 1e-9) << "x " << s.x;
-  }
+  expect_passed(r, 3);
   // Down for the first board only, narrow for the second; standing straight at the end.
   EXPECT_LT(lowest, 1.2 - 0.04 + 1e-9);
   EXPECT_GT(lowest_x, 3.5);
