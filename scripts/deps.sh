@@ -8,7 +8,12 @@ PACKAGES=(
   libsimbody-dev liburdfdom-dev libfcl-dev
   libcli11-dev nlohmann-json3-dev
   libgtest-dev libbenchmark-dev
+  gnuplot-nox fonts-dejavu-core  # the figures
+  chromium                       # the report's browser test
 )
+# The report's 3D view is bundled with npm at build time (Node.js from Debian where none is
+# installed yet).
+command -v npm >/dev/null 2>&1 || PACKAGES+=(nodejs npm)
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,6 +1,8 @@
 # Cross-library and command-line tests.
 gridwalk_test(cli_test SOURCES cli_test.cpp LIBS gridwalk::stereo nlohmann_json::nlohmann_json)
-target_compile_definitions(cli_test PRIVATE GRIDWALK_EXE="$<TARGET_FILE:gridwalk>")
+target_compile_definitions(cli_test PRIVATE GRIDWALK_EXE="$<TARGET_FILE:gridwalk>"
+                           GRIDWALK_TESTING_DIR="${CMAKE_BINARY_DIR}/Testing")
+target_link_libraries(cli_test PRIVATE opencv_imgcodecs)
 add_dependencies(cli_test gridwalk)
 
 # Installs the build into a scratch prefix, then configures, builds and runs a tiny outside

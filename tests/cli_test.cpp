@@ -5,9 +5,12 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <string>
 
@@ -186,6 +189,23 @@ TEST_F(CliTest, DemoCloudLiesOnTheSceneGeometry) {
   }
   EXPECT_LT(j["against_truth"]["bad1_valid_pct"].get<double>(), 1.0);
   EXPECT_GT(j["against_truth"]["density_pct"].get<double>(), 80.0);
+  // The figure's per-pixel breakdown (the data gnuplot draws) counts what the JSON reports.
+  ASSERT_EQ(j["figure_failure"], "");
+  const cv::Mat fig = cv::imread(j["figure"].get<std::string>());
+  EXPECT_EQ(fig.cols, 1800);
+  const std::string rejection = read_file(path("demo/figures/data/stereo_rejection.f32"));
+  ASSERT_EQ(rejection.size(), 616u * 472u * sizeof(float));
+  std::map<int, long> per_reason;
+  for (std::size_t i = 0; i < rejection.size(); i += sizeof(float)) {
+    float v;
+    std::memcpy(&v, rejection.data() + i, sizeof v);
+    ++per_reason[static_cast<int>(v)];
+  }
+  EXPECT_EQ(per_reason[0], j["pixels"]["valid"].get<long>());
+  EXPECT_EQ(per_reason[1], j["pixels"]["border"].get<long>());
+  EXPECT_EQ(per_reason[2], j["pixels"]["removed"]["texture"].get<long>());
+  EXPECT_EQ(per_reason[6], j["pixels"]["removed"]["competitive"].get<long>());
+  EXPECT_GT(per_reason[6], 1000);
   const auto cloud = stereo::read_pcd(j["cloud_pcd"].get<std::string>());
   ASSERT_EQ(cloud.width, 616u);
   ASSERT_EQ(cloud.height, 472u);
@@ -299,6 +319,10 @@ TEST_F(CliMapTest, RenderMapAndCompareWriteWhatTheyPromise) {
   EXPECT_EQ(j["frames"], 3);
   EXPECT_EQ(j["cells"], 76 * 61 * 61);
   EXPECT_GT(j["occupied_cells"].get<long>(), 1000);
+  EXPECT_EQ(j["figure_failures"].size(), 0u) << j["figure_failures"].dump();
+  ASSERT_EQ(j["figures"].size(), 2u);
+  for (const auto& f : j["figures"])
+    EXPECT_GT(cv::imread(path("map/" + f.get<std::string>())).cols, 600) << f;
   EXPECT_GT(j["ms_per_frame_median"].get<double>(), 0.0);
   EXPECT_GE(j["octomap_agreement"]["known_agreement"].get<double>(), 0.95);
   const auto cloud = stereo::read_pcd(path("map/occupied.pcd"));
@@ -488,13 +512,15 @@ TEST_F(CliTest, PatternBadInputsAreNamed) {
       {"broken.urdf"});
 }
 
+// A board whose 0.4 x 0.9 m opening no posture passes, and a wall behind it.
+constexpr const char* kSmallOpeningScene =
+    "gates:\n  - {x: 4.0, thickness: 0.05, board_width: 2.0, board_height: 2.0, opening_width: "
+    "0.4, opening_height: 0.9, opening_center_y: 0.0, opening_bottom: 0.0}\n"
+    "boxes:\n  - {min: [8.0, -3.0, 0.0], max: [8.2, 3.0, 3.0]}\n";
+
 TEST_F(CliTest, SimulateWritesTheRunItsMapAndTheFigureData) {
   // A board whose 0.4 x 0.9 m opening no posture passes: the robot stops in front of it.
-  write_bytes_atomically(path("small.yaml"),
-                         "gates:\n  - {x: 4.0, thickness: 0.05, board_width: 2.0, board_height: "
-                         "2.0, opening_width: 0.4, opening_height: 0.9, opening_center_y: 0.0, "
-                         "opening_bottom: 0.0}\n"
-                         "boxes:\n  - {min: [8.0, -3.0, 0.0], max: [8.2, 3.0, 3.0]}\n");
+  write_bytes_atomically(path("small.yaml"), kSmallOpeningScene);
   const Outcome r = run({"simulate", "--scene", path("small.yaml"), "--out", path("sim"),
                          "--map-end", "5.5", "--max-time", "40"});
   ASSERT_EQ(r.code, 0) << r.err;
@@ -548,6 +574,113 @@ TEST_F(CliTest, SimulateWritesTheRunItsMapAndTheFigureData) {
   EXPECT_EQ(header, "x_m,free_height_m,left_y_m,right_y_m,free_width_m");
   const double free_height = std::stod(row.substr(row.find(',') + 1));
   EXPECT_LE(free_height, 0.9 + 0.02) << row;
+}
+
+// The gate simulation's report: figures as PNG and SVG, and index.html opened in headless
+// Chromium: the 3D view drew (pixels off the background), holds as many occupied cells as
+// OctoMap reads from the run's map.bt, and raised no error; gridwalk report rebuilds the same page.
+TEST_F(CliTest, SimulateReportOpensInHeadlessChromium) {
+  write_bytes_atomically(path("small.yaml"), kSmallOpeningScene);
+  const Outcome r = run({"simulate", "--scene", path("small.yaml"), "--out", path("sim"),
+                         "--map-end", "5.5", "--max-time", "12"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["report_failures"].size(), 0u) << j.dump();
+  EXPECT_EQ(j["report_figures"], 6);
+  for (const char* f : {"fig13", "zmp_com", "attitude", "snapshots", "map_cells", "map_slices"}) {
+    const cv::Mat png = cv::imread(path(std::string("sim/report/") + f + ".png"));
+    EXPECT_GT(png.cols, 600) << f;
+    EXPECT_GT(png.rows, 300) << f;
+    EXPECT_NE(read_file(path(std::string("sim/report/") + f + ".svg")).find("<svg"),
+              std::string::npos)
+        << f;
+  }
+  const std::string html = read_file(path("sim/report/index.html"));
+  EXPECT_NE(html.find("id=\"gridwalk-data\""), std::string::npos);
+  for (const char* remote : {"src=\"http", "href=\"http", "url(http", "src=\"//"})
+    EXPECT_EQ(html.find(remote), std::string::npos) << remote << ": the report must open offline";
+  // gridwalk report rebuilds the same page from the run folder.
+  const Outcome rep = run({"report", path("sim")});
+  ASSERT_EQ(rep.code, 0) << rep.err;
+  EXPECT_EQ(read_file(path("sim/report/index.html")), html);
+  const Outcome bad = run({"report", path("nothing")});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("no summary.json"), std::string::npos) << bad.err;
+  // OctoMap's count of the occupied cells.
+  const Outcome c = run({"compare", path("sim/map.gwm"), path("sim/map.bt")});
+  ASSERT_EQ(c.code, 0) << c.err;
+  const long occupied = nlohmann::json::parse(c.out)["counts"]["a_occupied_b_occupied"].get<long>();
+  ASSERT_GT(occupied, 1000);
+
+  const char* env = std::getenv("GRIDWALK_CHROMIUM");
+  const std::string chromium = env && *env ? env : "/usr/bin/chromium";
+  if (!fs::exists(chromium))
+    GTEST_SKIP() << chromium << " is not installed (Debian's chromium; GRIDWALK_CHROMIUM names "
+                 << "another): the browser check is skipped";
+  const std::string flags =
+      " --headless --no-sandbox --disable-gpu --no-first-run --disable-background-networking "
+      "--disable-component-update --disable-sync --enable-unsafe-swiftshader "
+      "--window-size=1400,1300 --virtual-time-budget=15000 --user-data-dir=";
+  const std::string url = "file://" + fs::absolute(path("sim/report/index.html")).string();
+  const std::string dump = quote(chromium) + flags + quote(path("profile1")) +
+                           " --enable-logging=stderr --v=0 --dump-dom " + quote(url) + " >" +
+                           quote(path("dom.html")) + " 2>" + quote(path("console.txt"));
+  ASSERT_EQ(std::system(("timeout 120 sh -c " + quote(dump)).c_str()), 0)
+      << read_file(path("console.txt"));
+  const std::string dom = read_file(path("dom.html"));
+  const auto attribute = [&](const std::string& name) -> std::string {
+    const std::size_t at = dom.find(name + "=\"");
+    if (at == std::string::npos) return "";
+    const std::size_t begin = at + name.size() + 2;
+    return dom.substr(begin, dom.find('"', begin) - begin);
+  };
+  EXPECT_EQ(attribute("data-errors"), "") << "errors in the page";
+  ASSERT_NE(attribute("data-rendered-pixels"), "") << "the 3D view did not draw:\n"
+                                                   << read_file(path("console.txt"));
+  const long pixels = std::stol(attribute("data-rendered-pixels"));
+  EXPECT_GT(pixels, 50000) << "the 3D view is (nearly) blank";
+  EXPECT_EQ(std::stol(attribute("data-cells")), occupied);
+  // The console: nothing uncaught, no error.
+  std::istringstream console(read_file(path("console.txt")));
+  std::string line;
+  while (std::getline(console, line)) {
+    if (line.find("CONSOLE") == std::string::npos) continue;
+    EXPECT_EQ(line.find("Uncaught"), std::string::npos) << line;
+    EXPECT_EQ(line.find("rror"), std::string::npos) << line;
+  }
+  // A screenshot for people, kept in the build's Testing folder.
+  const std::string shot = std::string(GRIDWALK_TESTING_DIR) + "/report_screenshot.png";
+  const std::string take = quote(chromium) + flags + quote(path("profile2")) +
+                           " --screenshot=" + quote(shot) + " " + quote(url) + " >/dev/null 2>&1";
+  ASSERT_EQ(std::system(("timeout 120 sh -c " + quote(take)).c_str()), 0);
+  const cv::Mat png = cv::imread(shot);
+  EXPECT_EQ(png.cols, 1400);
+  EXPECT_EQ(png.rows, 1300);
+}
+
+// gridwalk walk leaves the run's data and its figures: postures every 0.1 s of the simulated
+// time, the footsteps of the step file, and the attitude, ZMP/CoM and snapshot figures.
+TEST_F(CliTest, WalkWritesItsDataAndFigures) {
+  const std::string steps = std::string(GRIDWALK_SOURCE_DIR) + "/datasets/walks/flat_walk.yaml";
+  const Outcome r = run({"walk", "--steps", steps, "--out", path("walk")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["fell"], false);
+  EXPECT_EQ(j["figure_failures"].size(), 0u) << j["figure_failures"].dump();
+  ASSERT_EQ(j["figures"].size(), 3u);
+  for (const auto& f : j["figures"]) EXPECT_GT(cv::imread(f.get<std::string>()).cols, 600) << f;
+  const nlohmann::json postures = nlohmann::json::parse(read_file(path("walk/postures.json")));
+  EXPECT_NEAR(static_cast<double>(postures["times"].size()),
+              std::floor(j["sim_time_s"].get<double>() / 0.1 + 1e-6) + 1, 1);
+  EXPECT_EQ(postures["poses"][0].size(), postures["links"].size());
+  // flat_walk.yaml: the start soles and then its steps.
+  const std::string plan = read_file(steps);
+  long planned = 0;
+  for (std::size_t at = plan.find("foot:"); at != std::string::npos;
+       at = plan.find("foot:", at + 1))
+    ++planned;
+  const std::string feet = read_file(path("walk/footsteps.csv"));
+  EXPECT_EQ(static_cast<long>(std::count(feet.begin(), feet.end(), '\n')) - 1, planned + 2);
 }
 
 TEST_F(CliTest, SimulateStoppedByCtrlCWritesCompleteReadableOutputs) {

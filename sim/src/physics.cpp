@@ -34,6 +34,10 @@ void PhysicsOptions::validate() const {
     e.add("max-step", format_number(max_step_s), "0 to 0.01 s");
   if (!(record_dt_s >= max_step_s && record_dt_s <= 0.1))
     e.add("record-dt", format_number(record_dt_s), "max step to 0.1 s");
+  if (!(posture_dt_s >= 0 && posture_dt_s <= 10) ||
+      (posture_dt_s > 0 &&
+       (posture_dt_s < record_dt_s || std::abs(std::remainder(posture_dt_s, record_dt_s)) > 1e-9)))
+    e.add("posture-dt", format_number(posture_dt_s), "0 or a multiple of record-dt up to 10 s");
   if (!(mass_scale > 0.1 && mass_scale < 10))
     e.add("mass-scale", format_number(mass_scale), "0.1 to 10");
   if (!(contact_stiffness > 0)) e.add("contact-stiffness", format_number(contact_stiffness), "> 0");
@@ -419,6 +423,17 @@ bool WalkSimulator::Impl::measure(bool record) {
   r.min_base_height_m = std::min(r.min_base_height_m, row.base.z());
   if (record) {
     r.trace.push_back(row);
+    if (m.o.posture_dt_s > 0) {
+      const int every = static_cast<int>(std::lround(m.o.posture_dt_s / m.o.record_dt_s));
+      if (u.next_record % every == 0) {
+        PostureSample p;
+        p.t = t;
+        p.boxes.reserve(m.d.boxes.size());
+        for (const loco::LinkBox& b : m.d.boxes)
+          p.boxes.push_back(loco::to_eigen(m.robot.link[b.link].getBodyTransform(s)) * b.X_LG);
+        r.postures.push_back(std::move(p));
+      }
+    }
     ++u.next_record;
   }
   r.sim_time_s = t;
@@ -494,6 +509,11 @@ void WalkSimulator::start(const loco::Pattern& pattern) {
 
   WalkResult& r = u.r;
   r.standing_height_m = p0.X_WB.translation().z();
+  r.sole = m.sole;
+  for (const loco::LinkBox& b : m.d.boxes) {
+    r.box_links.push_back(m.d.links[b.link]);
+    r.box_half_sizes.push_back(0.5 * b.size);
+  }
   r.min_base_height_m = r.standing_height_m;
   r.min_cop_margin_m = std::numeric_limits<double>::infinity();
   r.min_clearance_m = std::numeric_limits<double>::infinity();

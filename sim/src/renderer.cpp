@@ -218,6 +218,86 @@ void Renderer::add_noise(cv::Mat1b* image, std::uint64_t seed) const {
   sum.convertTo(*image, CV_8U);  // rounds and saturates
 }
 
+cv::Mat3b Renderer::render_snapshot(const Eigen::Isometry3d& X_WC,
+                                    const std::vector<OrientedBox>& boxes,
+                                    double scene_alpha) const {
+  if (!(scene_alpha >= 0 && scene_alpha <= 1))
+    throw InputError("snapshot: scene_alpha = " + format_number(scene_alpha) + " (0 to 1)");
+  const int W = camera_.width, H = camera_.height;
+  const double f = camera_.focal_px(), cx = camera_.cx_px(), cy = camera_.cy_px();
+  cv::Mat3b image(H, W);
+  const Eigen::Matrix3d R = X_WC.linear();
+  const Eigen::Vector3d o = X_WC.translation();
+  const Eigen::Vector3d light = Eigen::Vector3d(-0.3, -0.5, 1.0).normalized();
+  const Eigen::Vector3d sky(235, 225, 215);  // BGR
+  // The boxes in their own frames: ray origin and the box's axes.
+  std::vector<Eigen::Isometry3d> X_BW(boxes.size());
+  std::vector<Box> local(boxes.size());
+  for (size_t i = 0; i < boxes.size(); ++i) {
+    X_BW[i] = boxes[i].X_WB.inverse();
+    local[i] = Box{-boxes[i].half_size, boxes[i].half_size};
+  }
+  auto lambert = [&](const Eigen::Vector3d& normal, const Eigen::Vector3d& bgr) {
+    const double k = 0.55 + 0.45 * std::abs(normal.dot(light));
+    return Eigen::Vector3d(k * bgr);
+  };
+  auto rows = [&](int y_begin, int y_end) {
+    for (int y = y_begin; y < y_end; ++y) {
+      for (int x = 0; x < W; ++x) {
+        const Eigen::Vector3d d = R * Eigen::Vector3d((x - cx) / f, (y - cy) / f, 1.0);
+        const Eigen::Vector3d inv_d = d.cwiseInverse();
+        // The nearest opaque surface: the floor or a box.
+        double t_opaque = kInf;
+        Eigen::Vector3d colour = sky;
+        if (scene_.floor && d.z() < 0 && o.z() > 0) {
+          t_opaque = -o.z() / d.z();
+          const Eigen::Vector3d p = o + t_opaque * d;
+          const bool odd =
+              (static_cast<long>(std::floor(p.x())) + static_cast<long>(std::floor(p.y()))) & 1L;
+          colour = odd ? Eigen::Vector3d(175, 180, 185) : Eigen::Vector3d(205, 210, 215);
+        }
+        for (size_t i = 0; i < boxes.size(); ++i) {
+          const Eigen::Vector3d ob = X_BW[i] * o;
+          const Eigen::Vector3d db = X_BW[i].linear() * d;
+          double t;
+          int axis;
+          if (ray_box(ob, db.cwiseInverse(), local[i], &t, &axis) && t < t_opaque) {
+            t_opaque = t;
+            const Eigen::Vector3d n = boxes[i].X_WB.linear().col(axis);
+            const cv::Vec3b& c = boxes[i].bgr;
+            colour = lambert(n, Eigen::Vector3d(c[0], c[1], c[2]));
+          }
+        }
+        // The scene's solids in front of it, see-through: composited far to near.
+        std::vector<std::pair<double, int>> layers;
+        for (size_t i = 0; i < solids_.size(); ++i) {
+          double t;
+          int axis;
+          if (ray_box(o, inv_d, solids_[i], &t, &axis) && t < t_opaque)
+            layers.emplace_back(t, axis);
+        }
+        std::sort(layers.begin(), layers.end(),
+                  [](const auto& a, const auto& b) { return a.first > b.first; });
+        for (const auto& [t, axis] : layers) {
+          Eigen::Vector3d n = Eigen::Vector3d::Zero();
+          n[axis] = 1;
+          const Eigen::Vector3d board = lambert(n, Eigen::Vector3d(190, 140, 90));
+          colour = scene_alpha * board + (1 - scene_alpha) * colour;
+        }
+        image(y, x) = cv::Vec3b(cv::saturate_cast<std::uint8_t>(colour[0]),
+                                cv::saturate_cast<std::uint8_t>(colour[1]),
+                                cv::saturate_cast<std::uint8_t>(colour[2]));
+      }
+    }
+  };
+  const int threads = std::min(options_.threads, H);
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(rows, H * t / threads, H * (t + 1) / threads);
+  rows(0, threads > 1 ? H / threads : H);
+  for (std::thread& t : pool) t.join();
+  return image;
+}
+
 RenderedFrame Renderer::render_stereo(const Eigen::Isometry3d& X_WC, std::uint64_t frame) const {
   RenderedFrame out;
   render_view(X_WC, &out.left, &out.depth_m);

@@ -1,6 +1,7 @@
 // gridwalk pattern.
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -12,6 +13,8 @@
 #include "gridwalk/loco/pattern_generator.hpp"
 #include "gridwalk/loco/robot_model.hpp"
 #include "gridwalk/loco/walk_plan.hpp"
+#include "gridwalk/report/figures.hpp"
+#include "gridwalk/report/run_files.hpp"
 #include "gridwalk/sim/physics.hpp"
 #include "gridwalk/sim/scene.hpp"
 
@@ -123,44 +126,36 @@ int run_pattern(const PatternArgs& a) {
 
 struct WalkArgs {
   std::string steps, scene, out, robot;
-  bool no_compensation = false, no_stabilizer = false;
+  bool no_compensation = false, no_stabilizer = false, compare = false, no_figures = false;
   sim::PhysicsOptions physics;
 };
 
-int run_walk(const WalkArgs& a) {
+// One walk into `dir`: trace.csv, pattern.csv, footsteps.csv, postures.json, summary.json.
+nlohmann::json walk_once(const WalkArgs& a, const std::string& dir, bool compensation) {
   const WalkPlan plan = load_walk_plan(a.steps);
   const sim::Scene scene = a.scene.empty() ? sim::Scene() : sim::load_scene(a.scene);
   const std::string urdf = a.robot.empty() ? default_robot_path() : a.robot;
   sim::PhysicsOptions po = a.physics;
   po.stabilizer = !a.no_stabilizer;
   po.validate();
-  std::error_code ec;
-  std::filesystem::create_directories(a.out, ec);
-  if (!std::filesystem::is_directory(a.out, ec))
-    throw InputError("--out = " + a.out + " (cannot create the folder)");
   RobotModel model = RobotModel::load(urdf);
   PatternOptions o;
-  o.com_compensation = !a.no_compensation;
+  o.com_compensation = compensation;
   PatternGenerator generator(model, o);
   const Pattern pattern = generator.generate(plan);
   sim::WalkSimulator simulator(urdf, scene, po);
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (!std::filesystem::is_directory(dir, ec))
+    throw InputError("--out = " + dir + " (cannot create the folder)");
   std::cerr << "gridwalk walk: simulating "
-            << format_number(pattern.samples.back().t + po.extra_stand_s) << " s" << std::endl;
+            << format_number(pattern.samples.back().t + po.extra_stand_s) << " s"
+            << (compensation ? "" : " without CoM compensation") << std::endl;
   const sim::WalkResult r = simulator.run(pattern);
-  std::ostringstream csv;
-  csv << std::setprecision(9)
-      << "t,base_x,base_y,base_z,trunk_roll_deg,trunk_pitch_deg,cop_x,cop_y,cop_margin_m,normal_"
-         "force_left_n,"
-         "normal_force_right_n,slip_m,scene_contact,floor_contact_other\n";
-  for (const sim::TraceRow& t : r.trace) {
-    csv << t.t << ',' << t.base.x() << ',' << t.base.y() << ',' << t.base.z() << ','
-        << t.trunk_roll_deg << ',' << t.trunk_pitch_deg << ',' << t.cop.x() << ',' << t.cop.y()
-        << ',' << t.cop_margin_m << ',' << t.normal_force_left << ',' << t.normal_force_right << ','
-        << t.slip_m << ',' << (t.scene_contact ? 1 : 0) << ',' << (t.floor_contact_other ? 1 : 0)
-        << '\n';
-  }
-  const std::filesystem::path out(a.out);
-  write_bytes_atomically((out / "trace.csv").string(), csv.str());
+  const std::filesystem::path out(dir);
+  report::write_trace(dir, r);
+  report::write_pattern_files(dir, pattern, generator.sole());
+  report::write_postures(dir, r);
   nlohmann::json summary = {
       {"steps", a.steps},
       {"scene", a.scene},
@@ -195,8 +190,68 @@ int run_walk(const WalkArgs& a) {
   for (const auto& [name, share] : r.saturated_joints) saturated[name] = share;
   summary["saturated_joints"] = saturated;
   write_bytes_atomically((out / "summary.json").string(), summary.dump(2) + "\n");
-  print_json(summary);
-  return 0;
+  return summary;
+}
+
+// The figures of a walk folder into dir/figures; the failures are returned.
+std::vector<std::string> walk_figures(const std::string& dir, nlohmann::json* made) {
+  const std::string figures = (std::filesystem::path(dir) / "figures").string();
+  std::vector<std::string> failures;
+  for (const auto& [name, make] :
+       std::vector<std::pair<std::string, std::function<report::Figure()>>>{
+           {"attitude", [&] { return report::plot_attitude(dir, figures); }},
+           {"zmp_com", [&] { return report::plot_zmp_com(dir, figures); }},
+           {"snapshots", [&] { return report::plot_snapshots(dir, figures, 8); }}}) {
+    try {
+      const report::Figure f = make();
+      made->push_back((std::filesystem::path(figures) / (f.stem + ".png")).string());
+    } catch (const std::exception& e) {
+      failures.push_back(name + ": " + e.what());
+    }
+  }
+  return failures;
+}
+
+int run_walk(const WalkArgs& a) {
+  // The scene the snapshots draw (an empty one: the floor).
+  const auto save_scene = [&](const std::string& dir) {
+    const sim::Scene scene = a.scene.empty() ? sim::Scene() : sim::load_scene(a.scene);
+    write_bytes_atomically((std::filesystem::path(dir) / "scene.yaml").string(),
+                           sim::format_scene(scene));
+  };
+  nlohmann::json figures = nlohmann::json::array();
+  std::vector<std::string> failures;
+  if (!a.compare) {
+    nlohmann::json summary = walk_once(a, a.out, !a.no_compensation);
+    save_scene(a.out);
+    if (!a.no_figures) failures = walk_figures(a.out, &figures);
+    summary["figures"] = figures;
+    summary["figure_failures"] = failures;
+    print_json(summary);
+  } else {
+    const std::string with = (std::filesystem::path(a.out) / "with_compensation").string();
+    const std::string without = (std::filesystem::path(a.out) / "without_compensation").string();
+    const nlohmann::json s1 = walk_once(a, with, true);
+    const nlohmann::json s2 = walk_once(a, without, false);
+    save_scene(with);
+    save_scene(without);
+    if (!a.no_figures) {
+      try {
+        const report::Figure f =
+            report::plot_fig9(with, without, (std::filesystem::path(a.out) / "figures").string());
+        figures.push_back((std::filesystem::path(a.out) / "figures" / (f.stem + ".png")).string());
+        std::cerr << "gridwalk walk: " << f.caption << std::endl;
+      } catch (const std::exception& e) {
+        failures.push_back(std::string("fig9: ") + e.what());
+      }
+    }
+    print_json({{"with_compensation", s1},
+                {"without_compensation", s2},
+                {"figures", figures},
+                {"figure_failures", failures}});
+  }
+  for (const std::string& f : failures) std::cerr << "gridwalk walk: not made: " << f << std::endl;
+  return failures.empty() ? 0 : 1;
 }
 
 }  // namespace
@@ -209,11 +264,18 @@ void add_loco_commands(CLI::App& app) {
     sub->add_option("--steps", w->steps, "step file (YAML)")->required();
     sub->add_option("--scene", w->scene,
                     "scene YAML whose boxes and gates are obstacles (touches are counted)");
-    sub->add_option("--out", w->out, "output folder: summary.json, trace.csv")->required();
+    sub->add_option("--out", w->out,
+                    "output folder: summary.json, trace.csv, pattern.csv, footsteps.csv, "
+                    "postures.json, figures/")
+        ->required();
     sub->add_option("--robot", w->robot, "robot URDF (default: the project's gridwalker)");
     sub->add_flag("--no-compensation", w->no_compensation,
                   "do not compensate the upper body's CoM shift");
     sub->add_flag("--no-stabilizer", w->no_stabilizer, "switch the ankle stabilizer off");
+    sub->add_flag("--compare-compensation", w->compare,
+                  "walk twice, with and without CoM compensation (OUT/with_compensation, "
+                  "OUT/without_compensation), and draw the paper's Fig. 9 (OUT/figures/fig9)");
+    sub->add_flag("--no-figures", w->no_figures, "write the data only");
     sub->add_option("--accuracy", w->physics.accuracy, "integrator accuracy")
         ->capture_default_str();
     sub->add_option("--integrator", w->physics.integrator,

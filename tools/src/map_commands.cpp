@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -15,6 +16,7 @@
 #include "gridwalk/map/map_export.hpp"
 #include "gridwalk/map/octomap_layer.hpp"
 #include "gridwalk/map/stereo_depth.hpp"
+#include "gridwalk/report/figures.hpp"
 #include "gridwalk/sim/renderer.hpp"
 #include "gridwalk/sim/scene.hpp"
 #include "gridwalk/stereo/dataset.hpp"
@@ -86,7 +88,7 @@ struct MapArgs {
   std::string dataset, out, grid = "2.5:7.5,-1:1,-0.5:1.5", band = "2:4", resume,
                             depth_range = "1:10";
   double resolution = 0.02, p_thd = 80;
-  bool octomap = false, true_depth = false;
+  bool octomap = false, true_depth = false, no_figures = false;
   int window = 15, threads = 1;
 };
 
@@ -243,10 +245,33 @@ int run_map(const MapArgs& a) {
                                     {"known_agreement", ag.known_agreement}};
     summary["outputs"].push_back("octomap.bt");
   }
+  // The figures: the map as cells, and slices at the camera's height and along its path.
+  nlohmann::json figures = nlohmann::json::array(), figure_failures = nlohmann::json::array();
+  if (!a.no_figures) {
+    const std::string dir = (out / "figures").string();
+    const double eye_z = dataset.poses.empty() ? 0.5 : dataset.poses[0].X_WS.translation().z();
+    const double eye_y = dataset.poses.empty() ? 0.0 : dataset.poses[0].X_WS.translation().y();
+    for (const auto& [name, make] :
+         std::vector<std::pair<std::string, std::function<report::Figure()>>>{
+             {"map_cells", [&] { return report::plot_map_cells(*dense, dir, "map_cells"); }},
+             {"map_slices", [&] {
+                return report::plot_map_slices(*dense, dir, "map_slices", {0.3, eye_z}, eye_y);
+              }}}) {
+      try {
+        figures.push_back("figures/" + make().stem + ".png");
+      } catch (const std::exception& e) {
+        figure_failures.push_back(name + ": " + e.what());
+        std::cerr << "gridwalk map: not made: " << name << ": " << e.what() << std::endl;
+      }
+    }
+  }
+  summary["figures"] = figures;
+  summary["figure_failures"] = figure_failures;
   write_json((out / "summary.json").string(), summary);
   progress.finish();
   print_json(summary);
-  return stopped_at < dataset.size() ? kInterruptedExit : 0;
+  if (stopped_at < dataset.size()) return kInterruptedExit;
+  return figure_failures.empty() ? 0 : 1;
 }
 
 // --- gridwalk compare ----------------------------------------------------------------------
@@ -428,6 +453,7 @@ void add_map_commands(CLI::App& app, CLI::App* bench) {
         ->capture_default_str();
     sub->add_option("--resume", a->resume,
                     "continue accumulating into this map file (its grid and band)");
+    sub->add_flag("--no-figures", a->no_figures, "write the maps only (no figures/)");
     sub->add_flag("--octomap", a->octomap,
                   "also build an OctoMap from the same range data and compare");
     sub->add_flag("--true-depth", a->true_depth, "map the dataset's true depth instead of stereo");

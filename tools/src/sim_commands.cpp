@@ -13,6 +13,8 @@
 #include "gridwalk/loco/step_planner.hpp"
 #include "gridwalk/map/map_export.hpp"
 #include "gridwalk/map/octomap_layer.hpp"
+#include "gridwalk/report/report.hpp"
+#include "gridwalk/report/run_files.hpp"
 #include "gridwalk/sim/gate_simulation.hpp"
 #include "gridwalk/sim/scene.hpp"
 
@@ -32,6 +34,7 @@ struct SimulateArgs {
   int fill_gaps = sim::GateSimOptions().fill_gaps;
   double map_end = sim::GateSimOptions().map_max.x();
   bool no_stabilizer = false;
+  bool no_report = false;
 };
 
 double round_to(double v, double unit) { return std::round(v / unit) * unit; }
@@ -83,19 +86,10 @@ int run_simulate(const SimulateArgs& a) {
   map::write_octree((out / "map.bt").string(), simulation.map());
   map::write_occupied_pcd((out / "occupied.pcd").string(), simulation.map());
   simulation.map().save((out / "map.gwm").string());
-  // The physics trace.
-  std::ostringstream trace;
-  trace << std::setprecision(9)
-        << "t,base_x,base_y,base_z,trunk_roll_deg,trunk_pitch_deg,cop_x,cop_y,cop_margin_m,"
-           "normal_force_left_n,normal_force_right_n,slip_m,scene_contact,floor_contact_other\n";
-  for (const sim::TraceRow& t : r.physics.trace) {
-    trace << t.t << ',' << t.base.x() << ',' << t.base.y() << ',' << t.base.z() << ','
-          << t.trunk_roll_deg << ',' << t.trunk_pitch_deg << ',' << t.cop.x() << ',' << t.cop.y()
-          << ',' << t.cop_margin_m << ',' << t.normal_force_left << ',' << t.normal_force_right
-          << ',' << t.slip_m << ',' << (t.scene_contact ? 1 : 0) << ','
-          << (t.floor_contact_other ? 1 : 0) << '\n';
-  }
-  write_bytes_atomically((out / "trace.csv").string(), trace.str());
+  // The physics trace, the pattern and the footsteps, the postures (the figures read them).
+  report::write_trace(a.out, r.physics);
+  report::write_pattern_files(a.out, r.pattern, r.physics.sole);
+  report::write_postures(a.out, r.physics);
   // The paper's Fig. 13: the movable space along the path, the robot at each step, the gates.
   std::ostringstream space, steps, gates;
   space << std::setprecision(6) << "x_m,free_height_m,free_width_m\n";
@@ -182,8 +176,30 @@ int run_simulate(const SimulateArgs& a) {
   brief.erase("steps");
   brief["steps"] = r.steps.size();
   brief["out"] = a.out;
+  if (!a.no_report) {
+    std::cerr << "gridwalk simulate: writing the report" << std::endl;
+    const report::ReportResult rep = report::write_gate_report(a.out);
+    brief["report"] = rep.index_html;
+    brief["report_figures"] = rep.figures.size();
+    brief["report_failures"] = rep.failures;
+    for (const std::string& f : rep.failures)
+      std::cerr << "gridwalk simulate: report: not made: " << f << std::endl;
+  }
   print_json(brief);
-  return r.interrupted ? kInterruptedExit : 0;
+  if (r.interrupted) return kInterruptedExit;
+  return brief.contains("report_failures") && !brief["report_failures"].empty() ? 1 : 0;
+}
+
+int run_report(const std::string& dir) {
+  const report::ReportResult rep = report::write_gate_report(dir);
+  nlohmann::json j = {{"report", rep.index_html},   {"figures", nlohmann::json::array()},
+                      {"failures", rep.failures},   {"viewer", rep.viewer},
+                      {"map_cells", rep.map_cells}, {"postures", rep.postures}};
+  for (const report::Figure& f : rep.figures) j["figures"].push_back(f.stem);
+  print_json(j);
+  for (const std::string& f : rep.failures)
+    std::cerr << "gridwalk report: not made: " << f << std::endl;
+  return rep.failures.empty() ? 0 : 1;
 }
 
 struct SpaceArgs {
@@ -298,7 +314,7 @@ void add_sim_commands(CLI::App& app) {
   sub->add_option("--scene", a->scene, "scene YAML (default: the paper's three gates)");
   sub->add_option("--out", a->out,
                   "output folder: summary.json, map.bt, occupied.pcd, map.gwm, trace.csv, "
-                  "fig13_*.csv")
+                  "pattern.csv, footsteps.csv, postures.json, fig13_*.csv, report/index.html")
       ->required();
   sub->add_option("--robot", a->robot, "robot URDF (default: the project's gridwalker)");
   sub->add_option("--max-time", a->max_time, "simulated time limit [s]")->capture_default_str();
@@ -322,7 +338,17 @@ void add_sim_commands(CLI::App& app) {
                   "Unknown streaks up to this many cells between free cells count as free (0: off)")
       ->capture_default_str();
   sub->add_flag("--no-stabilizer", a->no_stabilizer, "switch the ankle stabilizer off");
+  sub->add_flag("--no-report", a->no_report,
+                "do not write report/ (gridwalk report makes it later)");
   set_command(sub, [a] { return run_simulate(*a); });
+  {
+    auto dir = std::make_shared<std::string>();
+    CLI::App* rep = app.add_subcommand(
+        "report",
+        "rebuild DIR/report/ (index.html, figures, 3D view) from a gate simulation's run folder");
+    rep->add_option("dir", *dir, "the run folder (gridwalk simulate --out)")->required();
+    set_command(rep, [dir] { return run_report(*dir); });
+  }
 }
 
 }  // namespace gridwalk::tools

@@ -10,6 +10,8 @@
 
 #include "cli_util.hpp"
 #include "gridwalk/core/error.hpp"
+#include "gridwalk/report/figures.hpp"
+#include "gridwalk/report/gnuplot.hpp"
 #include "gridwalk/stereo/calibration.hpp"
 #include "gridwalk/stereo/evaluation.hpp"
 #include "gridwalk/stereo/image_io.hpp"
@@ -130,7 +132,7 @@ void require_folder_of(const std::string& option, const std::string& path) {
 
 // --- gridwalk stereo -----------------------------------------------------------------------
 struct StereoArgs {
-  std::string left, right, disparity_out, cloud_out, png_out, calib, depth_range;
+  std::string left, right, disparity_out, cloud_out, png_out, calib, depth_range, figures;
   std::optional<int> num_disparities;
   int min_disparity = 0;
   MatcherFlags flags;
@@ -152,6 +154,8 @@ int run_stereo(const StereoArgs& a) {
   if (a.num_disparities.has_value() == !a.depth_range.empty()) {
     throw InputError("give exactly one of --num-disparities and --depth-range");
   }
+  if (!a.figures.empty() && report::gnuplot_program().empty())
+    throw InputError("--figures needs gnuplot (apt-get install gnuplot-nox)");
   cv::Mat left = stereo::read_grey_image(a.left);
   cv::Mat right = stereo::read_grey_image(a.right);
   if (left.size() != right.size()) {
@@ -220,6 +224,10 @@ int run_stereo(const StereoArgs& a) {
     stereo::write_pcd_binary(a.cloud_out, stereo::to_point_cloud(range));
     report["cloud_out"] = a.cloud_out;
     report["cloud_points"] = range.valid_count();
+  }
+  if (!a.figures.empty()) {
+    const report::Figure f = report::plot_stereo(left, disparity, a.figures, "stereo");
+    report["figure"] = (std::filesystem::path(a.figures) / (f.stem + ".png")).string();
   }
   print_json(report);
   return 0;
@@ -363,7 +371,21 @@ int run_demo(const std::string& out_dir, int threads) {
 
   const stereo::RegionScores score =
       stereo::evaluate_region(disparity.disparity_px, pair.disparity_px, pair.visible);
-  print_json({{"left", left_png},
+  // The figure: left image, disparity and the filters' breakdown.
+  std::string figure, figure_failure;
+  try {
+    figure =
+        (out / "figures" /
+         (report::plot_stereo(pair.left, disparity, (out / "figures").string(), "stereo").stem +
+          ".png"))
+            .string();
+  } catch (const std::exception& e) {
+    figure_failure = e.what();
+    std::cerr << "gridwalk demo: the figure was not made: " << figure_failure << std::endl;
+  }
+  print_json({{"figure", figure},
+              {"figure_failure", figure_failure},
+              {"left", left_png},
               {"right", right_png},
               {"calib", calib},
               {"disparity_pfm", pfm},
@@ -376,7 +398,7 @@ int run_demo(const std::string& out_dir, int threads) {
               {"window", o.window},
               {"pixels", counts_json(disparity)},
               {"against_truth", region_json(score)}});
-  return 0;
+  return figure_failure.empty() ? 0 : 1;
 }
 
 }  // namespace
@@ -401,6 +423,9 @@ void add_stereo_commands(CLI::App& app) {
     sub->add_option("--cloud-out", a->cloud_out,
                     "organized point cloud, binary PCD (needs --calib)");
     sub->add_option("--png-out", a->png_out, "disparity picture (light = near, black = invalid)");
+    sub->add_option("--figures", a->figures,
+                    "folder for stereo.png/.svg: left image, colour-mapped disparity and which "
+                    "filter removed which pixels (needs gnuplot)");
     a->flags.add_to(sub);
     set_command(sub, [a] { return run_stereo(*a); });
   }

@@ -19,6 +19,9 @@ struct PhysicsOptions {
   double accuracy = 1e-3;                           //!< integrator accuracy
   double max_step_s = 1e-3;                         //!< largest integration step [s]
   double record_dt_s = 0.005;                       //!< measurements and trace every 5 ms
+  /// The pose of every link's collision box this often (a multiple of record_dt_s; 0: never),
+  /// for the report's snapshots and 3D view.
+  double posture_dt_s = 0.1;
   double mass_scale = 1.0;  //!< every link's mass and inertia times this (robustness checks)
   // Contact: Simbody's BrickHalfSpacePenalty between brick soles and the floor.
   double contact_stiffness = 1e5;    //!< [N/m] per penetrating corner
@@ -57,6 +60,12 @@ struct TraceRow {
   bool scene_contact = false, floor_contact_other = false;
 };
 
+/// Every link collision box's world pose at one time.
+struct PostureSample {
+  double t = 0;
+  std::vector<Eigen::Isometry3d> boxes;  //!< in the order of WalkResult::box_links
+};
+
 struct WalkResult {
   bool fell = false;
   std::string fall_reason;
@@ -79,6 +88,11 @@ struct WalkResult {
   /// Joints whose servo hit the URDF's effort limit, with the share of measured steps it did.
   std::vector<std::pair<std::string, double>> saturated_joints;
   std::vector<TraceRow> trace;
+  /// The robot's collision boxes: their links, half sizes, and poses every posture_dt_s.
+  std::vector<std::string> box_links;
+  std::vector<Eigen::Vector3d> box_half_sizes;
+  std::vector<PostureSample> postures;
+  loco::SoleShape sole;  //!< the sole rectangle in its sole frame
 };
 
 /// Runs a pattern in physics. The robot is the URDF's; its legs as the pattern generator reads

@@ -50,6 +50,13 @@ struct RenderedFrame {
       depth_m;  //!< left camera: distance along the optical axis [m]; +inf where nothing is hit
 };
 
+/// A box at any pose, for snapshots (the robot's link boxes).
+struct OrientedBox {
+  Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();  //!< box centre and axes
+  Eigen::Vector3d half_size = Eigen::Vector3d::Zero();
+  cv::Vec3b bgr{200, 200, 200};
+};
+
 class Renderer {
  public:
   /// @throws InputError when the camera or options are invalid.
@@ -61,6 +68,12 @@ class Renderer {
 
   /// One camera: grey image (no noise) and depth along the optical axis.
   void render_view(const Eigen::Isometry3d& X_WC, cv::Mat1b* image, cv::Mat1f* depth_m) const;
+
+  /// A colour picture for people (the paper's Fig. 14): floor tiles of 1 m, the scene's solids
+  /// see-through (`scene_alpha` opaque) so that what is inside the openings shows, and `boxes`
+  /// opaque, shaded by a light from above.
+  cv::Mat3b render_snapshot(const Eigen::Isometry3d& X_WC, const std::vector<OrientedBox>& boxes,
+                            double scene_alpha = 0.45) const;
 
   const CameraModel& camera() const { return camera_; }
   const Scene& scene() const { return scene_; }
