@@ -731,5 +731,220 @@ TEST_F(CliTest, SimulateAndSpaceBadInputsAreNamed) {
   expect_bad_input({"space", "--map", path("junk.gwm")}, {"junk.gwm"});
 }
 
+// --- The bad inputs of tests/BAD_INPUT.md not covered above --------------------------------
+
+std::string calibration_yaml(int width, int height, const std::string& k1_first,
+                             const std::string& t_first) {
+  return "%YAML:1.0\n---\nimage_width: " + std::to_string(width) +
+         "\nimage_height: " + std::to_string(height) +
+         "\nK1: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ " + k1_first +
+         ", 0., 80., 0., 200., 60., 0., 0., 1. ]\n"
+         "D1: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   data: [ 0., 0., 0., 0., 0. ]\n"
+         "K2: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 200., 0., 80., 0., "
+         "200., 60., 0., 0., 1. ]\n"
+         "D2: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n   data: [ 0., 0., 0., 0., 0. ]\n"
+         "R: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 1., 0., 0., 0., 1., 0., "
+         "0., 0., 1. ]\n"
+         "T: !!opencv-matrix\n   rows: 3\n   cols: 1\n   dt: d\n   data: [ " +
+         t_first + ", 0., 0. ]\n";
+}
+
+TEST_F(CliTest, BadImagesAreNamed) {
+  write_bytes_atomically(path("empty.png"), "");
+  const std::string png = read_file(path("l.png"));
+  write_bytes_atomically(path("half.png"), png.substr(0, png.size() / 2));
+  cv::Mat1w deep(120, 160, std::uint16_t{1000});
+  ASSERT_TRUE(cv::imwrite(path("deep.png"), deep));
+  expect_bad_input(stereo_args(path("empty.png"), path("r.png")),
+                   {"image file is empty", "empty.png"});
+  expect_bad_input(stereo_args(path("half.png"), path("r.png")),
+                   {"not an image (or truncated)", "half.png"});
+  expect_bad_input(stereo_args(path("l.png"), path("deep.png")),
+                   {"deep.png", "16-bit samples", "8-bit"});
+  expect_bad_input({"bench", "stereo", "--left", path("l.png"), "--right", path("narrow.png"),
+                    "--num-disparities", "16", "--runs", "1"},
+                   {"image sizes differ"});
+  expect_bad_input({"bench", "stereo", "--left", path("l.png"), "--right", path("r.png"),
+                    "--num-disparities", "16", "--runs", "0"},
+                   {"--runs = 0"});
+}
+
+TEST_F(CliTest, BadCalibrationsAreNamed) {
+  auto stereo_with = [&](const std::string& calib) {
+    std::vector<std::string> a = stereo_args(path("l.png"), path("r.png"));
+    a.insert(a.end(), {"--calib", path(calib)});
+    return a;
+  };
+  write_bytes_atomically(path("ok.yaml"), calibration_yaml(160, 120, "200.", "-0.1"));
+  ASSERT_EQ(run(stereo_with("ok.yaml")).code, 0) << "the template must be a good calibration";
+  fs::remove(path("out.pfm"));
+  fs::remove(path("out.png"));
+  const std::string ok = read_file(path("ok.yaml"));
+  write_bytes_atomically(path("cut.yaml"), ok.substr(0, ok.size() / 3));
+  write_bytes_atomically(path("nan.yaml"), calibration_yaml(160, 120, ".nan", "-0.1"));
+  write_bytes_atomically(path("inf.yaml"), calibration_yaml(160, 120, "200.", "-.inf"));
+  write_bytes_atomically(path("zero_t.yaml"), calibration_yaml(160, 120, "200.", "0."));
+  write_bytes_atomically(path("other_size.yaml"), calibration_yaml(640, 480, "200.", "-0.1"));
+  expect_bad_input(stereo_with("cut.yaml"), {"cut.yaml"});
+  expect_bad_input(stereo_with("nan.yaml"), {"nan.yaml", "K1", "finite"});
+  expect_bad_input(stereo_with("inf.yaml"), {"inf.yaml", "T"});
+  expect_bad_input(stereo_with("zero_t.yaml"), {"zero_t.yaml", "T = [0, 0, 0]"});
+  expect_bad_input(stereo_with("other_size.yaml"), {"other_size.yaml", "640x480", "160x120"});
+  // Middlebury calib.txt
+  fs::create_directories(path("mb_inf"));
+  fs::create_directories(path("mb_short"));
+  const std::string txt =
+      "cam0=[200 0 80; 0 200 60; 0 0 1]\ncam1=[200 0 80; 0 200 60; 0 0 1]\ndoffs=0\n"
+      "baseline=BASE\nwidth=160\nheight=120\nndisp=16\n";
+  std::string inf = txt;
+  inf.replace(inf.find("BASE"), 4, "inf");
+  write_bytes_atomically(path("mb_inf/calib.txt"), inf);
+  std::string short_txt = txt;
+  short_txt.replace(short_txt.find("BASE"), 4, "100");
+  short_txt.erase(short_txt.find("height"));
+  write_bytes_atomically(path("mb_short/calib.txt"), short_txt);
+  expect_bad_input(stereo_with("mb_inf/calib.txt"), {"baseline = inf"});
+  expect_bad_input(stereo_with("mb_short/calib.txt"), {"height = missing"});
+}
+
+TEST_F(CliTest, BadMapFilesAreNamed) {
+  write_bytes_atomically(path("empty.gwm"), "");
+  write_bytes_atomically(path("junk.bt"), "# Octomap OcTree binary file\nnot really\n");
+  write_bytes_atomically(path("junk.ot"), "garbage");
+  expect_bad_input({"compare", path("empty.gwm"), path("empty.gwm")},
+                   {"not a gridwalk map file", "empty.gwm"});
+  expect_bad_input({"space", "--map", path("empty.gwm")}, {"empty.gwm"});
+  expect_bad_input({"compare", path("junk.bt"), path("junk.bt")}, {"junk.bt", "OctoMap"});
+  expect_bad_input({"compare", path("junk.ot"), path("junk.ot")}, {"junk.ot", "OctoMap"});
+  expect_bad_input({"compare", path("missing.bt"), path("missing.bt")}, {"missing.bt"});
+}
+
+TEST_F(CliTest, BadStepFilesAreNamed) {
+  const std::string out = path("out.csv");
+  const std::string head = "steps:\n  - {foot: right, to: [0.25, -0.095, 0]";
+  const std::vector<std::pair<std::string, std::vector<std::string>>> cases = {
+      {"steps: [\n  - {foot: right", {"not YAML"}},
+      {"steps:\n  - {foot: right, to: [.nan, -0.095, 0]}\n", {"steps[0].to", "finite"}},
+      {head + ", single_support: 0}\n", {"single_support = 0"}},
+      {head + ", single_support: .inf}\n", {"single_support", "finite"}},
+      {"view_control: maybe\n" + head + "}\n", {"view_control: expected true or false"}},
+      {"steps:\n  - {foot: [1], to: [0.25, -0.095, 0]}\n", {"steps[0].foot"}},
+      {head + ", speed: 2}\n", {"speed: unknown key"}},
+      {"stand_before: -1\n" + head + "}\n", {"stand_before = -1"}},
+      {"", {"empty"}},
+  };
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const std::string file = path("steps" + std::to_string(i) + ".yaml");
+    write_bytes_atomically(file, cases[i].first);
+    std::vector<std::string> needles = cases[i].second;
+    needles.push_back(file);
+    SCOPED_TRACE(cases[i].first);
+    expect_bad_input({"pattern", "--steps", file, "--out", out}, needles);
+    expect_bad_input({"walk", "--steps", file, "--out", path("walk")}, needles);
+  }
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(path("walk")));
+}
+
+TEST_F(CliTest, BadPosesScenesAndRobotsAreNamed) {
+  write_bytes_atomically(path("scene.yaml"), "boxes: []\n");
+  write_bytes_atomically(path("inf.txt"), "0 inf 0 1.2 0.5 -0.5 0.5 -0.5\n");
+  write_bytes_atomically(path("comments.txt"), "# timestamp tx ty tz qx qy qz qw\n");
+  const std::vector<std::string> render = {"render", "--scene",    path("scene.yaml"),
+                                           "--out",  path("data"), "--poses"};
+  auto with = [](std::vector<std::string> a, const std::string& v) {
+    a.push_back(v);
+    return a;
+  };
+  expect_bad_input(with(render, path("inf.txt")), {"inf.txt", "tx = inf"});
+  expect_bad_input(with(render, path("comments.txt")), {"no poses in", "comments.txt"});
+  expect_bad_input(with(render, path("missing.txt")), {"missing.txt"});
+  // Scenes: a non-finite number, a word where a flag belongs, a number where a list belongs.
+  write_bytes_atomically(path("poses.txt"), "0 0 0 1.2 0.5 -0.5 0.5 -0.5\n");
+  for (const auto& [text, needle] : std::vector<std::pair<std::string, std::string>>{
+           {"gates:\n  - {x: .inf, thickness: 0.05, board_width: 2.0, board_height: 2.0, "
+            "opening_width: 1.0, opening_height: 1.2, opening_center_y: 0.0, opening_bottom: "
+            "0.0}\n",
+            "gates[0].x = .inf"},
+           {"floor: maybe\n", "floor: expected true or false"},
+           {"gates: 3\n", "gates: expected a list"}}) {
+    write_bytes_atomically(path("bad.yaml"), text);
+    SCOPED_TRACE(text);
+    expect_bad_input({"render", "--scene", path("bad.yaml"), "--poses", path("poses.txt"), "--out",
+                      path("data")},
+                     {"bad.yaml", needle});
+    expect_bad_input({"simulate", "--scene", path("bad.yaml"), "--out", path("sim")},
+                     {"bad.yaml", needle});
+  }
+  EXPECT_FALSE(fs::exists(path("data")));
+  EXPECT_FALSE(fs::exists(path("sim")));
+  // Robots.
+  const std::string steps = std::string(GRIDWALK_SOURCE_DIR) + "/datasets/walks/flat_walk.yaml";
+  write_bytes_atomically(path("empty.urdf"), "");
+  write_bytes_atomically(path("text.urdf"), "<?xml version=\"1.0\"?>\n<notarobot/>\n");
+  for (const char* urdf : {"nope.urdf", "empty.urdf", "text.urdf"}) {
+    expect_bad_input({"walk", "--steps", steps, "--robot", path(urdf), "--out", path("walk")},
+                     {urdf});
+    expect_bad_input({"simulate", "--robot", path(urdf), "--out", path("sim")}, {urdf});
+  }
+  EXPECT_FALSE(fs::exists(path("walk")));
+}
+
+TEST_F(CliTest, ZeroAndNegativeValuesAreNamed) {
+  const std::string steps = std::string(GRIDWALK_SOURCE_DIR) + "/datasets/walks/flat_walk.yaml";
+  write_bytes_atomically(path("scene.yaml"), "boxes: []\n");
+  write_bytes_atomically(path("poses.txt"), "0 0 0 1.2 0.5 -0.5 0.5 -0.5\n");
+  const std::vector<std::pair<std::vector<std::string>, std::vector<std::string>>> cases = {
+      {{"walk", "--steps", steps, "--out", path("walk"), "--accuracy", "0"}, {"accuracy = 0"}},
+      {{"walk", "--steps", steps, "--out", path("walk"), "--extra-stand", "-1"},
+       {"extra-stand = -1"}},
+      {{"walk", "--steps", steps, "--out", path("walk"), "--transition-velocity", "0"},
+       {"transition"}},
+      {{"simulate", "--out", path("sim"), "--max-time", "0"}, {"max-time = 0"}},
+      {{"simulate", "--out", path("sim"), "--threads", "0"}, {"threads = 0"}},
+      {{"render", "--scene", path("scene.yaml"), "--poses", path("poses.txt"), "--out",
+        path("data"), "--vfov", "0"},
+       {"vfov_deg = 0"}},
+      {{"render", "--scene", path("scene.yaml"), "--poses", path("poses.txt"), "--out",
+        path("data"), "--baseline", "0"},
+       {"baseline_m = 0"}},
+      {{"render", "--scene", path("scene.yaml"), "--poses", path("poses.txt"), "--out",
+        path("data"), "--height", "-5"},
+       {"height = -5"}},
+      {{"bench", "map", "--runs", "0"}, {"--runs = 0"}},
+      {{"bench", "map", "--resolution", "0"}, {"resolution = 0"}},
+      {{"bench", "map", "--resolution", "0.0005"}, {"exceeds"}},
+  };
+  for (const auto& [args, needles] : cases) {
+    SCOPED_TRACE(args[0] + " " + args.back());
+    expect_bad_input(args, needles);
+  }
+  EXPECT_FALSE(fs::exists(path("walk")));
+  EXPECT_FALSE(fs::exists(path("sim")));
+  EXPECT_FALSE(fs::exists(path("data")));
+}
+
+TEST_F(CliMapTest, ZeroAndNegativeMapValuesAreNamed) {
+  render_dataset("data");
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--resolution", "0"}, "resolution = 0"}, {{"--resolution", "-0.04"}, "resolution = -0.04"},
+      {{"--window", "8"}, "window = 8"},         {{"--threads", "0"}, "threads = 0"},
+      {{"--band", "0:2"}, "band near = 0"},      {{"--depth-range", "0:10"}, "0:10"},
+  };
+  for (const auto& [extra, needle] : cases) {
+    auto args = map_args("data", "map");
+    if (extra[0] == "--resolution") args.erase(args.end() - 2, args.end());
+    args.insert(args.end(), extra.begin(), extra.end());
+    SCOPED_TRACE(extra[0] + " " + extra[1]);
+    expect_bad_input(args, {needle});
+  }
+  EXPECT_FALSE(fs::exists(path("map")));
+  write_bytes_atomically(path("junk.gwm"), "not a map at all");
+  auto args = map_args("data", "map");
+  args.insert(args.end(), {"--resume", path("junk.gwm")});
+  expect_bad_input(args, {"junk.gwm"});
+  expect_bad_input({"space", "--map", path("junk.gwm"), "--min-observations", "0"}, {"junk.gwm"});
+}
+
 }  // namespace
 }  // namespace gridwalk

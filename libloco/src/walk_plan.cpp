@@ -93,6 +93,10 @@ class Node {
 
 }  // namespace
 
+namespace {
+WalkPlan parse_root(const YAML::Node& root, const std::string& source);
+}  // namespace
+
 WalkPlan parse_walk_plan(const std::string& text, const std::string& source) {
   YAML::Node root;
   try {
@@ -102,6 +106,18 @@ WalkPlan parse_walk_plan(const std::string& text, const std::string& source) {
                      ": " + e.msg + ")");
   }
   if (!root || root.IsNull()) throw InputError("step file " + source + " is empty");
+  try {
+    return parse_root(root, source);
+  } catch (const YAML::Exception& e) {
+    // A value of the wrong kind (a list where a word belongs, say) deep in the file.
+    throw InputError("step file " + source + ": line " + std::to_string(e.mark.line + 1) + ": " +
+                     e.msg);
+  }
+}
+
+namespace {
+
+WalkPlan parse_root(const YAML::Node& root, const std::string& source) {
   const Node top(root, "step file " + source,
                  {"start", "defaults", "steps", "motions", "stand_before", "stand_after",
                   "step_height", "view_control"});
@@ -109,7 +125,13 @@ WalkPlan parse_walk_plan(const std::string& text, const std::string& source) {
   plan.stand_before_s = top.positive("stand_before", plan.stand_before_s, true);
   plan.stand_after_s = top.positive("stand_after", plan.stand_after_s, true);
   plan.step_height = top.positive("step_height", plan.step_height, true);
-  if (top.has("view_control")) plan.view_control = root["view_control"].as<bool>();
+  if (top.has("view_control")) {
+    const YAML::Node v = root["view_control"];
+    bool on = true;
+    if (!v.IsScalar() || !YAML::convert<bool>::decode(v, on))
+      throw InputError(top.where() + ".view_control: expected true or false");
+    plan.view_control = on;
+  }
   if (root["start"]) {
     const Node s(root["start"], top.where() + ".start",
                  {"left", "right", "waist_height", "posture"});
@@ -132,6 +154,8 @@ WalkPlan parse_walk_plan(const std::string& text, const std::string& source) {
                  {"foot", "to", "waist_height", "single_support", "double_support", "upper_body"});
     StepSpec st;
     if (!n.has("foot")) throw InputError(n.where() + ".foot: missing");
+    if (!steps[i]["foot"].IsScalar())
+      throw InputError(n.where() + ".foot (expected left or right)");
     const std::string foot = steps[i]["foot"].as<std::string>();
     if (foot == "left")
       st.foot = Foot::kLeft;
@@ -162,6 +186,8 @@ WalkPlan parse_walk_plan(const std::string& text, const std::string& source) {
   }
   return plan;
 }
+
+}  // namespace
 
 WalkPlan load_walk_plan(const std::string& path) { return parse_walk_plan(read_file(path), path); }
 

@@ -9,6 +9,7 @@
 
 #include "gridwalk/core/atomic_file.hpp"
 #include "gridwalk/core/error.hpp"
+#include "gridwalk/core/stderr_capture.hpp"
 
 namespace gridwalk::map {
 
@@ -55,13 +56,29 @@ OctoMapLayer OctoMapLayer::load(const std::string& path) {
   if (!std::filesystem::is_regular_file(path, ec)) throw InputError("file not found: " + path);
   const std::string ext = std::filesystem::path(path).extension().string();
   OctoMapLayer layer(0.1, -1);
+  std::string said;  // what OctoMap printed on stderr, quoted in the error
   if (ext == ".bt") {
-    std::ifstream in(path, std::ios::binary);
-    if (!layer.tree_->readBinary(in)) throw InputError("not a readable OctoMap .bt file: " + path);
+    bool ok = false;
+    {
+      const StderrCapture capture;
+      std::ifstream in(path, std::ios::binary);
+      ok = layer.tree_->readBinary(in);
+      said = capture.text();
+    }
+    if (!ok)
+      throw InputError("not a readable OctoMap .bt file: " + path +
+                       (said.empty() ? std::string() : " (OctoMap: " + said + ")"));
   } else if (ext == ".ot") {
-    std::unique_ptr<octomap::AbstractOcTree> t(octomap::AbstractOcTree::read(path));
+    std::unique_ptr<octomap::AbstractOcTree> t;
+    {
+      const StderrCapture capture;
+      t.reset(octomap::AbstractOcTree::read(path));
+      said = capture.text();
+    }
     auto* tree = dynamic_cast<octomap::OcTree*>(t.get());
-    if (!tree) throw InputError("not a readable OctoMap .ot file of an OcTree: " + path);
+    if (!tree)
+      throw InputError("not a readable OctoMap .ot file of an OcTree: " + path +
+                       (said.empty() ? std::string() : " (OctoMap: " + said + ")"));
     t.release();
     layer.tree_.reset(tree);
   } else {

@@ -7,6 +7,7 @@
 
 #include "gridwalk/core/atomic_file.hpp"
 #include "gridwalk/core/error.hpp"
+#include "gridwalk/core/stderr_capture.hpp"
 
 namespace gridwalk::stereo {
 
@@ -15,12 +16,25 @@ cv::Mat1b read_grey_image(const std::string& path) {
   if (bytes.empty()) throw InputError("image file is empty: " + path);
   cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
   cv::Mat image;
-  try {
-    image = cv::imdecode(raw, cv::IMREAD_GRAYSCALE);
-  } catch (const cv::Exception&) {
-    image.release();
+  std::string decoder;
+  {
+    const StderrCapture capture;  // libpng complains on stderr; the error quotes it
+    try {
+      // Grey as OpenCV converts it, but keeping the depth, so that a deeper image is refused.
+      image = cv::imdecode(raw, cv::IMREAD_GRAYSCALE | cv::IMREAD_ANYDEPTH);
+    } catch (const cv::Exception&) {
+      image.release();
+    }
+    decoder = capture.text();
   }
-  if (image.empty()) throw InputError("not an image (or truncated): " + path);
+  if (image.empty())
+    throw InputError("not an image (or truncated): " + path +
+                     (decoder.empty() ? std::string() : " (" + decoder + ")"));
+  // 16-bit or float images would lose their precision quietly in a conversion to 8 bits.
+  if (image.depth() != CV_8U)
+    throw InputError(path + " has " + std::to_string(8 * static_cast<int>(image.elemSize1())) +
+                     "-bit samples; the SAD matcher takes 8-bit images (convert it first, e.g. "
+                     "with ImageMagick: convert IN -depth 8 OUT.png)");
   return image;
 }
 

@@ -7,6 +7,7 @@
 
 #include "gridwalk/core/atomic_file.hpp"
 #include "gridwalk/core/error.hpp"
+#include "gridwalk/core/stderr_capture.hpp"
 
 namespace gridwalk::stereo {
 
@@ -40,7 +41,21 @@ pcl::PointCloud<pcl::PointXYZ> read_pcd(const std::string& path) {
   if (!std::filesystem::is_regular_file(path, ec)) throw InputError("file not found: " + path);
   pcl::PointCloud<pcl::PointXYZ> cloud;
   pcl::PCDReader reader;
-  if (reader.read(path, cloud) != 0) throw InputError("cannot read PCD " + path);
+  int status = 0;
+  std::string said;
+  {
+    const StderrCapture capture;  // PCL prints its complaints on stderr
+    try {
+      status = reader.read(path, cloud);
+    } catch (const std::exception& e) {  // PCL throws on some malformed headers
+      status = -1;
+      said = e.what();
+    }
+    if (said.empty()) said = capture.text();
+  }
+  if (status != 0)
+    throw InputError("cannot read PCD " + path +
+                     (said.empty() ? std::string() : " (" + said + ")"));
   return cloud;
 }
 
