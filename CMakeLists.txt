@@ -23,8 +23,10 @@ if(GRIDWALK_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "GRIDWALK_FUZZ needs clang (CXX=clang++), not ${CMAKE_CXX_COMPILER_ID}")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
-                      -fno-omit-frame-pointer -g)
+  # (object-size off: Simbody's Mat row views, instantiated in our code from its headers, bind
+  # references past their declared object; ASan still checks every access.)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize=object-size
+                      -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(GRIDWALK_SANITIZE)

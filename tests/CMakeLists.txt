@@ -1,5 +1,5 @@
 # Cross-library and command-line tests.
-gridwalk_test(cli_test SOURCES cli_test.cpp LIBS gridwalk::stereo nlohmann_json::nlohmann_json)
+gridwalk_test(cli_test SOURCES cli_test.cpp LIBS gridwalk::stereo gridwalk::map nlohmann_json::nlohmann_json)
 target_compile_definitions(cli_test PRIVATE GRIDWALK_EXE="$<TARGET_FILE:gridwalk>"
                            GRIDWALK_TESTING_DIR="${CMAKE_BINARY_DIR}/Testing")
 target_link_libraries(cli_test PRIVATE opencv_imgcodecs)
@@ -17,3 +17,5 @@ add_test(NAME InstallTest.OutsideProjectFindsTheInstalledPackage
 set_tests_properties(InstallTest.OutsideProjectFindsTheInstalledPackage PROPERTIES TIMEOUT 600)
 
 gridwalk_test(map_integration_test SOURCES map_integration_test.cpp LIBS gridwalk::map gridwalk::sim)
+gridwalk_test(fuzz_regression_test SOURCES fuzz_regression_test.cpp
+              LIBS gridwalk::stereo gridwalk::map gridwalk::sim gridwalk::loco)

@@ -15,6 +15,7 @@
 #include <string>
 
 #include "gridwalk/core/atomic_file.hpp"
+#include "gridwalk/map/dense_map.hpp"
 #include "gridwalk/stereo/image_io.hpp"
 #include "gridwalk/stereo/point_cloud.hpp"
 #include "gridwalk/stereo/synthetic.hpp"
@@ -297,6 +298,23 @@ class CliMapTest : public CliTest {
                            "--out", path(name), "--width", "320", "--height", "240"});
     ASSERT_EQ(r.code, 0) << r.err;
   }
+  // `frames` views: the three rendered ones repeated, the camera creeping forward.
+  void make_long_dataset(const std::string& name, int frames) {
+    render_dataset("data");
+    fs::copy(path("data"), path(name), fs::copy_options::recursive);
+    std::string poses;
+    for (int i = 0; i < frames; ++i)
+      poses += std::to_string(i) + " " + std::to_string(0.001 * i) + " 0 1.2 0.5 -0.5 0.5 -0.5\n";
+    write_bytes_atomically(path(name + "/poses.txt"), poses);
+    for (int i = 3; i < frames; ++i) {
+      char file[16];
+      std::snprintf(file, sizeof(file), "%06d", i);
+      for (const char* side : {"left", "right"}) {
+        fs::copy_file(path(name + "/" + side + "/00000" + std::to_string(i % 3) + ".png"),
+                      path(name + "/" + side + "/" + file + ".png"));
+      }
+    }
+  }
   std::vector<std::string> map_args(const std::string& dataset, const std::string& out) const {
     return {"map",          "--dataset", path(dataset),
             "--out",        path(out),   "--grid=1.5:4.5,-1.2:1.2,-0.2:2.2",
@@ -353,20 +371,7 @@ TEST_F(CliMapTest, RenderMapAndCompareWriteWhatTheyPromise) {
 TEST_F(CliMapTest, MapStoppedByCtrlCWritesTheFramesSoFar) {
   // 400 views (the three rendered ones repeated); with the OctoMap cross-check the run takes long
   // enough to be interrupted part way.
-  render_dataset("data");
-  fs::copy(path("data"), path("many"), fs::copy_options::recursive);
-  std::string poses;
-  for (int i = 0; i < 400; ++i)
-    poses += std::to_string(i) + " " + std::to_string(0.001 * i) + " 0 1.2 0.5 -0.5 0.5 -0.5\n";
-  write_bytes_atomically(path("many/poses.txt"), poses);
-  for (int i = 3; i < 400; ++i) {
-    char name[16];
-    std::snprintf(name, sizeof(name), "%06d", i);
-    for (const char* side : {"left", "right"}) {
-      fs::copy_file(path(std::string("many/") + side + "/00000" + std::to_string(i % 3) + ".png"),
-                    path(std::string("many/") + side + "/" + name + ".png"));
-    }
-  }
+  make_long_dataset("many", 400);
   auto args = map_args("many", "map");
   args.push_back("--octomap");
   std::string cmd = quote(GRIDWALK_EXE);
@@ -396,6 +401,45 @@ TEST_F(CliMapTest, MapStoppedByCtrlCWritesTheFramesSoFar) {
   EXPECT_EQ(nlohmann::json::parse(r.out)["frames_in_map"].get<int>(), j["frames"].get<int>() + 3);
   for (const auto& e : fs::directory_iterator(path("map")))
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+}
+
+// kill -9 part way through a run with checkpoints: the map file left is complete, and resuming
+// from it at the frame it holds gives, byte for byte, the map of an uninterrupted run.
+TEST_F(CliMapTest, MapKilledPartWayResumesFromItsCheckpointWithNothingLost) {
+  make_long_dataset("many", 200);
+  auto args = map_args("many", "killed");
+  args.insert(args.end(), {"--checkpoint", "10", "--octomap", "--no-figures"});
+  std::string cmd = quote(GRIDWALK_EXE);
+  for (const std::string& a : args) cmd += " " + quote(a);
+  const std::string script =
+      cmd + " >/dev/null 2>" + quote(path("e.txt")) +
+      " & pid=$!; i=0; while [ $i -lt 600 ] && ! grep -q 'map: [2-9][0-9]/' " +
+      quote(path("e.txt")) +
+      "; do sleep 0.05; i=$((i+1)); done; kill -9 $pid; wait $pid; echo $? >" +
+      quote(path("rc.txt"));
+  ASSERT_EQ(std::system(("sh -c " + quote(script)).c_str()), 0);
+  ASSERT_EQ(std::stoi(read_file(path("rc.txt"))), 137) << read_file(path("e.txt"));
+  EXPECT_FALSE(fs::exists(path("killed/summary.json"))) << "the run was meant to die part way";
+  // The checkpoint: a complete map of a multiple of 10 frames, no temporary file beside it.
+  const Outcome c = run({"compare", path("killed/map.gwm"), path("killed/map.gwm")});
+  ASSERT_EQ(c.code, 0) << c.err;
+  for (const auto& e : fs::directory_iterator(path("killed")))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+  const long done = map::DenseGridMap::load(path("killed/map.gwm")).frames();
+  EXPECT_EQ(done % 10, 0);
+  EXPECT_GE(done, 20);
+  EXPECT_LT(done, 200);
+  auto resume = map_args("many", "resumed");
+  resume.insert(resume.end(), {"--resume", path("killed/map.gwm"), "--first-frame",
+                               std::to_string(done), "--no-figures"});
+  const Outcome r = run(resume);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["frames_in_map"].get<int>(), 200);
+  auto whole = map_args("many", "whole");
+  whole.push_back("--no-figures");
+  ASSERT_EQ(run(whole).code, 0);
+  EXPECT_EQ(read_file(path("resumed/map.gwm")), read_file(path("whole/map.gwm")))
+      << "killed after frame " << done << " and resumed: not the uninterrupted map";
 }
 
 TEST_F(CliMapTest, BadFramesAreReportedAndTheRestMapped) {

@@ -9,6 +9,8 @@
 namespace gridwalk {
 
 StderrCapture::StderrCapture() {
+  // The fuzzing runs keep stderr: a sanitizer's report must not vanish into the capture.
+  if (const char* off = std::getenv("GRIDWALK_NO_STDERR_CAPTURE"); off && *off) return;
   std::cerr.flush();
   std::fflush(stderr);
   char name[] = "/tmp/gridwalk_stderr_XXXXXX";

@@ -34,9 +34,18 @@ RobotModel RobotModel::load(const std::string& urdf_path) {
 
 RobotModel RobotModel::from_string(const std::string& xml, const std::string& source) {
   auto impl = std::make_unique<Impl>();
-  impl->robot = add_urdf_robot(xml, source, impl->matter, &impl->d);
-  impl->state = impl->system.realizeTopology();
-  impl->system.realize(impl->state, SimTK::Stage::Position);
+  try {
+    impl->robot = add_urdf_robot(xml, source, impl->matter, &impl->d);
+    impl->state = impl->system.realizeTopology();
+    impl->system.realize(impl->state, SimTK::Stage::Position);
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {  // Simbody's checks of what the URDF describes
+    std::string why = e.what();
+    for (char& c : why)
+      if (c == '\n') c = ' ';
+    throw InputError("URDF " + source + ": Simbody refused the model: " + why.substr(0, 300));
+  }
   return RobotModel(std::move(impl));
 }
 

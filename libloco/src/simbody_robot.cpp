@@ -89,12 +89,25 @@ SimbodyRobot add_urdf_robot(const std::string& xml, const std::string& source,
     }
     *mass = in.mass * mass_scale;
     const SimTK::Transform X_LI = transform(in.origin);
-    // Central inertia in the inertial frame, re-expressed in the link frame, then about the origin.
-    const SimTK::Inertia I_C_I(SimTK::Vec3(in.ixx, in.iyy, in.izz),
-                               SimTK::Vec3(in.ixy, in.ixz, in.iyz));
-    const SimTK::Inertia I_C_L = I_C_I.reexpress(~X_LI.R());
-    const SimTK::Vec3 com = X_LI.p();
-    return SimTK::MassProperties(*mass, com, (I_C_L * mass_scale).shiftFromMassCenter(com, *mass));
+    for (const double v : {in.ixx, in.iyy, in.izz, in.ixy, in.ixz, in.iyz})
+      if (!std::isfinite(v))
+        throw InputError("URDF " + source + ": link " + l->name + " has inertia " +
+                         format_number(v) + " (expected finite values)");
+    // Central inertia in the inertial frame, re-expressed in the link frame, then about the
+    // origin. Simbody refuses inertias no body has (the triangle inequality of the moments).
+    try {
+      const SimTK::Inertia I_C_I(SimTK::Vec3(in.ixx, in.iyy, in.izz),
+                                 SimTK::Vec3(in.ixy, in.ixz, in.iyz));
+      const SimTK::Inertia I_C_L = I_C_I.reexpress(~X_LI.R());
+      const SimTK::Vec3 com = X_LI.p();
+      return SimTK::MassProperties(*mass, com,
+                                   (I_C_L * mass_scale).shiftFromMassCenter(com, *mass));
+    } catch (const std::exception&) {
+      throw InputError("URDF " + source + ": link " + l->name +
+                       " has an inertia no body has (ixx " + format_number(in.ixx) + ", iyy " +
+                       format_number(in.iyy) + ", izz " + format_number(in.izz) +
+                       ": each moment must be at most the sum of the other two, and >= 0)");
+    }
   };
 
   robot.link.resize(m.links.size());

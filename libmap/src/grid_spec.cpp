@@ -66,9 +66,11 @@ void GridSpec::validate(std::int64_t max_cells) const {
     if (!std::isfinite(origin[a])) e.add("origin", format_number(origin[a]), "finite");
   }
   e.throw_if_any("bad grid");
-  if (cell_count() > max_cells) {
-    throw InputError("grid of " + describe() + " = " + std::to_string(cell_count()) + " cells (" +
-                     format_number(cell_count() * 4.0 / (1 << 20)) + " MiB) exceeds the limit of " +
+  // In floating point: three axes of up to 2^31 cells overflow a 64-bit product.
+  const double cells = static_cast<double>(size.x()) * size.y() * size.z();
+  if (cells > static_cast<double>(max_cells)) {
+    throw InputError("grid of " + describe() + " = " + format_number(cells) + " cells (" +
+                     format_number(cells * 4.0 / (1 << 20)) + " MiB) exceeds the limit of " +
                      std::to_string(max_cells) + " cells");
   }
 }

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "gridwalk/core/atomic_file.hpp"
 #include "gridwalk/core/error.hpp"
@@ -51,28 +52,129 @@ Occupancy OctoMapLayer::occupancy_at(const Eigen::Vector3d& p) const {
   return tree_->isNodeOccupied(n) ? Occupancy::kOccupied : Occupancy::kFree;
 }
 
+namespace {
+
+// OctoMap reads a tree by recursing on what the file says, with no bound on the depth and no
+// check of the stream: a malformed file recurses until the stack overflows. Its structure is
+// checked here first, without allocating anything.
+struct TreeCheck {
+  const std::string& bytes;
+  std::size_t at;
+  bool binary;  // .bt: two bytes of 2-bit child codes; .ot: a 4-byte value, one byte of child bits
+  long nodes = 0;
+  bool node(int depth) {
+    if (depth > 16) return false;  // an OcTree has 16 levels
+    ++nodes;
+    if (binary) {
+      if (at + 2 > bytes.size()) return false;
+      const unsigned bits = static_cast<unsigned char>(bytes[at]) |
+                            static_cast<unsigned>(static_cast<unsigned char>(bytes[at + 1])) << 8;
+      at += 2;
+      for (int i = 0; i < 8; ++i) {
+        const unsigned code = (bits >> (2 * i)) & 3u;
+        if (code == 3u && !node(depth + 1)) return false;
+        if (code != 0u && code != 3u) ++nodes;  // a leaf
+      }
+    } else {
+      if (at + 5 > bytes.size()) return false;
+      const unsigned children = static_cast<unsigned char>(bytes[at + 4]);
+      at += 5;
+      for (int i = 0; i < 8; ++i)
+        if (((children >> i) & 1u) && !node(depth + 1)) return false;
+    }
+    return true;
+  }
+};
+
+// The header of a .bt or .ot file, read token by token as OctoMap's readHeader reads it: the
+// first line "# Octomap OcTree [binary ]file", then "id", "res", "size" and comment tokens up to
+// the token "data" and the end of its line. Returns the offset of the tree data.
+std::size_t check_header(const std::string& bytes, const std::string& path, bool binary) {
+  const std::string magic = binary ? "# Octomap OcTree binary file" : "# Octomap OcTree file";
+  if (bytes.compare(0, magic.size(), magic) != 0)
+    throw InputError(std::string("not a readable OctoMap ") + (binary ? ".bt" : ".ot") +
+                     " file: " + path + " (no '" + magic + "' first line)");
+  std::istringstream s(bytes);
+  std::string line;
+  std::getline(s, line);
+  std::string id, token;
+  double res = -1;
+  auto skip_line = [&s] {
+    char c;
+    do {
+      c = static_cast<char>(s.get());
+    } while (s.good() && c != '\n');
+  };
+  while (s.good()) {
+    token.clear();
+    s >> token;
+    if (token == "data") {
+      skip_line();
+      if (!binary && id != "OcTree")
+        throw InputError("not a readable OctoMap .ot file of an OcTree: " + path + " (id " +
+                         (id.empty() ? std::string("missing") : id) + ")");
+      if (binary && id.empty())
+        throw InputError("not a readable OctoMap .bt file: " + path + " (no id in the header)");
+      if (!(res > 0 && std::isfinite(res)))
+        throw InputError("OctoMap file " + path + ": res = " + format_number(res) +
+                         " (expected a positive resolution)");
+      const std::streamoff at = s.good() ? static_cast<std::streamoff>(s.tellg())
+                                         : static_cast<std::streamoff>(bytes.size());
+      return static_cast<std::size_t>(at);
+    }
+    if (token.compare(0, 1, "#") == 0) {
+      skip_line();
+    } else if (token == "id") {
+      s >> id;
+    } else if (token == "res") {
+      if (!(s >> res)) res = -1;
+    } else if (token == "size") {
+      unsigned long size = 0;
+      s >> size;
+    } else {
+      skip_line();
+    }
+  }
+  throw InputError("OctoMap file " + path + " has no 'data' line (truncated header)");
+}
+
+}  // namespace
+
 OctoMapLayer OctoMapLayer::load(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw InputError("file not found: " + path);
   const std::string ext = std::filesystem::path(path).extension().string();
+  if (ext != ".bt" && ext != ".ot")
+    throw InputError("OctoMap file must end in .bt or .ot: " + path);
+  const bool binary = ext == ".bt";
+  const std::string bytes = read_file(path);
+  const std::size_t data = check_header(bytes, path, binary);
+  if (data < bytes.size()) {  // (an empty tree has no data)
+    // .ot: after the header, the tree's value and children, node by node.
+    TreeCheck check{bytes, data, binary};
+    if (!check.node(0))
+      throw InputError("OctoMap file " + path +
+                       " is malformed (its tree is truncated or deeper than 16 levels)");
+  }
   OctoMapLayer layer(0.1, -1);
   std::string said;  // what OctoMap printed on stderr, quoted in the error
-  if (ext == ".bt") {
+  if (binary) {
     bool ok = false;
     {
       const StderrCapture capture;
-      std::ifstream in(path, std::ios::binary);
+      std::istringstream in(bytes);
       ok = layer.tree_->readBinary(in);
       said = capture.text();
     }
     if (!ok)
       throw InputError("not a readable OctoMap .bt file: " + path +
                        (said.empty() ? std::string() : " (OctoMap: " + said + ")"));
-  } else if (ext == ".ot") {
+  } else {
     std::unique_ptr<octomap::AbstractOcTree> t;
     {
       const StderrCapture capture;
-      t.reset(octomap::AbstractOcTree::read(path));
+      std::istringstream in(bytes);
+      t.reset(octomap::AbstractOcTree::read(in));
       said = capture.text();
     }
     auto* tree = dynamic_cast<octomap::OcTree*>(t.get());
@@ -81,8 +183,6 @@ OctoMapLayer OctoMapLayer::load(const std::string& path) {
                        (said.empty() ? std::string() : " (OctoMap: " + said + ")"));
     t.release();
     layer.tree_.reset(tree);
-  } else {
-    throw InputError("OctoMap file must end in .bt or .ot: " + path);
   }
   return layer;
 }

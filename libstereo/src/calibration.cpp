@@ -101,6 +101,18 @@ StereoCalibration load_middlebury(const std::string& path, const std::string& te
 cv::Mat read_node_matrix(const cv::FileStorage& fs, const std::string& key, FieldErrors* e) {
   cv::FileNode node = fs[key];
   if (node.empty()) return cv::Mat();
+  // OpenCV allocates rows x cols before reading the data: refuse sizes no calibration has.
+  if (node.isMap()) {
+    for (const char* dim : {"rows", "cols"}) {
+      const cv::FileNode d = node[dim];
+      if (d.empty()) continue;
+      const double v = d.isInt() || d.isReal() ? static_cast<double>(d) : -1.0;
+      if (!(v >= 0 && v <= 16)) {
+        e->add(key + "." + dim, d.isString() ? d.string() : format_number(v), "0 to 16");
+        return cv::Mat();
+      }
+    }
+  }
   cv::Mat m;
   try {
     node >> m;
@@ -123,6 +135,14 @@ cv::Mat read_node_matrix(const cv::FileStorage& fs, const std::string& key, Fiel
 
 bool finite_mat(const cv::Mat& m) { return cv::checkRange(m); }
 
+// An image size from a number node (checked before the conversion to int).
+bool size_of(const cv::FileNode& n, int* out) {
+  const double v = n.real();
+  if (!(v >= 1 && v <= 65536) || v != std::floor(v)) return false;
+  *out = static_cast<int>(v);
+  return true;
+}
+
 StereoCalibration load_opencv(const std::string& path) {
   cv::FileStorage fs;
   try {
@@ -138,12 +158,12 @@ StereoCalibration load_opencv(const std::string& path) {
   int width = 0, height = 0;
   if (fs["image_width"].empty())
     e.add("image_width", "missing", "a positive integer");
-  else if ((width = static_cast<int>(fs["image_width"].real())) < 1)
-    e.add("image_width", std::to_string(width), "a positive integer");
+  else if (!size_of(fs["image_width"], &width))
+    e.add("image_width", format_number(fs["image_width"].real()), "an integer from 1 to 65536");
   if (fs["image_height"].empty())
     e.add("image_height", "missing", "a positive integer");
-  else if ((height = static_cast<int>(fs["image_height"].real())) < 1)
-    e.add("image_height", std::to_string(height), "a positive integer");
+  else if (!size_of(fs["image_height"], &height))
+    e.add("image_height", format_number(fs["image_height"].real()), "an integer from 1 to 65536");
   auto matrix3 = [&](const std::string& key, const std::string& alias, cv::Matx33d* out,
                      bool required) {
     cv::Mat m = read_node_matrix(fs, key, &e);
@@ -241,11 +261,24 @@ DisparityRange disparity_range_for_depths(const StereoGeometry& g, double z_near
 StereoCalibration load_calibration(const std::string& path) {
   const std::string text = read_file(path);
   if (text.empty()) throw InputError("calibration file is empty: " + path);
+  // Both formats are text; OpenCV's YAML parser can hang on NUL and other control bytes.
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    if (c < 0x20 && c != '\n' && c != '\r' && c != '\t')
+      throw InputError("calibration " + path + " is not a text file (byte " + std::to_string(c) +
+                       " at offset " + std::to_string(i) + ")");
+  }
   if (text.find("cam0") != std::string::npos && text.find("baseline") != std::string::npos &&
       text.find("%YAML") == std::string::npos && text.find("<?xml") == std::string::npos) {
     return load_middlebury(path, text);
   }
-  return load_opencv(path);
+  try {
+    return load_opencv(path);
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {  // OpenCV's parser throws more than cv::Exception
+    throw InputError("cannot parse calibration " + path + ": " + e.what());
+  }
 }
 
 void save_calibration_yaml(const std::string& path, const StereoCalibration& c) {

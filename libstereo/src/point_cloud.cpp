@@ -2,8 +2,13 @@
 
 #include <pcl/io/pcd_io.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
+#include <sstream>
+#include <vector>
 
 #include "gridwalk/core/atomic_file.hpp"
 #include "gridwalk/core/error.hpp"
@@ -36,9 +41,122 @@ void write_pcd_binary(const std::string& path, const pcl::PointCloud<pcl::PointX
       path, [&](const std::string& tmp) { return pcl::io::savePCDFileBinary(tmp, cloud) == 0; });
 }
 
+namespace {
+
+// PCL's reader trusts the header (an empty file crashes it): the header is checked here first,
+// and for binary data that the file holds all the points it announces.
+void check_pcd(const std::string& bytes, const std::string& path) {
+  auto bad = [&](const std::string& why) {
+    throw InputError("cannot read PCD " + path + " (" + why + ")");
+  };
+  std::size_t at = 0;
+  std::vector<std::string> fields;
+  std::vector<long> sizes, counts;
+  std::vector<std::string> types;
+  long width = -1, height = -1, points = -1;
+  std::string data;
+  while (at < bytes.size() && data.empty()) {
+    std::size_t end = bytes.find('\n', at);
+    if (end == std::string::npos) end = bytes.size();
+    std::string line = bytes.substr(at, end - at);
+    at = std::min(bytes.size(), end + 1);
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream in(line);
+    std::string key, v;
+    in >> key;
+    std::vector<std::string> values;
+    while (in >> v) values.push_back(v);
+    auto number = [&](std::size_t i) {
+      if (i >= values.size()) bad(key + ": missing value");
+      const char* b = values[i].c_str();
+      char* e = nullptr;
+      const long n = std::strtol(b, &e, 10);
+      if (e == b || *e != '\0' || n < 0)
+        bad(key + " = " + values[i] + " (expected an integer >= 0)");
+      return n;
+    };
+    if (key == "VERSION" || key == "VIEWPOINT") {
+      continue;
+    } else if (key == "FIELDS") {
+      fields = values;
+    } else if (key == "SIZE") {
+      for (std::size_t i = 0; i < values.size(); ++i) sizes.push_back(number(i));
+    } else if (key == "TYPE") {
+      types = values;
+    } else if (key == "COUNT") {
+      for (std::size_t i = 0; i < values.size(); ++i) counts.push_back(number(i));
+    } else if (key == "WIDTH") {
+      width = number(0);
+    } else if (key == "HEIGHT") {
+      height = number(0);
+    } else if (key == "POINTS") {
+      points = number(0);
+    } else if (key == "DATA") {
+      if (values.empty()) bad("DATA: missing value");
+      data = values[0];
+    } else {
+      bad("unknown header line '" + line.substr(0, 40) + "'");
+    }
+  }
+  if (data.empty()) bad(bytes.empty() ? "empty file" : "no DATA line");
+  if (fields.empty()) bad("no FIELDS");
+  if (counts.empty()) counts.assign(fields.size(), 1);
+  if (sizes.size() != fields.size() || types.size() != fields.size() ||
+      counts.size() != fields.size())
+    bad("FIELDS, SIZE, TYPE and COUNT differ in length");
+  long point_bytes = 0;
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    if (sizes[i] != 1 && sizes[i] != 2 && sizes[i] != 4 && sizes[i] != 8)
+      bad("SIZE of " + fields[i] + " = " + std::to_string(sizes[i]) + " (expected 1, 2, 4 or 8)");
+    if (types[i] != "I" && types[i] != "U" && types[i] != "F")
+      bad("TYPE of " + fields[i] + " = " + types[i] + " (expected I, U or F)");
+    if (types[i] == "F" && sizes[i] < 4)
+      bad("TYPE F of " + fields[i] + " with SIZE " + std::to_string(sizes[i]));
+    if (counts[i] < 1 || counts[i] > 4096)
+      bad("COUNT of " + fields[i] + " = " + std::to_string(counts[i]) + " (expected 1 to 4096)");
+    point_bytes += sizes[i] * counts[i];
+  }
+  // The reader fills pcl::PointXYZ: x, y and z, each once, one 4-byte float.
+  for (const char* name : {"x", "y", "z"}) {
+    const long n = std::count(fields.begin(), fields.end(), std::string(name));
+    if (n != 1) bad("FIELDS " + std::string(n ? "repeat " : "lack ") + name);
+    const std::size_t i = static_cast<std::size_t>(
+        std::find(fields.begin(), fields.end(), std::string(name)) - fields.begin());
+    if (types[i] != "F" || sizes[i] != 4 || counts[i] != 1)
+      bad(std::string("field ") + name + " is not one 4-byte float (TYPE F, SIZE 4, COUNT 1)");
+  }
+  if (width < 1 || height < 1) bad("WIDTH and HEIGHT must be >= 1");
+  if (width > (1L << 31) / height) bad("WIDTH x HEIGHT too large");
+  if (points < 0) points = width * height;
+  if (points != width * height)
+    bad("POINTS = " + std::to_string(points) +
+        " (WIDTH x HEIGHT = " + std::to_string(width * height) + ")");
+  const long left = static_cast<long>(bytes.size() - at);
+  if (data == "binary") {
+    if (points > left / std::max(1L, point_bytes))
+      bad("truncated: " + std::to_string(points) + " points of " + std::to_string(point_bytes) +
+          " bytes need more than the " + std::to_string(left) + " bytes after the header");
+  } else if (data == "binary_compressed") {
+    if (left < 8) bad("truncated compressed data");
+    std::uint32_t packed = 0, unpacked = 0;
+    std::memcpy(&packed, bytes.data() + at, 4);
+    std::memcpy(&unpacked, bytes.data() + at + 4, 4);
+    if (static_cast<long>(packed) > left - 8) bad("truncated compressed data");
+    if (static_cast<long>(unpacked) != points * point_bytes)
+      bad("compressed data of " + std::to_string(unpacked) + " bytes for " +
+          std::to_string(points) + " points");
+  } else if (data != "ascii") {
+    bad("DATA = " + data + " (expected ascii, binary or binary_compressed)");
+  }
+}
+
+}  // namespace
+
 pcl::PointCloud<pcl::PointXYZ> read_pcd(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw InputError("file not found: " + path);
+  check_pcd(read_file(path), path);
   pcl::PointCloud<pcl::PointXYZ> cloud;
   pcl::PCDReader reader;
   int status = 0;

@@ -132,6 +132,10 @@ bool Scene::inside_solid(const Eigen::Vector3d& p) const {
   return false;
 }
 
+namespace {
+Scene scene_of(const YAML::Node& root, const std::string& source);
+}  // namespace
+
 Scene parse_scene(const std::string& yaml_text, const std::string& source) {
   YAML::Node root;
   try {
@@ -141,6 +145,18 @@ Scene parse_scene(const std::string& yaml_text, const std::string& source) {
                      ": " + e.msg + ")");
   }
   if (!root || root.IsNull()) throw InputError("scene " + source + " is empty");
+  try {
+    return scene_of(root, source);
+  } catch (const YAML::Exception& e) {
+    // A value of the wrong kind (a map used as a key, say) that the checks above let through.
+    throw InputError("scene " + source + ": line " + std::to_string(e.mark.line + 1) + ": " +
+                     e.msg);
+  }
+}
+
+namespace {
+
+Scene scene_of(const YAML::Node& root, const std::string& source) {
   const Fields top(root, "scene " + source, {"boxes", "gates", "floor", "texture_seed"});
   Scene scene;
   if (root["floor"]) {
@@ -207,6 +223,8 @@ Scene parse_scene(const std::string& yaml_text, const std::string& source) {
   }
   return scene;
 }
+
+}  // namespace
 
 Scene load_scene(const std::string& path) { return parse_scene(read_file(path), path); }
 

@@ -90,6 +90,8 @@ struct MapArgs {
   double resolution = 0.02, p_thd = 80;
   bool octomap = false, true_depth = false, no_figures = false;
   int window = 15, threads = 1;
+  int checkpoint = 0;    // save map.gwm every this many mapped frames (0: at the end only)
+  long first_frame = 0;  // start at this frame of the dataset (after a killed run)
 };
 
 int run_map(const MapArgs& a) {
@@ -118,6 +120,12 @@ int run_map(const MapArgs& a) {
       map::pinhole_of(stereo::Rectifier(dataset.calibration).geometry());
   std::optional<map::OctoMapLayer> octo;
   if (a.octomap) octo.emplace(dense->spec().resolution, options.band_far_m);
+  if (a.checkpoint < 0)
+    throw InputError("--checkpoint = " + std::to_string(a.checkpoint) + " (expected >= 0)");
+  if (a.first_frame < 0 ||
+      (a.first_frame > 0 && a.first_frame >= static_cast<long>(dataset.size())))
+    throw InputError("--first-frame = " + std::to_string(a.first_frame) + " (the dataset has " +
+                     std::to_string(dataset.size()) + " frames)");
   make_folder("--out", a.out);
   make_folder("--out", (fs::path(a.out) / "slices").string());
 
@@ -125,7 +133,7 @@ int run_map(const MapArgs& a) {
   std::vector<double> total_ms, depth_ms, map_ms, octo_ms;
   Progress progress("map", dataset.size());
   std::size_t stopped_at = dataset.size();
-  for (std::size_t i = 0; i < dataset.size(); ++i) {
+  for (std::size_t i = static_cast<std::size_t>(a.first_frame); i < dataset.size(); ++i) {
     if (interrupted()) {
       stopped_at = i;
       std::cerr << "gridwalk map: interrupted after " << i << " of " << dataset.size()
@@ -176,6 +184,10 @@ int run_map(const MapArgs& a) {
     }
     const double t1 = now_s();
     dense->integrate(frame);
+    // A checkpoint survives even a killed run (written whole, then renamed); its frame count
+    // says where to go on (--resume MAP --first-frame N).
+    if (a.checkpoint > 0 && (i + 1) % static_cast<std::size_t>(a.checkpoint) == 0)
+      dense->save((fs::path(a.out) / "map.gwm").string());
     const double t2 = now_s();
     if (octo) octo->insert(frame);
     const double t3 = now_s();
@@ -454,6 +466,13 @@ void add_map_commands(CLI::App& app, CLI::App* bench) {
     sub->add_option("--resume", a->resume,
                     "continue accumulating into this map file (its grid and band)");
     sub->add_flag("--no-figures", a->no_figures, "write the maps only (no figures/)");
+    sub->add_option("--checkpoint", a->checkpoint,
+                    "also save OUT/map.gwm after every N-th frame of the dataset, so that a killed "
+                    "run goes on from there (--resume OUT/map.gwm --first-frame N*k)")
+        ->capture_default_str();
+    sub->add_option("--first-frame", a->first_frame,
+                    "start at this frame of the dataset (with --resume after a killed run)")
+        ->capture_default_str();
     sub->add_flag("--octomap", a->octomap,
                   "also build an OctoMap from the same range data and compare");
     sub->add_flag("--true-depth", a->true_depth, "map the dataset's true depth instead of stereo");

@@ -3,7 +3,8 @@
 /// Keeps what third-party readers print on the process's stderr (libpng, OctoMap, PCL write
 /// their complaints there) while a file is read, so that the program's own error stays one line
 /// and can quote them. The capture is process-wide (file descriptor 2): use it around reading
-/// on one thread, not around work that other threads report from.
+/// on one thread, not around work that other threads report from. GRIDWALK_NO_STDERR_CAPTURE=1
+/// turns it off (the fuzzing runs, whose sanitizer reports go to stderr).
 
 #include <string>
 

@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (clang, ASan + UBSan, in build-fuzz/) and fuzzes each reader of
+# outside input for SECONDS (default 60) from the seed corpus in fuzz/corpus/<target>/.
+#   bash scripts/fuzz.sh [SECONDS] [TARGET...]
+# New inputs go to build-fuzz/corpus/<target>/ (the repository's seeds are not touched); a crash
+# leaves its input in build-fuzz/crashes/<target>/ and the script fails. The totals are printed
+# at the end and written to build-fuzz/fuzz_totals.txt.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+SECONDS_PER_TARGET="${1:-60}"
+shift || true
+bash scripts/deps.sh
+SUDO=""
+[ "$(id -u)" -ne 0 ] && SUDO=sudo
+if ! command -v clang++ >/dev/null 2>&1 || ! dpkg-query -W -f='${Status}' libclang-rt-14-dev 2>/dev/null | grep -q "install ok installed"; then
+  echo "gridwalk fuzz: installing clang and libFuzzer" >&2
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends clang libclang-rt-14-dev >&2
+fi
+B=build-fuzz
+CC=clang CXX=clang++ cmake -S . -B "$B" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGRIDWALK_FUZZ=ON \
+  -DGRIDWALK_BUILD_TESTS=OFF -DGRIDWALK_BUILD_BENCHMARKS=OFF -DGRIDWALK_REPORT_VIEWER=OFF \
+  -DGRIDWALK_WERROR=OFF >&2
+cmake --build "$B" -j2 --target fuzz_all >&2
+TARGETS=("$@")
+if [ ${#TARGETS[@]} -eq 0 ]; then
+  TARGETS=(calibration_yaml calibration_txt pfm pcd gwm bt scene steps tum urdf)
+fi
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:symbolize=1"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+export GRIDWALK_NO_STDERR_CAPTURE=1  # sanitizer reports go to stderr
+: > "$B/fuzz_totals.txt"
+failed=0
+for t in "${TARGETS[@]}"; do
+  mkdir -p "$B/corpus/$t" "$B/crashes/$t"
+  log="$B/fuzz_$t.log"
+  regressions=()  # the inputs that once crashed a reader seed its run too
+  [ -d "fuzz/regressions/$t" ] && regressions=("fuzz/regressions/$t")
+  set +e
+  "$B/fuzz/fuzz_$t" -max_total_time="$SECONDS_PER_TARGET" -timeout=20 -rss_limit_mb=4096 \
+    -max_len=65536 -print_final_stats=1 -artifact_prefix="$B/crashes/$t/" \
+    "$B/corpus/$t" "fuzz/corpus/$t" ${regressions[@]+"${regressions[@]}"} >"$log" 2>&1
+  rc=$?
+  set -e
+  runs=$(grep -a -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
+  crashes=$(find "$B/crashes/$t" -type f | wc -l)
+  line="$t: ${runs:-0} executions in ${SECONDS_PER_TARGET} s, exit $rc, crash inputs $crashes"
+  echo "$line" | tee -a "$B/fuzz_totals.txt" >&2
+  if [ "$rc" -ne 0 ] || [ "$crashes" -ne 0 ]; then
+    failed=1
+    grep -a -m 8 -E "ERROR|SUMMARY|uncaught|terminate|what\(\)|runtime error|in gridwalk" "$log" >&2 || tail -20 "$log" >&2
+  fi
+done
+exit $failed
