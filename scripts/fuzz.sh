@@ -2,13 +2,26 @@
 # Builds the libFuzzer targets (clang, ASan + UBSan, in build-fuzz/) and fuzzes each reader of
 # outside input for SECONDS (default 60) from the seed corpus in fuzz/corpus/<target>/.
 #   bash scripts/fuzz.sh [SECONDS] [TARGET...]
+#   bash scripts/fuzz.sh --ci      a fixed number of inputs per target (about 60 s each on a
+#                                  2-core machine) from seed 1: the same inputs on every machine,
+#                                  so that a pass here is a pass in CI
 # New inputs go to build-fuzz/corpus/<target>/ (the repository's seeds are not touched); a crash
 # leaves its input in build-fuzz/crashes/<target>/ and the script fails. The totals are printed
 # at the end and written to build-fuzz/fuzz_totals.txt.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-SECONDS_PER_TARGET="${1:-60}"
-shift || true
+CI_MODE=0
+if [ "${1:-}" = "--ci" ]; then
+  CI_MODE=1
+  shift
+  SECONDS_PER_TARGET=150  # a cap only
+else
+  SECONDS_PER_TARGET="${1:-60}"
+  shift || true
+fi
+# Inputs per target in --ci mode (measured: about 45-60 s each here).
+declare -A CI_RUNS=([calibration_yaml]=250000 [calibration_txt]=250000 [pfm]=250000 [pcd]=250000
+                    [gwm]=200000 [bt]=150000 [scene]=300000 [steps]=250000 [tum]=2000000 [urdf]=100000)
 bash scripts/deps.sh
 SUDO=""
 [ "$(id -u)" -ne 0 ] && SUDO=sudo
@@ -36,15 +49,21 @@ for t in "${TARGETS[@]}"; do
   log="$B/fuzz_$t.log"
   regressions=()  # the inputs that once crashed a reader seed its run too
   [ -d "fuzz/regressions/$t" ] && regressions=("fuzz/regressions/$t")
+  mode=()
+  if [ "$CI_MODE" -eq 1 ]; then
+    rm -rf "${B:?}/corpus/$t" && mkdir -p "$B/corpus/$t"
+    mode=(-seed=1 -runs="${CI_RUNS[$t]}")
+  fi
   set +e
-  "$B/fuzz/fuzz_$t" -max_total_time="$SECONDS_PER_TARGET" -timeout=20 -rss_limit_mb=4096 \
+  "$B/fuzz/fuzz_$t" ${mode[@]+"${mode[@]}"} -max_total_time="$SECONDS_PER_TARGET" -timeout=20 -rss_limit_mb=4096 \
     -max_len=65536 -print_final_stats=1 -artifact_prefix="$B/crashes/$t/" \
     "$B/corpus/$t" "fuzz/corpus/$t" ${regressions[@]+"${regressions[@]}"} >"$log" 2>&1
   rc=$?
   set -e
   runs=$(grep -a -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
   crashes=$(find "$B/crashes/$t" -type f | wc -l)
-  line="$t: ${runs:-0} executions in ${SECONDS_PER_TARGET} s, exit $rc, crash inputs $crashes"
+  secs=$(grep -a -o 'Done [0-9]* runs in [0-9]* second' "$log" | grep -o 'in [0-9]*' | grep -o '[0-9]*' || echo "$SECONDS_PER_TARGET")
+  line="$t: ${runs:-0} executions in ${secs:-?} s, exit $rc, crash inputs $crashes"
   echo "$line" | tee -a "$B/fuzz_totals.txt" >&2
   if [ "$rc" -ne 0 ] || [ "$crashes" -ne 0 ]; then
     failed=1

@@ -61,7 +61,9 @@ void check_pcd(const std::string& bytes, const std::string& path) {
     std::string line = bytes.substr(at, end - at);
     at = std::min(bytes.size(), end + 1);
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty() || line[0] == '#') continue;
+    if (line.find('\0') != std::string::npos) bad("a NUL byte in the header");
+    if (line.empty()) bad("an empty line in the header");
+    if (line[0] == '#') continue;
     std::istringstream in(line);
     std::string key, v;
     in >> key;
@@ -146,7 +148,40 @@ void check_pcd(const std::string& bytes, const std::string& path) {
     if (static_cast<long>(unpacked) != points * point_bytes)
       bad("compressed data of " + std::to_string(unpacked) + " bytes for " +
           std::to_string(points) + " points");
-  } else if (data != "ascii") {
+  } else if (data == "ascii") {
+    // PCL indexes each line's values without checking how many there are.
+    long total = 0;
+    for (const long c : counts) total += c;
+    long lines = 0;
+    std::size_t p = at;
+    while (p < bytes.size() && lines < points) {
+      std::size_t end = bytes.find('\n', p);
+      if (end == std::string::npos) end = bytes.size();
+      const std::string row = bytes.substr(p, end - p);
+      p = end + 1;
+      if (row.find('\0') != std::string::npos) bad("a NUL byte in the ascii data");
+      std::istringstream values(row);
+      std::string v;
+      long n = 0;
+      while (values >> v) {
+        const char* b = v.c_str();
+        char* e = nullptr;
+        std::strtod(b, &e);
+        if (e == b || *e != '\0')
+          bad("ascii point " + std::to_string(lines) + ": '" + v.substr(0, 20) +
+              "' is not a number");
+        ++n;
+      }
+      if (n == 0) continue;
+      if (n != total)
+        bad("ascii point " + std::to_string(lines) + " has " + std::to_string(n) + " values (" +
+            std::to_string(total) + " expected)");
+      ++lines;
+    }
+    if (lines < points)
+      bad("truncated: " + std::to_string(lines) + " of " + std::to_string(points) +
+          " ascii points");
+  } else {
     bad("DATA = " + data + " (expected ascii, binary or binary_compressed)");
   }
 }
