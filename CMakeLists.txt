@@ -30,7 +30,10 @@ if(GRIDWALK_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(GRIDWALK_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # (GCC's array-bounds analysis under ASan flags Simbody's Row/Mat views, instantiated from its
+  # headers in our code; ASan checks every access at run time.)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+                      -Wno-array-bounds)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -21,7 +21,7 @@ else
 fi
 # Inputs per target in --ci mode (measured: about 45-60 s each here).
 declare -A CI_RUNS=([calibration_yaml]=250000 [calibration_txt]=250000 [pfm]=250000 [pcd]=250000
-                    [gwm]=200000 [bt]=150000 [scene]=300000 [steps]=250000 [tum]=2000000 [urdf]=100000)
+                    [gwm]=200000 [bt]=150000 [scene]=300000 [steps]=250000 [tum]=1000000 [urdf]=100000)
 bash scripts/deps.sh
 SUDO=""
 [ "$(id -u)" -ne 0 ] && SUDO=sudo

@@ -261,11 +261,12 @@ DisparityRange disparity_range_for_depths(const StereoGeometry& g, double z_near
 StereoCalibration load_calibration(const std::string& path) {
   const std::string text = read_file(path);
   if (text.empty()) throw InputError("calibration file is empty: " + path);
-  // Both formats are text; OpenCV's YAML parser can hang on NUL and other control bytes.
+  // Both formats are ASCII text; OpenCV's YAML parser can hang on NUL, other control bytes and
+  // bytes above 127 (found by fuzzing).
   for (std::size_t i = 0; i < text.size(); ++i) {
     const unsigned char c = static_cast<unsigned char>(text[i]);
-    if (c < 0x20 && c != '\n' && c != '\r' && c != '\t')
-      throw InputError("calibration " + path + " is not a text file (byte " + std::to_string(c) +
+    if ((c < 0x20 && c != '\n' && c != '\r' && c != '\t') || c > 0x7e)
+      throw InputError("calibration " + path + " is not ASCII text (byte " + std::to_string(c) +
                        " at offset " + std::to_string(i) + ")");
   }
   if (text.find("cam0") != std::string::npos && text.find("baseline") != std::string::npos &&
