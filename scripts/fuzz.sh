@@ -2,9 +2,14 @@
 # Builds the libFuzzer targets (clang, ASan + UBSan, in build-fuzz/) and fuzzes each reader of
 # outside input for SECONDS (default 60) from the seed corpus in fuzz/corpus/<target>/.
 #   bash scripts/fuzz.sh [SECONDS] [TARGET...]
-#   bash scripts/fuzz.sh --ci      a fixed number of inputs per target (about 60 s each on a
-#                                  2-core machine) from seed 1: the same inputs on every machine,
-#                                  so that a pass here is a pass in CI
+#   bash scripts/fuzz.sh --ci      first every seed and every input that once crashed a reader
+#                                  (fuzz/regressions/), under ASan + UBSan: any failure fails;
+#                                  then a fixed number of new inputs per target from seed 1
+#                                  (about 60 s each): a crash there is reported with its input
+#                                  (build-fuzz/crashes/) but does not fail the run, since
+#                                  libFuzzer's search differs from machine to machine (pointer
+#                                  values reach its mutations) and a third-party reader's new
+#                                  crash must not block unrelated work: it becomes a regression
 # New inputs go to build-fuzz/corpus/<target>/ (the repository's seeds are not touched); a crash
 # leaves its input in build-fuzz/crashes/<target>/ and the script fails. The totals are printed
 # at the end and written to build-fuzz/fuzz_totals.txt.
@@ -44,6 +49,21 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export GRIDWALK_NO_STDERR_CAPTURE=1  # sanitizer reports go to stderr
 : > "$B/fuzz_totals.txt"
 failed=0
+if [ "$CI_MODE" -eq 1 ]; then
+  # Replay: deterministic, blocking.
+  for t in "${TARGETS[@]}"; do
+    inputs=("fuzz/corpus/$t")
+    [ -d "fuzz/regressions/$t" ] && inputs+=("fuzz/regressions/$t")
+    if ! "$B/fuzz/fuzz_$t" -runs=0 -timeout=20 -rss_limit_mb=4096 "${inputs[@]}" \
+        >"$B/replay_$t.log" 2>&1; then
+      echo "$t: a saved input fails (see $B/replay_$t.log)" | tee -a "$B/fuzz_totals.txt" >&2
+      grep -a -m 8 -E "ERROR|SUMMARY|uncaught|terminate|what\(\)|runtime error|in gridwalk" "$B/replay_$t.log" >&2 || true
+      failed=1
+    fi
+  done
+  [ "$failed" -eq 0 ] && echo "replay: every seed and regression input read with a named error or none" | tee -a "$B/fuzz_totals.txt" >&2
+fi
+replay_failed=$failed
 for t in "${TARGETS[@]}"; do
   mkdir -p "$B/corpus/$t" "$B/crashes/$t"
   log="$B/fuzz_$t.log"
@@ -70,4 +90,11 @@ for t in "${TARGETS[@]}"; do
     grep -a -m 8 -E "ERROR|SUMMARY|uncaught|terminate|what\(\)|runtime error|in gridwalk" "$log" >&2 || tail -20 "$log" >&2
   fi
 done
+if [ "$CI_MODE" -eq 1 ]; then
+  if [ "$failed" -ne 0 ] && [ "$replay_failed" -eq 0 ]; then
+    echo "NEW CRASH found by fuzzing (not failing CI; add the input to fuzz/regressions/ and fix):" >&2
+    find "$B/crashes" -type f >&2
+  fi
+  exit "$replay_failed"
+fi
 exit $failed

@@ -55,6 +55,7 @@ void check_pcd(const std::string& bytes, const std::string& path) {
   std::vector<std::string> types;
   long width = -1, height = -1, points = -1;
   std::string data;
+  long last_rank = -1;
   while (at < bytes.size() && data.empty()) {
     std::size_t end = bytes.find('\n', at);
     if (end == std::string::npos) end = bytes.size();
@@ -64,9 +65,21 @@ void check_pcd(const std::string& bytes, const std::string& path) {
     if (line.find('\0') != std::string::npos) bad("a NUL byte in the header");
     if (line.empty()) bad("an empty line in the header");
     if (line[0] == '#') continue;
+    for (const char ch : line)
+      if (static_cast<unsigned char>(ch) < 0x20 || static_cast<unsigned char>(ch) > 0x7e)
+        if (ch != '\t') bad("a byte that is not ASCII text in the header");
     std::istringstream in(line);
     std::string key, v;
     in >> key;
+    // PCL reads the header keys once each, in this order; anything else it misreads.
+    static const std::vector<std::string> kOrder = {"VERSION", "FIELDS", "SIZE",   "TYPE",
+                                                    "COUNT",   "WIDTH",  "HEIGHT", "VIEWPOINT",
+                                                    "POINTS",  "DATA"};
+    const auto slot = std::find(kOrder.begin(), kOrder.end(), key);
+    if (slot == kOrder.end()) bad("unknown header line '" + line.substr(0, 40) + "'");
+    const long rank = static_cast<long>(slot - kOrder.begin());
+    if (rank <= last_rank) bad("header line " + key + " repeated or out of order");
+    last_rank = rank;
     std::vector<std::string> values;
     while (in >> v) values.push_back(v);
     auto number = [&](std::size_t i) {
