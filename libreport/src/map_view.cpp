@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <thread>
 
 #include "gridwalk/core/error.hpp"
+#include "gridwalk/core/parallel_rows.hpp"
 #include "gridwalk/report/figures.hpp"
 
 namespace gridwalk::report {
@@ -107,11 +107,7 @@ cv::Mat3b render_map_view(const map::DenseGridMap& m, const Eigen::Isometry3d& X
       }
     }
   };
-  const int threads = std::min(o.threads, H);
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(rows, H * t / threads, H * (t + 1) / threads);
-  rows(0, threads > 1 ? H / threads : H);
-  for (std::thread& t : pool) t.join();
+  parallel_rows(H, o.threads, rows);
   return image;
 }
 

@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <thread>
 #include <vector>
 
 #include "gridwalk/core/error.hpp"
+#include "gridwalk/core/parallel_rows.hpp"
 #include "gridwalk/core/texture.hpp"
 
 namespace gridwalk::sim {
@@ -195,16 +195,7 @@ void Renderer::render_view(const Eigen::Isometry3d& X_WC, cv::Mat1b* image,
       }
     }
   };
-  const int threads = std::min(options_.threads, H);
-  if (threads <= 1) {
-    rows(0, H);
-  } else {
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t)
-      pool.emplace_back(rows, H * t / threads, H * (t + 1) / threads);
-    rows(0, H / threads);
-    for (std::thread& t : pool) t.join();
-  }
+  parallel_rows(H, options_.threads, rows);
 }
 
 void Renderer::add_noise(cv::Mat1b* image, std::uint64_t seed) const {
@@ -290,11 +281,7 @@ cv::Mat3b Renderer::render_snapshot(const Eigen::Isometry3d& X_WC,
       }
     }
   };
-  const int threads = std::min(options_.threads, H);
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(rows, H * t / threads, H * (t + 1) / threads);
-  rows(0, threads > 1 ? H / threads : H);
-  for (std::thread& t : pool) t.join();
+  parallel_rows(H, options_.threads, rows);
   return image;
 }
 
