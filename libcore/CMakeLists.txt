@@ -1,4 +1,4 @@
-gridwalk_library(core SOURCES src/atomic_file.cpp src/error.cpp src/tum.cpp src/texture.cpp
+gridwalk_library(core SOURCES src/atomic_file.cpp src/error.cpp src/tum.cpp src/pose_file.cpp src/texture.cpp
                  src/stderr_capture.cpp)
 target_link_libraries(gridwalk_core PUBLIC Eigen3::Eigen)
 if(GRIDWALK_BUILD_TESTS)

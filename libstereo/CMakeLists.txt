@@ -2,6 +2,7 @@ set(GRIDWALK_STEREO_SOURCES
   src/calibration.cpp
   src/dataset.cpp
   src/evaluation.cpp
+  src/ground_plane.cpp
   src/image_io.cpp
   src/matcher.cpp
   src/point_cloud.cpp
@@ -15,10 +16,11 @@ else()
   list(APPEND GRIDWALK_STEREO_SOURCES src/sad_kernel_noavx2.cpp)
 endif()
 
+find_package(yaml-cpp REQUIRED)
 gridwalk_library(stereo SOURCES ${GRIDWALK_STEREO_SOURCES})
 target_link_libraries(gridwalk_stereo
   PUBLIC gridwalk::core opencv_core opencv_imgproc opencv_calib3d pcl_common
-  PRIVATE opencv_imgcodecs pcl_io Threads::Threads)
+  PRIVATE opencv_imgcodecs pcl_io yaml-cpp Threads::Threads)
 
 if(GRIDWALK_BUILD_TESTS)
   gridwalk_test(stereo_test

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "gridwalk/map/dense_map.hpp"
+#include "gridwalk/map/map_builder.hpp"
 #include "gridwalk/map/map_compare.hpp"
 #include "gridwalk/map/octomap_layer.hpp"
 #include "gridwalk/map/stereo_depth.hpp"
@@ -37,9 +38,22 @@ Views render_views(const sim::Scene& scene, const std::vector<Eigen::Isometry3d>
   return v;
 }
 
-map::SurfaceScore score(const DenseGridMap& m, const sim::Scene& scene, int tolerance_cells) {
+// A builder of the paper's fixed box.
+map::MapBuilderOptions box(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, double band_near,
+                           double band_far, bool octomap = false) {
+  map::MapBuilderOptions o;
+  o.fixed_grid = true;
+  o.grid_min = lo;
+  o.grid_max = hi;
+  o.map.band_near_m = band_near;
+  o.map.band_far_m = band_far;
+  o.octomap = octomap;
+  return o;
+}
+
+map::SurfaceScore score(const map::GridMap& m, const sim::Scene& scene, int tolerance_cells) {
   return map::score_surfaces(
-      m.spec(), map::occupancy_of(m),
+      m.bounds(), map::occupancy_of(m),
       [&](const Eigen::Vector3d& p) { return scene.surface_distance(p); }, tolerance_cells);
 }
 
@@ -48,15 +62,15 @@ TEST(MapIntegrationTest, Fig6OneFrameOfTheGateScene) {
   // 7.5 m deep, 2 m wide, 2 m high from 0.5 m under the floor, 2 cm cells.
   const sim::Scene scene = sim::paper_gate_scene();
   const Views v = render_views(scene, {sim::camera_pose(Eigen::Vector3d(0, 0, 1.3), 0.0, 0.1)});
-  const GridSpec g =
-      GridSpec::from_bounds(Eigen::Vector3d(2.5, -1.0, -0.5), Eigen::Vector3d(7.5, 1.0, 1.5), 0.02);
+  const map::MapBuilderOptions o =
+      box(Eigen::Vector3d(2.5, -1.0, -0.5), Eigen::Vector3d(7.5, 1.0, 1.5), 1.0, 10.0);
+  map::MapBuilder stereo_map(o), truth_map(o);
+  ASSERT_TRUE(stereo_map.add(v.stereo[0]));
+  ASSERT_TRUE(truth_map.add(v.truth[0]));
+  const DenseGridMap& from_stereo = *stereo_map.dense();
+  const DenseGridMap& from_truth = *truth_map.dense();
+  const GridSpec& g = from_stereo.spec();
   ASSERT_EQ(g.cell_count(), 2560451);
-  map::MapOptions o;
-  o.band_near_m = 1.0;
-  o.band_far_m = 10.0;
-  DenseGridMap from_stereo(g, o), from_truth(g, o);
-  from_stereo.integrate(v.stereo[0]);
-  from_truth.integrate(v.truth[0]);
   const map::SurfaceScore s2 = score(from_stereo, scene, 2), t1 = score(from_truth, scene, 1);
   std::printf(
       "Fig. 6: stereo precision %.4f (2 cells), recall %.4f; true depth precision %.4f (1 cell), "
@@ -86,14 +100,12 @@ TEST(MapIntegrationTest, Fig7AccumulationAroundAFigureAndOctoMapCrossCheck) {
                                      a + M_PI, std::atan2(0.5, 3.0)));
   }
   const Views v = render_views(scene, poses);
-  const GridSpec g =
-      GridSpec::from_bounds(Eigen::Vector3d(-0.5, -0.5, 0.0), Eigen::Vector3d(0.5, 0.5, 1.7), 0.02);
-  DenseGridMap m(g, map::MapOptions());
-  map::OctoMapLayer octo(g.resolution, m.options().band_far_m);
-  for (const map::DepthFrame& f : v.stereo) {
-    m.integrate(f);
-    octo.insert(f);
-  }
+  map::MapBuilder builder(
+      box(Eigen::Vector3d(-0.5, -0.5, 0.0), Eigen::Vector3d(0.5, 0.5, 1.7), 2.0, 4.0, true));
+  for (const map::DepthFrame& f : v.stereo) ASSERT_TRUE(builder.add(f));
+  map::GridMap& m = builder.map();
+  const GridSpec g = m.bounds();
+  const map::OctoMapLayer& octo = *builder.octomap();
   std::int64_t previous = -1;
   for (double p_thd : {90.0, 50.0, 10.0}) {
     m.set_p_thd(p_thd);
@@ -128,6 +140,43 @@ TEST(MapIntegrationTest, Fig7AccumulationAroundAFigureAndOctoMapCrossCheck) {
   EXPECT_GE(ag.occupied_jaccard, 0.6);
   EXPECT_GE(so.precision, 0.85);
   EXPECT_GE(so.recall, 0.95);
+}
+
+TEST(MapIntegrationTest, SparseMapLabelsRenderedStereoExactlyAsTheDenseBox) {
+  // The gate scene seen walking in, yawing and pitching: the sparse blocks and the paper's box
+  // hold the same labels and counts in every cell of the box, from the same stereo frames.
+  const sim::Scene scene = sim::paper_gate_scene();
+  std::vector<Eigen::Isometry3d> poses;
+  for (int i = 0; i < 6; ++i)
+    poses.push_back(sim::camera_pose(Eigen::Vector3d(0.3 * i, 0.05 * i, 1.3 - 0.02 * i),
+                                     0.04 * (i - 3), 0.05 + 0.03 * i));
+  const Views v = render_views(scene, poses);
+  map::MapBuilderOptions dense_options =
+      box(Eigen::Vector3d(2.5, -1.0, -0.5), Eigen::Vector3d(7.5, 1.0, 1.5), 2.0, 4.0);
+  map::MapBuilderOptions sparse_options = dense_options;
+  sparse_options.fixed_grid = false;
+  map::MapBuilder dense(dense_options), sparse(sparse_options);
+  for (const map::DepthFrame& f : v.stereo) {
+    ASSERT_TRUE(dense.add(f));
+    ASSERT_TRUE(sparse.add(f));
+  }
+  const DenseGridMap& d = *dense.dense();
+  const auto& s = dynamic_cast<const map::SparseGridMap&>(sparse.map());
+  const GridSpec& g = d.spec();
+  std::int64_t differ = 0, occupied = 0;
+  for (std::int64_t i = 0; i < g.cell_count(); ++i) {
+    const std::uint32_t a = d.raw()[static_cast<std::size_t>(i)];
+    differ += a != s.raw_at_lattice(s.lattice_key_of(g.center(i)));
+    occupied += d.occupancy(i) == map::Occupancy::kOccupied;
+  }
+  EXPECT_GT(occupied, 5000);
+  EXPECT_EQ(differ, 0);
+  // What the sparse map holds beyond the box: the rest of the frustums' bands (the box is 2 m
+  // wide, the views reach past 1.5 m to either side at 4 m).
+  const map::MapStats ss = s.stats(), ds = d.stats();
+  EXPECT_GT(ss.observed, ds.observed);
+  EXPECT_GT(s.bounds().max_corner().y(), 1.5);
+  EXPECT_LT(s.bounds().min_corner().y(), -1.5);
 }
 
 }  // namespace

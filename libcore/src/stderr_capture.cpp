@@ -8,7 +8,12 @@
 
 namespace gridwalk {
 
-StderrCapture::StderrCapture() {
+std::recursive_mutex& stderr_mutex() {
+  static std::recursive_mutex m;
+  return m;
+}
+
+StderrCapture::StderrCapture() : lock_(stderr_mutex()) {
   // The fuzzing runs keep stderr: a sanitizer's report must not vanish into the capture.
   if (const char* off = std::getenv("GRIDWALK_NO_STDERR_CAPTURE"); off && *off) return;
   std::cerr.flush();

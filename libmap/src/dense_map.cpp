@@ -1,218 +1,128 @@
 #include "gridwalk/map/dense_map.hpp"
 
-#include <zlib.h>
-
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <limits>
-#include <thread>
 
 #include "gridwalk/core/atomic_file.hpp"
 #include "gridwalk/core/error.hpp"
+#include "gridwalk/core/parallel_rows.hpp"
+#include "map_file.hpp"
 #include "map_kernel.hpp"
+#include "map_traversal.hpp"
 
 namespace gridwalk::map {
 namespace {
 
-// Cell layout: bits 0-1 state, 2-16 CNT_o, 17-31 CNT_v.
-constexpr std::uint32_t kStateMask = 3u;
-constexpr std::uint32_t kMax = DenseGridMap::kCounterMax;
+// The map's key space on the lattice: cell (i, j, k) of the grid is key n0 + (i, j, k), centred
+// at lattice0 + resolution * key. A grid on OctoMap's lattice (as from_bounds makes) uses the
+// lattice's own keys, so that it labels cells exactly as a SparseGridMap does.
+struct KeySpace {
+  Eigen::Vector3i n0 = Eigen::Vector3i::Zero();
+  Eigen::Vector3d lattice0 = Eigen::Vector3d::Zero();
+};
 
-inline std::uint32_t pack(std::uint32_t state, std::uint32_t o, std::uint32_t v) {
-  return state | (o << 2) | (v << 17);
-}
-
-// The integer range of i for which a + b i >= 0 (lo, hi narrowed in place).
-inline void clip(double a, double b, double* lo, double* hi) {
-  if (b > 0) {
-    *lo = std::max(*lo, -a / b);
-  } else if (b < 0) {
-    *hi = std::min(*hi, -a / b);
-  } else if (a < 0) {
-    *lo = 1, *hi = 0;  // never
+KeySpace key_space(const GridSpec& g) {
+  KeySpace s;
+  bool aligned = true;
+  for (int a = 0; a < 3; ++a) {
+    const double n = std::round(g.origin[a] / g.resolution - 0.5);
+    aligned = aligned && std::abs((n + 0.5) * g.resolution - g.origin[a]) <= 1e-9 * g.resolution &&
+              std::abs(n) < 1e9;
+    s.n0[a] = aligned ? static_cast<int>(n) : 0;
   }
+  if (aligned) {
+    s.lattice0 = Eigen::Vector3d::Constant(0.5 * g.resolution);
+  } else {
+    s.n0.setZero();
+    s.lattice0 = g.origin;
+  }
+  return s;
 }
 
 // For every row (j, k), k in [k_begin, k_end), of cells whose centres may project into the image
-// with a camera depth in [z_min, z_max]: visit(first_index, codes, count) with one RowCode per
+// with a camera depth in [z_min, z_max]: visit(first_index, codes, count) with one code per
 // cell of the run.
 template <typename Visit>
 void traverse(const GridSpec& g, const DepthFrame& f, double z_min, double z_max, double tolerance,
               int k_begin, int k_end, bool simd, Visit&& visit) {
-  const Eigen::Isometry3d X_CW = f.X_WC.inverse();
-  const Eigen::Vector3d step = X_CW.linear().col(0) * g.resolution;
-  const PinholeCamera& c = f.camera;
-  const double fx = c.fx, fy = c.fy, cx = c.cx, cy = c.cy;
-  const int W = c.width, H = c.height;
-  detail::RowProjection p;
-  p.sx = static_cast<float>(step.x()), p.sy = static_cast<float>(step.y()),
-  p.sz = static_cast<float>(step.z());
-  p.fx = static_cast<float>(fx), p.fy = static_cast<float>(fy);
-  p.cx = static_cast<float>(cx + 0.5), p.cy = static_cast<float>(cy + 0.5);
-  p.width = W, p.height = H;
-  p.z_min = static_cast<float>(z_min), p.z_max = static_cast<float>(std::min(z_max, 1e30));
-  p.tolerance = static_cast<float>(tolerance);
-  p.depth = f.depth_m.ptr<float>();
-  p.stride = f.depth_m.step1();
-  const bool avx2 = simd && detail::cpu_has_avx2_fma();
-  std::vector<std::uint8_t> codes(static_cast<std::size_t>(g.size.x()));
+  const KeySpace ks = key_space(g);
+  const detail::FrameTraversal t(f, ks.lattice0, g.resolution, z_min, z_max, tolerance, simd);
+  std::vector<std::uint8_t> codes(static_cast<std::size_t>(g.size.x()) + 2);
   for (int k = k_begin; k < k_end; ++k) {
     for (int j = 0; j < g.size.y(); ++j) {
-      const Eigen::Vector3d base = X_CW * (g.origin + g.resolution * Eigen::Vector3d(0, j, k));
-      // The cells of this row in the frustum and the band: six linear conditions on i.
-      double lo = 0, hi = g.size.x() - 1;
-      clip(base.z() - z_min, step.z(), &lo, &hi);
-      if (std::isfinite(z_max)) clip(z_max - base.z(), -step.z(), &lo, &hi);
-      clip(fx * base.x() + (cx + 0.5) * base.z(), fx * step.x() + (cx + 0.5) * step.z(), &lo, &hi);
-      clip(-(fx * base.x() + (cx - W + 0.5) * base.z()),
-           -(fx * step.x() + (cx - W + 0.5) * step.z()), &lo, &hi);
-      clip(fy * base.y() + (cy + 0.5) * base.z(), fy * step.y() + (cy + 0.5) * step.z(), &lo, &hi);
-      clip(-(fy * base.y() + (cy - H + 0.5) * base.z()),
-           -(fy * step.y() + (cy - H + 0.5) * step.z()), &lo, &hi);
-      if (!(lo <= hi)) continue;
-      // One cell of margin each way: the exact tests of the kernel decide.
-      const int i0 = std::max(0, static_cast<int>(std::floor(lo)) - 1);
-      const int i1 = std::min(g.size.x() - 1, static_cast<int>(std::ceil(hi)) + 1);
-      p.bx = static_cast<float>(base.x()), p.by = static_cast<float>(base.y()),
-      p.bz = static_cast<float>(base.z());
-      if (avx2) {
-        detail::project_row_avx2(p, i0, i1, codes.data());
-      } else {
-        detail::project_row_generic(p, i0, i1, codes.data());
-      }
-      visit(g.index(CellKey{i0, j, k}), codes.data(), i1 - i0 + 1);
+      int lo = 0, hi = 0;
+      if (!t.row(ks.n0.x(), ks.n0.x() + g.size.x() - 1, ks.n0.y() + j, ks.n0.z() + k, codes.data(),
+                 &lo, &hi))
+        continue;
+      visit(g.index(CellKey{lo - ks.n0.x(), j, k}), codes.data(), hi - lo + 1);
     }
   }
 }
 
-template <typename Body>
-void parallel_over_k(int nz, int threads, Body&& body) {
-  threads = std::max(1, std::min(threads, nz));
-  if (threads == 1) {
-    body(0, nz);
-    return;
-  }
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t)
-    pool.emplace_back(body, nz * t / threads, nz * (t + 1) / threads);
-  body(0, nz / threads);
-  for (std::thread& t : pool) t.join();
-}
-
-void check_frame(const DepthFrame& f) {
-  FieldErrors e;
-  if (f.depth_m.empty()) e.add("depth", "empty", "an image");
-  if (f.camera.width != f.depth_m.cols || f.camera.height != f.depth_m.rows) {
-    e.add("camera size", std::to_string(f.camera.width) + "x" + std::to_string(f.camera.height),
-          "the depth image's " + std::to_string(f.depth_m.cols) + "x" +
-              std::to_string(f.depth_m.rows));
-  }
-  if (!(f.camera.fx > 0) || !(f.camera.fy > 0))
-    e.add("focal length", format_number(f.camera.fx), "> 0");
-  if (!f.X_WC.matrix().allFinite()) e.add("pose", "non-finite", "finite");
-  e.throw_if_any("bad depth frame");
-}
-
-// Header of the native file (little-endian, as written by this machine).
-constexpr char kMagic[8] = {'G', 'W', 'D', 'G', 'M', 'A', 'P', '\n'};
-constexpr std::uint32_t kVersion = 1;
-
-template <typename T>
-void put(std::string* out, const T& v) {
-  out->append(reinterpret_cast<const char*>(&v), sizeof(T));
-}
-template <typename T>
-bool get(const std::string& in, std::size_t* at, T* v) {
-  if (*at + sizeof(T) > in.size()) return false;
-  std::memcpy(v, in.data() + *at, sizeof(T));
-  *at += sizeof(T);
-  return true;
-}
+constexpr const char (&kMagic)[8] = detail::kMapFileMagic;
+constexpr std::uint32_t kVersion = detail::kDenseMapFileVersion;
+using detail::get;
+using detail::put;
 
 }  // namespace
 
-const char* frame_label_name(FrameLabel l) {
-  switch (l) {
-    case FrameLabel::kOutOfView:
-      return "OutOfView";
-    case FrameLabel::kOccupied:
-      return "Occupied";
-    case FrameLabel::kVacant:
-      return "Vacant";
-    case FrameLabel::kHidden:
-      return "Hidden";
-    case FrameLabel::kUnknown:
-      return "Unknown";
-  }
-  return "?";
-}
-
-const char* cell_state_name(CellState s) {
-  switch (s) {
-    case CellState::kOutOfView:
-      return "OutOfView";
-    case CellState::kObserved:
-      return "Observed";
-    case CellState::kHidden:
-      return "Hidden";
-    case CellState::kUnknown:
-      return "Unknown";
-  }
-  return "?";
-}
-
-void MapOptions::validate() const {
-  FieldErrors e;
-  if (!(band_near_m > 0) || !std::isfinite(band_near_m))
-    e.add("band near", format_number(band_near_m), "> 0");
-  if (!(band_far_m > band_near_m) || !std::isfinite(band_far_m))
-    e.add("band far", format_number(band_far_m), "> band near, finite");
-  if (!(p_thd_pct >= 0 && p_thd_pct <= 100))
-    e.add("p-thd", format_number(p_thd_pct), "0 to 100 (%)");
-  if (!(tolerance_m < 0 || (tolerance_m > 0 && std::isfinite(tolerance_m)))) {
-    e.add("tolerance", format_number(tolerance_m), "> 0 (or < 0 for the resolution)");
-  }
-  if (threads < 1 || threads > 256) e.add("threads", std::to_string(threads), "1 to 256");
-  e.throw_if_any("bad map options");
-}
-
 DenseGridMap::DenseGridMap(const GridSpec& spec, const MapOptions& options)
-    : spec_(spec), options_(options) {
+    : GridMap(spec.resolution, options), spec_(spec) {
   spec_.validate(kMaxCells);
   options_.validate();
-  cells_.assign(static_cast<std::size_t>(spec_.cell_count()), pack(0, 0, 0));
-}
-
-void DenseGridMap::set_p_thd(double p_thd_pct) {
-  MapOptions o = options_;
-  o.p_thd_pct = p_thd_pct;
-  o.validate();
-  options_ = o;
+  cells_.assign(static_cast<std::size_t>(spec_.cell_count()), 0u);
 }
 
 void DenseGridMap::integrate(const DepthFrame& frame) {
-  check_frame(frame);
+  detail::check_depth_frame(frame);
   const float tol =
       static_cast<float>(options_.tolerance_m > 0 ? options_.tolerance_m : spec_.resolution);
   std::uint32_t* cells = cells_.data();
   const bool avx2 = options_.simd && detail::cpu_has_avx2_fma();
-  parallel_over_k(spec_.size.z(), options_.threads, [&](int k0, int k1) {
+  const int nz = spec_.size.z();
+  const int threads = std::max(1, std::min(options_.threads, nz));
+  std::atomic<std::int64_t> updated{0};
+  parallel_rows(nz, threads, [&](int k0, int k1) {
+    std::int64_t n_updated = 0;
     traverse(spec_, frame, options_.band_near_m, options_.band_far_m, tol, k0, k1, options_.simd,
              [&](std::int64_t first, const std::uint8_t* codes, int n) {
+               n_updated += detail::count_labelled(codes, n);
                if (avx2) {
                  detail::accumulate_row_avx2(codes, cells + first, n);
                } else {
                  detail::accumulate_row_generic(codes, cells + first, n);
                }
              });
+    updated += n_updated;
   });
+  last_updated_ = updated;
   ++frames_;
+}
+
+bool DenseGridMap::find_block(const CellKey& k, CellBlockView* out) const {
+  if (k.i < 0 || k.j < 0 || k.k < 0 || k.i >= spec_.size.x() || k.j >= spec_.size.y() ||
+      k.k >= spec_.size.z())
+    return false;
+  out->first = CellKey{0, 0, 0};
+  out->size = spec_.size;
+  out->cells = cells_.data();
+  return true;
+}
+
+void DenseGridMap::for_each_block(const std::function<void(const CellBlockView&)>& visit) const {
+  CellBlockView v;
+  v.size = spec_.size;
+  v.cells = cells_.data();
+  visit(v);
 }
 
 void DenseGridMap::label_frame(const GridSpec& spec, const DepthFrame& frame, double tolerance_m,
                                std::vector<FrameLabel>* labels) {
-  check_frame(frame);
+  detail::check_depth_frame(frame);
   labels->assign(static_cast<std::size_t>(spec.cell_count()), FrameLabel::kOutOfView);
   const float tol = static_cast<float>(tolerance_m > 0 ? tolerance_m : spec.resolution);
   FrameLabel* out = labels->data();
@@ -231,40 +141,8 @@ double DenseGridMap::probability_pct(std::int64_t index) const {
   return o + v > 0 ? 100.0 * o / (o + v) : std::numeric_limits<double>::quiet_NaN();
 }
 
-Occupancy DenseGridMap::occupancy(std::int64_t index) const {
-  if (state(index) != CellState::kObserved) return Occupancy::kUnknown;
-  const double o = cnt_o(index), v = cnt_v(index);
-  return 100.0 * o >= options_.p_thd_pct * (o + v) ? Occupancy::kOccupied : Occupancy::kFree;
-}
-
-MapStats DenseGridMap::stats() const {
-  MapStats s;
-  s.cells = static_cast<std::int64_t>(cells_.size());
-  for (std::int64_t i = 0; i < s.cells; ++i) {
-    switch (state(i)) {
-      case CellState::kOutOfView:
-        ++s.out_of_view;
-        break;
-      case CellState::kObserved:
-        ++s.observed;
-        break;
-      case CellState::kHidden:
-        ++s.hidden;
-        break;
-      case CellState::kUnknown:
-        ++s.unknown;
-        break;
-    }
-    const Occupancy o = occupancy(i);
-    s.occupied += o == Occupancy::kOccupied;
-    s.free += o == Occupancy::kFree;
-  }
-  return s;
-}
-
 void DenseGridMap::save(const std::string& path) const {
   std::string out;
-  out.reserve(128 + cells_.size() * 4);
   out.append(kMagic, sizeof(kMagic));
   put(&out, kVersion);
   for (int a = 0; a < 3; ++a) put(&out, spec_.origin[a]);
@@ -276,15 +154,21 @@ void DenseGridMap::save(const std::string& path) const {
   put(&out, options_.tolerance_m);
   put(&out, static_cast<std::int64_t>(frames_));
   put(&out, static_cast<std::uint64_t>(cells_.size()));
-  const uLong crc = crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(cells_.data()),
-                          static_cast<uInt>(cells_.size() * sizeof(std::uint32_t)));
-  put(&out, static_cast<std::uint32_t>(crc));
-  out.append(reinterpret_cast<const char*>(cells_.data()), cells_.size() * sizeof(std::uint32_t));
-  write_bytes_atomically(path, out);
+  put(&out, detail::crc32_of(cells_.data(), cells_.size() * sizeof(std::uint32_t)));
+  // The cells are written straight from memory (no copy of the map).
+  write_file_atomically(path, [&](const std::string& tmp) {
+    std::ofstream f(tmp, std::ios::binary);
+    f.write(out.data(), static_cast<std::streamsize>(out.size()));
+    f.write(reinterpret_cast<const char*>(cells_.data()),
+            static_cast<std::streamsize>(cells_.size() * sizeof(std::uint32_t)));
+    f.close();
+    return !f.fail();
+  });
 }
 
-DenseGridMap DenseGridMap::load(const std::string& path) {
-  const std::string in = read_file(path);
+DenseGridMap DenseGridMap::load(const std::string& path) { return parse(read_file(path), path); }
+
+DenseGridMap DenseGridMap::parse(const std::string& in, const std::string& path) {
   if (in.size() < sizeof(kMagic) || std::memcmp(in.data(), kMagic, sizeof(kMagic)) != 0) {
     throw InputError("not a gridwalk map file: " + path);
   }
@@ -296,6 +180,10 @@ DenseGridMap DenseGridMap::load(const std::string& path) {
   std::uint64_t count = 0;
   std::uint32_t crc = 0;
   bool ok = get(in, &at, &version);
+  if (ok && version == detail::kSparseMapFileVersion) {
+    throw InputError("map file " + path +
+                     " holds a sparse map (version 2); this reader takes the dense layout only");
+  }
   if (ok && version != kVersion) {
     throw InputError("map file " + path + " has version " + std::to_string(version) +
                      "; this gridwalk reads version " + std::to_string(kVersion));
@@ -308,6 +196,7 @@ DenseGridMap DenseGridMap::load(const std::string& path) {
        get(in, &at, &crc);
   if (!ok) throw InputError("truncated map file header: " + path);
   m.spec_.size = Eigen::Vector3i(size[0], size[1], size[2]);
+  m.resolution_ = m.spec_.resolution;
   try {
     m.spec_.validate(kMaxCells);
     m.options_.validate();
@@ -324,9 +213,7 @@ DenseGridMap DenseGridMap::load(const std::string& path) {
   }
   m.cells_.resize(count);
   std::memcpy(m.cells_.data(), in.data() + at, count * sizeof(std::uint32_t));
-  const uLong actual = crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(m.cells_.data()),
-                             static_cast<uInt>(count * sizeof(std::uint32_t)));
-  if (static_cast<std::uint32_t>(actual) != crc)
+  if (detail::crc32_of(m.cells_.data(), count * sizeof(std::uint32_t)) != crc)
     throw InputError("map file " + path + " is corrupt (CRC mismatch)");
   m.frames_ = frames;
   return m;

@@ -5,15 +5,24 @@
 #include <vector>
 
 #include "gridwalk/core/error.hpp"
+#include "gridwalk/map/sparse_map.hpp"
 
 namespace gridwalk::map {
 
-OccupancyAt occupancy_of(const DenseGridMap& map) {
-  return [&map](const Eigen::Vector3d& p) {
-    CellKey c;
-    if (!map.spec().key_of(p, &c)) return Occupancy::kUnknown;
-    return map.occupancy(map.spec().index(c));
-  };
+OccupancyAt occupancy_of(const GridMap& map) {
+  if (const auto* dense = dynamic_cast<const DenseGridMap*>(&map)) {
+    return [dense](const Eigen::Vector3d& p) {
+      CellKey c;
+      if (!dense->spec().key_of(p, &c)) return Occupancy::kUnknown;
+      return dense->occupancy(dense->spec().index(c));
+    };
+  }
+  if (const auto* sparse = dynamic_cast<const SparseGridMap*>(&map)) {
+    return [sparse](const Eigen::Vector3d& p) {
+      return sparse->occupancy_of_raw(sparse->raw_at_lattice(sparse->lattice_key_of(p)));
+    };
+  }
+  return [&map](const Eigen::Vector3d& p) { return map.occupancy_at(p); };
 }
 
 Agreement compare_maps(const GridSpec& g, const OccupancyAt& a, const OccupancyAt& b) {

@@ -45,8 +45,8 @@ cv::Mat3b slice(const GridSpec& g, int axis, int index, int scale, Colour&& colo
 
 }  // namespace
 
-cv::Vec3b occupancy_colour(const DenseGridMap& map, std::int64_t i) {
-  switch (map.state(i)) {
+cv::Vec3b occupancy_colour(std::uint32_t raw, double p_thd_pct) {
+  switch (cell::state(raw)) {
     case CellState::kOutOfView:
       return {0, 170, 0};
     case CellState::kHidden:
@@ -56,7 +56,8 @@ cv::Vec3b occupancy_colour(const DenseGridMap& map, std::int64_t i) {
     case CellState::kObserved:
       break;
   }
-  return map.occupancy(i) == Occupancy::kOccupied ? cv::Vec3b(0, 0, 230) : cv::Vec3b(225, 225, 225);
+  return cell::occupancy(raw, p_thd_pct) == Occupancy::kOccupied ? cv::Vec3b(0, 0, 230)
+                                                                 : cv::Vec3b(225, 225, 225);
 }
 
 cv::Vec3b frame_label_colour(FrameLabel l) {
@@ -75,9 +76,12 @@ cv::Vec3b frame_label_colour(FrameLabel l) {
   return {0, 0, 0};
 }
 
-cv::Mat3b map_slice(const DenseGridMap& map, int axis, int index, int scale) {
-  return slice(map.spec(), axis, index, scale,
-               [&](std::int64_t i) { return occupancy_colour(map, i); });
+cv::Mat3b map_slice(const GridMap& map, int axis, int index, int scale) {
+  const GridSpec g = map.bounds();
+  CellReader reader(map);
+  const double p_thd = map.options().p_thd_pct;
+  return slice(g, axis, index, scale,
+               [&](std::int64_t i) { return occupancy_colour(reader.raw(g.key(i)), p_thd); });
 }
 
 cv::Mat3b frame_label_slice(const GridSpec& spec, const std::vector<FrameLabel>& labels, int axis,
@@ -90,15 +94,12 @@ cv::Mat3b frame_label_slice(const GridSpec& spec, const std::vector<FrameLabel>&
                [&](std::int64_t i) { return frame_label_colour(labels[i]); });
 }
 
-void write_occupied_pcd(const std::string& path, const DenseGridMap& map) {
+void write_occupied_pcd(const std::string& path, const GridMap& map) {
   pcl::PointCloud<pcl::PointXYZ> cloud;
-  const GridSpec& g = map.spec();
-  for (std::int64_t i = 0; i < g.cell_count(); ++i) {
-    if (map.occupancy(i) != Occupancy::kOccupied) continue;
-    const Eigen::Vector3d c = g.center(i);
+  map.for_each_occupied([&](const Eigen::Vector3d& c) {
     cloud.push_back(pcl::PointXYZ(static_cast<float>(c.x()), static_cast<float>(c.y()),
                                   static_cast<float>(c.z())));
-  }
+  });
   cloud.width = static_cast<std::uint32_t>(cloud.size());
   cloud.height = 1;
   cloud.is_dense = true;

@@ -15,8 +15,8 @@ constexpr std::uint8_t kVacant = 3;    // z < Z
 constexpr std::uint8_t kHidden = 4;    // z > Z
 
 struct RowProjection {
-  float bx, by, bz;  // camera coordinates of cell 0 of the row [m]
-  float sx, sy, sz;  // change per cell along the row [m]
+  float bx, by, bz;      // camera coordinates of cell 0 of the row [m]
+  float sx, sy, sz;      // change per cell along the row [m]
   float fx, fy, cx, cy;  // cx, cy already + 0.5 (rounding to the nearest pixel by truncation)
   int width, height;
   float z_min, z_max, tolerance;
@@ -33,5 +33,12 @@ void project_row_generic(const RowProjection& p, int i0, int i1, std::uint8_t* c
 void accumulate_row_avx2(const std::uint8_t* codes, std::uint32_t* cells, int n);
 void accumulate_row_generic(const std::uint8_t* codes, std::uint32_t* cells, int n);
 bool cpu_has_avx2_fma();
+
+/// The cells of a run that a view labels (code other than kSkip).
+inline std::int64_t count_labelled(const std::uint8_t* codes, int n) {
+  std::int64_t c = 0;
+  for (int i = 0; i < n; ++i) c += codes[i] != kSkip;
+  return c;
+}
 
 }  // namespace gridwalk::map::detail

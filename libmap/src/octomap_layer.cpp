@@ -187,20 +187,16 @@ OctoMapLayer OctoMapLayer::load(const std::string& path) {
   return layer;
 }
 
-void write_octree(const std::string& path, const DenseGridMap& map) {
+void write_octree(const std::string& path, const GridMap& map) {
   const std::string ext = std::filesystem::path(path).extension().string();
   if (ext != ".bt" && ext != ".ot")
     throw InputError("OctoMap output must end in .bt or .ot: " + path);
-  const GridSpec& g = map.spec();
-  octomap::OcTree tree(g.resolution);
-  for (std::int64_t i = 0; i < g.cell_count(); ++i) {
-    const Occupancy o = map.occupancy(i);
-    if (o == Occupancy::kUnknown) continue;
-    const Eigen::Vector3d c = g.center(i);
+  octomap::OcTree tree(map.resolution());
+  map.for_each_known([&](const Eigen::Vector3d& c, Occupancy o) {
     tree.updateNode(octomap::point3d(static_cast<float>(c.x()), static_cast<float>(c.y()),
                                      static_cast<float>(c.z())),
-                    o == Occupancy::kOccupied, true);
-  }
+                    o == Occupancy::kOccupied, false);
+  });
   tree.updateInnerOccupancy();
   write_file_atomically(path, [&](const std::string& tmp) {
     return ext == ".bt" ? tree.writeBinary(tmp) : tree.write(tmp);

@@ -65,10 +65,11 @@ const char* kImagePanel =
 
 // --- the map ----------------------------------------------------------------------------------
 
-Figure plot_map_cells(const map::DenseGridMap& m, const std::string& dir, const std::string& stem,
+Figure plot_map_cells(const map::GridMap& m, const std::string& dir, const std::string& stem,
                       const MapViewOptions& options) {
   make_dir(dir);
-  const map::GridSpec& g = m.spec();
+  const map::GridSpec g = m.bounds();
+  if (g.cell_count() == 0) throw InputError("map figure: the map stores no cells");
   const Eigen::Vector3d lo = g.min_corner(), hi = g.max_corner(), size = hi - lo;
   // Behind, to the left of and above the near end, looking at the middle.
   const Eigen::Vector3d target =
@@ -107,14 +108,17 @@ Figure plot_map_cells(const map::DenseGridMap& m, const std::string& dir, const 
               std::to_string(m.frames()) + " frames."};
 }
 
-Figure plot_map_slices(const map::DenseGridMap& m, const std::string& dir, const std::string& stem,
+Figure plot_map_slices(const map::GridMap& m, const std::string& dir, const std::string& stem,
                        const std::vector<double>& heights_m, double y_m) {
   make_dir(dir);
-  const map::GridSpec& g = m.spec();
+  const map::GridSpec g = m.bounds();
+  if (g.cell_count() == 0) throw InputError("map figure: the map stores no cells");
   const std::string data = data_dir(dir);
+  map::CellReader reader(m);
   // Label codes: 0 out of view, 1 free, 2 unknown (in view, no range), 3 hidden, 4 occupied,
   auto code = [&](std::int64_t idx) {
-    switch (m.state(idx)) {
+    const std::uint32_t raw = reader.raw(g.key(idx));
+    switch (map::cell::state(raw)) {
       case map::CellState::kOutOfView:
         return 0;
       case map::CellState::kHidden:
@@ -122,7 +126,7 @@ Figure plot_map_slices(const map::DenseGridMap& m, const std::string& dir, const
       case map::CellState::kUnknown:
         return 2;
       case map::CellState::kObserved:
-        return m.occupancy(idx) == map::Occupancy::kOccupied ? 4 : 1;
+        return m.occupancy_of_raw(raw) == map::Occupancy::kOccupied ? 4 : 1;
     }
     return 0;
   };

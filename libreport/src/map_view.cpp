@@ -16,23 +16,23 @@ Eigen::Isometry3d look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& tar
   return sim::camera_pose(eye, std::atan2(d.y(), d.x()), std::atan2(-d.z(), d.head<2>().norm()));
 }
 
-cv::Mat3b render_map_view(const map::DenseGridMap& m, const Eigen::Isometry3d& X_WC,
+cv::Mat3b render_map_view(const map::GridMap& m, const Eigen::Isometry3d& X_WC,
                           const sim::CameraModel& camera, const MapViewOptions& o) {
   camera.validate();
   if (o.threads < 1 || o.threads > 64)
     throw InputError("map view: threads = " + std::to_string(o.threads) + " (1 to 64)");
-  const map::GridSpec& g = m.spec();
+  const map::GridSpec g = m.bounds();
   const int W = camera.width, H = camera.height;
   const double f = camera.focal_px(), cx = camera.cx_px(), cy = camera.cy_px();
   const Eigen::Vector3d lo = g.min_corner(), hi = g.max_corner();
   const Eigen::Vector3d o_W = X_WC.translation();
   const Eigen::Matrix3d R = X_WC.linear();
   // 0 transparent, 1 occupied, 2 hidden, 3 out of view.
-  auto kind = [&](std::int64_t idx) -> int {
-    const map::CellState s = m.state(idx);
+  auto kind = [&](std::uint32_t raw) -> int {
+    const map::CellState s = map::cell::state(raw);
     if (s == map::CellState::kOutOfView) return o.out_of_view ? 3 : 0;
     if (s == map::CellState::kHidden) return o.hidden ? 2 : 0;
-    if (s == map::CellState::kObserved && m.occupancy(idx) == map::Occupancy::kOccupied)
+    if (s == map::CellState::kObserved && m.occupancy_of_raw(raw) == map::Occupancy::kOccupied)
       return o.occupied ? 1 : 0;
     return 0;
   };
@@ -44,6 +44,7 @@ cv::Mat3b render_map_view(const map::DenseGridMap& m, const Eigen::Isometry3d& X
   cv::Mat3b image(H, W);
   const double inf = std::numeric_limits<double>::infinity();
   auto rows = [&](int y0, int y1) {
+    map::CellReader reader(m);
     for (int y = y0; y < y1; ++y) {
       for (int x = 0; x < W; ++x) {
         const Eigen::Vector3d d = R * Eigen::Vector3d((x - cx) / f, (y - cy) / f, 1.0);
@@ -65,7 +66,7 @@ cv::Mat3b render_map_view(const map::DenseGridMap& m, const Eigen::Isometry3d& X
         }
         Eigen::Vector3d acc = Eigen::Vector3d::Zero();
         double acc_alpha = 0;
-        if (t0 < t1) {
+        if (t0 < t1 && g.cell_count() > 0) {
           const Eigen::Vector3d p = o_W + (t0 + 1e-9) * d;
           int c[3], step[3];
           double t_next[3], t_delta[3];
@@ -83,10 +84,7 @@ cv::Mat3b render_map_view(const map::DenseGridMap& m, const Eigen::Isometry3d& X
           }
           int previous = 0, axis = entry_axis;
           while (acc_alpha < 0.995) {
-            const std::int64_t idx =
-                c[0] + static_cast<std::int64_t>(g.size[0]) *
-                           (c[1] + static_cast<std::int64_t>(g.size[1]) * c[2]);
-            const int k = kind(idx);
+            const int k = kind(reader.raw(map::CellKey{c[0], c[1], c[2]}));
             if (k != 0 && k != previous) {
               const double a_k = alpha[k];
               acc += (1 - acc_alpha) * a_k * shade[axis] * colour[k];

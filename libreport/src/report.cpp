@@ -8,7 +8,7 @@
 
 #include "gridwalk/core/atomic_file.hpp"
 #include "gridwalk/core/error.hpp"
-#include "gridwalk/map/dense_map.hpp"
+#include "gridwalk/map/grid_map.hpp"
 #include "gridwalk/report/table.hpp"
 #include "gridwalk/sim/scene.hpp"
 
@@ -66,17 +66,14 @@ std::string fixed(double v, int digits) {
 nlohmann::json view_data(const std::string& run, ReportResult* r) {
   nlohmann::json d;
   // The final map's occupied cells.
-  const map::DenseGridMap m = map::DenseGridMap::load((fs::path(run) / "map.gwm").string());
-  const map::GridSpec& g = m.spec();
+  const std::unique_ptr<map::GridMap> m = map::load_grid_map((fs::path(run) / "map.gwm").string());
+  const map::GridSpec g = m->bounds();
   nlohmann::json cells = nlohmann::json::array();
-  for (std::int64_t i = 0; i < g.cell_count(); ++i) {
-    if (m.state(i) != map::CellState::kObserved || m.occupancy(i) != map::Occupancy::kOccupied)
-      continue;
-    const Eigen::Vector3d c = g.center(i);
+  m->for_each_occupied([&](const Eigen::Vector3d& c) {
     cells.push_back(rounded(c.x(), 1e-3));
     cells.push_back(rounded(c.y(), 1e-3));
     cells.push_back(rounded(c.z(), 1e-3));
-  }
+  });
   r->map_cells = static_cast<int>(cells.size() / 3);
   const Eigen::Vector3d lo = g.min_corner(), hi = g.max_corner();
   d["map"] = {{"resolution", g.resolution},
@@ -222,10 +219,9 @@ ReportResult write_gate_report(const std::string& run) {
   attempt("ZMP and CoM", [&] { return plot_zmp_com(run, dir); });
   attempt("attitude", [&] { return plot_attitude(run, dir); });
   attempt("snapshots", [&] { return plot_snapshots(run, dir, 8); });
-  std::unique_ptr<map::DenseGridMap> map;
+  std::unique_ptr<map::GridMap> map;
   try {
-    map = std::make_unique<map::DenseGridMap>(
-        map::DenseGridMap::load((fs::path(run) / "map.gwm").string()));
+    map = map::load_grid_map((fs::path(run) / "map.gwm").string());
   } catch (const std::exception& e) {
     r.failures.push_back(std::string("map: ") + e.what());
   }

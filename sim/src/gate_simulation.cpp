@@ -10,6 +10,7 @@
 
 #include "gridwalk/core/error.hpp"
 #include "gridwalk/loco/robot_model.hpp"
+#include "gridwalk/map/map_builder.hpp"
 
 namespace gridwalk::sim {
 namespace {
@@ -118,7 +119,7 @@ struct GateSimulation::Impl {
   std::optional<loco::RobotModel> model;
   std::optional<loco::PatternGenerator> generator;
   std::optional<loco::StepPlanner> planner;
-  std::optional<map::DenseGridMap> map;
+  std::optional<map::MapBuilder> map;
   std::optional<Renderer> renderer;
   std::optional<map::StereoDepth> stereo;
 };
@@ -141,7 +142,13 @@ GateSimulation::GateSimulation(const Scene& scene, const GateSimOptions& options
   const map::GridSpec spec =
       map::GridSpec::from_bounds(options.map_min, options.map_max, options.resolution_m);
   spec.validate(200'000'000);
-  m.map.emplace(spec, options.map);
+  map::MapBuilderOptions mb;  // the paper's fixed box
+  mb.resolution_m = options.resolution_m;
+  mb.map = options.map;
+  mb.fixed_grid = true;
+  mb.grid_min = options.map_min;
+  mb.grid_max = options.map_max;
+  m.map.emplace(mb);
   m.renderer.emplace(scene, options.camera, options.render);
   m.stereo.emplace(options.camera.calibration(), options.stereo);
   m.model->require_link(options.camera_link);
@@ -149,7 +156,7 @@ GateSimulation::GateSimulation(const Scene& scene, const GateSimOptions& options
 
 GateSimulation::~GateSimulation() = default;
 
-const map::DenseGridMap& GateSimulation::map() const { return *impl_->map; }
+const map::DenseGridMap& GateSimulation::map() const { return *impl_->map->dense(); }
 const loco::StepPlanner& GateSimulation::planner() const { return *impl_->planner; }
 
 GateSimResult GateSimulation::run(const GateProgress& progress) {
@@ -190,10 +197,7 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
     const Status status = m.stereo->compute(f.left, f.right, X_WC, &frame);
     double t2 = now_s();
     r.times.stereo_s += t2 - t1;
-    if (status) {
-      m.map->integrate(frame);
-      ++r.frames;
-    }
+    if (status && m.map->add(frame)) ++r.frames;
     r.times.map_s += now_s() - t2;
   };
   for (std::uint64_t decision = 0;; ++decision) {
@@ -202,7 +206,7 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
 
     // Plan from T on: the soles and posture the pattern has there.
     const double t3 = now_s();
-    free = free_space_of(*m.map, o.min_observations, o.fill_gaps);
+    free = free_space_of(*m.map->dense(), o.min_observations, o.fill_gaps);
     // The first plan continues from the start, so that the standing before the first step is
     // the preview of it; later ones from T.
     const std::size_t k =

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "gridwalk/core/error.hpp"
+#include "gridwalk/core/stderr_capture.hpp"
 
 namespace gridwalk::tools {
 namespace {
@@ -55,6 +56,7 @@ void Progress::update(std::size_t done, const std::string& detail) {
   if (t - last_s_ < 0.5 && done < total_) return;
   last_s_ = t;
   const double elapsed = t - start_s_;
+  const std::lock_guard<std::recursive_mutex> lock(stderr_mutex());
   std::cerr << what_ << ": " << done << "/" << total_;
   if (done > 0 && done < total_) {
     const double left = elapsed / done * (total_ - done);
@@ -66,6 +68,7 @@ void Progress::update(std::size_t done, const std::string& detail) {
 }
 
 void Progress::finish() {
+  const std::lock_guard<std::recursive_mutex> lock(stderr_mutex());
   std::cerr << what_ << ": done in " << format_number(std::round((now_s() - start_s_) * 10) / 10)
             << " s" << std::endl;
 }

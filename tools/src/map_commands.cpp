@@ -1,20 +1,27 @@
 // gridwalk render, map, compare and bench map.
 #include <octomap/OcTree.h>
+#include <sys/resource.h>
 
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <functional>
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <sstream>
+#include <thread>
 
 #include "cli_util.hpp"
 #include "gridwalk/core/atomic_file.hpp"
 #include "gridwalk/core/error.hpp"
+#include "gridwalk/core/stderr_capture.hpp"
 #include "gridwalk/map/dense_map.hpp"
+#include "gridwalk/map/map_builder.hpp"
 #include "gridwalk/map/map_compare.hpp"
 #include "gridwalk/map/map_export.hpp"
 #include "gridwalk/map/octomap_layer.hpp"
+#include "gridwalk/map/sparse_map.hpp"
 #include "gridwalk/map/stereo_depth.hpp"
 #include "gridwalk/report/figures.hpp"
 #include "gridwalk/sim/renderer.hpp"
@@ -59,17 +66,17 @@ int run_render(const RenderArgs& a) {
   const std::vector<StampedPose> poses = read_tum(a.poses);
   const sim::Renderer renderer(scene, a.camera, a.render);
   stereo::create_dataset_folders(a.out);
-  stereo::StereoDataset d;
-  d.dir = a.out;
+  const fs::path dir(a.out);
   Progress progress("render", poses.size());
   std::vector<double> ms;
   for (std::size_t i = 0; i < poses.size(); ++i) {
     const double t0 = now_s();
     const sim::RenderedFrame f = renderer.render_stereo(poses[i].X_WS, i);
     ms.push_back(1000 * (now_s() - t0));
-    stereo::write_image(d.left_path(i), f.left);
-    stereo::write_image(d.right_path(i), f.right);
-    stereo::write_pfm(d.depth_path(i), f.depth_m);
+    const std::string name = stereo::frame_name(i);
+    stereo::write_image((dir / "left" / (name + ".png")).string(), f.left);
+    stereo::write_image((dir / "right" / (name + ".png")).string(), f.right);
+    stereo::write_pfm((dir / "depth" / (name + ".pfm")).string(), f.depth_m);
     progress.update(i + 1);
   }
   stereo::save_calibration_yaml((fs::path(a.out) / "calib.yaml").string(), a.camera.calibration());
@@ -85,151 +92,233 @@ int run_render(const RenderArgs& a) {
 
 // --- gridwalk map --------------------------------------------------------------------------
 struct MapArgs {
-  std::string dataset, out, grid = "2.5:7.5,-1:1,-0.5:1.5", band = "2:4", resume,
-                            depth_range = "1:10";
-  double resolution = 0.02, p_thd = 80;
+  std::vector<std::string> datasets;
+  std::string out, grid, clip, band = "auto", resume, depth_range = "auto", resolution = "auto",
+                               poses, camera_height = "auto";
+  double p_thd = 80, max_pose_gap = 0.02;
   bool octomap = false, true_depth = false, no_figures = false;
-  int window = 15, threads = 1;
+  int window = 15, threads = 1, jobs = 1, block_edge = 16;
   int checkpoint = 0;    // save map.gwm every this many mapped frames (0: at the end only)
   long first_frame = 0;  // start at this frame of the dataset (after a killed run)
 };
 
-int run_map(const MapArgs& a) {
-  const stereo::StereoDataset dataset = stereo::open_dataset(a.dataset);
-  map::MapOptions options;
-  parse_pair("--band", a.band, &options.band_near_m, &options.band_far_m);
-  options.p_thd_pct = a.p_thd;
-  options.threads = a.threads;
-  options.validate();
-  std::optional<DenseGridMap> dense;
-  if (!a.resume.empty()) {
-    dense.emplace(DenseGridMap::load(a.resume));
-    dense->set_p_thd(a.p_thd);
-  } else {
-    Eigen::Vector3d lo, hi;
-    map::parse_bounds("--grid", a.grid, &lo, &hi);
-    dense.emplace(GridSpec::from_bounds(lo, hi, a.resolution), options);
+// Depth noise of a stereo rig: sigma_Z = Z^2 sigma_d / (f B) with sigma_d = 0.2 px; the band
+// reaches where sigma_Z is one cell (the paper's rig at 2 cm: 3.9 m, its band 2 m to 4 m) and
+// starts at half of that.
+constexpr double kDisparityNoisePx = 0.2;
+
+// The settings of one dataset: the options, with "auto" resolved for its layout and rig.
+struct DatasetSettings {
+  map::MapBuilderOptions builder;
+  map::DatasetMapOptions run;
+  std::string band_rule, depth_rule;
+};
+
+void parse_box(const std::string& option, const std::string& text, Eigen::Vector3d* lo,
+               Eigen::Vector3d* hi) {
+  // "xmin:xmax,ymin:ymax,zmin:zmax"; an empty side (":2", "-1:", or ":") is open.
+  std::vector<std::string> axes;
+  std::stringstream s(text);
+  std::string part;
+  while (std::getline(s, part, ',')) axes.push_back(part);
+  if (axes.size() != 3)
+    throw InputError(option + " = " + text + " (expected xmin:xmax,ymin:ymax,zmin:zmax in metres)");
+  for (int a = 0; a < 3; ++a) {
+    const std::string& p = axes[static_cast<std::size_t>(a)];
+    const auto colon = p.find(':');
+    if (colon == std::string::npos)
+      throw InputError(option + " = " + text + " (expected min:max for each axis)");
+    auto value = [&](const std::string& v, double open) {
+      if (v.empty()) return open;
+      char* end = nullptr;
+      const double x = std::strtod(v.c_str(), &end);
+      if (end == v.c_str() || *end != '\0' || !std::isfinite(x))
+        throw InputError(option + " = " + text + " (" + v + " is not a number)");
+      return x;
+    };
+    (*lo)[a] = value(p.substr(0, colon), -1e9);
+    (*hi)[a] = value(p.substr(colon + 1), 1e9);
+    if (!((*lo)[a] < (*hi)[a])) throw InputError(option + " = " + text + " (min >= max)");
   }
-  map::StereoDepthOptions so;
-  parse_pair("--depth-range", a.depth_range, &so.depth_near_m, &so.depth_far_m);
-  so.matcher.window = a.window;
-  so.matcher.threads = a.threads;
-  std::optional<map::StereoDepth> stereo_depth;
-  if (!a.true_depth) stereo_depth.emplace(dataset.calibration, so);
-  const map::PinholeCamera true_camera =
-      map::pinhole_of(stereo::Rectifier(dataset.calibration).geometry());
-  std::optional<map::OctoMapLayer> octo;
-  if (a.octomap) octo.emplace(dense->spec().resolution, options.band_far_m);
-  if (a.checkpoint < 0)
-    throw InputError("--checkpoint = " + std::to_string(a.checkpoint) + " (expected >= 0)");
+}
+
+double resolution_of(const MapArgs& a, stereo::DatasetFormat f) {
+  if (a.resolution == "auto") return f == stereo::DatasetFormat::kKitti ? 0.05 : 0.02;
+  char* end = nullptr;
+  const double r = std::strtod(a.resolution.c_str(), &end);
+  if (end == a.resolution.c_str() || *end != '\0' || !(r >= 1e-4) || !std::isfinite(r))
+    throw InputError("--resolution = " + a.resolution +
+                     " (expected a cell size of at least 0.0001 m, or auto)");
+  return r;
+}
+
+DatasetSettings settings_for(const MapArgs& a, const stereo::StereoDataset& d) {
+  DatasetSettings s;
+  map::MapBuilderOptions& b = s.builder;
+  b.resolution_m = resolution_of(a, d.format);
+  b.map.p_thd_pct = a.p_thd;
+  b.map.threads = a.threads;
+  const stereo::StereoGeometry g = stereo::Rectifier(d.calibration).geometry();
+  if (a.band != "auto") {
+    parse_pair("--band", a.band, &b.map.band_near_m, &b.map.band_far_m);
+    s.band_rule = "given";
+  } else if (d.format == stereo::DatasetFormat::kGridwalk) {
+    b.map.band_near_m = 2.0, b.map.band_far_m = 4.0;
+    s.band_rule = "the paper's 2 m to 4 m";
+  } else {
+    b.map.band_far_m = std::sqrt(b.resolution_m * g.focal_px * g.baseline_m / kDisparityNoisePx);
+    b.map.band_near_m = 0.5 * b.map.band_far_m;
+    s.band_rule = "far: where the depth noise (0.2 px of disparity) is one cell, " +
+                  format_number(b.map.band_far_m) + " m; near: half of that";
+  }
+  b.map.validate();
+  if (!a.grid.empty()) {
+    b.fixed_grid = true;
+    map::parse_bounds("--grid", a.grid, &b.grid_min, &b.grid_max);
+  }
+  if (!a.clip.empty()) parse_box("--clip", a.clip, &b.sparse.clip_min, &b.sparse.clip_max);
+  b.sparse.block_edge = a.block_edge;
+  b.octomap = a.octomap;
+  map::DatasetMapOptions& r = s.run;
+  if (a.depth_range != "auto") {
+    parse_pair("--depth-range", a.depth_range, &r.stereo.depth_near_m, &r.stereo.depth_far_m);
+    s.depth_rule = "given";
+  } else if (d.format == stereo::DatasetFormat::kGridwalk) {
+    r.stereo.depth_near_m = 1.0, r.stereo.depth_far_m = 10.0;
+    s.depth_rule = "the paper's 1 m to 10 m";
+  } else {
+    r.stereo.depth_near_m = 0.5 * b.map.band_near_m;
+    r.stereo.depth_far_m = 2.5 * b.map.band_far_m;
+    s.depth_rule = "half the band's near end to 2.5 times its far end";
+  }
+  r.stereo.matcher.window = a.window;
+  r.stereo.matcher.threads = a.threads;
+  r.true_depth = a.true_depth;
+  return s;
+}
+
+nlohmann::json matrix_json(const Eigen::Isometry3d& X) {
+  nlohmann::json m = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) m.push_back(X.matrix()(r, c));
+  return m;
+}
+
+std::int64_t peak_rss_bytes() {
+  struct rusage u {};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<std::int64_t>(u.ru_maxrss) * 1024;
+}
+
+void say(const std::string& line) {
+  const std::lock_guard<std::recursive_mutex> lock(stderr_mutex());
+  std::cerr << line << std::endl;
+}
+
+// One dataset into OUT: the map and its files. Returns the summary and the exit code (0, 1 when
+// figures failed, 130 when interrupted). @throws InputError when nothing could be mapped.
+std::pair<nlohmann::json, int> map_one(const MapArgs& a, const stereo::StereoDataset& dataset,
+                                       const std::string& out_dir, const std::string& label) {
+  DatasetSettings st = settings_for(a, dataset);
+  map::StereoDepth(dataset.calibration, st.run.stereo);  // bad stereo options: before any file
   if (a.first_frame < 0 ||
       (a.first_frame > 0 && a.first_frame >= static_cast<long>(dataset.size())))
     throw InputError("--first-frame = " + std::to_string(a.first_frame) + " (the dataset has " +
                      std::to_string(dataset.size()) + " frames)");
-  make_folder("--out", a.out);
-  make_folder("--out", (fs::path(a.out) / "slices").string());
-
-  nlohmann::json failed = nlohmann::json::array();
-  std::vector<double> total_ms, depth_ms, map_ms, octo_ms;
-  Progress progress("map", dataset.size());
-  std::size_t stopped_at = dataset.size();
-  for (std::size_t i = static_cast<std::size_t>(a.first_frame); i < dataset.size(); ++i) {
-    if (interrupted()) {
-      stopped_at = i;
-      std::cerr << "gridwalk map: interrupted after " << i << " of " << dataset.size()
-                << " frames; writing what there is" << std::endl;
-      break;
-    }
-    const double t0 = now_s();
-    map::DepthFrame frame;
-    try {
-      if (a.true_depth) {
-        frame.depth_m = stereo::read_pfm(dataset.depth_path(i));
-        frame.camera = true_camera;
-        frame.X_WC = dataset.poses[i].X_WS;
-        if (frame.depth_m.cols != true_camera.width || frame.depth_m.rows != true_camera.height) {
-          throw InputError(dataset.depth_path(i) + " is " + std::to_string(frame.depth_m.cols) +
-                           "x" + std::to_string(frame.depth_m.rows) + "; the calibration is for " +
-                           std::to_string(true_camera.width) + "x" +
-                           std::to_string(true_camera.height));
-        }
-      } else {
-        const cv::Mat1b left = stereo::read_grey_image(dataset.left_path(i));
-        const cv::Mat1b right = stereo::read_grey_image(dataset.right_path(i));
-        if (Status s = stereo_depth->compute(left, right, dataset.poses[i].X_WS, &frame); !s) {
-          throw InputError(dataset.left_path(i) + ": " + s.message());
-        }
-      }
-    } catch (const InputError& e) {
-      failed.push_back({{"frame", i}, {"reason", e.what()}});
-      std::cerr << "gridwalk map: skipping frame " << i << ": " << e.what() << std::endl;
-      continue;
-    }
-    if (total_ms.empty()) {  // the paper's Fig. 6: one frame's labels (III-C), drawn as slices
-      std::vector<map::FrameLabel> labels;
-      const GridSpec& g = dense->spec();
-      DenseGridMap::label_frame(g, frame, dense->options().tolerance_m, &labels);
-      map::CellKey at;
-      const Eigen::Vector3d eye = frame.X_WC.translation();
-      const int k = g.key_of(Eigen::Vector3d(g.origin.x(), g.origin.y(), eye.z()), &at)
-                        ? at.k
-                        : g.size.z() / 2;
-      const int j = g.key_of(Eigen::Vector3d(g.origin.x(), eye.y(), g.origin.z()), &at)
-                        ? at.j
-                        : g.size.y() / 2;
-      stereo::write_image((fs::path(a.out) / "slices" / "labels_top.png").string(),
-                          map::frame_label_slice(g, labels, 2, k));
-      stereo::write_image((fs::path(a.out) / "slices" / "labels_side.png").string(),
-                          map::frame_label_slice(g, labels, 1, j));
-    }
-    const double t1 = now_s();
-    dense->integrate(frame);
-    // A checkpoint survives even a killed run (written whole, then renamed); its frame count
-    // says where to go on (--resume MAP --first-frame N).
-    if (a.checkpoint > 0 && (i + 1) % static_cast<std::size_t>(a.checkpoint) == 0)
-      dense->save((fs::path(a.out) / "map.gwm").string());
-    const double t2 = now_s();
-    if (octo) octo->insert(frame);
-    const double t3 = now_s();
-    depth_ms.push_back(1000 * (t1 - t0));
-    map_ms.push_back(1000 * (t2 - t1));
-    if (octo) octo_ms.push_back(1000 * (t3 - t2));
-    total_ms.push_back(1000 * (t3 - t0));
-    progress.update(i + 1, "depth " + std::to_string(static_cast<int>(depth_ms.back())) +
-                               " ms, map " + std::to_string(static_cast<int>(map_ms.back())) +
-                               " ms");
+  const fs::path out(out_dir);
+  st.builder.checkpoint_every = a.checkpoint;
+  st.builder.checkpoint_path = (out / "map.gwm").string();
+  std::optional<map::MapBuilder> builder;
+  if (!a.resume.empty()) {
+    builder.emplace(map::load_grid_map(a.resume), st.builder);
+  } else {
+    builder.emplace(st.builder);
   }
-  if (total_ms.empty() && stopped_at < dataset.size()) {
-    std::cerr << "gridwalk map: interrupted before any frame was mapped; nothing written"
-              << std::endl;
-    return kInterruptedExit;
+  make_folder("--out", out_dir);
+  make_folder("--out", (out / "slices").string());
+  std::optional<map::DepthFrame> first_view;
+  Progress progress(label, dataset.size());
+  st.run.first_frame = static_cast<std::size_t>(a.first_frame);
+  st.run.interrupted = [] { return interrupted(); };
+  st.run.progress = [&](std::size_t done, std::size_t, const std::string& note) {
+    progress.update(done, note);
+  };
+  st.run.on_failure = [&](const map::FrameFailure& f) {
+    say("gridwalk map: " + label + ": skipping frame " + std::to_string(f.frame) + ": " + f.reason);
+  };
+  st.run.first_frame_hook = [&](std::size_t, const map::DepthFrame& f) { first_view = f; };
+  const map::DatasetMapResult res = map::map_dataset(dataset, &*builder, st.run);
+  if (res.interrupted) {
+    say("gridwalk map: " + label + ": interrupted after " + std::to_string(res.stopped_at) +
+        " of " + std::to_string(dataset.size()) + " frames; writing what there is");
   }
-  if (total_ms.empty()) {
-    throw InputError("no frame of " + a.dataset + " could be mapped (first problem: " +
-                     (failed.empty() ? std::string("the dataset has no frames")
-                                     : failed[0]["reason"].get<std::string>()) +
-                     ")");
+  if (res.mapped == 0 && res.interrupted) {
+    say("gridwalk map: " + label + ": interrupted before any frame was mapped; nothing written");
+    return {nlohmann::json{{"interrupted", true}, {"frames", 0}}, kInterruptedExit};
   }
-  const fs::path out(a.out);
-  dense->save((out / "map.gwm").string());
-  map::write_octree((out / "map.bt").string(), *dense);
-  map::write_occupied_pcd((out / "occupied.pcd").string(), *dense);
-  const GridSpec& g = dense->spec();
-  stereo::write_image((out / "slices" / "top.png").string(),
-                      map::map_slice(*dense, 2, g.size.z() / 2));
-  stereo::write_image((out / "slices" / "side.png").string(),
-                      map::map_slice(*dense, 1, g.size.y() / 2));
+  if (res.mapped == 0) {
+    throw InputError(
+        "no frame of " + dataset.dir + " could be mapped (first problem: " +
+        (res.failed.empty() ? std::string("the dataset has no frames") : res.failed[0].reason) +
+        ")");
+  }
+  const map::GridMap& m = builder->map();
+  m.save((out / "map.gwm").string());
+  map::write_octree((out / "map.bt").string(), m);
+  map::write_occupied_pcd((out / "occupied.pcd").string(), m);
+  const GridSpec g = m.bounds();
+  stereo::write_image((out / "slices" / "top.png").string(), map::map_slice(m, 2, g.size.z() / 2));
+  stereo::write_image((out / "slices" / "side.png").string(), map::map_slice(m, 1, g.size.y() / 2));
   stereo::write_image((out / "slices" / "front.png").string(),
-                      map::map_slice(*dense, 0, g.size.x() / 2));
-  const map::MapStats s = dense->stats();
+                      map::map_slice(m, 0, g.size.x() / 2));
+  nlohmann::json outputs = {"map.gwm",        "map.bt",          "occupied.pcd",
+                            "slices/top.png", "slices/side.png", "slices/front.png"};
+  if (first_view) {
+    // The paper's Fig. 6: the first frame's labels (III-C) on their own, drawn as slices, over
+    // the map's box (dense) or the box of the first view's band (sparse).
+    GridSpec lg = g;
+    if (m.layout() == map::MapLayout::kSparse) {
+      map::SparseGridMap one(m.resolution(), m.options(), builder->options().sparse);
+      one.integrate(*first_view);
+      lg = one.bounds();
+    }
+    if (lg.cell_count() > 0 && lg.cell_count() <= DenseGridMap::kMaxCells / 4) {
+      std::vector<map::FrameLabel> labels;
+      DenseGridMap::label_frame(lg, *first_view, m.options().tolerance_m, &labels);
+      map::CellKey at;
+      const Eigen::Vector3d eye = first_view->X_WC.translation();
+      const int k = lg.key_of(Eigen::Vector3d(lg.origin.x(), lg.origin.y(), eye.z()), &at)
+                        ? at.k
+                        : lg.size.z() / 2;
+      const int j = lg.key_of(Eigen::Vector3d(lg.origin.x(), eye.y(), lg.origin.z()), &at)
+                        ? at.j
+                        : lg.size.y() / 2;
+      stereo::write_image((out / "slices" / "labels_top.png").string(),
+                          map::frame_label_slice(lg, labels, 2, k));
+      stereo::write_image((out / "slices" / "labels_side.png").string(),
+                          map::frame_label_slice(lg, labels, 1, j));
+      outputs.push_back("slices/labels_top.png");
+      outputs.push_back("slices/labels_side.png");
+    }
+  }
+  const map::MapStats s = m.stats();
+  nlohmann::json failed = nlohmann::json::array();
+  for (const map::FrameFailure& f : res.failed)
+    failed.push_back({{"frame", f.frame}, {"reason", f.reason}});
   nlohmann::json summary = {
-      {"dataset", a.dataset},
-      {"frames", total_ms.size()},
+      {"dataset", dataset.dir},
+      {"dataset_format", stereo::dataset_format_name(dataset.format)},
+      {"world_from_first_camera", matrix_json(dataset.world_from_first_camera)},
+      {"world_frame", dataset.world_frame},
+      {"poses_source", dataset.poses_source},
+      {"frames", res.mapped},
       {"frames_total", dataset.size()},
-      {"interrupted", stopped_at < dataset.size()},
+      {"interrupted", res.interrupted},
       {"frames_failed", failed},
-      {"frames_in_map", dense->frames()},
+      {"frames_in_map", m.frames()},
       {"source", a.true_depth ? "true depth" : "stereo"},
+      {"layout", map::map_layout_name(m.layout())},
+      {"resolution", m.resolution()},
       {"grid", grid_json(g)},
       {"cells", s.cells},
       {"occupied_cells", s.occupied},
@@ -238,21 +327,28 @@ int run_map(const MapArgs& a) {
       {"hidden_cells", s.hidden},
       {"unknown_cells", s.unknown},
       {"out_of_view_cells", s.out_of_view},
-      {"p_thd", dense->options().p_thd_pct},
-      {"band", {dense->options().band_near_m, dense->options().band_far_m}},
-      {"bytes_per_cell", dense->bytes_per_cell()},
-      {"ms_per_frame_median", median(total_ms)},
-      {"depth_ms_median", median(depth_ms)},
-      {"map_ms_median", median(map_ms)},
-      {"outputs",
-       {"map.gwm", "map.bt", "occupied.pcd", "slices/top.png", "slices/side.png",
-        "slices/front.png", "slices/labels_top.png", "slices/labels_side.png"}}};
-  if (octo) {
-    octo->tree().writeBinary((out / "octomap.bt").string());
-    const map::Agreement ag =
-        map::compare_maps(g, map::occupancy_of(*dense),
-                          [&](const Eigen::Vector3d& p) { return octo->occupancy_at(p); });
-    summary["octomap_ms_median"] = median(octo_ms);
+      {"p_thd", m.options().p_thd_pct},
+      {"band", {m.options().band_near_m, m.options().band_far_m}},
+      {"band_rule", st.band_rule},
+      {"depth_range", {st.run.stereo.depth_near_m, st.run.stereo.depth_far_m}},
+      {"depth_range_rule", st.depth_rule},
+      {"bytes_per_cell", 4},
+      {"memory_bytes", m.memory_bytes()},
+      {"peak_rss_bytes", peak_rss_bytes()},
+      {"ms_per_frame_median", median(res.total_ms)},
+      {"depth_ms_median", median(res.depth_ms)},
+      {"map_ms_median", median(builder->map_ms())},
+      {"outputs", outputs}};
+  if (dataset.format == stereo::DatasetFormat::kEuroc)
+    summary["pose_gap_max_s"] = dataset.pose_gap_max_s;
+  if (m.layout() == map::MapLayout::kSparse)
+    summary["blocks"] = dynamic_cast<const map::SparseGridMap&>(m).block_count();
+  if (map::OctoMapLayer* octo = builder->octomap()) {
+    write_file_atomically((out / "octomap.bt").string(),
+                          [&](const std::string& tmp) { return octo->tree().writeBinary(tmp); });
+    const map::Agreement ag = map::compare_maps(
+        g, map::occupancy_of(m), [&](const Eigen::Vector3d& p) { return octo->occupancy_at(p); });
+    summary["octomap_ms_median"] = median(builder->octomap_ms());
     summary["octomap_agreement"] = {{"occupied_jaccard", ag.occupied_jaccard},
                                     {"known_agreement", ag.known_agreement}};
     summary["outputs"].push_back("octomap.bt");
@@ -261,19 +357,18 @@ int run_map(const MapArgs& a) {
   nlohmann::json figures = nlohmann::json::array(), figure_failures = nlohmann::json::array();
   if (!a.no_figures) {
     const std::string dir = (out / "figures").string();
-    const double eye_z = dataset.poses.empty() ? 0.5 : dataset.poses[0].X_WS.translation().z();
-    const double eye_y = dataset.poses.empty() ? 0.0 : dataset.poses[0].X_WS.translation().y();
+    const Eigen::Vector3d eye = dataset.world_from_first_camera.translation();
     for (const auto& [name, make] :
          std::vector<std::pair<std::string, std::function<report::Figure()>>>{
-             {"map_cells", [&] { return report::plot_map_cells(*dense, dir, "map_cells"); }},
+             {"map_cells", [&] { return report::plot_map_cells(m, dir, "map_cells"); }},
              {"map_slices", [&] {
-                return report::plot_map_slices(*dense, dir, "map_slices", {0.3, eye_z}, eye_y);
+                return report::plot_map_slices(m, dir, "map_slices", {0.3, eye.z()}, eye.y());
               }}}) {
       try {
         figures.push_back("figures/" + make().stem + ".png");
       } catch (const std::exception& e) {
         figure_failures.push_back(name + ": " + e.what());
-        std::cerr << "gridwalk map: not made: " << name << ": " << e.what() << std::endl;
+        say("gridwalk map: " + label + ": not made: " + name + ": " + e.what());
       }
     }
   }
@@ -281,9 +376,212 @@ int run_map(const MapArgs& a) {
   summary["figure_failures"] = figure_failures;
   write_json((out / "summary.json").string(), summary);
   progress.finish();
-  print_json(summary);
-  if (stopped_at < dataset.size()) return kInterruptedExit;
-  return figure_failures.empty() ? 0 : 1;
+  const int code = res.interrupted ? kInterruptedExit : figure_failures.empty() ? 0 : 1;
+  return {summary, code};
+}
+
+// Folder names for a batch's datasets: the last folder's name, with parents prefixed (joined by
+// '_') until every name is unique.
+std::vector<std::string> unique_names(const std::vector<std::string>& dirs) {
+  std::vector<std::vector<std::string>> parts;
+  for (const std::string& d : dirs) {
+    std::vector<std::string> p;
+    for (const auto& e : fs::weakly_canonical(fs::absolute(d))) {
+      const std::string s = e.string();
+      if (!s.empty() && s != "/") p.push_back(s);
+    }
+    parts.push_back(p);
+  }
+  std::vector<std::size_t> depth(dirs.size(), 1);
+  auto name = [&](std::size_t i) {
+    std::string n;
+    const auto& p = parts[i];
+    for (std::size_t k = p.size() - std::min(depth[i], p.size()); k < p.size(); ++k)
+      n += (n.empty() ? "" : "_") + p[k];
+    return n.empty() ? std::string("dataset") : n;
+  };
+  for (int round = 0; round < 64; ++round) {
+    bool changed = false;
+    for (std::size_t i = 0; i < dirs.size(); ++i) {
+      for (std::size_t j = 0; j < dirs.size(); ++j) {
+        if (i != j && name(i) == name(j) && depth[i] < parts[i].size()) {
+          ++depth[i];
+          changed = true;
+        }
+      }
+    }
+    if (!changed) break;
+  }
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < dirs.size(); ++i) {
+    std::string n = name(i);
+    int copy = 2;
+    while (std::find(out.begin(), out.end(), n) != out.end())
+      n = name(i) + "_" + std::to_string(copy++);
+    out.push_back(n);
+  }
+  return out;
+}
+
+stereo::DatasetOptions dataset_options(const MapArgs& a) {
+  stereo::DatasetOptions o;
+  o.poses_path = a.poses;
+  if (a.camera_height != "auto") {
+    o.fit_ground = false;
+    char* end = nullptr;
+    o.kitti_camera_height_m = std::strtod(a.camera_height.c_str(), &end);
+    if (end == a.camera_height.c_str() || *end != '\0' || !std::isfinite(o.kitti_camera_height_m))
+      throw InputError("--camera-height = " + a.camera_height + " (expected metres or auto)");
+  }
+  o.max_pose_gap_s = a.max_pose_gap;
+  o.validate();
+  return o;
+}
+
+// Every option checked before any dataset is read or any file written.
+void check_map_args(const MapArgs& a) {
+  FieldErrors e;
+  if (a.datasets.empty()) e.add("--dataset", "none", "at least one dataset folder");
+  if (a.jobs < 1 || a.jobs > 64) e.add("--jobs", std::to_string(a.jobs), "1 to 64");
+  if (a.threads < 1 || a.threads > 256) e.add("--threads", std::to_string(a.threads), "1 to 256");
+  if (a.checkpoint < 0) e.add("--checkpoint", std::to_string(a.checkpoint), ">= 0");
+  if (a.window < 3 || a.window % 2 == 0)
+    e.add("--window", std::to_string(a.window), "an odd number >= 3");
+  e.throw_if_any("bad options");
+  resolution_of(a, stereo::DatasetFormat::kGridwalk);
+  if (a.band != "auto") {
+    map::MapOptions o;
+    parse_pair("--band", a.band, &o.band_near_m, &o.band_far_m);
+    o.p_thd_pct = a.p_thd;
+    o.validate();
+  } else {
+    map::MapOptions o;
+    o.p_thd_pct = a.p_thd;
+    o.validate();
+  }
+  if (a.depth_range != "auto") {
+    double n = 0, f = 0;
+    parse_pair("--depth-range", a.depth_range, &n, &f);
+    if (!(n > 0) || !(f > n))
+      throw InputError("--depth-range = " + a.depth_range + " (expected 0 < near < far)");
+  }
+  Eigen::Vector3d lo, hi;
+  if (!a.grid.empty()) {
+    map::parse_bounds("--grid", a.grid, &lo, &hi);
+    GridSpec::from_bounds(lo, hi, resolution_of(a, stereo::DatasetFormat::kGridwalk))
+        .validate(DenseGridMap::kMaxCells);
+  }
+  if (!a.clip.empty()) parse_box("--clip", a.clip, &lo, &hi);
+  if (!a.grid.empty() && !a.clip.empty())
+    throw InputError(
+        "--grid and --clip: give one (--grid: the paper's dense box; --clip: a box "
+        "the sparse map stays in)");
+  map::SparseMapOptions so;
+  so.block_edge = a.block_edge;
+  so.validate();
+  dataset_options(a);
+}
+
+int run_map(const MapArgs& a) {
+  check_map_args(a);
+  // The datasets: each folder given, or the datasets inside it.
+  struct Entry {
+    std::string dir, error;
+  };
+  std::vector<Entry> entries;
+  for (const std::string& d : a.datasets) {
+    std::error_code ec;
+    if (stereo::is_dataset_folder(d) || !fs::is_directory(d, ec)) {
+      entries.push_back({d, ""});
+      continue;
+    }
+    const std::vector<std::string> inside = stereo::find_datasets(d);
+    if (inside.empty()) entries.push_back({d, ""});  // its error comes when it is opened
+    for (const std::string& s : inside) entries.push_back({s, ""});
+  }
+  const bool batch = entries.size() > 1;
+  if (!batch) {
+    const stereo::StereoDataset dataset = stereo::open_dataset(entries[0].dir, dataset_options(a));
+    const auto [summary, code] = map_one(a, dataset, a.out, "map");
+    if (code != kInterruptedExit || summary.value("frames", 0) > 0) print_json(summary);
+    return code;
+  }
+  for (const char* o : {"--resume", "--first-frame", "--poses"}) {
+    const bool given = (std::string(o) == "--resume" && !a.resume.empty()) ||
+                       (std::string(o) == "--first-frame" && a.first_frame != 0) ||
+                       (std::string(o) == "--poses" && !a.poses.empty());
+    if (given)
+      throw InputError(std::string(o) + " goes with one dataset; " +
+                       std::to_string(entries.size()) + " were given");
+  }
+  std::vector<std::string> dirs;
+  for (const Entry& e : entries) dirs.push_back(e.dir);
+  const std::vector<std::string> names = unique_names(dirs);
+  make_folder("--out", a.out);
+  std::vector<nlohmann::json> results(entries.size());
+  std::vector<int> codes(entries.size(), 0);
+  std::atomic<std::size_t> next{0};
+  auto worker = [&] {
+    for (std::size_t i = next++; i < entries.size(); i = next++) {
+      const std::string out = (fs::path(a.out) / names[i]).string();
+      nlohmann::json r = {{"dataset", entries[i].dir}, {"name", names[i]}, {"out", names[i]}};
+      if (interrupted()) {
+        r["status"] = "not started";
+        codes[i] = kInterruptedExit;
+        results[i] = r;
+        continue;
+      }
+      try {
+        const stereo::StereoDataset d = stereo::open_dataset(entries[i].dir, dataset_options(a));
+        r["dataset_format"] = stereo::dataset_format_name(d.format);
+        const auto [summary, code] = map_one(a, d, out, "map " + names[i]);
+        codes[i] = code;
+        r["status"] = code == kInterruptedExit ? "interrupted" : "mapped";
+        r["frames"] = summary.value("frames", 0);
+        r["frames_total"] = summary.value("frames_total", 0);
+        r["frames_failed"] =
+            summary.contains("frames_failed") ? summary["frames_failed"].size() : 0;
+        r["occupied_cells"] = summary.value("occupied_cells", 0);
+        r["memory_bytes"] = summary.value("memory_bytes", 0);
+        r["ms_per_frame_median"] = summary.value("ms_per_frame_median", 0.0);
+        if (!summary.value("figure_failures", nlohmann::json::array()).empty())
+          r["figure_failures"] = summary["figure_failures"];
+      } catch (const InputError& e) {
+        codes[i] = 2;
+        r["status"] = "failed";
+        r["reason"] = e.what();
+        say("gridwalk map: " + names[i] + ": failed: " + e.what());
+      } catch (const std::exception& e) {
+        codes[i] = 1;
+        r["status"] = "failed";
+        r["reason"] = std::string("internal error: ") + e.what();
+        say("gridwalk map: " + names[i] + ": internal error: " + e.what());
+      }
+      results[i] = r;
+    }
+  };
+  const int jobs = std::min<int>(a.jobs, static_cast<int>(entries.size()));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < jobs; ++t) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  int failed = 0, code = 0;
+  for (const int c : codes) {
+    failed += c == 2 || c == 1;
+    if (c == kInterruptedExit) code = kInterruptedExit;
+  }
+  if (code == 0) {
+    for (const int c : codes) code = std::max(code, c == 2 ? 2 : c == 1 ? 1 : 0);
+    if (failed > 0) code = 2;
+  }
+  nlohmann::json batch_json = {{"datasets", results},
+                               {"mapped", static_cast<int>(entries.size()) - failed},
+                               {"failed", failed},
+                               {"jobs", jobs},
+                               {"peak_rss_bytes", peak_rss_bytes()}};
+  write_json((fs::path(a.out) / "batch.json").string(), batch_json);
+  print_json(batch_json);
+  return code;
 }
 
 // --- gridwalk compare ----------------------------------------------------------------------
@@ -389,14 +687,53 @@ int run_bench_map(const BenchMapArgs& a) {
   o.band_near_m = 1.0;
   o.band_far_m = 10.0;
   o.threads = threads;
+  // One layout's figures: the median time of an update of the same frame, per labelled cell,
+  // and the bytes the map holds per cell in view (not OutOfView).
+  auto measure = [&](map::GridMap& m) {
+    m.integrate(frame);  // warm-up (and the sparse map's allocation)
+    std::vector<double> t;
+    for (int r = 0; r < runs; ++r) {
+      const double t0 = now_s();
+      m.integrate(frame);
+      t.push_back(1000 * (now_s() - t0));
+    }
+    const map::MapStats s = m.stats();
+    const double ms = median(t);
+    const std::int64_t in_view = s.cells - s.out_of_view;
+    return nlohmann::json{
+        {"layout", map::map_layout_name(m.layout())},
+        {"ms_median", ms},
+        {"labelled_cells", m.last_updated_cells()},
+        {"ns_per_updated_cell",
+         ms * 1e6 / static_cast<double>(std::max<std::int64_t>(1, m.last_updated_cells()))},
+        {"stored_cells", s.cells},
+        {"cells_in_view", in_view},
+        {"memory_bytes", m.memory_bytes()},
+        {"bytes_per_observed_cell", static_cast<double>(m.memory_bytes()) /
+                                        static_cast<double>(std::max<std::int64_t>(1, in_view))}};
+  };
   DenseGridMap dense(g, o);
-  dense.integrate(frame);  // warm-up
-  std::vector<double> t_dense, t_octo;
-  for (int r = 0; r < runs; ++r) {
-    const double t0 = now_s();
-    dense.integrate(frame);
-    t_dense.push_back(1000 * (now_s() - t0));
+  nlohmann::json layouts = nlohmann::json::array();
+  layouts.push_back(measure(dense));
+  layouts.back()["name"] = "dense, the paper's box";
+  const double md = layouts.back()["ms_median"].get<double>();
+  for (const int edge : {8, 16}) {
+    map::SparseMapOptions so;
+    so.block_edge = edge;
+    so.clip_min = g.min_corner();
+    so.clip_max = g.max_corner();
+    map::SparseGridMap clipped(g.resolution, o, so);
+    layouts.push_back(measure(clipped));
+    layouts.back()["name"] = "sparse " + std::to_string(edge) + "^3, clipped to the paper's box";
+    layouts.back()["block_edge"] = edge;
+    so.clip_min.setConstant(-1e9);
+    so.clip_max.setConstant(1e9);
+    map::SparseGridMap open(g.resolution, o, so);
+    layouts.push_back(measure(open));
+    layouts.back()["name"] = "sparse " + std::to_string(edge) + "^3, the whole frustum 1-10 m";
+    layouts.back()["block_edge"] = edge;
   }
+  std::vector<double> t_octo;
   std::size_t points = 0;
   for (int r = 0; r < octomap_runs; ++r) {
     map::OctoMapLayer octo(g.resolution, o.band_far_m,
@@ -406,7 +743,7 @@ int run_bench_map(const BenchMapArgs& a) {
     t_octo.push_back(1000 * (now_s() - t0));
     points = octo.tree().size();
   }
-  const double md = median(t_dense), mo = median(t_octo);
+  const double mo = median(t_octo);
   print_json(
       {{"cells", g.cell_count()},
        {"grid", grid_json(g)},
@@ -416,6 +753,7 @@ int run_bench_map(const BenchMapArgs& a) {
        {"octomap_runs", octomap_runs},
        {"gridwalk_ms_median", md},
        {"ns_per_cell", md * 1e6 / static_cast<double>(g.cell_count())},
+       {"layouts", layouts},
        {"octomap_ms_median", mo},
        {"octomap_nodes", points},
        {"octomap_settings", "insertPointCloud(maxrange 10 m, lazy_eval false, discretize false)"},
@@ -451,20 +789,37 @@ void add_map_commands(CLI::App& app, CLI::App* bench) {
   {
     auto a = std::make_shared<MapArgs>();
     CLI::App* sub = app.add_subcommand(
-        "map", "stereo on every frame of a dataset, accumulated into the paper's 3D grid map");
-    sub->add_option("--dataset", a->dataset,
-                    "dataset folder (calib.yaml, poses.txt, left/, right/)")
+        "map",
+        "stereo on every frame of a dataset (gridwalk, KITTI odometry or EuRoC layout), "
+        "accumulated into the paper's 3D grid map");
+    sub->add_option("--dataset", a->datasets,
+                    "dataset folder, as it is: gridwalk (calib.yaml, poses.txt, left/, right/), "
+                    "KITTI odometry (sequences/NN: image_0/, image_1/, calib.txt) or EuRoC "
+                    "(mav0/cam0, mav0/cam1); several, or a folder of them, map each into OUT/NAME/")
         ->required();
     sub->add_option("--out", a->out, "output folder")->required();
-    sub->add_option("--resolution", a->resolution, "cell size [m]")->capture_default_str();
+    sub->add_option("--poses", a->poses,
+                    "poses instead of the dataset's own: TUM lines or KITTI rows (KITTI: the left "
+                    "camera in the first one's frame; EuRoC: TUM, the body in the world)");
+    sub->add_option("--resolution", a->resolution,
+                    "cell size [m]; auto: 0.05 for KITTI, 0.02 otherwise")
+        ->capture_default_str();
     sub->add_option("--p-thd", a->p_thd, "occupied when CNT_o / (CNT_o + CNT_v) >= p_thd [%]")
         ->capture_default_str();
-    sub->add_option("--band", a->band, "accumulate cells at camera depths near:far [m]")
+    sub->add_option("--band", a->band,
+                    "accumulate cells at camera depths near:far [m]; auto: 2:4 for the gridwalk "
+                    "layout (the paper's), else from the rig (far: depth noise of one cell)")
         ->capture_default_str();
-    sub->add_option("--grid", a->grid, "map space xmin:xmax,ymin:ymax,zmin:zmax [m], world frame")
+    sub->add_option("--grid", a->grid,
+                    "the paper's fixed box xmin:xmax,ymin:ymax,zmin:zmax [m], world frame (dense "
+                    "layout); without it the map grows with what the views reach (sparse blocks)");
+    sub->add_option("--clip", a->clip,
+                    "sparse map only: keep cells inside xmin:xmax,ymin:ymax,zmin:zmax [m] (a side "
+                    "may be left open, e.g. ':,:,-1:4')");
+    sub->add_option("--block-edge", a->block_edge, "sparse map: cells along a block's edge")
         ->capture_default_str();
     sub->add_option("--resume", a->resume,
-                    "continue accumulating into this map file (its grid and band)");
+                    "continue accumulating into this map file (its layout, grid and band)");
     sub->add_flag("--no-figures", a->no_figures, "write the maps only (no figures/)");
     sub->add_option("--checkpoint", a->checkpoint,
                     "also save OUT/map.gwm after every N-th frame of the dataset, so that a killed "
@@ -477,9 +832,20 @@ void add_map_commands(CLI::App& app, CLI::App* bench) {
                   "also build an OctoMap from the same range data and compare");
     sub->add_flag("--true-depth", a->true_depth, "map the dataset's true depth instead of stereo");
     sub->add_option("--window", a->window, "stereo window [px]")->capture_default_str();
-    sub->add_option("--depth-range", a->depth_range, "stereo searches depths near:far [m]")
+    sub->add_option("--depth-range", a->depth_range,
+                    "stereo searches depths near:far [m]; auto: 1:10 for the gridwalk layout (the "
+                    "paper's), else half the band's near end to 2.5 times its far end")
         ->capture_default_str();
-    sub->add_option("--threads", a->threads, "threads for stereo and the map")
+    sub->add_option("--threads", a->threads, "threads for stereo and the map (per dataset)")
+        ->capture_default_str();
+    sub->add_option("--jobs", a->jobs, "datasets mapped at once (batch)")->capture_default_str();
+    sub->add_option("--camera-height", a->camera_height,
+                    "KITTI: the first left camera's height above the floor z = 0 [m], level; auto: "
+                    "the floor plane fitted to the first pair")
+        ->capture_default_str();
+    sub->add_option(
+           "--max-pose-gap", a->max_pose_gap,
+           "EuRoC: frames further than this from every ground-truth stamp have no pose [s]")
         ->capture_default_str();
     set_command(sub, [a] { return run_map(*a); });
   }

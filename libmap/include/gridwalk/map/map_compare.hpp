@@ -12,8 +12,8 @@ namespace gridwalk::map {
 /// What a map says at a point (a dense map, an OctoMap, ...).
 using OccupancyAt = std::function<Occupancy(const Eigen::Vector3d& p_W)>;
 
-/// The dense map's answer at a point (unknown outside its grid).
-OccupancyAt occupancy_of(const DenseGridMap& map);
+/// A map's answer at a point (unknown where it stores nothing). The map must outlive it.
+OccupancyAt occupancy_of(const GridMap& map);
 
 /// Cell-by-cell agreement of two maps over the centres of a grid.
 struct Agreement {

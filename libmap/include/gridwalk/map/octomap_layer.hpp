@@ -41,8 +41,8 @@ class OctoMapLayer {
   bool discretize_ = true;
 };
 
-/// Writes the dense map as an OcTree: occupied and free cells by p_thd, unseen cells left out
-/// (unknown). `.bt` (maximum likelihood, binary) or `.ot` (full data) by the extension; atomic.
-void write_octree(const std::string& path, const DenseGridMap& map);
+/// Writes a map (either layout) as an OcTree: occupied and free cells by p_thd, unseen cells left
+/// out (unknown). `.bt` (maximum likelihood, binary) or `.ot` (full data) by the extension; atomic.
+void write_octree(const std::string& path, const GridMap& map);
 
 }  // namespace gridwalk::map

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "gridwalk/map/dense_map.hpp"
+#include "gridwalk/map/grid_map.hpp"
 #include "gridwalk/sim/renderer.hpp"
 #include "gridwalk/stereo/matcher.hpp"
 
@@ -29,21 +29,20 @@ struct MapViewOptions {
   double hidden_alpha = 0.3, out_of_view_alpha = 0.15;
   int threads = 2;
 };
-cv::Mat3b render_map_view(const map::DenseGridMap& map, const Eigen::Isometry3d& X_WC,
+cv::Mat3b render_map_view(const map::GridMap& map, const Eigen::Isometry3d& X_WC,
                           const sim::CameraModel& camera, const MapViewOptions& options);
 
 /// A camera at `eye` looking at `target` (image x to the right, z up in the picture).
 Eigen::Isometry3d look_at(const Eigen::Vector3d& eye, const Eigen::Vector3d& target);
 
 /// The map from a viewpoint behind and to the left of its near end, with a legend and counts.
-Figure plot_map_cells(const map::DenseGridMap& map, const std::string& dir, const std::string& stem,
+Figure plot_map_cells(const map::GridMap& map, const std::string& dir, const std::string& stem,
                       const MapViewOptions& options = MapViewOptions());
 
 /// Axis-aligned slices of the map's labels: horizontal at `heights_m`, and vertical along x at
 /// y = `y_m`.
-Figure plot_map_slices(const map::DenseGridMap& map, const std::string& dir,
-                       const std::string& stem, const std::vector<double>& heights_m,
-                       double y_m = 0.0);
+Figure plot_map_slices(const map::GridMap& map, const std::string& dir, const std::string& stem,
+                       const std::vector<double>& heights_m, double y_m = 0.0);
 
 /// Stereo (the paper's Fig. 6 lower left): the left image, the disparity colour-mapped with the
 /// pixels that have none in black, and which filter removed which pixels, with counts.
