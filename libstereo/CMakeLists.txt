@@ -25,8 +25,8 @@ target_link_libraries(gridwalk_stereo
 if(GRIDWALK_BUILD_TESTS)
   gridwalk_test(stereo_test
     SOURCES tests/matcher_test.cpp tests/filters_test.cpp tests/calibration_test.cpp
-            tests/io_test.cpp tests/evaluation_test.cpp
-    LIBS gridwalk::stereo opencv_imgcodecs)
+            tests/io_test.cpp tests/evaluation_test.cpp tests/dataset_test.cpp
+    LIBS gridwalk::stereo opencv_imgcodecs opencv_video)
 endif()
 # The AVX2 and portable paths must give bit-identical disparities: no fused multiply-adds.
 target_compile_options(gridwalk_stereo PRIVATE -ffp-contract=off)

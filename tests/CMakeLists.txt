@@ -19,3 +19,4 @@ set_tests_properties(InstallTest.OutsideProjectFindsTheInstalledPackage PROPERTI
 gridwalk_test(map_integration_test SOURCES map_integration_test.cpp LIBS gridwalk::map gridwalk::sim)
 gridwalk_test(fuzz_regression_test SOURCES fuzz_regression_test.cpp
               LIBS gridwalk::stereo gridwalk::map gridwalk::sim gridwalk::loco)
+gridwalk_test(real_data_test SOURCES real_data_test.cpp LIBS gridwalk::map gridwalk::stereo opencv_calib3d)

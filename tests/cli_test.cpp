@@ -464,6 +464,122 @@ TEST_F(CliMapTest, BadFramesAreReportedAndTheRestMapped) {
   EXPECT_NE(none.err.find("no frame"), std::string::npos) << none.err;
 }
 
+// A copy of the shared KITTI excerpt with only its first `frames` frames, at
+// ROOT/sequences/06 (the official download's layout, poses at ROOT/poses/06.txt).
+std::string kitti_copy(const fs::path& root, int frames) {
+  const fs::path from = fs::path(GRIDWALK_SHARED_DIR) / "datasets/kitti/odometry_06_0-50";
+  fs::create_directories(root / "sequences" / "06" / "image_0");
+  fs::create_directories(root / "sequences" / "06" / "image_1");
+  fs::create_directories(root / "poses");
+  fs::copy_file(from / "poses/06.txt", root / "poses/06.txt");
+  fs::copy_file(from / "sequences/06/calib.txt", root / "sequences/06/calib.txt");
+  for (int i = 0; i < frames; ++i) {
+    char name[16];
+    std::snprintf(name, sizeof(name), "%06d.png", i);
+    for (const char* side : {"image_0", "image_1"})
+      fs::copy_file(from / "sequences/06" / side / name, root / "sequences/06" / side / name);
+  }
+  return (root / "sequences" / "06").string();
+}
+
+TEST_F(CliMapTest, RealSequencesMapAsTheyAre) {
+  const std::string euroc =
+      std::string(GRIDWALK_SHARED_DIR) + "/datasets/euroc/V1_01_easy_frames21-60";
+  if (!fs::exists(euroc)) GTEST_SKIP() << "the shared EuRoC excerpt is absent";
+  const Outcome r = run({"map", "--dataset", euroc, "--poses", euroc + "/groundtruth_body_tum.txt",
+                         "--out", path("euroc"), "--no-figures"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(read_file(path("euroc/summary.json")));
+  EXPECT_EQ(j["dataset_format"], "euroc");
+  EXPECT_EQ(j["layout"], "sparse");
+  EXPECT_EQ(j["frames"], 40);
+  EXPECT_LT(j["pose_gap_max_s"].get<double>(), 0.003);
+  ASSERT_EQ(j["world_from_first_camera"].size(), 16u);
+  EXPECT_NEAR(j["world_from_first_camera"][11].get<double>(), 0.926, 0.01);  // camera z (Vicon)
+  EXPECT_DOUBLE_EQ(j["world_from_first_camera"][15].get<double>(), 1.0);
+  EXPECT_NEAR(j["band"][1].get<double>(), 2.19, 0.02);  // sqrt(0.02 f B / 0.2 px)
+  EXPECT_GT(j["occupied_cells"].get<long>(), 5000);
+  EXPECT_GT(j["memory_bytes"].get<long>(), 4 * j["cells"].get<long>());
+  EXPECT_EQ(static_cast<long>(stereo::read_pcd(path("euroc/occupied.pcd")).size()),
+            j["occupied_cells"].get<long>());
+  // The .bt holds the sparse map's cells exactly.
+  const Outcome c = run({"compare", path("euroc/map.gwm"), path("euroc/map.bt")});
+  ASSERT_EQ(c.code, 0) << c.err;
+  EXPECT_EQ(nlohmann::json::parse(c.out)["occupied_jaccard"].get<double>(), 1.0);
+  // The floor of the Vicon room is z = 0: most occupied cells lie on it.
+  const auto cloud = stereo::read_pcd(path("euroc/occupied.pcd"));
+  long floor = 0;
+  for (const auto& p : cloud.points) floor += std::abs(p.z) < 0.1;
+  EXPECT_GT(floor, static_cast<long>(cloud.size()) / 2);
+}
+
+TEST_F(CliMapTest, ABatchMapsEachDatasetIntoItsOwnFolderAndNamesTheOneThatFails) {
+  if (!fs::exists(std::string(GRIDWALK_SHARED_DIR) + "/datasets/kitti/odometry_06_0-50"))
+    GTEST_SKIP() << "the shared KITTI excerpt is absent";
+  // Two downloads whose sequences share the folder name 06, and a third without calib.txt.
+  const std::string a = kitti_copy(path("a"), 3), b = kitti_copy(path("b"), 3);
+  const std::string bad = kitti_copy(path("bad"), 2);
+  fs::remove(bad + "/calib.txt");
+  // One frame's right image of another size: reported and skipped, the others mapped.
+  cv::imwrite(b + "/image_1/000001.png", cv::Mat1b(100, 200, std::uint8_t{128}));
+  auto args =
+      std::vector<std::string>{"map",       "--dataset", a,       "--dataset",   b,
+                               "--dataset", bad,         "--out", path("batch"), "--no-figures"};
+  const Outcome r = run(args);
+  EXPECT_EQ(r.code, 2) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(read_file(path("batch/batch.json")));
+  EXPECT_EQ(nlohmann::json::parse(r.out), j);
+  ASSERT_EQ(j["datasets"].size(), 3u);
+  EXPECT_EQ(j["mapped"], 2);
+  EXPECT_EQ(j["failed"], 1);
+  const nlohmann::json& da = j["datasets"][0];
+  const nlohmann::json& db = j["datasets"][1];
+  const nlohmann::json& dbad = j["datasets"][2];
+  EXPECT_EQ(da["name"], "a_sequences_06");
+  EXPECT_EQ(db["name"], "b_sequences_06");
+  EXPECT_EQ(dbad["name"], "bad_sequences_06");
+  EXPECT_EQ(da["status"], "mapped");
+  EXPECT_EQ(da["frames"], 3);
+  EXPECT_EQ(db["frames"], 2);
+  EXPECT_EQ(db["frames_failed"], 1);
+  EXPECT_EQ(dbad["status"], "failed");
+  EXPECT_NE(dbad["reason"].get<std::string>().find("has no calib.txt"), std::string::npos);
+  EXPECT_NE(r.err.find("failed: KITTI sequence"), std::string::npos) << r.err;
+  const nlohmann::json sb =
+      nlohmann::json::parse(read_file(path("batch/b_sequences_06/summary.json")));
+  ASSERT_EQ(sb["frames_failed"].size(), 1u);
+  EXPECT_EQ(sb["frames_failed"][0]["frame"], 1);
+  EXPECT_NE(sb["frames_failed"][0]["reason"].get<std::string>().find("200x100"), std::string::npos)
+      << sb["frames_failed"][0]["reason"];
+  EXPECT_EQ(sb["dataset_format"], "kitti");
+  EXPECT_NEAR(sb["world_from_first_camera"][11].get<double>(), 1.65, 0.1);
+  EXPECT_FALSE(fs::exists(path("batch/06")));
+  // Two jobs at once: the same maps, byte for byte.
+  args[8] = path("batch2");
+  args.insert(args.end(), {"--jobs", "2"});
+  EXPECT_EQ(run(args).code, 2);
+  for (const char* name : {"a_sequences_06", "b_sequences_06"}) {
+    EXPECT_EQ(read_file(path(std::string("batch/") + name + "/map.gwm")),
+              read_file(path(std::string("batch2/") + name + "/map.gwm")))
+        << name;
+  }
+  // A folder of sequences is a batch too.
+  const Outcome f = run({"map", "--dataset", path("a/sequences"), "--dataset", path("b/sequences"),
+                         "--out", path("batch3"), "--no-figures", "--band", "5:9"});
+  EXPECT_EQ(f.code, 0) << f.err;
+  EXPECT_EQ(nlohmann::json::parse(read_file(path("batch3/batch.json")))["mapped"], 2);
+  // Bad options are refused before anything is read or written.
+  expect_bad_input({"map", "--dataset", a, "--dataset", b, "--out", path("batch4"), "--jobs", "0"},
+                   {"--jobs = 0"});
+  expect_bad_input({"map", "--dataset", a, "--dataset", b, "--out", path("batch4"), "--poses",
+                    path("a/poses/06.txt")},
+                   {"--poses goes with one dataset"});
+  EXPECT_FALSE(fs::exists(path("batch4")));
+  expect_bad_input({"map", "--dataset", bad, "--out", path("one")},
+                   {"bad/sequences/06 has no calib.txt"});
+  EXPECT_FALSE(fs::exists(path("one")));
+}
+
 TEST_F(CliMapTest, BadScenesPosesAndGridsAreNamed) {
   write_bytes_atomically(path("bad_scene.yaml"),
                          "gates:\n  - {x: 3.0, thickness: 0.05, board_width: 2.0}\n");

@@ -79,6 +79,26 @@ Status MapBuilder::add(const DepthFrame& frame, long long sequence_index) {
   return Status::ok();
 }
 
+DatasetDefaults dataset_defaults(const stereo::StereoDataset& d, double resolution_m) {
+  DatasetDefaults r;
+  const bool kitti = d.format == stereo::DatasetFormat::kKitti;
+  r.resolution_m = resolution_m > 0 ? resolution_m : kitti ? 0.05 : 0.02;
+  if (d.format == stereo::DatasetFormat::kGridwalk) {
+    r.band_rule = "the paper's 2 m to 4 m";
+    r.depth_rule = "the paper's 1 m to 10 m";
+    return r;
+  }
+  const stereo::StereoGeometry g = stereo::Rectifier(d.calibration).geometry();
+  r.band_far_m = std::sqrt(r.resolution_m * g.focal_px * g.baseline_m / kDisparityNoisePx);
+  r.band_near_m = 0.5 * r.band_far_m;
+  r.depth_near_m = 0.5 * r.band_near_m;
+  r.depth_far_m = 2.5 * r.band_far_m;
+  r.band_rule = "far: where the depth noise (0.2 px of disparity) is one cell, " +
+                format_number(r.band_far_m) + " m; near: half of that";
+  r.depth_rule = "half the band's near end to 2.5 times its far end";
+  return r;
+}
+
 DatasetMapResult map_dataset(const stereo::StereoDataset& dataset, MapBuilder* builder,
                              const DatasetMapOptions& o) {
   DatasetMapResult r;

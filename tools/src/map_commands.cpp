@@ -102,11 +102,6 @@ struct MapArgs {
   long first_frame = 0;  // start at this frame of the dataset (after a killed run)
 };
 
-// Depth noise of a stereo rig: sigma_Z = Z^2 sigma_d / (f B) with sigma_d = 0.2 px; the band
-// reaches where sigma_Z is one cell (the paper's rig at 2 cm: 3.9 m, its band 2 m to 4 m) and
-// starts at half of that.
-constexpr double kDisparityNoisePx = 0.2;
-
 // The settings of one dataset: the options, with "auto" resolved for its layout and rig.
 struct DatasetSettings {
   map::MapBuilderOptions builder;
@@ -142,8 +137,9 @@ void parse_box(const std::string& option, const std::string& text, Eigen::Vector
   }
 }
 
-double resolution_of(const MapArgs& a, stereo::DatasetFormat f) {
-  if (a.resolution == "auto") return f == stereo::DatasetFormat::kKitti ? 0.05 : 0.02;
+// The cell size given (> 0), or 0 for auto. @throws InputError on a bad value.
+double resolution_given(const MapArgs& a) {
+  if (a.resolution == "auto") return 0;
   char* end = nullptr;
   const double r = std::strtod(a.resolution.c_str(), &end);
   if (end == a.resolution.c_str() || *end != '\0' || !(r >= 1e-4) || !std::isfinite(r))
@@ -154,22 +150,17 @@ double resolution_of(const MapArgs& a, stereo::DatasetFormat f) {
 
 DatasetSettings settings_for(const MapArgs& a, const stereo::StereoDataset& d) {
   DatasetSettings s;
+  const map::DatasetDefaults def = map::dataset_defaults(d, resolution_given(a));
   map::MapBuilderOptions& b = s.builder;
-  b.resolution_m = resolution_of(a, d.format);
+  b.resolution_m = def.resolution_m;
   b.map.p_thd_pct = a.p_thd;
   b.map.threads = a.threads;
-  const stereo::StereoGeometry g = stereo::Rectifier(d.calibration).geometry();
   if (a.band != "auto") {
     parse_pair("--band", a.band, &b.map.band_near_m, &b.map.band_far_m);
     s.band_rule = "given";
-  } else if (d.format == stereo::DatasetFormat::kGridwalk) {
-    b.map.band_near_m = 2.0, b.map.band_far_m = 4.0;
-    s.band_rule = "the paper's 2 m to 4 m";
   } else {
-    b.map.band_far_m = std::sqrt(b.resolution_m * g.focal_px * g.baseline_m / kDisparityNoisePx);
-    b.map.band_near_m = 0.5 * b.map.band_far_m;
-    s.band_rule = "far: where the depth noise (0.2 px of disparity) is one cell, " +
-                  format_number(b.map.band_far_m) + " m; near: half of that";
+    b.map.band_near_m = def.band_near_m, b.map.band_far_m = def.band_far_m;
+    s.band_rule = def.band_rule;
   }
   b.map.validate();
   if (!a.grid.empty()) {
@@ -183,13 +174,9 @@ DatasetSettings settings_for(const MapArgs& a, const stereo::StereoDataset& d) {
   if (a.depth_range != "auto") {
     parse_pair("--depth-range", a.depth_range, &r.stereo.depth_near_m, &r.stereo.depth_far_m);
     s.depth_rule = "given";
-  } else if (d.format == stereo::DatasetFormat::kGridwalk) {
-    r.stereo.depth_near_m = 1.0, r.stereo.depth_far_m = 10.0;
-    s.depth_rule = "the paper's 1 m to 10 m";
   } else {
-    r.stereo.depth_near_m = 0.5 * b.map.band_near_m;
-    r.stereo.depth_far_m = 2.5 * b.map.band_far_m;
-    s.depth_rule = "half the band's near end to 2.5 times its far end";
+    r.stereo.depth_near_m = def.depth_near_m, r.stereo.depth_far_m = def.depth_far_m;
+    s.depth_rule = def.depth_rule;
   }
   r.stereo.matcher.window = a.window;
   r.stereo.matcher.threads = a.threads;
@@ -401,13 +388,14 @@ std::vector<std::string> unique_names(const std::vector<std::string>& dirs) {
     return n.empty() ? std::string("dataset") : n;
   };
   for (int round = 0; round < 64; ++round) {
+    std::vector<std::string> now;
+    for (std::size_t i = 0; i < dirs.size(); ++i) now.push_back(name(i));
     bool changed = false;
     for (std::size_t i = 0; i < dirs.size(); ++i) {
-      for (std::size_t j = 0; j < dirs.size(); ++j) {
-        if (i != j && name(i) == name(j) && depth[i] < parts[i].size()) {
-          ++depth[i];
-          changed = true;
-        }
+      const bool shared = std::count(now.begin(), now.end(), now[i]) > 1;
+      if (shared && depth[i] < parts[i].size()) {
+        ++depth[i];
+        changed = true;
       }
     }
     if (!changed) break;
@@ -448,7 +436,7 @@ void check_map_args(const MapArgs& a) {
   if (a.window < 3 || a.window % 2 == 0)
     e.add("--window", std::to_string(a.window), "an odd number >= 3");
   e.throw_if_any("bad options");
-  resolution_of(a, stereo::DatasetFormat::kGridwalk);
+  const double resolution = resolution_given(a);
   if (a.band != "auto") {
     map::MapOptions o;
     parse_pair("--band", a.band, &o.band_near_m, &o.band_far_m);
@@ -468,7 +456,7 @@ void check_map_args(const MapArgs& a) {
   Eigen::Vector3d lo, hi;
   if (!a.grid.empty()) {
     map::parse_bounds("--grid", a.grid, &lo, &hi);
-    GridSpec::from_bounds(lo, hi, resolution_of(a, stereo::DatasetFormat::kGridwalk))
+    GridSpec::from_bounds(lo, hi, resolution > 0 ? resolution : 0.02)
         .validate(DenseGridMap::kMaxCells);
   }
   if (!a.clip.empty()) parse_box("--clip", a.clip, &lo, &hi);
@@ -586,7 +574,7 @@ int run_map(const MapArgs& a) {
 
 // --- gridwalk compare ----------------------------------------------------------------------
 struct LoadedMap {
-  std::optional<DenseGridMap> dense;
+  std::unique_ptr<map::GridMap> dense;  // either layout
   std::optional<map::OctoMapLayer> octo;
   map::OccupancyAt at() const {
     if (dense) return map::occupancy_of(*dense);
@@ -601,7 +589,7 @@ LoadedMap load_any_map(const std::string& path) {
   if (ext == ".bt" || ext == ".ot")
     m.octo.emplace(map::OctoMapLayer::load(path));
   else
-    m.dense.emplace(DenseGridMap::load(path));
+    m.dense = map::load_grid_map(path);
   return m;
 }
 
@@ -621,9 +609,9 @@ int run_compare(const std::string& a_path, const std::string& b_path, const std:
   const LoadedMap a = load_any_map(a_path), b = load_any_map(b_path);
   GridSpec g;
   if (a.dense) {
-    g = a.dense->spec();
+    g = a.dense->bounds();
   } else if (b.dense) {
-    g = b.dense->spec();
+    g = b.dense->bounds();
   } else {  // two octrees: the cells of A's known bounding box
     double x0, y0, z0, x1, y1, z1;
     a.octo->tree().getMetricMin(x0, y0, z0);

@@ -99,6 +99,23 @@ struct DatasetMapResult {
   std::vector<double> total_ms, depth_ms;  //!< per mapped frame
 };
 
+/// The settings that fit a dataset's rig when the user gives none ("auto"): the cell size (the
+/// paper's 2 cm; 5 cm for KITTI's street scenes), the accumulation band and the depths stereo
+/// searches. The gridwalk layout keeps the paper's band (2 m to 4 m) and depths (1 m to 10 m);
+/// for real rigs the band ends where the depth noise, sigma_Z = Z^2 sigma_d / (f B) with sigma_d
+/// = 0.2 px of disparity, reaches one cell (the paper's rig at 2 cm: 3.9 m), starts at half of
+/// that, and stereo searches from half the band's near end to 2.5 times its far end (the paper's
+/// ratios).
+struct DatasetDefaults {
+  double resolution_m = 0.02;
+  double band_near_m = 2.0, band_far_m = 4.0;
+  double depth_near_m = 1.0, depth_far_m = 10.0;
+  std::string band_rule, depth_rule;  //!< how they were chosen, for summaries
+};
+constexpr double kDisparityNoisePx = 0.2;
+/// `resolution_m` > 0 is kept (and the band follows it); <= 0 takes the layout's.
+DatasetDefaults dataset_defaults(const stereo::StereoDataset& dataset, double resolution_m = 0);
+
 /// Runs a dataset's frames (from first_frame) into the builder: read the pair, rectify, SAD
 /// stereo (or the true depth), the map. Frames that cannot be read, have no pose or fail are
 /// reported and skipped. @throws InputError on bad stereo options or calibration.
