@@ -43,3 +43,11 @@ function(gridwalk_test name)
   gridwalk_warnings(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
+
+# Files that include Simbody's headers (through gridwalk/loco/simbody.hpp) are compiled as
+# Debian's libsimbody 3.7 was, without NDEBUG: its headers change CacheEntryInfo's members under
+# #ifndef NDEBUG, and inline State code compiled with NDEBUG corrupts the library's memory.
+# (Source properties are per directory: call this where the target is defined.)
+function(gridwalk_simbody_sources)
+  set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS "-UNDEBUG")
+endfunction()

@@ -1,8 +1,6 @@
 #include "gridwalk/loco/robot_model.hpp"
 #include "gridwalk/loco/simbody_robot.hpp"
 
-#include <Simbody.h>
-
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -17,6 +15,7 @@ namespace gridwalk::loco {
 
 struct RobotModel::Impl {
   RobotDescription d;
+  std::string xml;
   SimTK::MultibodySystem system;
   SimTK::SimbodyMatterSubsystem matter{system};
   SimbodyRobot robot;
@@ -34,6 +33,7 @@ RobotModel RobotModel::load(const std::string& urdf_path) {
 
 RobotModel RobotModel::from_string(const std::string& xml, const std::string& source) {
   auto impl = std::make_unique<Impl>();
+  impl->xml = xml;
   try {
     impl->robot = add_urdf_robot(xml, source, impl->matter, &impl->d);
     impl->state = impl->system.realizeTopology();
@@ -51,6 +51,7 @@ RobotModel RobotModel::from_string(const std::string& xml, const std::string& so
 
 const std::string& RobotModel::name() const { return impl_->d.name; }
 const std::string& RobotModel::source() const { return impl_->d.source; }
+const std::string& RobotModel::urdf_xml() const { return impl_->xml; }
 const std::string& RobotModel::root_link() const { return impl_->d.root; }
 const std::vector<JointInfo>& RobotModel::joints() const { return impl_->d.joints; }
 const std::vector<std::string>& RobotModel::links() const { return impl_->d.links; }
@@ -107,8 +108,7 @@ void RobotModel::set_posture(const Posture& posture) {
 }
 
 Eigen::Isometry3d RobotModel::link_pose(int link) const {
-  return to_eigen(
-      impl_->robot.link.at(static_cast<std::size_t>(link)).getBodyTransform(impl_->state));
+  return to_eigen(impl_->robot.link_transform(impl_->state, static_cast<std::size_t>(link)));
 }
 
 Eigen::Vector3d RobotModel::com() const {
@@ -119,9 +119,10 @@ Eigen::Vector3d RobotModel::com() const {
 Eigen::MatrixXd RobotModel::point_jacobian(int link, const Eigen::Vector3d& p_L) const {
   const Impl& m = *impl_;
   SimTK::Matrix J;
-  m.matter.calcStationJacobian(
-      m.state, m.robot.link.at(static_cast<std::size_t>(link)).getMobilizedBodyIndex(),
-      SimTK::Vec3(p_L.x(), p_L.y(), p_L.z()), J);
+  const std::size_t li = static_cast<std::size_t>(link);
+  m.matter.calcStationJacobian(m.state, m.robot.link.at(li).getMobilizedBodyIndex(),
+                               m.robot.link_offset.at(li) * SimTK::Vec3(p_L.x(), p_L.y(), p_L.z()),
+                               J);
   // Simbody's u order: the base (Free: w, v in the ground), then each joint's mobilizer.
   Eigen::MatrixXd out(3, 6 + num_joints());
   const SimTK::UIndex base_u = m.robot.base.getFirstUIndex(m.state);
@@ -162,7 +163,9 @@ void RobotModel::required_wrench(const Posture& posture, const PostureRates& rat
   // Gravity as applied body forces (at each body origin, in the ground frame).
   SimTK::Vector_<SimTK::SpatialVec> body_forces(m.matter.getNumBodies(),
                                                 SimTK::SpatialVec(SimTK::Vec3(0), SimTK::Vec3(0)));
-  for (const SimTK::MobilizedBody& mb : m.robot.link) {
+  for (std::size_t li = 0; li < m.robot.link.size(); ++li) {
+    if (m.robot.merged[li]) continue;  // its body is its parent's, counted there
+    const SimTK::MobilizedBody& mb = m.robot.link[li];
     const double mass = mb.getBodyMass(m.state);
     if (mass <= 0) continue;
     const SimTK::Vec3 r = mb.getBodyTransform(m.state).R() * mb.getBodyMassCenterStation(m.state);

@@ -1,6 +1,5 @@
 #include "gridwalk/loco/simbody_robot.hpp"
 
-#include <Simbody.h>
 #include <console_bridge/console.h>
 #include <urdf_parser/urdf_parser.h>
 
@@ -111,20 +110,32 @@ SimbodyRobot add_urdf_robot(const std::string& xml, const std::string& source,
   };
 
   robot.link.resize(m.links.size());
+  robot.link_offset.assign(m.links.size(), SimTK::Transform());
+  robot.merged.assign(m.links.size(), false);
   for (const auto& l : order) {
     const int li = m.link_of[l->name];
     double mass = 0;
     const SimTK::MassProperties mp = mass_properties(l, &mass);
     m.link_mass.push_back(mass);
     const SimTK::Body::Rigid body(mp);
-    if (l == model->getRoot()) {
+    if (l != model->getRoot() && l->parent_joint->type == urdf::Joint::FIXED && mass == 0) {
+      // A massless frame on a fixed joint: its parent's body, offset.
+      const int pi = m.link_of[l->getParent()->name];
+      robot.link[li] = robot.link[pi];
+      robot.link_offset[li] =
+          robot.link_offset[pi] * transform(l->parent_joint->parent_to_joint_origin_transform);
+      robot.merged[li] = true;
+    } else if (l == model->getRoot()) {
       robot.base =
           SimTK::MobilizedBody::Free(matter.Ground(), SimTK::Transform(), body, SimTK::Transform());
       robot.link[li] = robot.base;
     } else {
       const urdf::JointConstSharedPtr& j = l->parent_joint;
-      SimTK::MobilizedBody& parent = robot.link[m.link_of[l->getParent()->name]];
-      const SimTK::Transform X_PJ = transform(j->parent_to_joint_origin_transform);
+      const int pi = m.link_of[l->getParent()->name];
+      SimTK::MobilizedBody& parent = robot.link[pi];
+      // The joint frame in the parent's body (the parent may ride on its own parent's body).
+      const SimTK::Transform X_PJ =
+          robot.link_offset[pi] * transform(j->parent_to_joint_origin_transform);
       const SimTK::Vec3 axis = vec3(j->axis);
       switch (j->type) {
         case urdf::Joint::FIXED:

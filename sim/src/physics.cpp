@@ -10,6 +10,7 @@
 
 #include "gridwalk/core/atomic_file.hpp"
 #include "gridwalk/core/error.hpp"
+#include "gridwalk/loco/robot_model.hpp"
 #include "gridwalk/loco/simbody_robot.hpp"
 
 namespace gridwalk::sim {
@@ -25,6 +26,13 @@ double wall_seconds() {
 
 void PhysicsOptions::validate() const {
   FieldErrors e;
+  if (scheme != "fixed-step" && scheme != "simbody")
+    e.add("scheme", scheme, "fixed-step or simbody");
+  if (!(fixed_step_s >= 1e-5 && fixed_step_s <= 2e-3))
+    e.add("step", format_number(fixed_step_s), "1e-5 to 0.002 s");
+  else if (std::abs(std::remainder(record_dt_s, fixed_step_s)) > 1e-9 * record_dt_s)
+    e.add("step", format_number(fixed_step_s),
+          "a divisor of the record interval " + format_number(record_dt_s) + " s");
   if (!(accuracy > 0 && accuracy < 1)) e.add("accuracy", format_number(accuracy), "0 to 1");
   if (integrator != "semi-explicit-euler2" && integrator != "runge-kutta-merson" &&
       integrator != "cpodes") {
@@ -51,9 +59,32 @@ void PhysicsOptions::validate() const {
     e.add("transition-velocity", format_number(transition_velocity), "> 0");
   if (!(kp_leg > 0 && kd_leg >= 0 && kp_body > 0 && kd_body >= 0))
     e.add("gains", "non-positive", "kp > 0, kd >= 0");
+  if (!(servo_bandwidth_max > 0))
+    e.add("servo-bandwidth", format_number(servo_bandwidth_max), "> 0");
+  if (!(servo_time_constant_min_s > 0))
+    e.add("servo-time-constant", format_number(servo_time_constant_min_s), "> 0");
   if (!(extra_stand_s >= 0)) e.add("extra-stand", format_number(extra_stand_s), ">= 0");
+  if (!(friction_stiffness > 0) || !std::isfinite(friction_stiffness))
+    e.add("friction-stiffness", format_number(friction_stiffness), "> 0 N/m");
+  if (!(friction_damping >= 0) || !std::isfinite(friction_damping))
+    e.add("friction-damping", format_number(friction_damping), ">= 0 N s/m");
+  if (!(load_threshold_n >= 0)) e.add("load-threshold", format_number(load_threshold_n), ">= 0 N");
+  if (!(stance_load_fraction >= 0 && stance_load_fraction < 1))
+    e.add("stance-load-fraction", format_number(stance_load_fraction), "0 to 1");
+  if (!(floor_touch_m >= 0 && floor_touch_m < 0.1))
+    e.add("floor-touch", format_number(floor_touch_m), "0 to 0.1 m");
+  if (!(fall_tilt_deg > 0 && fall_tilt_deg < 90))
+    e.add("fall-tilt", format_number(fall_tilt_deg), "0 to 90 deg");
+  if (!(fall_height_fraction > 0 && fall_height_fraction < 1))
+    e.add("fall-height-fraction", format_number(fall_height_fraction), "0 to 1");
+  if (!(gravity > 0 && gravity < 100)) e.add("gravity", format_number(gravity), "0 to 100 m/s^2");
   e.throw_if_any("bad physics options");
 }
+
+namespace {
+class Servo;
+class SoleContact;
+}  // namespace
 
 struct WalkSimulator::Impl {
   PhysicsOptions o;
@@ -63,8 +94,9 @@ struct WalkSimulator::Impl {
   SimTK::MultibodySystem system;
   SimTK::SimbodyMatterSubsystem matter{system};
   SimTK::GeneralForceSubsystem forces{system};
-  SimTK::ContactTrackerSubsystem tracker{system};
-  SimTK::CompliantContactSubsystem contact{system, tracker};
+  // The simbody scheme's contact (absent in the fixed-step scheme).
+  std::unique_ptr<SimTK::ContactTrackerSubsystem> tracker;
+  std::unique_ptr<SimTK::CompliantContactSubsystem> contact;
   loco::SimbodyRobot robot;
   int root = 0, left_foot = -1, right_foot = -1;
   // The stabilizer's joints: per foot the ankle pitch and roll, with the sign of their axis.
@@ -78,22 +110,32 @@ struct WalkSimulator::Impl {
   std::vector<bool> is_leg;
   std::vector<double> kp, kd;  // per joint, set at the start of a run
   loco::SoleShape sole;
-  SimTK::Transform X_foot_sole_left, X_foot_sole_right;  // sole frame in the foot link
   const loco::Pattern* pattern = nullptr;
   std::vector<std::unique_ptr<fcl::CollisionGeometryd>> scene_shapes;
+  std::vector<std::unique_ptr<fcl::Boxd>> link_shapes;  // one per collision box, made once
   SimTK::Force::Custom servo;
+  int base_q_index = 0;               // the free base's quaternion in q
+  std::vector<int> joint_q, joint_u;  // every joint's q and u index
+  Servo* servo_impl = nullptr;
+  SoleContact* sole_contact = nullptr;  // the fixed-step scheme's contact
 
   // A run under way (start() to finish()).
   struct Run {
+    // The simbody scheme:
     std::unique_ptr<SimTK::Integrator> integrator;
     std::unique_ptr<SimTK::TimeStepper> stepper;
+    // The fixed-step scheme: the state, its step count, the record interval in steps.
+    SimTK::State state;
+    long step = 0;
+    long steps_per_record = 1;
+    SimTK::Vector u, qdot;
     WalkResult r;
     Eigen::Vector2d stance_start[2] = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
     bool in_stance[2] = {false, false};
     std::vector<bool> scene_link_seen;
-    double wall0 = 0, wall_spent = 0;
+    double wall_spent = 0;
     int next_record = 0;
-    long measured = 0;
+    long measured = 0, evaluations = 0;
     std::vector<long> saturated;
     SimTK::Vector_<SimTK::SpatialVec> body_forces;
     SimTK::Vector_<SimTK::Vec3> particle_forces;
@@ -101,8 +143,25 @@ struct WalkSimulator::Impl {
     bool done = false;  // fell, or the integration failed
   };
   std::unique_ptr<Run> run;
-  // Measures the integrator's current state; returns false when the robot fell.
-  bool measure(bool record);
+
+  bool fixed() const { return o.scheme == "fixed-step"; }
+  const SimTK::State& state() const { return fixed() ? run->state : run->integrator->getState(); }
+
+  // The measurements of a state, in parts; measure() returns false when the robot fell.
+  bool measure(const SimTK::State& s, bool record);
+  void measure_attitude(const SimTK::State& s, TraceRow* row, double* tilt) const;
+  void measure_loads(const SimTK::State& s, TraceRow* row, Eigen::Vector3d* force,
+                     Eigen::Vector3d* moment) const;
+  void measure_cop(const Eigen::Isometry3d soles[2], const Eigen::Vector3d& force,
+                   const Eigen::Vector3d& moment, TraceRow* row);
+  void measure_slip(const SimTK::State& s, const Eigen::Isometry3d soles[2], TraceRow* row);
+  void measure_touches(const SimTK::State& s, bool record, TraceRow* row);
+  void measure_saturation(const SimTK::State& s);
+  std::string fall_verdict(const TraceRow& row, double tilt) const;
+
+  // The fixed-step scheme: forces at the current state, then one semi-explicit Euler step.
+  void realize_forces();
+  void euler_step();
 
   // The reference at time t: joint positions and rates, the planned root yaw, the support.
   void reference(double t, Eigen::VectorXd* q, Eigen::VectorXd* qd, double* yaw,
@@ -113,7 +172,7 @@ struct WalkSimulator::Impl {
     std::size_t k = static_cast<std::size_t>(std::floor(f));
     if (k + 1 >= s.size()) {
       *q = s.back().posture.q;
-      *qd = Eigen::VectorXd::Zero(q->size());
+      qd->setZero(q->size());
       k = s.size() - 1;
     } else {
       const double a = f - static_cast<double>(k);
@@ -128,17 +187,17 @@ struct WalkSimulator::Impl {
 
 namespace {
 
-// PD servos on every joint, with the stabilizer on the stance ankles.
+// PD servos on every joint, with the stabilizer on the stance ankles. The torques of the last
+// evaluation and which of them sat at the effort limit are kept for the measurements.
 class Servo : public SimTK::Force::Custom::Implementation {
  public:
   explicit Servo(const WalkSimulator::Impl* m) : m_(m) {}
   void calcForce(const SimTK::State& s, SimTK::Vector_<SimTK::SpatialVec>&,
                  SimTK::Vector_<SimTK::Vec3>&, SimTK::Vector& mobility) const override {
     const WalkSimulator::Impl& m = *m_;
-    Eigen::VectorXd q, qd;
     double yaw;
     loco::Support support;
-    m.reference(s.getTime(), &q, &qd, &yaw, &support);
+    m.reference(s.getTime(), &q_, &qd_, &yaw, &support);  // into buffers kept between calls
     if (m.o.stabilizer) {
       // Tilt of the root in the planned heading frame, and its rate.
       const SimTK::Rotation R = m.robot.base.getBodyRotation(s);
@@ -149,26 +208,126 @@ class Servo : public SimTK::Force::Custom::Implementation {
       const double dp = m.o.stabilizer_gain * pitch + m.o.stabilizer_damping * w[1];
       const double dr = m.o.stabilizer_gain * roll + m.o.stabilizer_damping * w[0];
       if (support != loco::Support::kRight) {
-        if (m.left_ankle_p >= 0) q[m.left_ankle_p] += m.left_sign_p * dp;
-        if (m.left_ankle_r >= 0) q[m.left_ankle_r] += m.left_sign_r * dr;
+        if (m.left_ankle_p >= 0) q_[m.left_ankle_p] += m.left_sign_p * dp;
+        if (m.left_ankle_r >= 0) q_[m.left_ankle_r] += m.left_sign_r * dr;
       }
       if (support != loco::Support::kLeft) {
-        if (m.right_ankle_p >= 0) q[m.right_ankle_p] += m.right_sign_p * dp;
-        if (m.right_ankle_r >= 0) q[m.right_ankle_r] += m.right_sign_r * dr;
+        if (m.right_ankle_p >= 0) q_[m.right_ankle_p] += m.right_sign_p * dp;
+        if (m.right_ankle_r >= 0) q_[m.right_ankle_r] += m.right_sign_r * dr;
       }
     }
+    saturated_.resize(m.robot.joint.size());
+    const double* q = s.getQ().getContiguousScalarData();
+    const double* u = s.getU().getContiguousScalarData();
+    double* out = mobility.updContiguousScalarData();
     for (std::size_t j = 0; j < m.robot.joint.size(); ++j) {
-      const SimTK::MobilizedBody& mb = m.robot.joint[j];
-      double tau = m.kp[j] * (q[j] - mb.getOneQ(s, 0)) + m.kd[j] * (qd[j] - mb.getOneU(s, 0));
+      double tau = m.kp[j] * (q_[j] - q[m.joint_q[j]]) + m.kd[j] * (qd_[j] - u[m.joint_u[j]]);
       const double limit = m.d.joints[j].effort;
+      saturated_[j] = limit > 0 && std::abs(tau) >= limit;
       if (limit > 0) tau = std::clamp(tau, -limit, limit);
-      mb.applyOneMobilityForce(s, 0, tau, mobility);
+      out[m.joint_u[j]] += tau;  // as applyOneMobilityForce (one mobility a joint)
     }
   }
   SimTK::Real calcPotentialEnergy(const SimTK::State&) const override { return 0; }
+  /// Per joint: at its effort limit in the last evaluation.
+  const std::vector<char>& saturated() const { return saturated_; }
 
  private:
   const WalkSimulator::Impl* m_;
+  mutable Eigen::VectorXd q_, qd_;
+  mutable std::vector<char> saturated_;
+};
+
+// The fixed-step scheme's sole contact: at each corner of the sole bricks below the floor, a
+// normal force k d (1 + c d') (d the penetration, d' its rate; never pulling) and a tangential
+// spring-damper to the corner's anchor, set where it touched down; where the spring would pass
+// mu_s times the normal force the corner slides: its anchor follows to mu_d times the normal
+// force. Evaluated once a step (at the step's start), the anchors move only here, and the update
+// is idempotent: a second evaluation of the same state gives the same forces.
+class SoleContact : public SimTK::Force::Custom::Implementation {
+ public:
+  SoleContact(const WalkSimulator::Impl* m, const SimTK::MobilizedBody feet[2])
+      : m_(m), k_(0.5 * m->o.contact_stiffness) {
+    for (int f = 0; f < 2; ++f) {
+      feet_[f] = feet[f];
+      for (int c = 0; c < 8; ++c) {
+        const SimTK::Vec3 h = m->half[f];
+        // In the body that carries the foot link (the foot may ride on another's body).
+        corner_[f][c] =
+            m->robot.link_offset[f == 0 ? m->left_foot : m->right_foot] * m->X_FB[f] *
+            SimTK::Vec3((c & 1) ? h[0] : -h[0], (c & 2) ? h[1] : -h[1], (c & 4) ? h[2] : -h[2]);
+      }
+    }
+    reset();
+  }
+  void reset() const {
+    for (int f = 0; f < 2; ++f)
+      for (int c = 0; c < 8; ++c) anchored_[f][c] = false;
+  }
+  void calcForce(const SimTK::State& s, SimTK::Vector_<SimTK::SpatialVec>& body_forces,
+                 SimTK::Vector_<SimTK::Vec3>&, SimTK::Vector&) const override {
+    const PhysicsOptions& o = m_->o;
+    force_.setZero();
+    moment_.setZero();
+    for (int f = 0; f < 2; ++f) {
+      normal_[f] = 0;
+      // The foot's pose and spatial velocity once (each cache read costs), the corners from them.
+      const SimTK::Transform& X = feet_[f].getBodyTransform(s);
+      const SimTK::SpatialVec& V = feet_[f].getBodyVelocity(s);
+      for (int c = 0; c < 8; ++c) {
+        const SimTK::Vec3 r = X.R() * corner_[f][c];
+        const SimTK::Vec3 p = X.p() + r;
+        const double depth = -p[2];
+        if (depth <= 0) {
+          anchored_[f][c] = false;
+          continue;
+        }
+        const SimTK::Vec3 v = V[1] + V[0] % r;
+        const double fn = std::max(0.0, k_ * depth * (1 + o.contact_dissipation * -v[2]));
+        const Eigen::Vector2d xy(p[0], p[1]);
+        if (!anchored_[f][c]) {
+          anchor_[f][c] = xy;
+          anchored_[f][c] = true;
+        }
+        Eigen::Vector2d e = xy - anchor_[f][c];
+        Eigen::Vector2d ft;
+        const double spring = o.friction_stiffness * e.norm();
+        if (spring > o.static_friction * fn && spring > 0) {
+          // Sliding: the anchor follows, the force is kinetic friction against the stretch.
+          const Eigen::Vector2d dir = e / e.norm();
+          anchor_[f][c] = xy - (o.dynamic_friction * fn / o.friction_stiffness) * dir;
+          ft = -o.dynamic_friction * fn * dir;
+        } else {
+          ft = -o.friction_stiffness * e - o.friction_damping * Eigen::Vector2d(v[0], v[1]);
+          const double cap = o.static_friction * fn;
+          if (ft.norm() > cap) ft *= cap / ft.norm();
+        }
+        const SimTK::Vec3 F(ft.x(), ft.y(), fn);
+        feet_[f].applyForceToBodyPoint(s, corner_[f][c], F, body_forces);
+        normal_[f] += fn;
+        const Eigen::Vector3d pe(p[0], p[1], p[2]), Fe(F[0], F[1], F[2]);
+        force_ += Fe;
+        moment_ += pe.cross(Fe);
+      }
+    }
+  }
+  SimTK::Real calcPotentialEnergy(const SimTK::State&) const override { return 0; }
+  // What the last evaluation applied: per foot the normal force, in all the force and its moment
+  // about the world origin.
+  double normal(int foot) const { return normal_[foot]; }
+  const Eigen::Vector3d& force() const { return force_; }
+  const Eigen::Vector3d& moment() const { return moment_; }
+
+ private:
+  const WalkSimulator::Impl* m_;
+  // The floor and the sole of the same material in series, as Simbody combines two surfaces.
+  double k_;
+  SimTK::MobilizedBody feet_[2];
+  SimTK::Vec3 corner_[2][8];
+  mutable bool anchored_[2][8];
+  mutable Eigen::Vector2d anchor_[2][8];
+  mutable double normal_[2] = {0, 0};
+  mutable Eigen::Vector3d force_ = Eigen::Vector3d::Zero(), moment_ = Eigen::Vector3d::Zero();
 };
 
 fcl::Transform3d fcl_transform(const Eigen::Isometry3d& X) {
@@ -180,7 +339,7 @@ fcl::Transform3d fcl_transform(const Eigen::Isometry3d& X) {
 
 }  // namespace
 
-WalkSimulator::WalkSimulator(const std::string& urdf_path, const Scene& scene,
+WalkSimulator::WalkSimulator(const loco::RobotModel& model, const Scene& scene,
                              const PhysicsOptions& options)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
@@ -188,8 +347,8 @@ WalkSimulator::WalkSimulator(const std::string& urdf_path, const Scene& scene,
   m.o = options;
   m.scene = scene;
   m.solids = scene.solids();
-  m.robot =
-      loco::add_urdf_robot(read_file(urdf_path), urdf_path, m.matter, &m.d, options.mass_scale);
+  const std::string& urdf_path = model.source();
+  m.robot = loco::add_urdf_robot(model.urdf_xml(), urdf_path, m.matter, &m.d, options.mass_scale);
   auto joint = [&](const std::string& name) {
     auto it = m.d.joint_of.find(name);
     if (it == m.d.joint_of.end()) throw InputError("robot " + urdf_path + " has no joint " + name);
@@ -231,15 +390,6 @@ WalkSimulator::WalkSimulator(const std::string& urdf_path, const Scene& scene,
     throw InputError("robot " + urdf_path +
                      ": no ankle pitch and roll joints next to the feet for the stabilizer");
   }
-
-  // The floor: a half-space (Simbody's occupies x > 0 of its frame: turn x to -z).
-  const SimTK::ContactMaterial material(options.contact_stiffness, options.contact_dissipation,
-                                        options.static_friction, options.dynamic_friction);
-  m.contact.setTransitionVelocity(options.transition_velocity);
-  m.contact.adoptForceGenerator(new SimTK::ContactForceGenerator::BrickHalfSpacePenalty());
-  m.matter.Ground().updBody().addContactSurface(
-      SimTK::Transform(SimTK::Rotation(SimTK::Pi / 2, SimTK::YAxis)),
-      SimTK::ContactSurface(SimTK::ContactGeometry::HalfSpace(), material));
   // Brick soles: given ones, or the collision boxes of the feet (the lowest one of each).
   for (int side = 0; side < 2; ++side) {
     const int foot = side == 0 ? m.left_foot : m.right_foot;
@@ -264,56 +414,76 @@ WalkSimulator::WalkSimulator(const std::string& urdf_path, const Scene& scene,
             " has no collision box for its sole (give the sole bricks in the options)");
       }
     }
-    m.robot.link[foot].updBody().addContactSurface(
-        m.X_FB[side], SimTK::ContactSurface(SimTK::ContactGeometry::Brick(m.half[side]), material));
     m.X_FS[side] =
         loco::to_eigen(m.X_FB[side] * SimTK::Transform(SimTK::Vec3(0, 0, -m.half[side][2])));
   }
-  SimTK::Force::Gravity(m.forces, m.matter, SimTK::UnitVec3(0, 0, -1), 9.81);
-  m.servo = SimTK::Force::Custom(m.forces, new Servo(&m));
+  if (m.fixed()) {
+    const SimTK::MobilizedBody feet[2] = {m.robot.link[m.left_foot], m.robot.link[m.right_foot]};
+    auto* contact = new SoleContact(&m, feet);
+    m.sole_contact = contact;
+    SimTK::Force::Custom(m.forces, contact);
+  } else {
+    // The floor: a half-space (Simbody's occupies x > 0 of its frame: turn x to -z).
+    m.tracker = std::make_unique<SimTK::ContactTrackerSubsystem>(m.system);
+    m.contact = std::make_unique<SimTK::CompliantContactSubsystem>(m.system, *m.tracker);
+    const SimTK::ContactMaterial material(options.contact_stiffness, options.contact_dissipation,
+                                          options.static_friction, options.dynamic_friction);
+    m.contact->setTransitionVelocity(options.transition_velocity);
+    m.contact->adoptForceGenerator(new SimTK::ContactForceGenerator::BrickHalfSpacePenalty());
+    m.matter.Ground().updBody().addContactSurface(
+        SimTK::Transform(SimTK::Rotation(SimTK::Pi / 2, SimTK::YAxis)),
+        SimTK::ContactSurface(SimTK::ContactGeometry::HalfSpace(), material));
+    for (int side = 0; side < 2; ++side) {
+      const int foot = side == 0 ? m.left_foot : m.right_foot;
+      m.robot.link[foot].updBody().addContactSurface(
+          m.robot.link_offset[foot] * m.X_FB[side],
+          SimTK::ContactSurface(SimTK::ContactGeometry::Brick(m.half[side]), material));
+    }
+  }
+  SimTK::Force::Gravity(m.forces, m.matter, SimTK::UnitVec3(0, 0, -1), options.gravity);
+  auto* servo = new Servo(&m);
+  m.servo_impl = servo;
+  m.servo = SimTK::Force::Custom(m.forces, servo);
   for (const Box& b : m.solids) {
     const Eigen::Vector3d size = b.max - b.min;
     m.scene_shapes.push_back(std::make_unique<fcl::Boxd>(size.x(), size.y(), size.z()));
   }
+  for (const loco::LinkBox& b : m.d.boxes)
+    m.link_shapes.push_back(std::make_unique<fcl::Boxd>(b.size.x(), b.size.y(), b.size.z()));
 }
 
 WalkSimulator::~WalkSimulator() = default;
 
-bool WalkSimulator::Impl::measure(bool record) {
-  Impl& m = *this;
-  Run& u = *run;
-  WalkResult& r = u.r;
-  auto& stance_start = u.stance_start;
-  auto& in_stance = u.in_stance;
-  auto& scene_link_seen = u.scene_link_seen;
-  auto& saturated = u.saturated;
-  auto& body_forces = u.body_forces;
-  auto& particle_forces = u.particle_forces;
-  auto& mobility_forces = u.mobility_forces;
-  const SimTK::State& s = u.integrator->getState();
-  const double t = s.getTime();
-  ++u.measured;
-  m.system.realize(s, SimTK::Stage::Dynamics);
-  TraceRow row;
-  row.t = t;
-  const SimTK::Transform X_root = m.robot.base.getBodyTransform(s);
-  row.base = Eigen::Vector3d(X_root.p()[0], X_root.p()[1], X_root.p()[2]);
+void WalkSimulator::Impl::measure_attitude(const SimTK::State& s, TraceRow* row,
+                                           double* tilt) const {
+  const SimTK::Transform X_root = robot.base.getBodyTransform(s);
+  row->base = Eigen::Vector3d(X_root.p()[0], X_root.p()[1], X_root.p()[2]);
   const SimTK::Mat33 R = X_root.R().asMat33();
-  row.trunk_roll_deg = std::atan2(R(2, 1), R(2, 2)) * kRadToDeg;
-  row.trunk_pitch_deg = std::atan2(-R(2, 0), std::hypot(R(2, 1), R(2, 2))) * kRadToDeg;
-  const double tilt = std::acos(std::clamp(R(2, 2), -1.0, 1.0)) * kRadToDeg;
+  row->trunk_roll_deg = std::atan2(R(2, 1), R(2, 2)) * kRadToDeg;
+  row->trunk_pitch_deg = std::atan2(-R(2, 0), std::hypot(R(2, 1), R(2, 2))) * kRadToDeg;
+  *tilt = std::acos(std::clamp(R(2, 2), -1.0, 1.0)) * kRadToDeg;
+}
 
-  // Contact forces on the soles: normal loads and the CoP.
-  Eigen::Vector3d moment = Eigen::Vector3d::Zero(), force = Eigen::Vector3d::Zero();
-  const int n = m.contact.getNumContactForces(s);
-  const SimTK::ContactSnapshot& active = m.tracker.getActiveContacts(s);
+void WalkSimulator::Impl::measure_loads(const SimTK::State& s, TraceRow* row,
+                                        Eigen::Vector3d* force, Eigen::Vector3d* moment) const {
+  if (fixed()) {  // what the sole contact applied at this state
+    row->normal_force_left = sole_contact->normal(0);
+    row->normal_force_right = sole_contact->normal(1);
+    *force = sole_contact->force();
+    *moment = sole_contact->moment();
+    return;
+  }
+  force->setZero();
+  moment->setZero();
+  const int n = contact->getNumContactForces(s);
+  const SimTK::ContactSnapshot& active = tracker->getActiveContacts(s);
   for (int i = 0; i < n; ++i) {
-    const SimTK::ContactForce& cf = m.contact.getContactForce(s, i);
+    const SimTK::ContactForce& cf = contact->getContactForce(s, i);
     const SimTK::Contact& c = active.getContactById(cf.getContactId());
     const SimTK::MobilizedBodyIndex b1 =
-        m.tracker.getMobilizedBody(c.getSurface1()).getMobilizedBodyIndex();
+        tracker->getMobilizedBody(c.getSurface1()).getMobilizedBodyIndex();
     const SimTK::MobilizedBodyIndex b2 =
-        m.tracker.getMobilizedBody(c.getSurface2()).getMobilizedBodyIndex();
+        tracker->getMobilizedBody(c.getSurface2()).getMobilizedBodyIndex();
     // The force on the robot's body (the other one is Ground).
     const bool robot_is_2 = b1 == SimTK::GroundIndex;
     const SimTK::MobilizedBodyIndex body = robot_is_2 ? b2 : b1;
@@ -322,98 +492,159 @@ bool WalkSimulator::Impl::measure(bool record) {
     const SimTK::Vec3 f = sign * F2[1], mo = sign * F2[0];
     const SimTK::Vec3 p = cf.getContactPoint();
     const SimTK::Vec3 m0 = mo + p % f;
-    moment += Eigen::Vector3d(m0[0], m0[1], m0[2]);
-    force += Eigen::Vector3d(f[0], f[1], f[2]);
-    if (body == m.robot.link[m.left_foot].getMobilizedBodyIndex()) row.normal_force_left += f[2];
-    if (body == m.robot.link[m.right_foot].getMobilizedBodyIndex()) row.normal_force_right += f[2];
+    *moment += Eigen::Vector3d(m0[0], m0[1], m0[2]);
+    *force += Eigen::Vector3d(f[0], f[1], f[2]);
+    if (body == robot.link[left_foot].getMobilizedBodyIndex()) row->normal_force_left += f[2];
+    if (body == robot.link[right_foot].getMobilizedBodyIndex()) row->normal_force_right += f[2];
   }
-  std::vector<Eigen::Isometry3d> loaded;
-  const Eigen::Isometry3d X_l =
-      loco::to_eigen(m.robot.link[m.left_foot].getBodyTransform(s)) * m.X_FS[0];
-  const Eigen::Isometry3d X_r =
-      loco::to_eigen(m.robot.link[m.right_foot].getBodyTransform(s)) * m.X_FS[1];
-  if (row.normal_force_left > 10) loaded.push_back(X_l);
-  if (row.normal_force_right > 10) loaded.push_back(X_r);
-  if (force.z() > 10 && !loaded.empty()) {
-    row.cop = Eigen::Vector2d(-moment.y() / force.z(), moment.x() / force.z());
-    row.cop_margin_m = loco::support_margin(loaded, m.sole, row.cop);
-    r.min_cop_margin_m = std::min(r.min_cop_margin_m, row.cop_margin_m);
-  }
+}
 
-  // Slip of the stance soles: a sole in its planned stance that carries load (over 10 % of
-  // the weight) is anchored where it first did; its slip is how far it has moved since.
-  Eigen::VectorXd q_ref, qd_ref;
-  double yaw;
-  loco::Support support;
-  m.reference(t, &q_ref, &qd_ref, &yaw, &support);
-  const Eigen::Isometry3d* soles[2] = {&X_l, &X_r};
-  const double loads[2] = {row.normal_force_left, row.normal_force_right};
-  const double weight = m.matter.calcSystemMass(s) * 9.81;
+void WalkSimulator::Impl::measure_cop(const Eigen::Isometry3d soles[2],
+                                      const Eigen::Vector3d& force, const Eigen::Vector3d& moment,
+                                      TraceRow* row) {
+  std::vector<Eigen::Isometry3d> loaded;
+  if (row->normal_force_left > o.load_threshold_n) loaded.push_back(soles[0]);
+  if (row->normal_force_right > o.load_threshold_n) loaded.push_back(soles[1]);
+  if (force.z() > o.load_threshold_n && !loaded.empty()) {
+    row->cop = Eigen::Vector2d(-moment.y() / force.z(), moment.x() / force.z());
+    row->cop_margin_m = loco::support_margin(loaded, sole, row->cop);
+    run->r.min_cop_margin_m = std::min(run->r.min_cop_margin_m, row->cop_margin_m);
+  }
+}
+
+void WalkSimulator::Impl::measure_slip(const SimTK::State& s, const Eigen::Isometry3d soles[2],
+                                       TraceRow* row) {
+  // A sole in its planned stance that carries load (over stance_load_fraction of the weight) is
+  // anchored where it first did; its slip is how far it has moved since.
+  loco::Support support = loco::Support::kDouble;
+  const std::vector<loco::PatternSample>& ps = pattern->samples;
+  const std::size_t k =
+      std::min(ps.size() - 1,
+               static_cast<std::size_t>(std::floor(std::max(0.0, s.getTime() / pattern->dt))));
+  support = ps[k].support;
+  const double loads[2] = {row->normal_force_left, row->normal_force_right};
+  const double weight = matter.calcSystemMass(s) * o.gravity;
+  Run& u = *run;
   for (int f = 0; f < 2; ++f) {
     const bool planned =
         f == 0 ? support != loco::Support::kRight : support != loco::Support::kLeft;
-    const bool stance = planned && loads[f] > 0.1 * weight;
-    const Eigen::Vector2d xy = soles[f]->translation().head<2>();
-    if (stance && !in_stance[f]) stance_start[f] = xy;
-    in_stance[f] = stance;
-    if (stance) row.slip_m = std::max(row.slip_m, (xy - stance_start[f]).norm());
+    const bool stance = planned && loads[f] > o.stance_load_fraction * weight;
+    const Eigen::Vector2d xy = soles[f].translation().head<2>();
+    if (stance && !u.in_stance[f]) u.stance_start[f] = xy;
+    u.in_stance[f] = stance;
+    if (stance) row->slip_m = std::max(row->slip_m, (xy - u.stance_start[f]).norm());
   }
+}
 
-  // Bodies other than the feet on the floor; links touching scene bodies.
-  for (const loco::LinkBox& b : m.d.boxes) {
-    const Eigen::Isometry3d X = loco::to_eigen(m.robot.link[b.link].getBodyTransform(s)) * b.X_LG;
-    if (b.link != m.left_foot && b.link != m.right_foot) {
-      double lowest = std::numeric_limits<double>::infinity();
-      for (int c = 0; c < 8; ++c) {
-        const Eigen::Vector3d p = X * Eigen::Vector3d(((c & 1) ? 0.5 : -0.5) * b.size.x(),
-                                                      ((c & 2) ? 0.5 : -0.5) * b.size.y(),
-                                                      ((c & 4) ? 0.5 : -0.5) * b.size.z());
-        lowest = std::min(lowest, p.z());
-      }
-      if (lowest < 0.003) row.floor_contact_other = true;
+void WalkSimulator::Impl::measure_touches(const SimTK::State& s, bool record, TraceRow* row) {
+  // Bodies other than the feet on the floor; links touching scene bodies; the clearance to them
+  // (every record).
+  WalkResult& r = run->r;
+  for (std::size_t bi = 0; bi < d.boxes.size(); ++bi) {
+    const loco::LinkBox& b = d.boxes[bi];
+    const Eigen::Isometry3d X = loco::to_eigen(robot.link_transform(s, b.link)) * b.X_LG;
+    if (b.link != left_foot && b.link != right_foot) {
+      // The lowest corner: the centre less the box's half extent along world z.
+      const double reach =
+          0.5 * (std::abs(X.linear()(2, 0)) * b.size.x() + std::abs(X.linear()(2, 1)) * b.size.y() +
+                 std::abs(X.linear()(2, 2)) * b.size.z());
+      if (X.translation().z() - reach < o.floor_touch_m) row->floor_contact_other = true;
     }
-    if (!m.solids.empty()) {
-      const fcl::Boxd shape(b.size.x(), b.size.y(), b.size.z());
-      const double radius = 0.5 * b.size.norm();
-      for (std::size_t i = 0; i < m.solids.size(); ++i) {
-        const Box& sb = m.solids[i];
-        const Eigen::Vector3d c = X.translation();
-        const double apart = (c - c.cwiseMax(sb.min).cwiseMin(sb.max)).norm() - radius;
-        const Eigen::Isometry3d X_box(Eigen::Translation3d(0.5 * (sb.min + sb.max)));
-        if (record && apart < r.min_clearance_m) {  // the clearance, every record
-          fcl::DistanceRequestd request;
-          fcl::DistanceResultd result;
-          fcl::distance(&shape, fcl_transform(X), m.scene_shapes[i].get(), fcl_transform(X_box),
-                        request, result);
-          const double dist = std::max(0.0, result.min_distance);
-          if (dist < r.min_clearance_m) {
-            r.min_clearance_m = dist;
-            r.min_clearance_link = m.d.links[b.link];
-            r.min_clearance_t_s = s.getTime();
-          }
+    if (solids.empty()) continue;
+    const fcl::Boxd& shape = *link_shapes[bi];
+    const double radius = 0.5 * b.size.norm();
+    for (std::size_t i = 0; i < solids.size(); ++i) {
+      const Box& sb = solids[i];
+      const Eigen::Vector3d c = X.translation();
+      const double apart = (c - c.cwiseMax(sb.min).cwiseMin(sb.max)).norm() - radius;
+      const Eigen::Isometry3d X_box(Eigen::Translation3d(0.5 * (sb.min + sb.max)));
+      if (record && apart < r.min_clearance_m) {  // the clearance, every record
+        fcl::DistanceRequestd request;
+        fcl::DistanceResultd result;
+        fcl::distance(&shape, fcl_transform(X), scene_shapes[i].get(), fcl_transform(X_box),
+                      request, result);
+        const double dist = std::max(0.0, result.min_distance);
+        if (dist < r.min_clearance_m) {
+          r.min_clearance_m = dist;
+          r.min_clearance_link = d.links[b.link];
+          r.min_clearance_t_s = s.getTime();
         }
-        if (apart > 0) continue;  // far apart
-        fcl::CollisionRequestd request;
-        fcl::CollisionResultd result;
-        fcl::collide(&shape, fcl_transform(X), m.scene_shapes[i].get(), fcl_transform(X_box),
-                     request, result);
-        if (result.isCollision()) {
-          row.scene_contact = true;
-          if (!scene_link_seen[b.link]) {
-            scene_link_seen[b.link] = true;
-            r.scene_contact_links.push_back(m.d.links[b.link]);
-          }
+      }
+      if (apart > 0) continue;  // far apart
+      fcl::CollisionRequestd request;
+      fcl::CollisionResultd result;
+      fcl::collide(&shape, fcl_transform(X), scene_shapes[i].get(), fcl_transform(X_box), request,
+                   result);
+      if (result.isCollision()) {
+        row->scene_contact = true;
+        if (!run->scene_link_seen[b.link]) {
+          run->scene_link_seen[b.link] = true;
+          r.scene_contact_links.push_back(d.links[b.link]);
         }
       }
     }
   }
-  // Joints whose servo torque sits at the URDF's effort limit.
-  m.servo.calcForceContribution(s, body_forces, particle_forces, mobility_forces);
-  for (std::size_t j = 0; j < m.robot.joint.size(); ++j) {
-    const double limit = m.d.joints[j].effort;
-    const double tau = mobility_forces[m.robot.joint[j].getFirstUIndex(s)];
-    if (limit > 0 && std::abs(tau) >= limit * (1 - 1e-9)) ++saturated[j];
+}
+
+void WalkSimulator::Impl::measure_saturation(const SimTK::State& s) {
+  // Joints whose servo torque sits at the URDF's effort limit: the fixed-step scheme's servo
+  // evaluated this state; the simbody scheme's integrator may have evaluated others since.
+  Run& u = *run;
+  if (fixed()) {
+    const std::vector<char>& sat = servo_impl->saturated();
+    for (std::size_t j = 0; j < sat.size(); ++j) u.saturated[j] += sat[j];
+    return;
   }
+  servo.calcForceContribution(s, u.body_forces, u.particle_forces, u.mobility_forces);
+  for (std::size_t j = 0; j < robot.joint.size(); ++j) {
+    const double limit = d.joints[j].effort;
+    const double tau = u.mobility_forces[robot.joint[j].getFirstUIndex(s)];
+    if (limit > 0 && std::abs(tau) >= limit * (1 - 1e-9)) ++u.saturated[j];
+  }
+}
+
+std::string WalkSimulator::Impl::fall_verdict(const TraceRow& row, double tilt) const {
+  if (tilt > o.fall_tilt_deg)
+    return "trunk tilt " + format_number(std::round(tilt * 10) / 10) + " deg > " +
+           format_number(o.fall_tilt_deg) + " deg";
+  if (row.base.z() < o.fall_height_fraction * run->r.standing_height_m)
+    return "base height " + format_number(std::round(row.base.z() * 1000) / 1000) + " m < " +
+           format_number(100 * o.fall_height_fraction) + " % of standing";
+  if (row.floor_contact_other) return "a body other than the soles touched the floor";
+  return "";
+}
+
+bool WalkSimulator::Impl::measure(const SimTK::State& s, bool record) {
+  Run& u = *run;
+  WalkResult& r = u.r;
+  ++u.measured;
+  if (!fixed()) system.realize(s, SimTK::Stage::Dynamics);  // the fixed scheme is at Acceleration
+  TraceRow row;
+  row.t = s.getTime();
+  double tilt = 0;
+  measure_attitude(s, &row, &tilt);
+  if (fixed() && !record) {
+    // Between records (the fixed scheme's small steps) only what decides a fall of the trunk.
+    r.max_trunk_tilt_deg = std::max(r.max_trunk_tilt_deg, tilt);
+    r.min_base_height_m = std::min(r.min_base_height_m, row.base.z());
+    r.sim_time_s = row.t;
+    const std::string why = fall_verdict(row, tilt);
+    if (why.empty()) return true;
+    r.fell = true;
+    r.fall_reason = why;
+    r.fall_time_s = row.t;
+    r.trace.push_back(row);
+    return false;
+  }
+  Eigen::Vector3d force, moment;
+  measure_loads(s, &row, &force, &moment);
+  const Eigen::Isometry3d soles[2] = {
+      loco::to_eigen(robot.link_transform(s, left_foot)) * X_FS[0],
+      loco::to_eigen(robot.link_transform(s, right_foot)) * X_FS[1]};
+  measure_cop(soles, force, moment, &row);
+  measure_slip(s, soles, &row);
+  measure_touches(s, record, &row);
+  measure_saturation(s);
   r.scene_contacts += row.scene_contact ? 1 : 0;
   r.other_body_on_floor = r.other_body_on_floor || row.floor_contact_other;
   r.max_trunk_tilt_deg = std::max(r.max_trunk_tilt_deg, tilt);
@@ -423,38 +654,62 @@ bool WalkSimulator::Impl::measure(bool record) {
   r.min_base_height_m = std::min(r.min_base_height_m, row.base.z());
   if (record) {
     r.trace.push_back(row);
-    if (m.o.posture_dt_s > 0) {
-      const int every = static_cast<int>(std::lround(m.o.posture_dt_s / m.o.record_dt_s));
+    if (o.posture_dt_s > 0) {
+      const int every = static_cast<int>(std::lround(o.posture_dt_s / o.record_dt_s));
       if (u.next_record % every == 0) {
         PostureSample p;
-        p.t = t;
-        p.boxes.reserve(m.d.boxes.size());
-        for (const loco::LinkBox& b : m.d.boxes)
-          p.boxes.push_back(loco::to_eigen(m.robot.link[b.link].getBodyTransform(s)) * b.X_LG);
+        p.t = row.t;
+        p.boxes.reserve(d.boxes.size());
+        for (const loco::LinkBox& b : d.boxes)
+          p.boxes.push_back(loco::to_eigen(robot.link_transform(s, b.link)) * b.X_LG);
         r.postures.push_back(std::move(p));
       }
     }
     ++u.next_record;
   }
-  r.sim_time_s = t;
-  // The fall verdict: tilt over 20 deg, base under 60 % of its standing height, a body other
-  // than the soles on the floor.
-  std::string why;
-  if (tilt > 20)
-    why = "trunk tilt " + format_number(std::round(tilt * 10) / 10) + " deg > 20 deg";
-  else if (row.base.z() < 0.6 * r.standing_height_m)
-    why = "base height " + format_number(std::round(row.base.z() * 1000) / 1000) +
-          " m < 60 % of standing";
-  else if (row.floor_contact_other)
-    why = "a body other than the soles touched the floor";
+  r.sim_time_s = row.t;
+  const std::string why = fall_verdict(row, tilt);
   if (!why.empty()) {
     r.fell = true;
     r.fall_reason = why;
-    r.fall_time_s = t;
+    r.fall_time_s = row.t;
     if (!record) r.trace.push_back(row);
     return false;
   }
   return true;
+}
+
+void WalkSimulator::Impl::realize_forces() {
+  system.realize(run->state, SimTK::Stage::Acceleration);
+  ++run->evaluations;
+}
+
+void WalkSimulator::Impl::euler_step() {
+  // u1 = u0 + h udot(q0, u0); q1 = q0 + h N(q0) u1 (the forces were realized at the step's start).
+  // On the states' own arrays: no temporaries a step.
+  Run& u = *run;
+  SimTK::State& s = u.state;
+  const double h = o.fixed_step_s;
+  const int nu = s.getNU(), nq = s.getNQ();
+  const double* udot = s.getUDot().getContiguousScalarData();
+  const double* u0 = s.getU().getContiguousScalarData();
+  u.u.resize(nu);
+  double* u1 = u.u.updContiguousScalarData();
+  for (int i = 0; i < nu; ++i) u1[i] = u0[i] + h * udot[i];
+  double* U = s.updU().updContiguousScalarData();  // (invalidates Velocity, not Position)
+  for (int i = 0; i < nu; ++i) U[i] = u1[i];
+  matter.multiplyByN(s, false, u.u, u.qdot);  // Position is still realized: q has not changed
+  const double* qdot = u.qdot.getContiguousScalarData();
+  double* q = s.updQ().updContiguousScalarData();
+  for (int i = 0; i < nq; ++i) q[i] += h * qdot[i];
+  // The free base's quaternion back to unit length (by hand: Simbody's normalizeQuaternions()
+  // realizes Position kinematics to do it, a second realization a step).
+  const int q0 = base_q_index;
+  const double n = std::sqrt(q[q0] * q[q0] + q[q0 + 1] * q[q0 + 1] + q[q0 + 2] * q[q0 + 2] +
+                             q[q0 + 3] * q[q0 + 3]);
+  for (int i = 0; i < 4; ++i) q[q0 + i] /= n;
+  ++u.step;
+  s.updTime() = static_cast<double>(u.step) * h;  // no drift of the clock
 }
 
 void WalkSimulator::start(const loco::Pattern& pattern) {
@@ -472,42 +727,62 @@ void WalkSimulator::start(const loco::Pattern& pattern) {
   // The soles' contact rectangle in their sole frames.
   m.sole = loco::SoleShape{-m.half[0][0], m.half[0][0], -m.half[0][1], m.half[0][1]};
 
-  // Servo gains: the group's, capped by each joint's own inertia I (the mass matrix's diagonal at
-  // the first posture: its outboard links about its axis): kp <= I w^2 with w = 1000 rad/s and
-  // kd <= I / 1 ms, so that light wrists and hands do not force microsecond steps.
+  // Servo gains: the group's, capped by each joint's effective inertia I at the first posture
+  // (1 / (M^-1)_jj: what a torque at the joint accelerates, its outboard links against the rest
+  // of the free-floating robot, smaller than the mass matrix's diagonal): kp <= I w^2 and
+  // kd <= I / tau (servo_bandwidth_max, servo_time_constant_min_s), so that light fingers,
+  // hands and feet do not force microsecond steps: the fixed step h sees h w and h / tau under 1.
   {
-    m.system.realize(state, SimTK::Stage::Position);
     SimTK::Matrix M;
     m.matter.calcM(state, M);
-    const double tau_min = 0.001, omega_max = 1000.0;
+    Eigen::MatrixXd Me(M.nrow(), M.ncol());
+    for (int r = 0; r < M.nrow(); ++r)
+      for (int c = 0; c < M.ncol(); ++c) Me(r, c) = M(r, c);
+    const Eigen::VectorXd M_inv_diag =
+        Me.ldlt().solve(Eigen::MatrixXd::Identity(Me.rows(), Me.cols())).diagonal();
+    const double tau_min = m.o.servo_time_constant_min_s, omega_max = m.o.servo_bandwidth_max;
     m.kp.resize(m.robot.joint.size());
     m.kd.resize(m.robot.joint.size());
     for (std::size_t j = 0; j < m.robot.joint.size(); ++j) {
       const int u = m.robot.joint[j].getFirstUIndex(state);
-      const double inertia = M(u, u);
+      const double inertia = 1.0 / M_inv_diag[u];
       const bool leg = m.is_leg[j];
       m.kp[j] = std::min(leg ? m.o.kp_leg : m.o.kp_body, inertia * omega_max * omega_max);
       m.kd[j] = std::min(leg ? m.o.kd_leg : m.o.kd_body, inertia / tau_min);
     }
   }
+  m.base_q_index = m.robot.base.getFirstQIndex(state);
+  m.joint_q.resize(m.robot.joint.size());
+  m.joint_u.resize(m.robot.joint.size());
+  for (std::size_t j = 0; j < m.robot.joint.size(); ++j) {
+    m.joint_q[j] = m.robot.joint[j].getFirstQIndex(state);
+    m.joint_u[j] = m.robot.joint[j].getFirstUIndex(state);
+  }
   m.run = std::make_unique<Impl::Run>();
   Impl::Run& u = *m.run;
-  std::unique_ptr<SimTK::Integrator>& integ = u.integrator;
-  if (m.o.integrator == "runge-kutta-merson")
-    integ = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(m.system);
-  else if (m.o.integrator == "cpodes")
-    integ = std::make_unique<SimTK::CPodesIntegrator>(m.system);
-  else
-    integ = std::make_unique<SimTK::SemiExplicitEuler2Integrator>(m.system);
-  SimTK::Integrator& integrator = *integ;
-  integrator.setAccuracy(m.o.accuracy);
-  integrator.setMaximumStepSize(m.o.max_step_s);
-  integrator.setReturnEveryInternalStep(true);
-  u.stepper = std::make_unique<SimTK::TimeStepper>(m.system, integrator);
-  u.stepper->setReportAllSignificantStates(true);  // return after each internal step
-  u.stepper->initialize(state);
+  if (m.sole_contact) m.sole_contact->reset();
+  if (m.fixed()) {
+    u.state = state;
+    u.steps_per_record = std::lround(m.o.record_dt_s / m.o.fixed_step_s);
+  } else {
+    std::unique_ptr<SimTK::Integrator>& integ = u.integrator;
+    if (m.o.integrator == "runge-kutta-merson")
+      integ = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(m.system);
+    else if (m.o.integrator == "cpodes")
+      integ = std::make_unique<SimTK::CPodesIntegrator>(m.system);
+    else
+      integ = std::make_unique<SimTK::SemiExplicitEuler2Integrator>(m.system);
+    SimTK::Integrator& integrator = *integ;
+    integrator.setAccuracy(m.o.accuracy);
+    integrator.setMaximumStepSize(m.o.max_step_s);
+    integrator.setReturnEveryInternalStep(true);
+    u.stepper = std::make_unique<SimTK::TimeStepper>(m.system, integrator);
+    u.stepper->setReportAllSignificantStates(true);  // return after each internal step
+    u.stepper->initialize(state);
+  }
 
   WalkResult& r = u.r;
+  r.scheme = m.o.scheme;
   r.standing_height_m = p0.X_WB.translation().z();
   r.sole = m.sole;
   for (const loco::LinkBox& b : m.d.boxes) {
@@ -519,10 +794,10 @@ void WalkSimulator::start(const loco::Pattern& pattern) {
   r.min_clearance_m = std::numeric_limits<double>::infinity();
   u.scene_link_seen.assign(m.d.links.size(), false);
   u.saturated.assign(m.robot.joint.size(), 0);
-  // Measured after every internal integration step (see setReturnEveryInternalStep above); a
-  // trace row every record_dt_s.
+  // Measured after every integration step; a trace row every record_dt_s.
   const double w0 = wall_seconds();
-  if (!m.measure(true)) u.done = true;
+  if (m.fixed()) m.realize_forces();
+  if (!m.measure(m.state(), true)) u.done = true;
   u.wall_spent += wall_seconds() - w0;
 }
 
@@ -532,30 +807,47 @@ bool WalkSimulator::advance_to(double t_stop) {
   Impl::Run& u = *m.run;
   if (u.done) return false;
   const double w0 = wall_seconds();
-  while (u.next_record * m.o.record_dt_s <= t_stop + 1e-9) {
-    const double target = u.next_record * m.o.record_dt_s;
-    try {
-      u.stepper->stepTo(target);
-    } catch (const std::exception& e) {
-      u.r.fell = true;
-      u.r.fall_reason = std::string("the integration failed: ") + e.what();
-      u.r.fall_time_s = u.integrator->getState().getTime();
-      u.done = true;
-      break;
+  if (m.fixed()) {
+    const double h = m.o.fixed_step_s;
+    while (static_cast<double>(u.step + 1) * h <= t_stop + 1e-9) {
+      m.euler_step();
+      m.realize_forces();
+      if (!std::isfinite(u.state.getU().normRMS())) {
+        u.r.fell = true;
+        u.r.fall_reason = "the integration diverged (step " + format_number(h) + " s)";
+        u.r.fall_time_s = u.state.getTime();
+        u.done = true;
+        break;
+      }
+      if (!m.measure(u.state, u.step % u.steps_per_record == 0)) {
+        u.done = true;
+        break;
+      }
     }
-    const double t = u.integrator->getState().getTime();
-    if (!m.measure(std::abs(t - target) < 1e-9)) {
-      u.done = true;
-      break;
+  } else {
+    while (u.next_record * m.o.record_dt_s <= t_stop + 1e-9) {
+      const double target = u.next_record * m.o.record_dt_s;
+      try {
+        u.stepper->stepTo(target);
+      } catch (const std::exception& e) {
+        u.r.fell = true;
+        u.r.fall_reason = std::string("the integration failed: ") + e.what();
+        u.r.fall_time_s = u.integrator->getState().getTime();
+        u.done = true;
+        break;
+      }
+      const SimTK::State& s = u.integrator->getState();
+      if (!m.measure(s, std::abs(s.getTime() - target) < 1e-9)) {
+        u.done = true;
+        break;
+      }
     }
   }
   u.wall_spent += wall_seconds() - w0;
   return !u.done;
 }
 
-double WalkSimulator::time() const {
-  return impl_->run ? impl_->run->integrator->getState().getTime() : 0.0;
-}
+double WalkSimulator::time() const { return impl_->run ? impl_->state().getTime() : 0.0; }
 
 const WalkResult& WalkSimulator::result() const {
   if (!impl_->run) throw InputError("walk simulation: result() before start()");
@@ -571,20 +863,20 @@ int WalkSimulator::link_index(const std::string& name) const {
 Eigen::Isometry3d WalkSimulator::link_pose(int link) const {
   const Impl& m = *impl_;
   if (!m.run) throw InputError("walk simulation: link_pose() before start()");
-  const SimTK::State& s = m.run->integrator->getState();
+  const SimTK::State& s = m.state();
   m.system.realize(s, SimTK::Stage::Position);
-  return loco::to_eigen(m.robot.link[static_cast<std::size_t>(link)].getBodyTransform(s));
+  return loco::to_eigen(m.robot.link_transform(s, static_cast<std::size_t>(link)));
 }
 
 void WalkSimulator::link_bounds(Eigen::Vector3d* min, Eigen::Vector3d* max) const {
   const Impl& m = *impl_;
   if (!m.run) throw InputError("walk simulation: link_bounds() before start()");
-  const SimTK::State& s = m.run->integrator->getState();
+  const SimTK::State& s = m.state();
   m.system.realize(s, SimTK::Stage::Position);
   *min = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
   *max = -*min;
   for (const loco::LinkBox& b : m.d.boxes) {
-    const Eigen::Isometry3d X = loco::to_eigen(m.robot.link[b.link].getBodyTransform(s)) * b.X_LG;
+    const Eigen::Isometry3d X = loco::to_eigen(m.robot.link_transform(s, b.link)) * b.X_LG;
     for (int c = 0; c < 8; ++c) {
       const Eigen::Vector3d p = X * Eigen::Vector3d(((c & 1) ? 0.5 : -0.5) * b.size.x(),
                                                     ((c & 2) ? 0.5 : -0.5) * b.size.y(),
@@ -600,17 +892,19 @@ WalkResult WalkSimulator::finish() {
   if (!m.run) throw InputError("walk simulation: finish() before start()");
   Impl::Run& u = *m.run;
   WalkResult r = std::move(u.r);
-  const SimTK::Integrator& integrator = *u.integrator;
-  const std::vector<long>& saturated = u.saturated;
-  const long measured = u.measured;
   r.wall_time_s = u.wall_spent;
-  r.integrator_steps = integrator.getNumStepsTaken();
-  r.measured_steps = measured;
-  for (std::size_t j = 0; j < saturated.size(); ++j)
-    if (saturated[j] > 0)
-      r.saturated_joints.emplace_back(m.d.joints[j].name,
-                                      static_cast<double>(saturated[j]) / std::max(1L, measured));
-  r.force_evaluations = integrator.getNumRealizations();
+  if (m.fixed()) {
+    r.integrator_steps = u.step;
+    r.force_evaluations = u.evaluations;
+  } else {
+    r.integrator_steps = u.integrator->getNumStepsTaken();
+    r.force_evaluations = u.integrator->getNumRealizations();
+  }
+  r.measured_steps = u.measured;
+  for (std::size_t j = 0; j < u.saturated.size(); ++j)
+    if (u.saturated[j] > 0)
+      r.saturated_joints.emplace_back(
+          m.d.joints[j].name, static_cast<double>(u.saturated[j]) / std::max(1L, u.measured));
   if (!std::isfinite(r.min_cop_margin_m)) r.min_cop_margin_m = 0;
   if (!std::isfinite(r.min_clearance_m)) r.min_clearance_m = -1;
   m.run.reset();

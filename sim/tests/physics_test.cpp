@@ -30,7 +30,7 @@ Simulated simulate(const std::string& file, bool compensation, PhysicsOptions o,
   loco::PatternGenerator g(model, po);
   Simulated r;
   r.pattern = g.generate(loco::load_walk_plan(walk(file)));
-  WalkSimulator sim(loco::default_robot_path(), scene, o);
+  WalkSimulator sim(model, scene, o);
   r.result = sim.run(r.pattern);
   return r;
 }
@@ -156,10 +156,13 @@ TEST(PhysicsTest, TouchesOfSceneBodiesAreCounted) {
   print("walk into a bar", r.result);
   EXPECT_GT(r.result.scene_contacts, 0);
   EXPECT_FALSE(r.result.scene_contact_links.empty());
-  EXPECT_THROW(WalkSimulator("/nonexistent/robot.urdf", Scene(), o), InputError);
+  const loco::RobotModel model = loco::RobotModel::load(loco::default_robot_path());
   PhysicsOptions bad;
   bad.accuracy = 0;
-  EXPECT_THROW(WalkSimulator(loco::default_robot_path(), Scene(), bad), InputError);
+  EXPECT_THROW(WalkSimulator(model, Scene(), bad), InputError);
+  bad = PhysicsOptions();
+  bad.fixed_step_s = 0.0003;  // does not divide the 5 ms records
+  EXPECT_THROW(WalkSimulator(model, Scene(), bad), InputError);
 }
 
 // The clearance to a box beside the path, two ways: FCL on the simulated links every 5 ms, and
@@ -219,7 +222,7 @@ TEST(PhysicsTest, Jvrc1StandsInHalfSitting) {
   o.left_sole_center = Eigen::Vector3d(0.030, 0.001, -0.098);
   o.right_sole_center = Eigen::Vector3d(0.030, -0.001, -0.098);
   o.sole_half_size = Eigen::Vector3d(0.10, 0.04, 0.01);
-  WalkSimulator sim(path, Scene(), o);
+  WalkSimulator sim(model, Scene(), o);
   const WalkResult r = sim.run(standing);
   print("JVRC-1 standing in half-sitting, stabilizer on", r);
   EXPECT_FALSE(r.fell) << r.fall_reason;

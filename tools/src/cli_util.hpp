@@ -31,8 +31,8 @@ void add_stereo_commands(CLI::App& app);
 /// Registers render, map, compare and bench map (bench must exist: `bench` is shared).
 void add_map_commands(CLI::App& app, CLI::App* bench);
 
-/// Registers pattern and walk.
-void add_loco_commands(CLI::App& app);
+/// Registers pattern, walk and bench walk.
+void add_loco_commands(CLI::App& app, CLI::App* bench);
 /// Registers simulate.
 void add_sim_commands(CLI::App& app);
 

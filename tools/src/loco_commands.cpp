@@ -143,7 +143,7 @@ nlohmann::json walk_once(const WalkArgs& a, const std::string& dir, bool compens
   o.com_compensation = compensation;
   PatternGenerator generator(model, o);
   const Pattern pattern = generator.generate(plan);
-  sim::WalkSimulator simulator(urdf, scene, po);
+  sim::WalkSimulator simulator(model, scene, po);
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (!std::filesystem::is_directory(dir, ec))
@@ -162,6 +162,8 @@ nlohmann::json walk_once(const WalkArgs& a, const std::string& dir, bool compens
       {"robot", urdf},
       {"com_compensation", o.com_compensation},
       {"stabilizer", po.stabilizer},
+      {"scheme", po.scheme},
+      {"step_s", po.fixed_step_s},
       {"integrator", po.integrator},
       {"accuracy", po.accuracy},
       {"mass_scale", po.mass_scale},
@@ -185,6 +187,7 @@ nlohmann::json walk_once(const WalkArgs& a, const std::string& dir, bool compens
       {"wall_time_s", r.wall_time_s},
       {"real_time_factor", r.wall_time_s > 0 ? r.sim_time_s / r.wall_time_s : 0.0},
       {"integrator_steps", r.integrator_steps},
+      {"force_evaluations", r.force_evaluations},
       {"measured_steps", r.measured_steps}};
   nlohmann::json saturated = nlohmann::json::object();
   for (const auto& [name, share] : r.saturated_joints) saturated[name] = share;
@@ -254,9 +257,111 @@ int run_walk(const WalkArgs& a) {
   return failures.empty() ? 0 : 1;
 }
 
+// --- gridwalk bench walk -------------------------------------------------------------------
+struct BenchWalkArgs {
+  std::string steps, robot;
+  int runs = 3;
+  double extra_stand = 3.0;
+  sim::PhysicsOptions physics;
+  bool reference = true;
+  double reference_transition_velocity = 1e-3;
+};
+
+// The largest distance between two runs' base positions at the same record times [m].
+double max_base_deviation(const sim::WalkResult& a, const sim::WalkResult& b) {
+  double d = 0;
+  const std::size_t n = std::min(a.trace.size(), b.trace.size());
+  for (std::size_t i = 0; i < n; ++i) d = std::max(d, (a.trace[i].base - b.trace[i].base).norm());
+  return d;
+}
+
+nlohmann::json walk_json(const sim::WalkResult& r, double wall_s) {
+  return {{"scheme", r.scheme},
+          {"fell", r.fell},
+          {"fall_reason", r.fall_reason},
+          {"max_trunk_tilt_deg", r.max_trunk_tilt_deg},
+          {"max_slip_m", r.max_slip_m},
+          {"min_cop_margin_m", r.min_cop_margin_m},
+          {"sim_time_s", r.sim_time_s},
+          {"wall_time_s", wall_s},
+          {"real_time_factor", wall_s > 0 ? r.sim_time_s / wall_s : 0.0},
+          {"integrator_steps", r.integrator_steps},
+          {"force_evaluations", r.force_evaluations}};
+}
+
+int run_bench_walk(const BenchWalkArgs& a) {
+  if (a.runs < 1) throw InputError("--runs = " + std::to_string(a.runs) + " (expected >= 1)");
+  sim::PhysicsOptions po = a.physics;
+  po.extra_stand_s = a.extra_stand;
+  po.posture_dt_s = 0;
+  po.validate();
+  RobotModel model = RobotModel::load(a.robot.empty() ? default_robot_path() : a.robot);
+  PatternGenerator generator(model, PatternOptions());
+  const Pattern pattern = generator.generate(load_walk_plan(a.steps));
+  std::vector<double> wall;
+  sim::WalkResult r;
+  for (int i = 0; i < a.runs; ++i) {
+    sim::WalkSimulator simulator(model, sim::Scene(), po);
+    r = simulator.run(pattern);
+    wall.push_back(r.wall_time_s);
+    std::cerr << "bench walk: run " << i + 1 << "/" << a.runs << ": " << r.wall_time_s << " s"
+              << std::endl;
+  }
+  nlohmann::json out = {{"steps", a.steps},
+                        {"sim_time_s", r.sim_time_s},
+                        {"runs", a.runs},
+                        {"run", walk_json(r, median(wall))},
+                        {"wall_time_s_all", wall},
+                        {"options",
+                         {{"scheme", po.scheme},
+                          {"step_s", po.fixed_step_s},
+                          {"friction_stiffness", po.friction_stiffness},
+                          {"friction_damping", po.friction_damping}}}};
+  if (a.reference) {
+    // The tight reference: Simbody's compliant contact with friction regularised at 1 mm/s.
+    sim::PhysicsOptions ro = po;
+    ro.scheme = "simbody";
+    ro.transition_velocity = a.reference_transition_velocity;
+    std::cerr << "bench walk: the reference (simbody scheme, transition velocity "
+              << ro.transition_velocity << " m/s), about 2 min" << std::endl;
+    sim::WalkSimulator reference(model, sim::Scene(), ro);
+    const sim::WalkResult ref = reference.run(pattern);
+    out["reference"] = walk_json(ref, ref.wall_time_s);
+    out["reference"]["transition_velocity"] = ro.transition_velocity;
+    out["max_base_deviation_m"] = max_base_deviation(r, ref);
+    out["speedup_vs_reference"] = ref.wall_time_s / median(wall);
+  }
+  print_json(out);
+  return 0;
+}
+
 }  // namespace
 
-void add_loco_commands(CLI::App& app) {
+void add_loco_commands(CLI::App& app, CLI::App* bench) {
+  {
+    auto a = std::make_shared<BenchWalkArgs>();
+    CLI::App* sub = bench->add_subcommand(
+        "walk",
+        "a walk in physics: real-time factor (median of runs), slip, tilt, and the "
+        "largest base deviation from a tight reference run");
+    sub->add_option("--steps", a->steps, "step file (e.g. datasets/walks/flat_3m_walk.yaml)")
+        ->required();
+    sub->add_option("--robot", a->robot, "robot URDF (default: the project's gridwalker)");
+    sub->add_option("--runs", a->runs, "timed runs")->capture_default_str();
+    sub->add_option("--extra-stand", a->extra_stand, "seconds of standing after the pattern")
+        ->capture_default_str();
+    sub->add_option("--scheme", a->physics.scheme, "fixed-step or simbody")->capture_default_str();
+    sub->add_option("--step", a->physics.fixed_step_s, "the fixed-step scheme's step [s]")
+        ->capture_default_str();
+    sub->add_option("--transition-velocity", a->physics.transition_velocity,
+                    "simbody scheme: friction's regularisation [m/s]")
+        ->capture_default_str();
+    sub->add_option("--reference-transition-velocity", a->reference_transition_velocity,
+                    "the reference run's regularisation [m/s]")
+        ->capture_default_str();
+    sub->add_flag("!--no-reference", a->reference, "skip the reference run");
+    set_command(sub, [a] { return run_bench_walk(*a); });
+  }
   {
     auto w = std::make_shared<WalkArgs>();
     CLI::App* sub =
@@ -276,15 +381,35 @@ void add_loco_commands(CLI::App& app) {
                   "walk twice, with and without CoM compensation (OUT/with_compensation, "
                   "OUT/without_compensation), and draw the paper's Fig. 9 (OUT/figures/fig9)");
     sub->add_flag("--no-figures", w->no_figures, "write the data only");
-    sub->add_option("--accuracy", w->physics.accuracy, "integrator accuracy")
+    sub->add_option("--scheme", w->physics.scheme,
+                    "fixed-step (anchored friction, semi-explicit Euler at --step) or simbody "
+                    "(Simbody's compliant contact and error-controlled integrators)")
+        ->capture_default_str();
+    sub->add_option("--step", w->physics.fixed_step_s,
+                    "the fixed-step scheme's step [s] (divides the 5 ms records)")
+        ->capture_default_str();
+    sub->add_option("--friction-stiffness", w->physics.friction_stiffness,
+                    "fixed-step scheme: the anchored friction spring per sole corner [N/m]")
+        ->capture_default_str();
+    sub->add_option("--friction-damping", w->physics.friction_damping,
+                    "fixed-step scheme: its damper [N s/m]")
+        ->capture_default_str();
+    sub->add_option("--static-friction", w->physics.static_friction,
+                    "the soles' static friction coefficient")
+        ->capture_default_str();
+    sub->add_option("--dynamic-friction", w->physics.dynamic_friction,
+                    "the soles' dynamic friction coefficient")
+        ->capture_default_str();
+    sub->add_option("--accuracy", w->physics.accuracy, "simbody scheme: integrator accuracy")
         ->capture_default_str();
     sub->add_option("--integrator", w->physics.integrator,
-                    "semi-explicit-euler2, runge-kutta-merson or cpodes")
+                    "simbody scheme: semi-explicit-euler2, runge-kutta-merson or cpodes")
         ->capture_default_str();
     sub->add_option("--mass-scale", w->physics.mass_scale, "scale every link's mass")
         ->capture_default_str();
     sub->add_option("--transition-velocity", w->physics.transition_velocity,
-                    "friction's stick-slip regularisation [m/s]: smaller slips less, runs slower")
+                    "simbody scheme: friction's stick-slip regularisation [m/s]: smaller slips "
+                    "less, runs slower")
         ->capture_default_str();
     sub->add_option("--extra-stand", w->physics.extra_stand_s,
                     "seconds of standing after the pattern")

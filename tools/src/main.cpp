@@ -13,7 +13,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("gridwalk 0.1.0"));
   gridwalk::tools::add_stereo_commands(app);
   gridwalk::tools::add_map_commands(app, app.get_subcommand("bench"));
-  gridwalk::tools::add_loco_commands(app);
+  gridwalk::tools::add_loco_commands(app, app.get_subcommand("bench"));
   gridwalk::tools::add_sim_commands(app);
   // An unknown command gets its own message (CLI11 would only say that one is required).
   bool known = argc < 2 || argv[1][0] == '-';

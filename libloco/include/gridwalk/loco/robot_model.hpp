@@ -57,6 +57,8 @@ class RobotModel {
 
   const std::string& name() const;
   const std::string& source() const;
+  /// The URDF the model was read from.
+  const std::string& urdf_xml() const;
   const std::string& root_link() const;
   const std::vector<JointInfo>& joints() const;
   int num_joints() const { return static_cast<int>(joints().size()); }

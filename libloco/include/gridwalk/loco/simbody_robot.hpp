@@ -5,7 +5,7 @@
 /// Free). One builder serves the planner's kinematics (RobotModel) and the physics simulation.
 /// The only loco header that includes Simbody.
 
-#include <Simbody.h>
+#include "gridwalk/loco/simbody.hpp"
 
 #include <map>
 #include <string>
@@ -25,11 +25,19 @@ struct RobotDescription {
   std::vector<LinkBox> boxes;
 };
 
-/// The mobilized bodies of a robot, by link and by movable joint (RobotDescription order).
+/// The mobilized bodies of a robot, by link and by movable joint (RobotDescription order). A
+/// massless link on a fixed joint (a sole or camera frame) is no body of its own: it rides on its
+/// parent's body at a fixed offset (fewer bodies, less work a realization).
 struct SimbodyRobot {
-  std::vector<SimTK::MobilizedBody> link;
+  std::vector<SimTK::MobilizedBody> link;     //!< the body that carries each link
+  std::vector<SimTK::Transform> link_offset;  //!< each link's frame in that body's
+  std::vector<bool> merged;                   //!< the link shares its parent's body
   std::vector<SimTK::MobilizedBody> joint;
   SimTK::MobilizedBody::Free base;
+  /// The link's frame in the ground (the state realized to Position).
+  SimTK::Transform link_transform(const SimTK::State& s, std::size_t link_index) const {
+    return link[link_index].getBodyTransform(s) * link_offset[link_index];
+  }
 };
 
 /// Parses `urdf_xml` and adds the robot to `matter` (link masses and inertias times `mass_scale`).

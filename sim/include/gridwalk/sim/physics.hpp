@@ -3,6 +3,16 @@
 /// The humanoid in Simbody physics: a free-floating base, joints driven by PD torques (with the
 /// URDF's effort limits) tracking a whole-body pattern, brick soles in compliant contact with the
 /// floor, an optional light stabilizer, and the measurements that decide whether it fell.
+///
+/// Two schemes (PhysicsOptions::scheme):
+/// - "fixed-step" (default): a penalty force at each penetrating corner of the sole bricks (a
+///   linear spring with Hunt-Crossley dissipation, as Simbody's BrickHalfSpacePenalty) and
+///   friction as a tangential spring-damper per corner anchored where the corner touched down,
+///   capped by Coulomb's cone (the anchor slides when the cone is exceeded): soles stick with no
+///   velocity regularisation. Integrated by semi-explicit Euler at a fixed step, one force
+///   evaluation (one realization to Acceleration) a step.
+/// - "simbody": Simbody's CompliantContactSubsystem with BrickHalfSpacePenalty (friction
+///   regularised by a transition velocity) and its error-controlled integrators.
 
 #include <memory>
 #include <string>
@@ -15,6 +25,9 @@
 namespace gridwalk::sim {
 
 struct PhysicsOptions {
+  std::string scheme = "fixed-step";  //!< "fixed-step" or "simbody" (see the file's comment)
+  double fixed_step_s = 1.0 / 2400;   //!< the fixed-step scheme's step [s]; divides record_dt_s
+  // The simbody scheme:
   std::string integrator = "semi-explicit-euler2";  //!< or "runge-kutta-merson", "cpodes"
   double accuracy = 1e-3;                           //!< integrator accuracy
   double max_step_s = 1e-3;                         //!< largest integration step [s]
@@ -24,15 +37,23 @@ struct PhysicsOptions {
   double posture_dt_s = 0.1;
   double mass_scale = 1.0;  //!< every link's mass and inertia times this (robustness checks)
   // Contact: Simbody's BrickHalfSpacePenalty between brick soles and the floor.
-  double contact_stiffness = 1e5;    //!< [N/m] per penetrating corner
+  /// [N/m] the material's stiffness at a penetrating corner; the sole and the floor are of it,
+  /// in series, so that a corner's spring is half of it (as Simbody combines two surfaces)
+  double contact_stiffness = 1e5;
   double contact_dissipation = 2.0;  //!< Hunt-Crossley dissipation [s/m]
   double static_friction = 1.0, dynamic_friction = 0.8;
-  /// [m/s] friction's stick-slip regularisation: loaded soles creep at a fraction of it; 1e-3
-  /// halves the slip but needs ten times smaller steps.
+  /// [m/s] (simbody scheme) friction's stick-slip regularisation: loaded soles creep at a fraction
+  /// of it; 1e-3 halves the slip but needs ten times smaller steps.
   double transition_velocity = 1e-2;
+  /// (fixed-step scheme) the anchored friction spring and its damper, per corner.
+  double friction_stiffness = 1e5;  //!< [N/m]
+  double friction_damping = 100;    //!< [N s/m]
   // Joint servo: tau = kp (q_ref - q) + kd (qd_ref - qd), clamped to the URDF effort.
   double kp_leg = 10000, kd_leg = 100;  //!< [N m/rad], [N m s/rad]
   double kp_body = 600, kd_body = 12;   //!< trunk, neck and arms
+  /// Caps of each joint's gains by its effective inertia I: kp <= I w^2, kd <= I / tau.
+  double servo_bandwidth_max = 1000;        //!< w [rad/s]
+  double servo_time_constant_min_s = 5e-4;  //!< tau [s]
   /// The stabilizer: the stance ankles' references move with the trunk's tilt error and rate.
   bool stabilizer = true;
   double stabilizer_gain = 0.5, stabilizer_damping = 0.05;  //!< [rad/rad], [rad s/rad]
@@ -44,6 +65,13 @@ struct PhysicsOptions {
   Eigen::Vector3d left_sole_center = Eigen::Vector3d::Zero(),
                   right_sole_center = Eigen::Vector3d::Zero();
   Eigen::Vector3d sole_half_size = Eigen::Vector3d::Zero();
+  // The measurements' thresholds.
+  double load_threshold_n = 10;       //!< a sole loaded with more counts in the CoP's support [N]
+  double stance_load_fraction = 0.1;  //!< of the weight: a planned stance sole's slip is counted
+  double floor_touch_m = 0.003;       //!< a body other than the soles this low touches the floor
+  double fall_tilt_deg = 20;          //!< fallen: the trunk tilts more ...
+  double fall_height_fraction = 0.6;  //!< ... or the base sinks below this share of its height
+  double gravity = 9.81;              //!< [m/s^2]
   /// @throws InputError naming every bad field.
   void validate() const;
 };
@@ -83,6 +111,7 @@ struct WalkResult {
   double standing_height_m = 0, min_base_height_m = 0;
   double min_cop_margin_m = 0;  //!< over samples with at least one sole loaded
   double sim_time_s = 0, wall_time_s = 0;
+  std::string scheme;  //!< the scheme that ran
   long integrator_steps = 0, force_evaluations = 0;
   long measured_steps = 0;  //!< states measured: every internal integration step
   /// Joints whose servo hit the URDF's effort limit, with the share of measured steps it did.
@@ -95,12 +124,13 @@ struct WalkResult {
   loco::SoleShape sole;  //!< the sole rectangle in its sole frame
 };
 
-/// Runs a pattern in physics. The robot is the URDF's; its legs as the pattern generator reads
-/// them; the scene's boxes and gates are obstacles whose touches are counted.
+/// Runs a pattern in physics. The robot is the model's (its URDF, built again in its own Simbody
+/// system); its legs as the pattern generator reads them; the scene's boxes and gates are
+/// obstacles whose touches are counted.
 class WalkSimulator {
  public:
-  /// @throws InputError when the URDF, scene or options are bad.
-  WalkSimulator(const std::string& urdf_path, const Scene& scene, const PhysicsOptions& options);
+  /// @throws InputError when the robot, scene or options are bad.
+  WalkSimulator(const loco::RobotModel& robot, const Scene& scene, const PhysicsOptions& options);
   ~WalkSimulator();
   /// The whole pattern (and options().extra_stand_s), then the summary.
   WalkResult run(const loco::Pattern& pattern);
