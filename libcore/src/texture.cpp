@@ -31,26 +31,68 @@ const LatticeTable& table() {
   return t;
 }
 
-}  // namespace
+// Value noise at lattice coordinates (fu, fv), the seed's lattice offsets already drawn.
+// floor() of a value well within the 64-bit integers, exactly, without a call into libm (the
+// portable build has no SSE4.1 rounding instruction).
+inline double floor_of(double x) {
+  if (!(std::abs(x) < 4e18)) return std::floor(x);  // (NaN, inf, huge: as libm does)
+  const double i = static_cast<double>(static_cast<std::int64_t>(x));
+  return i > x ? i - 1 : i;
+}
 
-double value_noise(double u, double v, double spacing, std::uint32_t seed) {
-  const double fu = u / spacing, fv = v / spacing;
-  const double iu = std::floor(fu), iv = std::floor(fv);
+inline double value_noise_scaled(double fu, double fv, std::uint32_t offset_x,
+                                 std::uint32_t offset_y, const float* t) {
+  const double iu = floor_of(fu), iv = floor_of(fv);
   const double tu = fu - iu, tv = fv - iv;
   const double su = tu * tu * (3 - 2 * tu), sv = tv * tv * (3 - 2 * tv);
-  const std::uint32_t h = hash3(seed, 0, 0x9E37u);
-  const auto x = static_cast<std::uint32_t>(static_cast<std::int64_t>(iu) + (h & 0xFFFF));
-  const auto y = static_cast<std::uint32_t>(static_cast<std::int64_t>(iv) + (h >> 16));
-  const float* t = table().v;
+  const auto x = static_cast<std::uint32_t>(static_cast<std::int64_t>(iu) + offset_x);
+  const auto y = static_cast<std::uint32_t>(static_cast<std::int64_t>(iv) + offset_y);
   const std::uint32_t x0 = x & 255u, x1 = (x + 1) & 255u, y0 = (y & 255u) << 8,
                       y1 = ((y + 1) & 255u) << 8;
   const double a = t[y0 | x0], b = t[y0 | x1], c = t[y1 | x0], d = t[y1 | x1];
   return (a + (b - a) * su) * (1 - sv) + (c + (d - c) * su) * sv;
 }
 
+}  // namespace
+
+double value_noise(double u, double v, double spacing, std::uint32_t seed) {
+  const std::uint32_t h = hash3(seed, 0, 0x9E37u);
+  return value_noise_scaled(u / spacing, v / spacing, h & 0xFFFF, h >> 16, table().v);
+}
+
+namespace {
+constexpr double kScale[3] = {1.0, 2.0, 5.0};
+constexpr double kWeight[3] = {0.5, 0.3, 0.2};
+}  // namespace
+
+LayeredNoise::LayeredNoise(double spacing, std::uint32_t seed) {
+  for (int o = 0; o < 3; ++o) {
+    spacing_[o] = spacing * kScale[o];
+    inv_spacing_[o] = 1.0 / spacing_[o];
+    const std::uint32_t h = hash3(seed + 101u * o, 0, 0x9E37u);
+    offset_x_[o] = h & 0xFFFF;
+    offset_y_[o] = h >> 16;
+  }
+}
+
+double LayeredNoise::operator()(double u, double v, double footprint) const {
+  // (Multiplications by the inverses: a renderer calls this for every pixel.)
+  const float* t = table().v;
+  const double inv_footprint = footprint > 0 ? 1.0 / footprint : 0.0;
+  double sum = 0;
+  for (int o = 0; o < 3; ++o) {
+    const double keep =
+        footprint > 0 ? std::clamp((spacing_[o] * inv_footprint - 1.5) * (1.0 / 1.5), 0.0, 1.0)
+                      : 1.0;
+    const double n = keep > 0 ? value_noise_scaled(u * inv_spacing_[o], v * inv_spacing_[o],
+                                                   offset_x_[o], offset_y_[o], t)
+                              : 0.5;
+    sum += kWeight[o] * (0.5 + keep * (n - 0.5));
+  }
+  return sum;
+}
+
 double layered_noise(double u, double v, double spacing, std::uint32_t seed, double footprint) {
-  static constexpr double kScale[3] = {1.0, 2.0, 5.0};
-  static constexpr double kWeight[3] = {0.5, 0.3, 0.2};
   double sum = 0;
   for (int o = 0; o < 3; ++o) {
     const double s = spacing * kScale[o];

@@ -174,9 +174,57 @@ std::vector<CartState> run_preview_control(const PreviewOptions& o,
       return P;
     };
     std::map<long, Mat4> tails;  // P_inf by the window end's effective height, 0.1 mm steps
+    // Where the height is the same over the whole window (walking at one height, standing), the
+    // recursion keeps P at its stationary value for that height: the feedback is the stationary
+    // one and the preview a fixed weighting of the window's references. Those are computed once
+    // per height (a window's N recursion steps become N products).
+    struct Steady {
+      Eigen::RowVector4d Kfb;
+      std::vector<double> c;  // kx = sum_i c[i - 1] r_x(k + i), i = 1..N
+    };
+    std::map<double, Steady> steady;
+    auto steady_for = [&](const Eigen::RowVector4d& Hc) -> const Steady& {
+      auto it = steady.find(Hc(2));
+      if (it != steady.end()) return it->second;
+      Steady st;
+      const Mat4 P = stationary(Hc);
+      const Vec4 PG = P * G;
+      const double denom = o.r + G.dot(PG);
+      st.Kfb = (PG.transpose() * F) / denom;
+      const Mat4 Acl = F - G * st.Kfb;
+      st.c.resize(static_cast<std::size_t>(N));
+      // c_i = G' (Acl')^(i-1) (-H' q) / denom for i < N; c_N = G' (Acl')^(N-1) (-P e1) / denom.
+      Eigen::RowVector4d gA = G.transpose() / denom;  // G' (Acl')^(i-1), as a row
+      for (int i = 1; i <= N; ++i) {
+        st.c[static_cast<std::size_t>(i - 1)] =
+            i < N ? gA.dot(-Hc.transpose() * o.q) : gA.dot(-P * Vec4(1, 0, 0, 0));
+        gA = gA * Acl.transpose();
+      }
+      return steady.emplace(Hc(2), std::move(st)).first->second;
+    };
     double ux_prev = s.jerk.x(), uy_prev = s.jerk.y();
     for (std::size_t k = 0; k < K; ++k) {
       const Eigen::RowVector4d Hn = H(k + N);
+      bool constant = true;
+      for (int i = 1; i < N && constant; ++i) constant = H(k + i)(2) == Hn(2);
+      if (constant) {
+        const Steady& st = steady_for(Hn);
+        double kx = 0, ky = 0;
+        for (int i = 1; i <= N; ++i) {
+          const Eigen::Vector2d r = at(ref, k + i);
+          kx += st.c[static_cast<std::size_t>(i - 1)] * r.x();
+          ky += st.c[static_cast<std::size_t>(i - 1)] * r.y();
+        }
+        out[k] = s;
+        const Vec4 Zx(s.x[0], s.x[1], s.x[2], ux_prev), Zy(s.y[0], s.y[1], s.y[2], uy_prev);
+        const double ux = ux_prev - st.Kfb.dot(Zx) - kx, uy = uy_prev - st.Kfb.dot(Zy) - ky;
+        s.x = m.A * s.x + m.B * ux;
+        s.y = m.A * s.y + m.B * uy;
+        ux_prev = ux;
+        uy_prev = uy;
+        s.jerk = Eigen::Vector2d(ux, uy);
+        continue;
+      }
       const long key = std::lround(-Hn(2) * o.gravity * 1e4);
       auto tail = tails.find(key);
       if (tail == tails.end()) {
@@ -188,7 +236,7 @@ std::vector<CartState> run_preview_control(const PreviewOptions& o,
       Mat4 P = tail->second;
       const Eigen::Vector2d r_end = at(ref, k + N);
       Vec4 hx = -P * Vec4(r_end.x(), 0, 0, 0), hy = -P * Vec4(r_end.y(), 0, 0, 0);
-      Eigen::RowVector4d Kfb;
+      Eigen::RowVector4d Kfb = Eigen::RowVector4d::Zero();
       double kx = 0, ky = 0;
       for (int i = N - 1; i >= 0; --i) {
         const Vec4 PG = P * G;

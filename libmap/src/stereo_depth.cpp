@@ -59,17 +59,15 @@ Status StereoDepth::compute(const cv::Mat& left, const cv::Mat& right,
   }
   stereo::DisparityImage& d = disparity ? *disparity : disparity_;
   if (Status s = matcher_.compute(l, r, &d); !s) return s;
-  const stereo::RangeImage range = stereo::disparity_to_range(
-      d.disparity_px, rectifier_.geometry(), options_.depth_near_m, options_.depth_far_m);
-  out->depth_m.create(range.p_C.size());
-  for (int y = 0; y < range.p_C.rows; ++y) {
-    const cv::Vec3f* p = range.p_C[y];
-    float* z = out->depth_m[y];
-    const std::uint8_t* far = d.beyond_range[y];
+  out->depth_m = stereo::disparity_to_depth(d.disparity_px, rectifier_.geometry(),
+                                            options_.depth_near_m, options_.depth_far_m);
+  if (options_.beyond_range_as_far) {
     const float far_depth = static_cast<float>(options_.depth_far_m);
-    for (int x = 0; x < range.p_C.cols; ++x) {
-      z[x] = std::isfinite(p[x][2]) ? p[x][2] : std::numeric_limits<float>::infinity();
-      if (options_.beyond_range_as_far && far[x]) z[x] = far_depth;
+    for (int y = 0; y < out->depth_m.rows; ++y) {
+      float* z = out->depth_m[y];
+      const std::uint8_t* far = d.beyond_range[y];
+      for (int x = 0; x < out->depth_m.cols; ++x)
+        if (far[x]) z[x] = far_depth;
     }
   }
   if (options_.edge_free_space) {

@@ -41,4 +41,24 @@ RangeImage disparity_to_range(const cv::Mat1f& disparity_px, const StereoGeometr
   return out;
 }
 
+cv::Mat1f disparity_to_depth(const cv::Mat1f& disparity_px, const StereoGeometry& g, double z_min_m,
+                             double z_max_m) {
+  // As cv::reprojectImageTo3D computes Z with the Q above: Z = Q23 / (Q32 d + Q33).
+  const double q23 = g.focal_px, q32 = 1.0 / g.baseline_m, q33 = g.doffs_px / g.baseline_m;
+  const float inf = std::numeric_limits<float>::infinity();
+  cv::Mat1f z(disparity_px.size());
+  for (int y = 0; y < disparity_px.rows; ++y) {
+    const float* d = disparity_px[y];
+    float* out = z[y];
+    for (int x = 0; x < disparity_px.cols; ++x) {
+      out[x] = inf;
+      if (!std::isfinite(d[x]) || !(d[x] + g.doffs_px > 0)) continue;
+      const double iW = 1. / (q33 + q32 * static_cast<double>(d[x]));
+      const float Z = static_cast<float>(q23 * iW);
+      if (Z >= z_min_m && Z <= z_max_m) out[x] = Z;
+    }
+  }
+  return z;
+}
+
 }  // namespace gridwalk::stereo

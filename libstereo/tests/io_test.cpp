@@ -85,6 +85,24 @@ TEST_F(IoTest, RangeImageMatchesThePinholeModel) {
   EXPECT_TRUE(std::isnan(r.p_C(7, 7)[1]));
   const RangeImage clipped = disparity_to_range(d, g, 2.5, 10.0);
   EXPECT_EQ(clipped.valid_count(), 0);
+  // The depth alone (what the map takes), bit for bit the range image's Z, on random disparities
+  // with invalid ones and a depth window.
+  cv::Mat1f random(60, 80);
+  cv::RNG rng(7);
+  rng.fill(random, cv::RNG::UNIFORM, -5.0, 120.0);
+  random(1, 1) = kInf;
+  random(2, 2) = std::numeric_limits<float>::quiet_NaN();
+  for (const auto& [near, far] : {std::pair{0.0, 1e9}, std::pair{0.5, 3.0}}) {
+    const RangeImage full = disparity_to_range(random, g, near, far);
+    const cv::Mat1f z = disparity_to_depth(random, g, near, far);
+    int same = 0;
+    for (int y = 0; y < 60; ++y)
+      for (int x = 0; x < 80; ++x) {
+        const float a = full.p_C(y, x)[2], b = z(y, x);
+        same += std::isnan(a) ? std::isinf(b) : a == b;
+      }
+    EXPECT_EQ(same, 60 * 80) << near << ":" << far;
+  }
 }
 
 TEST_F(IoTest, PcdIsOrganizedBinaryWithNaNForInvalid) {

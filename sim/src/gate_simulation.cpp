@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <future>
 #include <limits>
 #include <map>
 #include <optional>
@@ -173,7 +174,7 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
   loco::Pattern& pattern = r.pattern;
   pattern = m.generator->generate(start);
   const double dt = pattern.dt;
-  WalkSimulator physics(m.urdf, m.scene, o.physics);
+  WalkSimulator physics(*m.model, m.scene, o.physics);
   physics.start(pattern);
   const int camera = physics.link_index(o.camera_link);
 
@@ -187,10 +188,16 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
   std::uint64_t frame_index = 0;
   int stalled = 0;  // plans in a row whose first step does not get further
   double furthest_x = -std::numeric_limits<double>::infinity();
-  auto perceive = [&](std::uint64_t /*decision*/) {
+  // See: the head cameras' pair rendered at the camera's pose, stereo, the map. The views during
+  // a step run on a worker while the physics goes on to the next one (one view at a time, in
+  // order, so the map is the same as run in line); a plan waits for every view before it.
+  std::future<void> pending;
+  auto wait_for_views = [&] {
+    if (pending.valid()) pending.get();  // (rethrows what the worker threw)
+  };
+  auto see = [&](const Eigen::Isometry3d& X_WC, std::uint64_t index) {
     double t0 = now_s();
-    const Eigen::Isometry3d X_WC = physics.link_pose(camera);
-    const RenderedFrame f = m.renderer->render_stereo(X_WC, frame_index++);
+    const RenderedFrame f = m.renderer->render_stereo(X_WC, index);
     double t1 = now_s();
     r.times.render_s += t1 - t0;
     map::DepthFrame frame;
@@ -199,6 +206,16 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
     r.times.stereo_s += t2 - t1;
     if (status && m.map->add(frame)) ++r.frames;
     r.times.map_s += now_s() - t2;
+  };
+  auto perceive = [&](std::uint64_t /*decision*/) {
+    wait_for_views();
+    see(physics.link_pose(camera), frame_index++);
+  };
+  auto perceive_later = [&] {
+    wait_for_views();
+    const Eigen::Isometry3d X_WC = physics.link_pose(camera);
+    const std::uint64_t index = frame_index++;
+    pending = std::async(std::launch::async, [&see, X_WC, index] { see(X_WC, index); });
   };
   for (std::uint64_t decision = 0;; ++decision) {
     // See: the head cameras' pair from the simulated robot, stereo, the map.
@@ -304,11 +321,12 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
       double tp = now_s();
       fell = !physics.advance_to(t_from + (t_walk - t_from) * j / o.frames_per_step);
       r.times.physics_s += now_s() - tp;
-      if (!fell) perceive(decision);
+      if (!fell) perceive_later();
     }
     double tp = now_s();
     if (!fell) fell = !physics.advance_to(t_walk);
     r.times.physics_s += now_s() - tp;
+    wait_for_views();
     if (progress) {
       std::string what =
           plan.steps.empty()

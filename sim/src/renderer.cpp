@@ -136,6 +136,13 @@ void Renderer::render_view(const Eigen::Isometry3d& X_WC, cv::Mat1b* image,
 
   const double scale = options_.texture_scale_m;
   const std::uint32_t seed = scene_.texture_seed;
+  // The texture of each surface (a solid's face by its axis; the floor is solid -1), set up once.
+  std::vector<LayeredNoise> texture;
+  texture.reserve(3 * (solids_.size() + 2));
+  for (std::size_t i = 0; i < solids_.size() + 2; ++i)
+    for (std::uint32_t axis = 0; axis < 3; ++axis)
+      texture.emplace_back(scale, seed * 7919u + static_cast<std::uint32_t>(i) * 131u + axis);
+  const LayeredNoise sky(options_.sky_texture_rad, seed * 7919u + 17u);
   auto rows = [&](int y_begin, int y_end) {
     std::vector<Hit> hits(W);
     std::vector<Eigen::Vector3d> dirs(W), inv_dirs(W);
@@ -173,8 +180,7 @@ void Renderer::render_view(const Eigen::Isometry3d& X_WC, cv::Mat1b* image,
           // A panorama at infinity: texture by direction (the same in both cameras).
           const Eigen::Vector3d& d = dirs[x];
           const double az = std::atan2(d.y(), d.x()), el = std::atan2(d.z(), d.head<2>().norm());
-          const double n =
-              layered_noise(az, el, options_.sky_texture_rad, seed * 7919u + 17u, 1.0 / f);
+          const double n = sky(az, el, 1.0 / f);
           img[x] = cv::saturate_cast<std::uint8_t>(0.8 * (128.0 + 220.0 * (n - 0.5)));
           continue;
         }
@@ -186,9 +192,9 @@ void Renderer::render_view(const Eigen::Isometry3d& X_WC, cv::Mat1b* image,
         const double cos_incidence = std::max(std::abs(d[h.axis]) / norm, 0.3);
         const double footprint = h.t * norm / f / cos_incidence;
         const int a1 = (h.axis + 1) % 3, a2 = (h.axis + 2) % 3;
-        const std::uint32_t s = seed * 7919u + static_cast<std::uint32_t>(h.solid + 2) * 131u +
-                                static_cast<std::uint32_t>(h.axis);
-        const double n = layered_noise(p[a1], p[a2], scale, s, footprint);
+        const double n =
+            texture[3 * static_cast<std::size_t>(h.solid + 2) + static_cast<std::size_t>(h.axis)](
+                p[a1], p[a2], footprint);
         const double shade = h.solid == -1 ? 0.9 : (h.axis == 0 ? 1.0 : (h.axis == 1 ? 0.85 : 1.1));
         img[x] = cv::saturate_cast<std::uint8_t>(shade * (128.0 + 220.0 * (n - 0.5)));
         dep[x] = static_cast<float>(h.t);

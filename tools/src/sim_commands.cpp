@@ -31,6 +31,8 @@ struct SimulateArgs {
   int threads = 2;
   int frames_per_step = sim::GateSimOptions().frames_per_step;
   double transition_velocity = sim::GateSimOptions().physics.transition_velocity;
+  std::string scheme = sim::GateSimOptions().physics.scheme;
+  double step = sim::GateSimOptions().physics.fixed_step_s;
   int fill_gaps = sim::GateSimOptions().fill_gaps;
   double map_end = sim::GateSimOptions().map_max.x();
   bool no_stabilizer = false;
@@ -51,6 +53,8 @@ int run_simulate(const SimulateArgs& a) {
   o.physics.stabilizer = !a.no_stabilizer;
   o.frames_per_step = a.frames_per_step;
   o.physics.transition_velocity = a.transition_velocity;
+  o.physics.scheme = a.scheme;
+  o.physics.fixed_step_s = a.step;
   o.fill_gaps = a.fill_gaps;
   o.map_max.x() = a.map_end;
   sim::GateSimulation simulation(scene, o);  // checks everything before anything is written
@@ -127,9 +131,11 @@ int run_simulate(const SimulateArgs& a) {
   const double physics_s = r.times.physics_s;
   const double total = r.wall_time_s > 0 ? r.wall_time_s : 1;
   // What the stages do not account for: free space, bookkeeping, progress.
-  const double other_s =
-      std::max(0.0, total - (r.times.render_s + r.times.stereo_s + r.times.map_s + r.times.plan_s +
-                             r.times.pattern_s + physics_s));
+  const double staged = r.times.render_s + r.times.stereo_s + r.times.map_s + r.times.plan_s +
+                        r.times.pattern_s + physics_s;
+  const double other_s = std::max(0.0, total - staged);
+  // The views during a step overlap the physics: shares are of the stages' sum (with other).
+  const double share_of = std::max(1e-9, staged + other_s);
   nlohmann::json summary = {
       {"scene", a.scene.empty() ? std::string("(the paper's gates, back wall at 13 m)") : a.scene},
       {"gates_total", r.gates_total},
@@ -150,6 +156,7 @@ int run_simulate(const SimulateArgs& a) {
       {"max_trunk_tilt_deg", r.physics.max_trunk_tilt_deg},
       {"max_slip_m", r.physics.max_slip_m},
       {"stabilizer", o.physics.stabilizer},
+      {"physics_scheme", o.physics.scheme},
       {"frames", r.frames},
       {"sim_time_s", r.sim_time_s},
       {"wall_time_s", r.wall_time_s},
@@ -162,14 +169,15 @@ int run_simulate(const SimulateArgs& a) {
         {"pattern", r.times.pattern_s},
         {"physics", physics_s},
         {"other", other_s}}},
+      {"stage_overlap_s", std::max(0.0, staged - total)},
       {"stage_share",
-       {{"render", r.times.render_s / total},
-        {"stereo", r.times.stereo_s / total},
-        {"map", r.times.map_s / total},
-        {"plan", r.times.plan_s / total},
-        {"pattern", r.times.pattern_s / total},
-        {"physics", physics_s / total},
-        {"other", other_s / total}}},
+       {{"render", r.times.render_s / share_of},
+        {"stereo", r.times.stereo_s / share_of},
+        {"map", r.times.map_s / share_of},
+        {"plan", r.times.plan_s / share_of},
+        {"pattern", r.times.pattern_s / share_of},
+        {"physics", physics_s / share_of},
+        {"other", other_s / share_of}}},
       {"steps", step_list}};
   write_bytes_atomically((out / "summary.json").string(), summary.dump(2) + "\n");
   nlohmann::json brief = summary;
@@ -331,8 +339,14 @@ void add_sim_commands(CLI::App& app) {
                   "far end of the map [m]; the walk's goal is short of it by the robot's front "
                   "and the safe distance")
       ->capture_default_str();
+  sub->add_option("--scheme", a->scheme,
+                  "physics: fixed-step (anchored friction, fixed steps) or simbody (Simbody's "
+                  "compliant contact, error-controlled steps)")
+      ->capture_default_str();
+  sub->add_option("--step", a->step, "the fixed-step scheme's step [s]")->capture_default_str();
   sub->add_option("--transition-velocity", a->transition_velocity,
-                  "friction's stick-slip regularisation [m/s]: smaller slips less, runs slower")
+                  "simbody scheme: friction's stick-slip regularisation [m/s]: smaller slips "
+                  "less, runs slower")
       ->capture_default_str();
   sub->add_option("--fill-gaps", a->fill_gaps,
                   "Unknown streaks up to this many cells between free cells count as free (0: off)")

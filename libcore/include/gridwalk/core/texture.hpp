@@ -16,4 +16,17 @@ double value_noise(double u, double v, double spacing, std::uint32_t seed);
 double layered_noise(double u, double v, double spacing, std::uint32_t seed,
                      double footprint = 0.0);
 
+/// layered_noise() of one seed and spacing, set up once for many points (a renderer's surface):
+/// the same noise (up to rounding: it multiplies by inverses where that divides), without
+/// hashing the seed again at every point.
+class LayeredNoise {
+ public:
+  LayeredNoise(double spacing, std::uint32_t seed);
+  double operator()(double u, double v, double footprint = 0.0) const;
+
+ private:
+  double spacing_[3], inv_spacing_[3];
+  std::uint32_t offset_x_[3], offset_y_[3];
+};
+
 }  // namespace gridwalk

@@ -21,4 +21,9 @@ struct RangeImage {
 RangeImage disparity_to_range(const cv::Mat1f& disparity_px, const StereoGeometry& geometry,
                               double z_min_m = 0.0, double z_max_m = 1e9);
 
+/// The depth Z alone of disparity_to_range() (the same values, as float), +infinity where there
+/// is no point: a fraction of its cost where the map needs only depths.
+cv::Mat1f disparity_to_depth(const cv::Mat1f& disparity_px, const StereoGeometry& geometry,
+                             double z_min_m = 0.0, double z_max_m = 1e9);
+
 }  // namespace gridwalk::stereo
