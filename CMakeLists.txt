@@ -59,6 +59,7 @@ set(GRIDWALK_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH "The 
 add_subdirectory(libcore)
 add_subdirectory(libstereo)
 add_subdirectory(libmap)
+add_subdirectory(libodometry)
 add_subdirectory(libloco)
 add_subdirectory(sim)
 add_subdirectory(libreport)

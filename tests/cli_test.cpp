@@ -15,6 +15,7 @@
 #include <string>
 
 #include "gridwalk/core/atomic_file.hpp"
+#include "gridwalk/core/pose_file.hpp"
 #include "gridwalk/map/dense_map.hpp"
 #include "gridwalk/stereo/image_io.hpp"
 #include "gridwalk/stereo/point_cloud.hpp"
@@ -578,6 +579,67 @@ TEST_F(CliMapTest, ABatchMapsEachDatasetIntoItsOwnFolderAndNamesTheOneThatFails)
   expect_bad_input({"map", "--dataset", bad, "--out", path("one")},
                    {"bad/sequences/06 has no calib.txt"});
   EXPECT_FALSE(fs::exists(path("one")));
+}
+
+TEST_F(CliMapTest, OdometryWritesTheTrajectoryAndItsErrorsAndMapsWithIt) {
+  if (!fs::exists(std::string(GRIDWALK_SHARED_DIR) + "/datasets/kitti/odometry_06_0-50"))
+    GTEST_SKIP() << "the shared KITTI excerpt is absent";
+  const std::string seq = kitti_copy(path("k"), 20);
+  // One right image of another size: that frame is lost and named, the rest tracked.
+  cv::imwrite(seq + "/image_1/000012.png", cv::Mat1b(100, 200, std::uint8_t{128}));
+  const Outcome r = run({"odometry", "--dataset", seq, "--out", path("odo")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(read_file(path("odo/summary.json")));
+  EXPECT_EQ(nlohmann::json::parse(r.out), j);
+  EXPECT_EQ(j["frames"], 20);
+  ASSERT_GE(j["frames_lost"].size(), 1u);
+  EXPECT_EQ(j["frames_lost"][0]["frame"], 12);
+  EXPECT_NE(j["frames_lost"][0]["note"].get<std::string>().find("200x100"), std::string::npos)
+      << j["frames_lost"][0]["note"];
+  EXPECT_LE(j["frames_lost"].size(), 2u) << "the frame after it has landmarks again";
+  EXPECT_GT(j["path_length_m"].get<double>(), 20.0);
+  EXPECT_LT(j["translational_error_pct"].get<double>(), 2.0);
+  EXPECT_LT(j["ate_rmse_m"].get<double>(), 0.2);
+  EXPECT_GT(j["ms_per_frame_median"].get<double>(), 0.0);
+  for (const char* k :
+       {"rotational_error_deg_per_m", "final_position_error_m", "segments", "disparity_offset_px"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  // The poses: KITTI rows and TUM lines of the same 20 poses, the first the identity.
+  const PoseFile rows = parse_pose_file(read_file(path("odo/poses_kitti.txt")), "rows");
+  const PoseFile tum = parse_pose_file(read_file(path("odo/poses.tum")), "tum");
+  EXPECT_EQ(rows.format, PoseFileFormat::kKitti);
+  EXPECT_EQ(tum.format, PoseFileFormat::kTum);
+  ASSERT_EQ(rows.poses.size(), 20u);
+  ASSERT_EQ(tum.poses.size(), 20u);
+  EXPECT_LT((rows.poses[0].X_WS.matrix() - Eigen::Matrix4d::Identity()).norm(), 1e-9);
+  EXPECT_LT((rows.poses[19].X_WS.matrix() - tum.poses[19].X_WS.matrix()).norm(), 1e-6);
+  EXPECT_GT(rows.poses[19].X_WS.translation().z(), 20.0);  // about 1.2 m a frame forward
+  EXPECT_TRUE(fs::exists(path("odo/figures/trajectory.png")));
+  // The map with those poses, and with the odometry in one run: the same cells within a few %.
+  auto map_with = [&](std::vector<std::string> extra, const std::string& out) {
+    std::vector<std::string> args = {"map", "--dataset", seq, "--out", path(out), "--no-figures"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const Outcome m = run(args);
+    EXPECT_EQ(m.code, 0) << m.err;
+    return nlohmann::json::parse(read_file(path(out + "/summary.json")));
+  };
+  const nlohmann::json a = map_with({"--poses", path("odo/poses_kitti.txt")}, "m1");
+  const nlohmann::json b = map_with({"--odometry"}, "m2");
+  const nlohmann::json c = map_with({}, "m3");  // the ground truth's
+  EXPECT_EQ(b["poses_source"], "stereo odometry");
+  EXPECT_TRUE(b["odometry"].contains("translational_error_pct"));
+  EXPECT_TRUE(fs::exists(path("m2/poses_kitti.txt")));
+  const double n_a = a["occupied_cells"].get<double>(), n_b = b["occupied_cells"].get<double>(),
+               n_c = c["occupied_cells"].get<double>();
+  EXPECT_NEAR(n_a, n_b, 0.02 * n_c);
+  EXPECT_NEAR(n_b, n_c, 0.05 * n_c);
+  expect_bad_input({"odometry", "--dataset", path("nowhere"), "--out", path("o2")}, {"nowhere"});
+  expect_bad_input({"odometry", "--dataset", seq, "--out", path("o2"), "--threads", "0"},
+                   {"threads = 0"});
+  expect_bad_input({"map", "--dataset", seq, "--out", path("o2"), "--odometry", "--poses",
+                    path("odo/poses_kitti.txt")},
+                   {"--odometry = with --poses"});
+  EXPECT_FALSE(fs::exists(path("o2")));
 }
 
 TEST_F(CliMapTest, BadScenesPosesAndGridsAreNamed) {

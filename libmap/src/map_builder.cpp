@@ -3,20 +3,11 @@
 #include <chrono>
 #include <cmath>
 
+#include "gridwalk/core/clock.hpp"
 #include "gridwalk/core/error.hpp"
 #include "gridwalk/stereo/image_io.hpp"
 
 namespace gridwalk::map {
-namespace {
-
-double now_ms() {
-  return std::chrono::duration<double, std::milli>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-
-}  // namespace
-
 void MapBuilderOptions::validate() const {
   FieldErrors e;
   if (!(resolution_m >= 1e-4) || !std::isfinite(resolution_m))

@@ -63,6 +63,43 @@ const char* kImagePanel =
 
 }  // namespace
 
+// --- trajectories ---------------------------------------------------------------------------
+Figure plot_trajectory(const std::vector<Eigen::Vector3d>& estimate,
+                       const std::vector<Eigen::Vector3d>& truth, const std::string& dir,
+                       const std::string& stem, const std::string& caption) {
+  if (estimate.empty()) throw InputError("trajectory figure: no poses");
+  make_dir(dir);
+  const std::string data = data_dir(dir);
+  auto table = [](const std::vector<Eigen::Vector3d>& p) {
+    std::ostringstream t;
+    t << std::setprecision(9) << "x_m,z_m\n";
+    for (const Eigen::Vector3d& v : p) t << v.x() << ',' << v.z() << '\n';
+    return t.str();
+  };
+  write_bytes_atomically(path_in(data, stem + "_estimate.csv"), table(estimate));
+  // The lateral range: the path's, widened to at least +-2 m so that a straight path reads.
+  double x0 = 1e300, x1 = -1e300;
+  for (const auto* p : {&estimate, &truth})
+    for (const Eigen::Vector3d& v : *p) x0 = std::min(x0, v.x()), x1 = std::max(x1, v.x());
+  const double xc = 0.5 * (x0 + x1), half = std::max(2.0, 0.6 * (x1 - x0));
+  std::ostringstream gp;
+  gp << "set datafile separator ','; set datafile columnheaders\n"
+     << "set title 'The camera path from above (first camera frame)'\n"
+     << "set xlabel 'x, right [m]'; set ylabel 'z, forward [m]'; set grid\n"
+     << "set xrange [" << xc - half << ":" << xc + half << "]\n"
+     << "set key outside bottom center horizontal\n"
+     << "plot 'data/" << stem << "_estimate.csv' using 'x_m':'z_m' with linespoints pt 7 ps 0.4 "
+     << "lw 2 lc rgb '#d62728' title 'estimate (stereo odometry)'";
+  if (!truth.empty()) {
+    write_bytes_atomically(path_in(data, stem + "_truth.csv"), table(truth));
+    gp << ", 'data/" << stem << "_truth.csv' using 'x_m':'z_m' with lines lw 2 lc rgb '#1f4e9c' "
+       << "title 'ground truth'";
+  }
+  gp << "\n";
+  plot(gp.str(), path_in(dir, stem), 900, 900, dir);
+  return {stem, "The camera path from above", caption};
+}
+
 // --- the map ----------------------------------------------------------------------------------
 
 Figure plot_map_cells(const map::GridMap& m, const std::string& dir, const std::string& stem,

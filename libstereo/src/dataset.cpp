@@ -149,33 +149,11 @@ void open_kitti(const fs::path& dir, const DatasetOptions& o, StereoDataset* d) 
     throw InputError(d->poses_source + " has " + std::to_string(poses.size()) + " poses for " +
                      std::to_string(lefts.size()) + " frames in " + (dir / "image_0").string());
   }
-  Eigen::Isometry3d X_W_C0 = Eigen::Isometry3d::Identity();
-  X_W_C0.linear() = R_world_camera_forward();
-  X_W_C0.translation() = Eigen::Vector3d(0, 0, o.kitti_camera_height_m);
-  d->world_frame = "the first left camera level, " + format_number(o.kitti_camera_height_m) +
-                   " m above the floor z = 0, looking along +x";
-  if (o.fit_ground) {
-    GroundPlane gp;
-    Status s = Status::error("the first pair cannot be read");
-    try {
-      s = fit_ground_plane(d->calibration, first,
-                           read_grey_image((dir / "image_1" / lefts.front().filename()).string()),
-                           GroundPlaneOptions(), &gp);
-    } catch (const InputError& e) {
-      s = Status::error(e.what());
-    }
-    if (s) {
-      X_W_C0 = gp.X_WC;
-      char note[200];
-      std::snprintf(note, sizeof(note),
-                    "floor z = 0 on the ground plane of frame 0 (%d stereo points): the first "
-                    "left camera %.3f m above it, pitch %.2f deg, roll %.2f deg",
-                    gp.inliers, gp.height_m, gp.pitch_deg, gp.roll_deg);
-      d->world_frame = note;
-    } else {
-      d->world_frame += " (no ground plane fitted: " + s.message() + ")";
-    }
-  }
+  std::string note;
+  const Eigen::Isometry3d X_W_C0 =
+      place_first_camera(d->calibration, lefts.front().string(),
+                         (dir / "image_1" / lefts.front().filename()).string(), o, &note);
+  d->world_frame = note;
   d->world_from_first_camera = X_W_C0;
   for (std::size_t i = 0; i < lefts.size(); ++i) {
     DatasetFrame f;
@@ -346,6 +324,68 @@ Eigen::Matrix3d R_world_camera_forward() {
   return R;
 }
 
+Eigen::Isometry3d place_first_camera(const StereoCalibration& calibration,
+                                     const std::string& left_path, const std::string& right_path,
+                                     const DatasetOptions& o, std::string* note) {
+  Eigen::Isometry3d X_W_C0 = Eigen::Isometry3d::Identity();
+  X_W_C0.linear() = R_world_camera_forward();
+  X_W_C0.translation() = Eigen::Vector3d(0, 0, o.kitti_camera_height_m);
+  *note = "the first left camera level, " + format_number(o.kitti_camera_height_m) +
+          " m above the floor z = 0, looking along +x";
+  if (!o.fit_ground) return X_W_C0;
+  GroundPlane gp;
+  Status s = Status::error("the first pair cannot be read");
+  try {
+    // Depths from where the disparity is an eighth of the image's width (at least 0.5 m).
+    GroundPlaneOptions go;
+    const StereoGeometry g = Rectifier(calibration).geometry();
+    go.depth_near_m = std::max(0.5, g.focal_px * g.baseline_m / (0.125 * g.image_size.width));
+    s = fit_ground_plane(calibration, read_grey_image(left_path), read_grey_image(right_path), go,
+                         &gp);
+  } catch (const InputError& e) {
+    s = Status::error(e.what());
+  }
+  if (!s) {
+    *note += " (no ground plane fitted: " + s.message() + ")";
+    return X_W_C0;
+  }
+  char text[200];
+  std::snprintf(text, sizeof(text),
+                "floor z = 0 on the ground plane of frame 0 (%d stereo points): the first left "
+                "camera %.3f m above it, pitch %.2f deg, roll %.2f deg",
+                gp.inliers, gp.height_m, gp.pitch_deg, gp.roll_deg);
+  *note = text;
+  // The plane was fitted in the rectified camera; the raw left camera is R_rect_raw^T from it.
+  const Rectifier rect(calibration);
+  Eigen::Matrix3d R;
+  for (int i = 0; i < 9; ++i) R(i / 3, i % 3) = rect.rotation().val[i];
+  Eigen::Isometry3d X_rect_raw = Eigen::Isometry3d::Identity();
+  X_rect_raw.linear() = R;
+  return gp.X_WC * X_rect_raw;
+}
+
+void set_first_camera_poses(StereoDataset* d, const std::vector<Eigen::Isometry3d>& poses,
+                            const std::string& source, const DatasetOptions& o) {
+  if (poses.size() < d->frames.size())
+    throw InputError(source + " has " + std::to_string(poses.size()) + " poses for " +
+                     std::to_string(d->frames.size()) + " frames in " + d->dir);
+  if (d->frames.empty()) return;
+  std::string note;
+  const Eigen::Isometry3d W0 =
+      place_first_camera(d->calibration, d->frames[0].left_path, d->frames[0].right_path, o, &note);
+  d->world_frame = note;
+  d->poses_source = source;
+  d->frames_with_pose = 0;
+  d->pose_gap_max_s = 0;
+  for (std::size_t i = 0; i < d->frames.size(); ++i) {
+    d->frames[i].X_WL = W0 * poses[i];
+    d->frames[i].has_pose = true;
+    d->frames[i].pose_note.clear();
+    ++d->frames_with_pose;
+  }
+  d->world_from_first_camera = d->frames[0].X_WL;
+}
+
 std::string frame_name(std::size_t frame) {
   char buf[32];
   std::snprintf(buf, sizeof(buf), "%06zu", frame);
@@ -407,6 +447,18 @@ StereoDataset open_dataset(const std::string& dir, const DatasetOptions& options
   StereoDataset d;
   d.dir = dir;
   d.format = detect_dataset_format(dir);
+  if (options.poses_frame == PosesFrame::kFirstCamera && !options.poses_path.empty()) {
+    // The layout's files without its poses, then the given ones in the first camera's frame.
+    DatasetOptions bare = options;
+    bare.poses_path.clear();
+    bare.require_poses = false;
+    d = open_dataset(dir, bare);
+    const PoseFile pf = read_pose_file(options.poses_path);
+    std::vector<Eigen::Isometry3d> poses;
+    for (const StampedPose& p : pf.poses) poses.push_back(p.X_WS);
+    set_first_camera_poses(&d, poses, options.poses_path, options);
+    return d;
+  }
   switch (d.format) {
     case DatasetFormat::kGridwalk:
       open_gridwalk(dir, options, &d);

@@ -5,6 +5,9 @@
 #include <random>
 #include <vector>
 
+#include <limits>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 #include "gridwalk/core/error.hpp"
 #include "gridwalk/stereo/matcher.hpp"
 #include "gridwalk/stereo/range_image.hpp"
@@ -25,18 +28,29 @@ Status fit_ground_plane(const StereoCalibration& calibration, const cv::Mat& lef
   if (!rect.rectify(left, right, &l, &r))
     return Status::error("images of another size than the calibration's");
   const StereoGeometry& g = rect.geometry();
-  MatcherOptions m;
-  m.window = 15;
+  // OpenCV's semi-global matcher: its smoothness fills the floor's low texture (asphalt, carpet)
+  // that window correlation leaves out, and the plane needs many points of it.
   const DisparityRange range = disparity_range_for_depths(g, o.depth_near_m, o.depth_far_m);
-  m.min_disparity = range.min_disparity;
-  m.num_disparities = range.num_disparities;
-  SadMatcher matcher(m);
-  DisparityImage d;
-  if (Status s = matcher.compute(l, r, &d); !s) return s;
-  const RangeImage points = disparity_to_range(d.disparity_px, g, o.depth_near_m, o.depth_far_m);
+  const int block = 5;
+  cv::Ptr<cv::StereoSGBM> sgbm =
+      cv::StereoSGBM::create(range.min_disparity, range.num_disparities, block, 8 * block * block,
+                             32 * block * block, 1, 0, 10, 100, 2);
+  cv::Mat disparity16;
+  cv::Mat lg = l, rg = r;
+  if (lg.channels() == 3) cv::cvtColor(l, lg, cv::COLOR_BGR2GRAY);
+  if (rg.channels() == 3) cv::cvtColor(r, rg, cv::COLOR_BGR2GRAY);
+  sgbm->compute(lg, rg, disparity16);
+  cv::Mat1f disparity(disparity16.size(), std::numeric_limits<float>::infinity());
+  for (int y = 0; y < disparity.rows; ++y)
+    for (int x = 0; x < disparity.cols; ++x) {
+      const short v = disparity16.at<short>(y, x);
+      if (v > (range.min_disparity - 1) * 16) disparity(y, x) = v / 16.0f;
+    }
+  const RangeImage points = disparity_to_range(disparity, g, o.depth_near_m, o.depth_far_m);
+  // The lower half's middle half: the floor ahead (the sides hold kerbs, verges, walls).
   std::vector<Eigen::Vector3d> p;
   for (int y = static_cast<int>(g.cy_px) + 1; y < points.p_C.rows; ++y) {
-    for (int x = 0; x < points.p_C.cols; x += 2) {
+    for (int x = points.p_C.cols / 4; x < 3 * points.p_C.cols / 4; x += 2) {
       const cv::Vec3f& q = points.p_C(y, x);
       if (std::isfinite(q[2])) p.emplace_back(q[0], q[1], q[2]);
     }
@@ -67,17 +81,26 @@ Status fit_ground_plane(const StereoCalibration& calibration, const cv::Mat& lef
     return Status::error("no floor: the best plane within " + format_number(o.max_tilt_deg) +
                          " deg of level has " + std::to_string(best_count) + " of " +
                          std::to_string(p.size()) + " points");
-  // Least squares on the inliers: the normal is the direction of least spread.
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  // Least squares on the inliers (the normal: the direction of least spread), the inliers chosen
+  // again with the refitted plane, three times.
+  Eigen::Vector3d n = best_n, mean = Eigen::Vector3d::Zero();
+  double plane_d = best_d;
   std::vector<const Eigen::Vector3d*> in;
-  for (const Eigen::Vector3d& q : p)
-    if (std::abs(best_n.dot(q) + best_d) < o.inlier_m) in.push_back(&q), mean += q;
-  mean /= static_cast<double>(in.size());
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const Eigen::Vector3d* q : in) cov += (*q - mean) * (*q - mean).transpose();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-  Eigen::Vector3d n = eig.eigenvectors().col(0).normalized();
-  if (n.dot(best_n) < 0) n = -n;
+  for (int round = 0; round < 3; ++round) {
+    in.clear();
+    mean.setZero();
+    for (const Eigen::Vector3d& q : p)
+      if (std::abs(n.dot(q) + plane_d) < o.inlier_m) in.push_back(&q), mean += q;
+    if (static_cast<int>(in.size()) < o.min_inliers) break;
+    mean /= static_cast<double>(in.size());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const Eigen::Vector3d* q : in) cov += (*q - mean) * (*q - mean).transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+    Eigen::Vector3d refit = eig.eigenvectors().col(0).normalized();
+    if (refit.dot(n) < 0) refit = -refit;
+    n = refit;
+    plane_d = -n.dot(mean);
+  }
   const double dist = -n.dot(mean);  // n . p + dist = 0 on the plane; the camera is at 0
   GroundPlane gp;
   gp.normal_C = n;

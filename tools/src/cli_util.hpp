@@ -5,6 +5,9 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
 
 namespace gridwalk::tools {
 
@@ -35,6 +38,27 @@ void add_map_commands(CLI::App& app, CLI::App* bench);
 void add_loco_commands(CLI::App& app, CLI::App* bench);
 /// Registers simulate.
 void add_sim_commands(CLI::App& app);
+/// Registers odometry.
+void add_odometry_commands(CLI::App& app);
+}  // namespace gridwalk::tools
+
+namespace gridwalk::stereo {
+struct StereoDataset;
+}
+namespace gridwalk::odometry {
+struct DatasetOdometry;
+struct TrajectoryErrors;
+}  // namespace gridwalk::odometry
+namespace gridwalk::tools {
+/// The odometry's summary (frames, lost frames, time, and the errors against the dataset's own
+/// poses when it has them for every frame); `errors` gets those.
+nlohmann::json odometry_summary(const stereo::StereoDataset& dataset,
+                                const odometry::DatasetOdometry& run,
+                                const std::vector<Eigen::Isometry3d>& estimate,
+                                odometry::TrajectoryErrors* errors);
+/// poses_kitti.txt and poses.tum of a run into `dir`.
+void write_odometry_poses(const stereo::StereoDataset& dataset,
+                          const odometry::DatasetOdometry& run, const std::string& dir);
 
 /// Progress of a long run on stderr, at most twice a second, with an estimate of the time left.
 class Progress {

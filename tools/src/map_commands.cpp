@@ -23,6 +23,7 @@
 #include "gridwalk/map/octomap_layer.hpp"
 #include "gridwalk/map/sparse_map.hpp"
 #include "gridwalk/map/stereo_depth.hpp"
+#include "gridwalk/odometry/trajectory.hpp"
 #include "gridwalk/report/figures.hpp"
 #include "gridwalk/sim/renderer.hpp"
 #include "gridwalk/sim/scene.hpp"
@@ -96,7 +97,8 @@ struct MapArgs {
   std::string out, grid, clip, band = "auto", resume, depth_range = "auto", resolution = "auto",
                                poses, camera_height = "auto";
   double p_thd = 80, max_pose_gap = 0.02;
-  bool octomap = false, true_depth = false, no_figures = false;
+  bool octomap = false, true_depth = false, no_figures = false, odometry = false;
+  std::string poses_frame = "dataset";
   int window = 15, threads = 1, jobs = 1, block_edge = 16;
   int checkpoint = 0;    // save map.gwm every this many mapped frames (0: at the end only)
   long first_frame = 0;  // start at this frame of the dataset (after a killed run)
@@ -205,7 +207,8 @@ void say(const std::string& line) {
 // One dataset into OUT: the map and its files. Returns the summary and the exit code (0, 1 when
 // figures failed, 130 when interrupted). @throws InputError when nothing could be mapped.
 std::pair<nlohmann::json, int> map_one(const MapArgs& a, const stereo::StereoDataset& dataset,
-                                       const std::string& out_dir, const std::string& label) {
+                                       const std::string& out_dir, const std::string& label,
+                                       const nlohmann::json& extra = nlohmann::json::object()) {
   DatasetSettings st = settings_for(a, dataset);
   map::StereoDepth(dataset.calibration, st.run.stereo);  // bad stereo options: before any file
   if (a.first_frame < 0 ||
@@ -361,6 +364,7 @@ std::pair<nlohmann::json, int> map_one(const MapArgs& a, const stereo::StereoDat
   }
   summary["figures"] = figures;
   summary["figure_failures"] = figure_failures;
+  for (const auto& [k, v] : extra.items()) summary[k] = v;
   write_json((out / "summary.json").string(), summary);
   progress.finish();
   const int code = res.interrupted ? kInterruptedExit : figure_failures.empty() ? 0 : 1;
@@ -414,6 +418,10 @@ std::vector<std::string> unique_names(const std::vector<std::string>& dirs) {
 stereo::DatasetOptions dataset_options(const MapArgs& a) {
   stereo::DatasetOptions o;
   o.poses_path = a.poses;
+  if (a.poses_frame == "first-camera")
+    o.poses_frame = stereo::PosesFrame::kFirstCamera;
+  else if (a.poses_frame != "dataset")
+    throw InputError("--poses-frame = " + a.poses_frame + " (expected dataset or first-camera)");
   if (a.camera_height != "auto") {
     o.fit_ground = false;
     char* end = nullptr;
@@ -426,6 +434,36 @@ stereo::DatasetOptions dataset_options(const MapArgs& a) {
   return o;
 }
 
+// The dataset as the options want it: its own poses or a file's, or (--odometry) the poses the
+// stereo odometry estimates from its images, written to out_dir with their summary in `info`.
+stereo::StereoDataset open_for_map(const MapArgs& a, const std::string& dir,
+                                   const std::string& out_dir, const std::string& label,
+                                   nlohmann::json* info) {
+  if (!a.odometry) return stereo::open_dataset(dir, dataset_options(a));
+  stereo::DatasetOptions o = dataset_options(a);
+  o.require_poses = false;
+  stereo::StereoDataset d = stereo::open_dataset(dir, o);
+  if (d.size() == 0) throw InputError("dataset " + dir + " has no frames");
+  odometry::OdometryOptions vo;
+  vo.threads = a.threads;
+  Progress progress("odometry " + label, d.size());
+  const odometry::DatasetOdometry r = odometry::run_odometry(
+      d, vo, [&](std::size_t done, std::size_t) { progress.update(done); },
+      [] { return interrupted(); });
+  if (r.frames.size() < d.size())
+    throw InputError("odometry of " + dir + " interrupted after " +
+                     std::to_string(r.frames.size()) + " frames");
+  std::vector<Eigen::Isometry3d> estimate;
+  for (const odometry::OdometryFrame& f : r.frames) estimate.push_back(f.X_0C);
+  odometry::TrajectoryErrors errors;
+  *info = odometry_summary(d, r, estimate, &errors);
+  make_folder("--out", out_dir);
+  write_odometry_poses(d, r, out_dir);
+  (*info)["outputs"] = {"poses_kitti.txt", "poses.tum"};
+  stereo::set_first_camera_poses(&d, estimate, "stereo odometry", o);
+  return d;
+}
+
 // Every option checked before any dataset is read or any file written.
 void check_map_args(const MapArgs& a) {
   FieldErrors e;
@@ -435,6 +473,10 @@ void check_map_args(const MapArgs& a) {
   if (a.checkpoint < 0) e.add("--checkpoint", std::to_string(a.checkpoint), ">= 0");
   if (a.window < 3 || a.window % 2 == 0)
     e.add("--window", std::to_string(a.window), "an odd number >= 3");
+  if (a.odometry && !a.poses.empty()) e.add("--odometry", "with --poses", "one of the two");
+  if (a.odometry && !a.resume.empty()) e.add("--odometry", "with --resume", "one of the two");
+  if (a.poses_frame != "dataset" && a.poses_frame != "first-camera")
+    e.add("--poses-frame", a.poses_frame, "dataset or first-camera");
   e.throw_if_any("bad options");
   const double resolution = resolution_given(a);
   if (a.band != "auto") {
@@ -489,8 +531,11 @@ int run_map(const MapArgs& a) {
   }
   const bool batch = entries.size() > 1;
   if (!batch) {
-    const stereo::StereoDataset dataset = stereo::open_dataset(entries[0].dir, dataset_options(a));
-    const auto [summary, code] = map_one(a, dataset, a.out, "map");
+    nlohmann::json info;
+    const stereo::StereoDataset dataset = open_for_map(a, entries[0].dir, a.out, "", &info);
+    nlohmann::json extra = nlohmann::json::object();
+    if (a.odometry) extra["odometry"] = info;
+    const auto [summary, code] = map_one(a, dataset, a.out, "map", extra);
     if (code != kInterruptedExit || summary.value("frames", 0) > 0) print_json(summary);
     return code;
   }
@@ -520,9 +565,12 @@ int run_map(const MapArgs& a) {
         continue;
       }
       try {
-        const stereo::StereoDataset d = stereo::open_dataset(entries[i].dir, dataset_options(a));
+        nlohmann::json info;
+        const stereo::StereoDataset d = open_for_map(a, entries[i].dir, out, names[i], &info);
         r["dataset_format"] = stereo::dataset_format_name(d.format);
-        const auto [summary, code] = map_one(a, d, out, "map " + names[i]);
+        nlohmann::json extra = nlohmann::json::object();
+        if (a.odometry) extra["odometry"] = info;
+        const auto [summary, code] = map_one(a, d, out, "map " + names[i], extra);
         codes[i] = code;
         r["status"] = code == kInterruptedExit ? "interrupted" : "mapped";
         r["frames"] = summary.value("frames", 0);
@@ -789,6 +837,14 @@ void add_map_commands(CLI::App& app, CLI::App* bench) {
     sub->add_option("--poses", a->poses,
                     "poses instead of the dataset's own: TUM lines or KITTI rows (KITTI: the left "
                     "camera in the first one's frame; EuRoC: TUM, the body in the world)");
+    sub->add_option("--poses-frame", a->poses_frame,
+                    "dataset: --poses in the layout's convention; first-camera: the left camera in "
+                    "the first one's frame, a pose a frame (what gridwalk odometry writes), the "
+                    "world's floor fitted to the first pair")
+        ->capture_default_str();
+    sub->add_flag("--odometry", a->odometry,
+                  "estimate the poses from the images (stereo odometry, as gridwalk odometry) and "
+                  "map with them; OUT also holds poses_kitti.txt and poses.tum");
     sub->add_option("--resolution", a->resolution,
                     "cell size [m]; auto: 0.05 for KITTI, 0.02 otherwise")
         ->capture_default_str();

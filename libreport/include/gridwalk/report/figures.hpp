@@ -52,6 +52,12 @@ Figure plot_stereo(const cv::Mat& left, const stereo::DisparityImage& disparity,
 // The gate simulation's figures, from the files of its run folder (summary.json, trace.csv,
 // pattern.csv, footsteps.csv, postures.json, fig13_*.csv, scene.yaml).
 
+/// A trajectory seen from above: positions in the first camera's frame (x right, z forward), the
+/// estimate and (when given) the truth, with the errors in the caption.
+Figure plot_trajectory(const std::vector<Eigen::Vector3d>& estimate,
+                       const std::vector<Eigen::Vector3d>& truth, const std::string& dir,
+                       const std::string& stem, const std::string& caption);
+
 /// Fig. 13: free height and width along the path from the map, the robot's at each step, the
 /// true openings as boxes.
 Figure plot_fig13(const std::string& run_dir, const std::string& dir);

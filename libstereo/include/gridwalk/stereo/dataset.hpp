@@ -42,9 +42,17 @@ enum class DatasetFormat { kGridwalk, kKitti, kEuroc };
 /// "gridwalk", "kitti", "euroc".
 const char* dataset_format_name(DatasetFormat f);
 
+/// The frame the poses of --poses are in.
+enum class PosesFrame {
+  kDataset,      //!< the layout's own convention (see the file's comment)
+  kFirstCamera,  //!< the left camera in the first left camera's frame, one pose a frame in order
+                 //!< (what `gridwalk odometry` writes); the world is placed as KITTI's
+};
+
 struct DatasetOptions {
-  /// Poses instead of the dataset's own (TUM lines or KITTI rows; their frame as the layout's).
+  /// Poses instead of the dataset's own (TUM lines or KITTI rows; their frame as poses_frame).
   std::string poses_path;
+  PosesFrame poses_frame = PosesFrame::kDataset;
   /// false: a dataset without poses opens (every frame has_pose = false), for odometry.
   bool require_poses = true;
   /// EuRoC: a frame further than this from every ground-truth stamp has no pose [s].
@@ -137,5 +145,17 @@ std::vector<StampedPose> parse_euroc_groundtruth(const std::string& text,
 /// The rotation from the map's world (x forward, y left, z up) to a camera looking along +x
 /// (x right, y down, z forward): R_WC.
 Eigen::Matrix3d R_world_camera_forward();
+
+/// Where the first left camera stands in a world whose floor is z = 0: the ground plane fitted
+/// to the first pair (fit_ground), else level at kitti_camera_height_m. `note` says which.
+Eigen::Isometry3d place_first_camera(const StereoCalibration& calibration,
+                                     const std::string& left_path, const std::string& right_path,
+                                     const DatasetOptions& options, std::string* note);
+
+/// Replaces the frames' poses by `poses` (the left camera in the first one's frame, one a frame
+/// in order), the world placed by place_first_camera(). @throws InputError when there are fewer
+/// poses than frames (naming `source`).
+void set_first_camera_poses(StereoDataset* dataset, const std::vector<Eigen::Isometry3d>& poses,
+                            const std::string& source, const DatasetOptions& options);
 
 }  // namespace gridwalk::stereo

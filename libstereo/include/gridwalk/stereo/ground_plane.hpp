@@ -32,8 +32,9 @@ struct GroundPlane {
   Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
 };
 
-/// RANSAC over the SAD stereo points of the lower half of the rectified pair, then a least-squares
-/// refit of the inliers. An error when no plane within max_tilt_deg has min_inliers points.
+/// RANSAC over OpenCV's StereoSGBM points of the lower half of the rectified pair's middle columns
+/// (the floor ahead), then least-squares refits of the inliers. An error when no plane within
+/// max_tilt_deg has min_inliers points.
 /// @throws InputError on a bad calibration or options.
 Status fit_ground_plane(const StereoCalibration& calibration, const cv::Mat& left,
                         const cv::Mat& right, const GroundPlaneOptions& options, GroundPlane* out);
