@@ -303,11 +303,12 @@ Figure plot_fig13(const std::string& run, const std::string& dir) {
   int obj = 1;
   for (const sim::Gate& g : scene.gates) {
     const double x0 = g.x, x1 = g.x + std::max(g.thickness, 0.04);
-    boxes_h << "set object " << obj++ << " rectangle from " << x0 << "," << g.opening_bottom
-            << " to " << x1 << "," << g.opening_bottom + g.opening_height
-            << " fs empty border lc rgb '#1f4e9c' lw 2\n";
-    boxes_w << "set object " << obj++ << " rectangle from " << x0 << ",0 to " << x1 << ","
-            << g.opening_width << " fs empty border lc rgb '#1f4e9c' lw 2\n";
+    for (const sim::Opening& o : g.openings) {
+      boxes_h << "set object " << obj++ << " rectangle from " << x0 << "," << o.bottom << " to "
+              << x1 << "," << o.bottom + o.height << " fs empty border lc rgb '#1f4e9c' lw 2\n";
+      boxes_w << "set object " << obj++ << " rectangle from " << x0 << ",0 to " << x1 << ","
+              << o.width << " fs empty border lc rgb '#1f4e9c' lw 2\n";
+    }
   }
   const std::string sp = quoted(fs::absolute(path_in(run, "fig13_space.csv")).string());
   const std::string st = quoted(fs::absolute(path_in(run, "fig13_steps.csv")).string());

@@ -94,19 +94,33 @@ bool Box::contains(const Eigen::Vector3d& p) const {
 
 std::vector<Box> Gate::parts() const {
   const double y0 = board_center_y - 0.5 * board_width, y1 = board_center_y + 0.5 * board_width;
-  const double oy0 = opening_center_y - 0.5 * opening_width,
-               oy1 = opening_center_y + 0.5 * opening_width;
-  const double oz0 = opening_bottom, oz1 = opening_bottom + opening_height;
   const double x0 = x, x1 = x + thickness;
+  // Strips across y between every opening's edges; in each, the board from the floor to its top
+  // less the openings that span the strip.
+  std::vector<double> edges = {y0, y1};
+  for (const Opening& o : openings) {
+    edges.push_back(std::clamp(o.center_y - 0.5 * o.width, y0, y1));
+    edges.push_back(std::clamp(o.center_y + 0.5 * o.width, y0, y1));
+  }
+  std::sort(edges.begin(), edges.end());
   std::vector<Box> out;
-  auto add = [&](double ya, double yb, double za, double zb) {
-    if (yb - ya > 1e-9 && zb - za > 1e-9)
-      out.push_back({Eigen::Vector3d(x0, ya, za), Eigen::Vector3d(x1, yb, zb)});
-  };
-  add(y0, oy0, 0.0, board_height);   // right of the opening (seen from -x: y is to the left)
-  add(oy1, y1, 0.0, board_height);   // left of the opening
-  add(oy0, oy1, oz1, board_height);  // above
-  add(oy0, oy1, 0.0, oz0);           // below
+  for (std::size_t e = 0; e + 1 < edges.size(); ++e) {
+    const double ya = edges[e], yb = edges[e + 1];
+    if (yb - ya <= 1e-9) continue;
+    const double ym = 0.5 * (ya + yb);
+    std::vector<std::pair<double, double>> holes;  // z intervals of the openings over the strip
+    for (const Opening& o : openings)
+      if (std::abs(ym - o.center_y) < 0.5 * o.width)
+        holes.emplace_back(o.bottom, o.bottom + o.height);
+    std::sort(holes.begin(), holes.end());
+    double z = 0;
+    for (const auto& [za, zb] : holes) {
+      if (za - z > 1e-9) out.push_back({Eigen::Vector3d(x0, ya, z), Eigen::Vector3d(x1, yb, za)});
+      z = std::max(z, zb);
+    }
+    if (board_height - z > 1e-9)
+      out.push_back({Eigen::Vector3d(x0, ya, z), Eigen::Vector3d(x1, yb, board_height)});
+  }
   return out;
 }
 
@@ -191,9 +205,10 @@ Scene scene_of(const YAML::Node& root, const std::string& source) {
   if (const YAML::Node gates = root["gates"]) {
     if (!gates.IsSequence()) throw InputError("scene " + source + ".gates: expected a list");
     for (size_t i = 0; i < gates.size(); ++i) {
-      const Fields f(gates[i], "scene " + source + ".gates[" + std::to_string(i) + "]",
-                     {"x", "thickness", "board_width", "board_height", "board_center_y",
-                      "opening_width", "opening_height", "opening_center_y", "opening_bottom"});
+      const Fields f(
+          gates[i], "scene " + source + ".gates[" + std::to_string(i) + "]",
+          {"x", "thickness", "board_width", "board_height", "board_center_y", "opening_width",
+           "opening_height", "opening_center_y", "opening_bottom", "openings"});
       Gate g;
       const double zero = 0.0;
       g.x = f.number("x");
@@ -201,23 +216,59 @@ Scene scene_of(const YAML::Node& root, const std::string& source) {
       g.board_width = f.number("board_width");
       g.board_height = f.number("board_height");
       g.board_center_y = f.number("board_center_y", &zero);
-      g.opening_width = f.number("opening_width");
-      g.opening_height = f.number("opening_height");
-      g.opening_center_y = f.number("opening_center_y");
-      g.opening_bottom = f.number("opening_bottom");
       const std::string& w = f.where();
+      g.openings.clear();
+      const YAML::Node list = gates[i]["openings"];
+      const bool single = gates[i]["opening_width"] || gates[i]["opening_height"] ||
+                          gates[i]["opening_center_y"] || gates[i]["opening_bottom"];
+      if (list && single)
+        throw InputError(w + ": both openings and opening_* keys (give one or the other)");
+      if (list) {
+        if (!list.IsSequence()) throw InputError(w + ".openings: expected a list");
+        for (std::size_t k = 0; k < list.size(); ++k) {
+          const Fields o(list[k], w + ".openings[" + std::to_string(k) + "]",
+                         {"width", "height", "center_y", "bottom"});
+          Opening op;
+          op.width = o.number("width");
+          op.height = o.number("height");
+          op.center_y = o.number("center_y");
+          op.bottom = o.number("bottom", &zero);
+          g.openings.push_back(op);
+        }
+      } else {
+        Opening op;
+        op.width = f.number("opening_width");
+        op.height = f.number("opening_height");
+        op.center_y = f.number("opening_center_y");
+        op.bottom = f.number("opening_bottom");
+        g.openings.push_back(op);
+      }
       require(g.thickness > 0, w, "thickness", g.thickness, "> 0");
       require(g.board_width > 0, w, "board_width", g.board_width, "> 0");
       require(g.board_height > 0, w, "board_height", g.board_height, "> 0");
-      require(g.opening_width >= 0, w, "opening_width", g.opening_width, ">= 0");
-      require(g.opening_height >= 0, w, "opening_height", g.opening_height, ">= 0");
-      require(g.opening_bottom >= 0, w, "opening_bottom", g.opening_bottom, ">= 0");
-      require(g.opening_bottom + g.opening_height <= g.board_height + 1e-9, w, "opening_height",
-              g.opening_height,
-              "an opening inside the board: opening_bottom + opening_height <= board_height");
-      require(std::abs(g.opening_center_y - g.board_center_y) + 0.5 * g.opening_width <=
-                  0.5 * g.board_width + 1e-9,
-              w, "opening_width", g.opening_width, "an opening inside the board's width");
+      for (std::size_t k = 0; k < g.openings.size(); ++k) {
+        const Opening& op = g.openings[k];
+        const std::string ow = list ? w + ".openings[" + std::to_string(k) + "]" : w;
+        const std::string pre = list ? "" : "opening_";
+        require(op.width >= 0, ow, pre + "width", op.width, ">= 0");
+        require(op.height >= 0, ow, pre + "height", op.height, ">= 0");
+        require(op.bottom >= 0, ow, pre + "bottom", op.bottom, ">= 0");
+        require(op.bottom + op.height <= g.board_height + 1e-9, ow, pre + "height", op.height,
+                "an opening inside the board: bottom + height <= board_height");
+        require(
+            std::abs(op.center_y - g.board_center_y) + 0.5 * op.width <= 0.5 * g.board_width + 1e-9,
+            ow, pre + "width", op.width, "an opening inside the board's width");
+        for (std::size_t m = 0; m < k; ++m) {
+          const Opening& q = g.openings[m];
+          const bool across =
+              std::abs(op.center_y - q.center_y) < 0.5 * (op.width + q.width) - 1e-9;
+          const bool up =
+              op.bottom < q.bottom + q.height - 1e-9 && q.bottom < op.bottom + op.height - 1e-9;
+          if (across && up)
+            throw InputError(ow + ": overlaps openings[" + std::to_string(m) +
+                             "] (openings must not overlap)");
+        }
+      }
       scene.gates.push_back(g);
     }
   }
@@ -243,10 +294,21 @@ std::string format_scene(const Scene& s) {
   if (s.gates.empty()) out << "  []\n";
   for (const Gate& g : s.gates) {
     out << "  - {x: " << g.x << ", thickness: " << g.thickness << ", board_width: " << g.board_width
-        << ", board_height: " << g.board_height << ", board_center_y: " << g.board_center_y
-        << ", opening_width: " << g.opening_width << ", opening_height: " << g.opening_height
-        << ", opening_center_y: " << g.opening_center_y << ", opening_bottom: " << g.opening_bottom
-        << "}\n";
+        << ", board_height: " << g.board_height << ", board_center_y: " << g.board_center_y;
+    if (g.openings.size() == 1) {
+      const Opening& o = g.openings[0];
+      out << ", opening_width: " << o.width << ", opening_height: " << o.height
+          << ", opening_center_y: " << o.center_y << ", opening_bottom: " << o.bottom;
+    } else {
+      out << ", openings: [";
+      for (std::size_t k = 0; k < g.openings.size(); ++k) {
+        const Opening& o = g.openings[k];
+        out << (k ? ", " : "") << "{width: " << o.width << ", height: " << o.height
+            << ", center_y: " << o.center_y << ", bottom: " << o.bottom << "}";
+      }
+      out << "]";
+    }
+    out << "}\n";
   }
   return out.str();
 }
@@ -255,12 +317,10 @@ Scene paper_gate_scene() {
   Scene s;
   Gate g;
   g.x = 4.0;
-  g.opening_width = 1.0;
-  g.opening_height = 1.2;
+  g.openings = {Opening{1.0, 1.2, 0.0, 0.0}};
   s.gates.push_back(g);
   g.x = 7.0;
-  g.opening_width = 0.8;
-  g.opening_height = 1.6;
+  g.openings = {Opening{0.8, 1.6, 0.0, 0.0}};
   s.gates.push_back(g);
   g.x = 10.0;
   s.gates.push_back(g);

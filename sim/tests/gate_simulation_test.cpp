@@ -153,9 +153,7 @@ Scene one_gate(double width, double height, double center_y) {
   Scene s;
   Gate g;
   g.x = 4.0;
-  g.opening_width = width;
-  g.opening_height = height;
-  g.opening_center_y = center_y;
+  g.openings = {Opening{width, height, center_y, 0.0}};
   s.gates.push_back(g);
   s.boxes.push_back({Eigen::Vector3d(9.0, -3.0, 0.0), Eigen::Vector3d(9.2, 3.0, 3.0)});
   return s;

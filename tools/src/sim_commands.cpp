@@ -120,8 +120,9 @@ int run_simulate(const SimulateArgs& a) {
         << "x_front_m,x_back_m,opening_width_m,opening_height_m,opening_center_y_m,"
            "opening_bottom_m\n";
   for (const sim::Gate& g : scene.gates) {
-    gates << g.x << ',' << g.x + g.thickness << ',' << g.opening_width << ',' << g.opening_height
-          << ',' << g.opening_center_y << ',' << g.opening_bottom << '\n';
+    for (const sim::Opening& op : g.openings)  // one row per opening
+      gates << g.x << ',' << g.x + g.thickness << ',' << op.width << ',' << op.height << ','
+            << op.center_y << ',' << op.bottom << '\n';
   }
   write_bytes_atomically((out / "fig13_space.csv").string(), space.str());
   write_bytes_atomically((out / "fig13_steps.csv").string(), steps.str());

@@ -19,21 +19,28 @@ struct Box {
   bool contains(const Eigen::Vector3d& p) const;
 };
 
-/// A board standing in the y-z plane with a rectangular opening. Its front face (toward -x) is at
+/// A rectangular opening in a board: `width` across (centred on `center_y`), `height` up from
+/// `bottom`.
+struct Opening {
+  double width = 1.0;
+  double height = 1.2;
+  double center_y = 0.0;
+  double bottom = 0.0;
+};
+
+/// A board standing in the y-z plane with rectangular openings. Its front face (toward -x) is at
 /// `x`; it extends to x + thickness. The board spans board_width across (centred on
-/// board_center_y) and board_height up from the floor; the opening spans opening_width across
-/// (centred on opening_center_y) and opening_height up from opening_bottom.
+/// board_center_y) and board_height up from the floor; the openings lie inside it and do not
+/// overlap.
 struct Gate {
   double x = 4.0;
   double thickness = 0.05;
   double board_width = 2.0;
   double board_height = 2.0;
   double board_center_y = 0.0;
-  double opening_width = 1.0;
-  double opening_height = 1.2;
-  double opening_center_y = 0.0;
-  double opening_bottom = 0.0;
-  /// The solid parts: up to four boxes around the opening.
+  std::vector<Opening> openings = {Opening()};
+  /// The solid parts: the board less its openings, as boxes (strips across y between the
+  /// openings' edges, each cut where openings cross it).
   std::vector<Box> parts() const;
 };
 
@@ -51,7 +58,9 @@ struct Scene {
   bool inside_solid(const Eigen::Vector3d& p) const;
 };
 
-/// Parses a scene YAML (keys: boxes, gates, floor, texture_seed; see Box and Gate).
+/// Parses a scene YAML (keys: boxes, gates, floor, texture_seed; see Box and Gate). A gate gives
+/// its opening with opening_width, opening_height, opening_center_y, opening_bottom, or several
+/// as `openings: [{width, height, center_y, bottom}, ...]`.
 /// @throws InputError naming `source` and the key: unknown keys, missing keys, bad values.
 Scene parse_scene(const std::string& yaml_text, const std::string& source);
 /// Reads a scene file. @throws InputError naming the file.
