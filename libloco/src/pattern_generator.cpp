@@ -159,6 +159,37 @@ Posture PatternGenerator::balanced_posture(double waist_height,
   return p;
 }
 
+double PatternGenerator::lateral_reach(double waist_height) {
+  const Posture p = balanced_posture(waist_height, {});
+  double reach = std::numeric_limits<double>::infinity();
+  for (int side = 0; side < 2; ++side) {  // the left sole stepping out, then the right
+    const LegGeometry& support = side == 0 ? right_ : left_;
+    const LegGeometry& swing = side == 0 ? left_ : right_;
+    const double out = side == 0 ? 1.0 : -1.0;
+    const double hip_y = swing.hip_in_root.y() - support.hip_in_root.y();
+    std::array<double, 6> q;
+    std::string why;
+    // Landing: the swing sole `d` further out than its hip's standard place, the waist halfway
+    // between the soles (double support, the mass point moving across).
+    auto ok = [&](double d) {
+      Eigen::Isometry3d X_WB = p.X_WB;
+      X_WB.translation().x() = 0;
+      X_WB.translation().y() = 0.5 * (hip_y + out * d);
+      return solve_leg(support, model_, X_WB, sole_pose(Eigen::Vector3d::Zero()), &q, &why) &&
+             solve_leg(swing, model_, X_WB, sole_pose(Eigen::Vector3d(0, hip_y + out * d, 0)), &q,
+                       &why);
+    };
+    double lo = 0, hi = 1.0;
+    if (!ok(lo)) return 0.0;
+    while (hi - lo > 1e-3) {
+      const double mid = 0.5 * (lo + hi);
+      (ok(mid) ? lo : hi) = mid;
+    }
+    reach = std::min(reach, lo);
+  }
+  return reach;
+}
+
 Pattern PatternGenerator::generate(const WalkPlan& plan, const Continuation* from) {
   const double dt = options_.preview.dt;
   const PatternSample* s0 = nullptr;  // the sample a continuation starts from

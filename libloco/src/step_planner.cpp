@@ -31,9 +31,35 @@ void PlannerOptions::validate() const {
   positive("single-support", single_support_s);
   non_negative("double-support", double_support_s);
   non_negative("lowest-waist-drop", lowest_waist_drop_m);
-  non_negative("max-lateral-step", max_lateral_step_m);
+  non_negative("max-step-out", max_step_out_m);
+  non_negative("min-foot-gap", min_foot_gap_m);
+  if (!(lateral_reach_fraction > 0 && lateral_reach_fraction <= 1))
+    e.add("lateral-reach-fraction", format_number(lateral_reach_fraction), "in (0, 1]");
   positive("rise-rate", rise_rate);
   non_negative("safe-distance", safe_distance_m);
+  if (std::isnan(goal_x_m)) e.add("goal x", format_number(goal_x_m), "a number");
+  if (!std::isfinite(goal_y_m)) e.add("goal y", format_number(goal_y_m), "a finite number");
+  positive("goal-tolerance", goal_tolerance_m);
+  positive("goal-lateral-tolerance", goal_lateral_tolerance_m);
+  positive("path-station", path_station_m);
+  positive("lookahead", lookahead_m);
+  positive("max-path-slope", max_path_slope);
+  non_negative("deviation-weight", deviation_weight);
+  non_negative("turn-weight", turn_weight);
+  non_negative("posture-weight", posture_weight);
+  non_negative("margin-weight", margin_weight);
+  positive("preferred-slack", preferred_slack_m);
+  non_negative("sidestep-weight", sidestep_weight);
+  if (!(path_slope_columns >= 1 && path_slope_columns <= 20))
+    e.add("path-slope-columns", std::to_string(path_slope_columns), "1 to 20");
+  if (lateral_fractions.empty()) e.add("lateral-fractions", "[]", "at least one fraction");
+  for (double f : lateral_fractions)
+    if (!(f >= 0 && f <= 1)) e.add("lateral-fractions", format_number(f), "fractions in [0, 1]");
+  positive("straight-tolerance", straight_tolerance_m);
+  if (relax_levels < 0 || relax_levels > levels)
+    e.add("relax-levels", std::to_string(relax_levels), "0 to levels");
+  if (max_in_place_steps < 1)
+    e.add("max-in-place-steps", std::to_string(max_in_place_steps), ">= 1");
   if (!(levels >= 1 && levels <= 100)) e.add("levels", std::to_string(levels), "1 to 100");
   if (!(space.ceiling_m > space.floor_clearance_m))
     e.add("ceiling", format_number(space.ceiling_m), "above the floor clearance");
@@ -81,6 +107,30 @@ StepPlanner::StepPlanner(PatternGenerator& generator, const PlannerOptions& opti
       back_ = std::min(back_, p.back);
     }
   }
+  h_min_ = std::numeric_limits<double>::infinity();
+  w_min_ = h_min_;
+  core_left_ = core_front_ = h_min_;
+  core_right_ = core_back_ = -h_min_;
+  for (const PostureLevel& p : table_) {
+    h_min_ = std::min(h_min_, p.height);
+    w_min_ = std::min(w_min_, p.width);
+    core_left_ = std::min(core_left_, p.left);
+    core_right_ = std::max(core_right_, p.right);
+    core_front_ = std::min(core_front_, p.front);
+    core_back_ = std::max(core_back_, p.back);
+  }
+  lateral_reach_ = std::min(generator.lateral_reach(z_std),
+                            generator.lateral_reach(z_std - options_.lowest_waist_drop_m));
+  const SoleShape& sole = generator.sole();
+  min_spacing_ = sole.y_max - sole.y_min + options_.min_foot_gap_m;
+  max_spacing_ =
+      options_.foot_spacing_m +
+      std::min(options_.max_step_out_m, options_.lateral_reach_fraction * lateral_reach_);
+  if (min_spacing_ > options_.foot_spacing_m + 1e-9)
+    throw InputError("step planner: foot-spacing " + format_number(options_.foot_spacing_m) +
+                     " m is closer than the soles' width plus min-foot-gap (" +
+                     format_number(min_spacing_) + " m)");
+  max_lateral_step_ = 0.5 * (max_spacing_ - min_spacing_);
 }
 
 const PostureLevel& StepPlanner::level(int duck, int narrow) const {
@@ -90,112 +140,297 @@ const PostureLevel& StepPlanner::level(int duck, int narrow) const {
   return table_[static_cast<std::size_t>(duck * (L + 1) + narrow)];
 }
 
+double LateralPath::y_at(double x) const {
+  if (stations.empty()) return 0.0;
+  if (x <= stations.front().x) return stations.front().y;
+  for (std::size_t k = 1; k < stations.size(); ++k) {
+    if (x <= stations[k].x) {
+      const PathStation &a = stations[k - 1], &b = stations[k];
+      const double t = b.x > a.x ? (x - a.x) / (b.x - a.x) : 1.0;
+      return a.y + t * (b.y - a.y);
+    }
+  }
+  return stations.back().y;
+}
+
+bool StepPlanner::fits_under(const ColumnEnvelope& e, double y, int duck, int narrow) const {
+  return fits_under(e, y, y, duck, narrow);
+}
+
+bool StepPlanner::fits_under(const ColumnEnvelope& e, double y_right, double y_left, int duck,
+                             int narrow) const {
+  const PostureLevel& p = level(duck, narrow);
+  const double margin = options_.clearance_m + options_.lateral_sway_m;
+  return e.lowest(y_right + p.right - margin, y_left + p.left + margin) >=
+         p.height + options_.clearance_m;
+}
+
+bool StepPlanner::fits(const SliceProfile& profile, double x, double y, int duck,
+                       int narrow) const {
+  return fits(profile, x, y, duck, narrow, Eigen::Vector2d(x, y));
+}
+
+bool StepPlanner::fits(const SliceProfile& profile, double x, double y, int duck, int narrow,
+                       const Eigen::Vector2d& from) const {
+  const PostureLevel& p = level(duck, narrow);
+  return fits_under(profile.envelope_over(std::min(x, from.x()) + p.back - options_.clearance_m,
+                                          std::max(x, from.x()) + p.front + options_.clearance_m),
+                    std::min(y, from.y()), std::max(y, from.y()), duck, narrow);
+}
+
+PostureFit StepPlanner::fit(const SliceProfile& profile, double x, double y, int min_duck,
+                            int min_narrow) const {
+  return fit(profile, x, y, min_duck, min_narrow, Eigen::Vector2d(x, y));
+}
+
+PostureFit StepPlanner::fit(const SliceProfile& profile, double x, double y, int min_duck,
+                            int min_narrow, const Eigen::Vector2d& from) const {
+  const PlannerOptions& o = options_;
+  const int L = o.levels;
+  const double margin = o.clearance_m + o.lateral_sway_m;
+  const double x0 = std::min(x, from.x()), x1 = std::max(x, from.x());
+  const double y0 = std::min(y, from.y()), y1 = std::max(y, from.y());
+  PostureFit f;
+  // Every posture covers the core (its band across, its slices along): none fits where even the
+  // lowest is too high there.
+  if (core_right_ - margin <= core_left_ + margin && core_back_ <= core_front_ &&
+      profile.envelope_over(x + core_back_ - o.clearance_m, x + core_front_ + o.clearance_m)
+              .lowest(y + core_right_ - margin, y + core_left_ + margin) < h_min_ + o.clearance_m)
+    return f;
+  // The height first (the highest level at which some width fits), then the widest width there.
+  int d = std::clamp(min_duck, 0, L), n = L + 1;
+  for (; d <= L; ++d) {
+    for (n = std::clamp(min_narrow, 0, L); n <= L && !fits(profile, x, y, d, n, from); ++n) {
+    }
+    if (n <= L) break;
+  }
+  if (d > L) return f;
+  const PostureLevel& p = level(d, n);
+  const ColumnEnvelope& e =
+      profile.envelope_over(x0 + p.back - o.clearance_m, x1 + p.front + o.clearance_m);
+  f.fits = true;
+  f.duck = d;
+  f.narrow = n;
+  f.free_height = e.lowest(y0 + p.right - margin, y1 + p.left + margin);
+  const auto [left, right] =
+      e.run(y0 + p.right - margin, y1 + p.left + margin, p.height + o.clearance_m);
+  f.left = left;
+  f.right = right;
+  f.slack = std::min(left - (y1 + p.left + margin), (y0 + p.right - margin) - right);
+  return f;
+}
+
+LateralPath StepPlanner::lateral_path(const SliceProfile& profile, double x, double y,
+                                      double x_end) const {
+  const PlannerOptions& o = options_;
+  const int L = o.levels;
+  const double res = profile.resolution();
+  const double slope_max = std::min(o.max_path_slope, max_lateral_step_ / o.step_length_m);
+  // At the steepest, path_slope_columns columns a station: slopes in between cost less.
+  const int reach = o.path_slope_columns;
+  const double dx = std::max(o.path_station_m, reach * res / slope_max);
+  const int K = std::max(0, static_cast<int>(std::floor((x_end - x) / dx + 1e-9))) + 1;
+  const ColumnEnvelope& e0 = profile.envelope(0, 0);
+  const double inf = std::numeric_limits<double>::infinity();
+  LateralPath out;
+  out.stations.push_back({x, y, fit(profile, x, y)});
+  if (e0.columns() == 0) return out;
+  // Places across the path every column's width from the robot's y, over the grid's width (so
+  // that a straight path stays where the robot is).
+  const int m_lo = static_cast<int>(std::ceil((e0.y(0) - y) / res - 1e-9));
+  const int m_hi = static_cast<int>(std::floor((e0.y(e0.columns() - 1) - y) / res + 1e-9));
+  const int J = m_hi - m_lo + 1;
+  if (J <= 0) return out;
+  auto y_of = [&](int j) { return y + (m_lo + j) * res; };
+  auto at = [](std::vector<double>& v, int j) -> double& { return v[static_cast<std::size_t>(j)]; };
+  const int j_start = std::clamp(-m_lo, 0, J - 1);
+  std::vector<double> cost(static_cast<std::size_t>(J), inf), next(cost);
+  // The way into each place: from a place of the station before (walking), or from a place
+  // beside it at the same station (sidestepping in place; side >= 0).
+  std::vector<std::vector<int>> from(static_cast<std::size_t>(K)), side(from);
+  at(cost, j_start) = 0;
+  int k_reach = 0;
+  const double side_cost = o.sidestep_weight * res;
+  // Sidesteps along the open places of one station, both ways.
+  auto sidesteps = [&](std::vector<double>& c, const std::vector<char>& open,
+                       std::vector<int>& beside) {
+    for (int pass = 0; pass < 2; ++pass) {
+      const int step = pass == 0 ? 1 : -1;
+      for (int j = pass == 0 ? 1 : J - 2; j >= 0 && j < J; j += step) {
+        const int jp = j - step;
+        if (!open[static_cast<std::size_t>(j)] || !open[static_cast<std::size_t>(jp)]) continue;
+        if (at(c, jp) + side_cost < at(c, j)) {
+          at(c, j) = at(c, jp) + side_cost;
+          beside[static_cast<std::size_t>(j)] = jp;
+        }
+      }
+    }
+  };
+  {  // where the robot stands, it may sidestep first
+    std::vector<char> open(static_cast<std::size_t>(J), 0);
+    for (int j = 0; j < J; ++j) open[static_cast<std::size_t>(j)] = fit(profile, x, y_of(j)).fits;
+    open[static_cast<std::size_t>(j_start)] = 1;
+    side[0].assign(static_cast<std::size_t>(J), -1);
+    sidesteps(cost, open, side[0]);
+  }
+  for (int k = 1; k < K; ++k) {
+    const double X = x + k * dx;
+    std::vector<int>& back = from[static_cast<std::size_t>(k)];
+    std::vector<int>& beside = side[static_cast<std::size_t>(k)];
+    back.assign(static_cast<std::size_t>(J), -1);
+    beside.assign(static_cast<std::size_t>(J), -1);
+    std::fill(next.begin(), next.end(), inf);
+    std::vector<char> open(static_cast<std::size_t>(J), 0);
+    bool any = false;
+    for (int j = 0; j < J; ++j) {
+      const double yj = y_of(j);
+      const PostureFit f = fit(profile, X, yj);
+      if (!f.fits) continue;
+      open[static_cast<std::size_t>(j)] = 1;
+      double best = inf;
+      int arg = -1;
+      for (int jp = std::max(0, j - reach); jp <= std::min(J - 1, j + reach); ++jp) {
+        const double c = at(cost, jp);
+        if (!std::isfinite(c)) continue;
+        const double slope = (j - jp) * res / dx;
+        const double total = c + o.turn_weight * slope * slope * dx;
+        if (total < best) {
+          best = total;
+          arg = jp;
+        }
+      }
+      if (arg < 0) continue;
+      const double stage = dx * (o.deviation_weight * std::abs(yj - o.goal_y_m) +
+                                 o.posture_weight * (f.duck + f.narrow) / (2.0 * L) +
+                                 o.margin_weight * std::max(0.0, o.preferred_slack_m - f.slack) /
+                                     o.preferred_slack_m);
+      at(next, j) = best + stage;
+      back[static_cast<std::size_t>(j)] = arg;
+      any = true;
+    }
+    if (!any) break;
+    sidesteps(next, open, beside);
+    cost.swap(next);
+    k_reach = k;
+  }
+  // The cheapest end at the furthest station reached, with what coming back to the goal's line
+  // from there costs at the steepest slope, traced back.
+  if (k_reach > 0) {
+    int j = 0;
+    double best = inf;
+    for (int jj = 0; jj < J; ++jj) {
+      const double dy = std::abs(y_of(jj) - o.goal_y_m);
+      const double c = at(cost, jj) + o.deviation_weight * dy * dy / (2 * slope_max) +
+                       o.turn_weight * slope_max * dy;
+      if (c < best) {
+        best = c;
+        j = jj;
+      }
+    }
+    std::vector<std::vector<int>> places(static_cast<std::size_t>(k_reach) + 1);
+    for (int k = k_reach; k >= 1; --k) {
+      std::vector<int>& p = places[static_cast<std::size_t>(k)];
+      p.push_back(j);
+      while (side[static_cast<std::size_t>(k)][static_cast<std::size_t>(j)] >= 0) {
+        j = side[static_cast<std::size_t>(k)][static_cast<std::size_t>(j)];
+        p.push_back(j);
+      }
+      j = from[static_cast<std::size_t>(k)][static_cast<std::size_t>(j)];
+    }
+    // The sidestep where the robot stands, if any.
+    int j0 = j;
+    while (side[0][static_cast<std::size_t>(j0)] >= 0) j0 = side[0][static_cast<std::size_t>(j0)];
+    if (j != j0) out.stations.push_back({x, y_of(j), fit(profile, x, y_of(j))});
+    for (int k = 1; k <= k_reach; ++k) {
+      const double X = x + k * dx;
+      const std::vector<int>& p = places[static_cast<std::size_t>(k)];
+      // Arriving first, then the sidesteps: only where the path sidesteps, the first and last.
+      for (std::size_t q = p.size(); q-- > 0;) {
+        if (q != 0 && q != p.size() - 1) continue;
+        const double yk = y_of(p[q]);
+        out.stations.push_back({X, yk, fit(profile, X, yk)});
+      }
+    }
+  }
+  if (k_reach < K - 1) {
+    const double X_last = x + k_reach * dx;
+    find_block(profile, X_last + core_front_ + 0.5 * res, X_last + dx + front_, &out);
+  }
+  return out;
+}
+
+void StepPlanner::find_block(const SliceProfile& profile, double x_from, double x_to,
+                             LateralPath* path) const {
+  // The first slice from x_from where nothing stands anywhere across; if every slice alone has
+  // room somewhere, x_to's (the first the path cannot reach).
+  const int L = options_.levels;
+  path->blocked = true;
+  const int i_from = profile.slice_after(x_from);
+  const int i_to = std::max(i_from, profile.slice_after(x_to));
+  int i_block = i_to;
+  for (int i = i_from; i <= i_to && i_block == i_to; ++i) {
+    const ColumnEnvelope& e = profile.envelope(i, i);
+    bool any = false;
+    for (int j = 0; j < e.columns() && !any; ++j)
+      for (int dd = 0; dd <= L && !any; ++dd)
+        for (int nn = 0; nn <= L && !any; ++nn) any = fits_under(e, e.y(j), dd, nn);
+    if (!any) i_block = i;
+  }
+  const ColumnEnvelope& e = profile.envelope(i_block, i_block);
+  path->block_x = profile.x(i_block);
+  path->block_free_height = e.highest();
+  path->block_free_width = 0;
+  for (const auto& [left, right] : e.runs(h_min_ + options_.clearance_m))
+    path->block_free_width = std::max(path->block_free_width, left - right);
+}
+
+std::string StepPlanner::blocked_reason(const LateralPath& path) const {
+  const PlannerOptions& o = options_;
+  return "no posture passes at x = " + mm(path.block_x) + " m: free height " +
+         mm(path.block_free_height) + " m, free width " + mm(path.block_free_width) +
+         " m at the lowest posture's height; the lowest posture is " + mm(h_min_) +
+         " m high, the narrowest " + mm(w_min_) + " m wide, with clearance " + mm(o.clearance_m) +
+         " m and sway " + mm(o.lateral_sway_m) + " m a side";
+}
+
 StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space) const {
   space.validate();
   const PlannerOptions& o = options_;
   const int L = o.levels;
   const double res = space.resolution;
   const double margin = o.clearance_m + o.lateral_sway_m;  // each side, across the path
-  double h_min = std::numeric_limits<double>::infinity(), w_min = h_min;
-  for (const PostureLevel& p : table_) {
-    h_min = std::min(h_min, p.height);
-    w_min = std::min(w_min, p.width);
-  }
   const double x_start = 0.5 * (state.left.x() + state.right.x());
   const double y_start = 0.5 * (state.left.y() + state.right.y());
   const double x_plan_end = x_start + o.planning_length_m;
-
-  // Slices across the path from the robot's back to past the planning space's end: where a
-  // band of the minimum width fits best near the path, and the free height over that band.
-  struct Slice {
-    double x, center, height;
-    int passable = -1;
-  };
-  const double x_first = x_start + back_;
-  const int n_slices =
-      static_cast<int>(
-          std::ceil((x_plan_end + front_ + o.safe_distance_m + o.step_length_m - x_first) / res)) +
-      1;
-  std::vector<Slice> slices(static_cast<std::size_t>(n_slices));
-  for (int i = 0; i < n_slices; ++i) {
-    Slice& sl = slices[i];
-    sl.x = x_first + i * res;
-    sl.center = y_start;
-    best_center(space, o.space, sl.x, y_start, w_min + 2 * margin, h_min + o.clearance_m,
-                &sl.center);
-    sl.height = free_height(space, o.space, sl.x, sl.center, w_min);
-  }
-  // The free interval of a slice for the posture of a level (up to its height plus clearance).
-  std::vector<std::pair<double, double>> interval_cache(
-      static_cast<std::size_t>(n_slices) * (L + 1) * (L + 1), {0.0, 1.0});
-  auto interval = [&](int i, int d, int n) {
-    std::pair<double, double>& c =
-        interval_cache[(static_cast<std::size_t>(i) * (L + 1) + d) * (L + 1) + n];
-    if (c.first < c.second)
-      c = free_interval(space, o.space, slices[i].x, slices[i].center,
-                        level(d, n).height + o.clearance_m);
-    return c;
-  };
-  auto free_width = [&](int i, int d, int n) {
-    const auto [left, right] = interval(i, d, n);
-    return std::max(0.0, left - right);
-  };
-  auto passable = [&](int i) {
-    Slice& sl = slices[i];
-    if (sl.passable < 0) {
-      sl.passable = 0;
-      for (int d = 0; d <= L && !sl.passable; ++d) {
-        for (int n = 0; n <= L && !sl.passable; ++n) {
-          const PostureLevel& p = level(d, n);
-          if (p.height <= sl.height - o.clearance_m && free_width(i, d, n) - 2 * margin >= p.width)
-            sl.passable = 1;
-        }
-      }
-    }
-    return sl.passable == 1;
-  };
-  auto covered = [&](double X, int* i0, int* i1) {  // the slices the robot covers at X
-    *i0 = std::clamp(static_cast<int>(std::floor((X + back_ - x_first) / res)), 0, n_slices - 1);
-    *i1 = std::clamp(static_cast<int>(std::ceil((X + front_ - x_first) / res)), 0, n_slices - 1);
-  };
-  auto allowed_height = [&](double X) {
-    int i0, i1;
-    covered(X, &i0, &i1);
-    double a = std::numeric_limits<double>::infinity();
-    for (int i = i0; i <= i1; ++i) a = std::min(a, slices[i].height - o.clearance_m);
-    return a;
-  };
-  auto allowed_width = [&](double X, int d, int n, double* center) {
-    int i0, i1;
-    covered(X, &i0, &i1);
-    double w = std::numeric_limits<double>::infinity();
-    for (int i = i0; i <= i1; ++i) {
-      const double f = free_width(i, d, n) - 2 * margin;
-      if (f < w) {
-        w = f;
-        if (center) {
-          const auto [left, right] = interval(i, d, n);
-          *center = left > right ? 0.5 * (left + right) : slices[i].center;
-        }
-      }
-    }
-    return w;
-  };
-
-  // The first slice ahead that no posture passes: the robot stops short of it.
-  int i_block = -1;
-  for (int i = 0; i < n_slices && i_block < 0; ++i) {
-    if (slices[i].x >= x_start + front_ && !passable(i)) i_block = i;
-  }
-  double X_limit = o.goal_x_m;
-  if (i_block >= 0)
-    X_limit = std::min(X_limit, slices[i_block].x - 0.5 * res - front_ - o.safe_distance_m);
+  const double x_path_end =
+      std::max(x_start, std::min(x_start + std::max(o.lookahead_m, o.planning_length_m),
+                                 o.goal_x_m + o.path_station_m));
+  const SliceProfile profile(space, o.space, x_start + back_,
+                             x_path_end + front_ + o.safe_distance_m + o.step_length_m);
 
   StepPlan out;
-  for (const Slice& sl : slices) {
-    if (sl.x < x_start || sl.x > x_plan_end) continue;
-    const int i = static_cast<int>(&sl - slices.data());
-    out.profile.push_back({sl.x, sl.height, free_width(i, state.duck, state.narrow)});
+  out.path = lateral_path(profile, x_start, y_start, x_path_end);
+  const LateralPath& path = out.path;
+  // A block ahead: the robot stops short of it, the safe distance away.
+  double X_limit = o.goal_x_m;
+  if (path.blocked)
+    X_limit = std::min(X_limit, path.block_x - 0.5 * res - front_ - o.safe_distance_m);
+  const bool stops = X_limit < o.goal_x_m;
+
+  for (int i = profile.slice_after(x_start); i < profile.slices(); ++i) {
+    const double xi = profile.x(i);
+    if (xi > x_plan_end) break;
+    ProfilePoint pt;
+    pt.x = xi;
+    pt.y = path.y_at(xi);
+    const ColumnEnvelope& e = profile.envelope(i, i);
+    pt.free_height = e.lowest(pt.y - 0.5 * w_min_, pt.y + 0.5 * w_min_);
+    const auto [left, right] =
+        e.run(pt.y, pt.y, level(state.duck, state.narrow).height + o.clearance_m);
+    pt.left = left;
+    pt.right = right;
+    pt.free_width = std::max(0.0, left - right);
+    out.profile.push_back(pt);
   }
 
   Eigen::Vector3d feet[2] = {state.left, state.right};  // 0 left, 1 right
@@ -217,81 +452,112 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
     s.y = y_end;
     s.robot_width = p.width;
     s.robot_height = p.height;
-    s.free_height = allowed_height(X_end) + o.clearance_m;
-    s.free_width = allowed_width(X_end, p.duck, p.narrow, nullptr) + 2 * margin;
+    const ColumnEnvelope& e =
+        profile.envelope_over(X_end + p.back - o.clearance_m, X_end + p.front + o.clearance_m);
+    s.free_height = e.lowest(y_end + p.right - margin, y_end + p.left + margin);
+    const auto [left, right] =
+        e.run(y_end + p.right - margin, y_end + p.left + margin, p.height + o.clearance_m);
+    s.free_left = left;
+    s.free_right = right;
+    s.free_width = std::max(0.0, left - right);
     out.steps.push_back(s);
     feet[moving] = s.spec.to;
     moving = 1 - moving;
   };
+  // The mid-soles y nearest to `target` that the moving sole can land for (its spacing from the
+  // support sole between the closest and the widest); where the target is where the robot
+  // stands, the sole goes back to the usual spacing about it.
+  auto reachable = [&](double target) {
+    const double support_y = feet[1 - moving].y();
+    const double out_sign = moving == 0 ? 1.0 : -1.0;  // the left sole lands to the left
+    const double aim = std::abs(target - y) < o.straight_tolerance_m
+                           ? target + 0.5 * out_sign * o.foot_spacing_m
+                           : 2 * target - support_y;
+    const double spacing = std::clamp(out_sign * (aim - support_y), min_spacing_, max_spacing_);
+    return support_y + 0.5 * out_sign * spacing;
+  };
+  // The moving sole beside the support one, the mid-soles point kept where it is if the spacing
+  // allows.
   auto feet_together = [&]() {
-    const Eigen::Vector3d& support = feet[1 - moving];
-    const double side = moving == 0 ? 0.5 : -0.5;
-    if (std::abs(feet[moving].x() - support.x()) > 1e-6)
-      add_step(support.x(), y + side * o.foot_spacing_m, level(d, n), support.x(), y);
+    // A moving sole ahead of the support one stays where it is (a step in place), and the
+    // other comes beside it: the robot does not step back.
+    if (feet[moving].x() > feet[1 - moving].x() + 1e-6)
+      add_step(feet[moving].x(), feet[moving].y(), level(d, n), X, y);
+    const Eigen::Vector3d support = feet[1 - moving];
+    const double y_end = reachable(y);
+    const double foot_y = 2 * y_end - support.y();
+    if (std::abs(feet[moving].x() - support.x()) > 1e-6 ||
+        std::abs(feet[moving].y() - foot_y) > 1e-6)
+      add_step(support.x(), foot_y, level(d, n), support.x(), y_end);
+  };
+  // The posture (dd, nn) at (Xp, yp); with `change`, a lower or narrower one if it does not fit.
+  // change 0: that posture; 1: it or a lower or narrower one; 2: any width up to relax_levels
+  // higher.
+  auto fit_at = [&](double Xp, double yp, int change, int* dd, int* nn) {
+    // The posture is taken on during the step: it must stand from where the step starts.
+    const Eigen::Vector2d from(X, y);
+    if (change == 0) return fits(profile, Xp, yp, *dd, *nn, from);
+    const PostureFit f = change == 1
+                             ? fit(profile, Xp, yp, *dd, *nn, from)
+                             : fit(profile, Xp, yp, std::max(0, *dd - o.relax_levels), 0, from);
+    if (f.fits) {
+      *dd = f.duck;
+      *nn = f.narrow;
+    }
+    return f.fits;
   };
   const double X_reach = std::min(x_plan_end, X_limit);  // positions the rates look at
-  // The room a robot standing at y across the path has: the smallest slack between its
-  // silhouette (left and right of the path line, which a twisted, bent trunk makes
-  // asymmetric) with the margins and the edges of the interval holding it.
-  auto lateral_slack = [&](double Xp, double yp, int dd, int nn) {
-    int i0, i1;
-    covered(Xp, &i0, &i1);
-    const PostureLevel& p = level(dd, nn);
-    double w = std::numeric_limits<double>::infinity();
-    for (int i = i0; i <= i1; ++i) {
-      const auto [left, right] = interval(i, dd, nn);
-      w = std::min(w, std::min(left - (yp + p.left) - margin, (yp + p.right) - right - margin));
-    }
-    return w;
-  };
+  // How the robot fits along the path, slice by slice, up to there.
+  std::vector<PathStation> st;
+  for (int i = profile.slice_after(x_start); i < profile.slices(); ++i) {
+    const double xi = profile.x(i);
+    if (xi > X_reach) break;
+    const double yi = path.y_at(xi);
+    const PostureFit f = fit(profile, xi, yi);
+    if (f.fits) st.push_back({xi, yi, f});
+  }
 
-  // Steps that do not advance (sideways into an opening) are few; a plan has at most this many.
   const int max_steps =
       static_cast<int>(std::ceil(o.planning_length_m / (0.5 * o.low_step_length_m))) + 4;
   int in_place = 0;
-  for (int guard = 0; guard < max_steps && in_place < 3; ++guard) {
-    if (X >= o.goal_x_m - 0.02) {
+  for (int guard = 0; guard < max_steps && in_place < o.max_in_place_steps; ++guard) {
+    if (X >= o.goal_x_m - o.goal_tolerance_m &&
+        std::abs(y - o.goal_y_m) <= o.goal_lateral_tolerance_m) {
       out.goal_reached = true;
       feet_together();
       break;
     }
-    if (i_block >= 0 && X_limit < o.goal_x_m && X >= X_limit - 0.02) {
+    if (stops && X >= X_limit - o.goal_tolerance_m) {
       out.stop = true;
-      const int i = i_block;
-      out.stop_reason = "no posture passes at x = " + mm(slices[i].x) + " m: free height " +
-                        mm(slices[i].height) + " m, free width " + mm(free_width(i, L, L)) +
-                        " m at the lowest posture's height; the lowest posture is " + mm(h_min) +
-                        " m high, the narrowest " + mm(w_min) + " m wide, with clearance " +
-                        mm(o.clearance_m) + " m and sway " + mm(o.lateral_sway_m) + " m a side";
+      out.stop_reason = blocked_reason(path);
       feet_together();
       break;
     }
     if (X >= x_plan_end - 1e-9) break;
     const PostureLevel& now = level(d, n);
     const double support_x = feet[1 - moving].x();
+    // The steps end at the goal's x or short of a stop.
+    const double X_max = stops ? 0.5 * (X_limit + support_x) : o.goal_x_m;
     double s = now.step_length;
     double X_next = X;
     int d_next = d;
     for (int pass = 0; pass < 2; ++pass) {
-      // A stop ahead: the foot lands no further than where the robot will stand.
-      const double X_max =
-          i_block >= 0 && X_limit < o.goal_x_m ? 0.5 * (X_limit + support_x) : o.goal_x_m;
       X_next = std::clamp(support_x + 0.5 * s, X, std::max(X, X_max));
       const double dx = X_next - X;
       // The smallest rate of height change that fits everything ahead in the planning space.
       double rate = 0;
-      for (const Slice& sl : slices) {
-        if (sl.x <= X + 1e-9 || sl.x > X_reach) continue;
-        rate = std::max(rate, (now.height - allowed_height(sl.x)) / (sl.x - X));
+      for (const PathStation& p : st) {
+        if (p.x <= X + 1e-9 || p.x > X_reach) continue;
+        rate = std::max(rate, (now.height - (p.fit.free_height - o.clearance_m)) / (p.x - X));
       }
       double h_target;
       if (rate > 0) {
         h_target = now.height - rate * dx;
       } else {  // up again, no faster than rise_rate, and never above what the space ahead allows
         h_target = std::min(level(0, n).height, now.height + o.rise_rate * dx);
-        for (const Slice& sl : slices) {
-          if (sl.x < X_next || sl.x > X_reach) continue;
-          h_target = std::min(h_target, allowed_height(sl.x));
+        for (const PathStation& p : st) {
+          if (p.x < X_next || p.x > X_reach) continue;
+          h_target = std::min(h_target, p.fit.free_height - o.clearance_m);
         }
       }
       d_next = L;
@@ -305,128 +571,75 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
       if (s_new >= s - 1e-12) break;
       s = s_new;  // the step length follows the waist height
     }
-    // The widest width at that height, and the posture that fits it.
+    // The widest width ahead at the path's places, as the height: the smallest rate that fits.
     const double dx = X_next - X;
-    double rate_w = 0, tightest = std::numeric_limits<double>::infinity(), center = y;
-    // At each position, the width at the height the robot will have there (no higher than
-    // the space allows, no higher than the next step's).
-    auto duck_at = [&](double Xp) {
-      const double h = allowed_height(Xp);
-      int k = d_next;
-      while (k < L && level(k, n).height > h) ++k;
-      return k;
-    };
-    for (const Slice& sl : slices) {
-      if (sl.x <= X + 1e-9 || sl.x > X_reach) continue;
-      double c = y;
-      const double b = allowed_width(sl.x, duck_at(sl.x), n, &c);
-      if (b < tightest - 1e-9) {
-        tightest = b;
-        center = c;
-      }
-      rate_w = std::max(rate_w, (now.width - b) / (sl.x - X));
+    double rate_w = 0;
+    for (const PathStation& p : st) {
+      if (p.x <= X + 1e-9 || p.x > X_reach) continue;
+      rate_w = std::max(rate_w, (now.width - level(p.fit.duck, p.fit.narrow).width) / (p.x - X));
     }
     double w_target = rate_w > 0 ? now.width - rate_w * dx
                                  : std::min(level(d_next, 0).width, now.width + o.rise_rate * dx);
     if (rate_w <= 0) {
-      for (const Slice& sl : slices) {
-        if (sl.x < X_next || sl.x > X_reach) continue;
-        w_target = std::min(w_target, allowed_width(sl.x, duck_at(sl.x), n, nullptr));
+      for (const PathStation& p : st) {
+        if (p.x < X_next || p.x > X_reach) continue;
+        w_target = std::min(w_target, level(p.fit.duck, p.fit.narrow).width);
       }
     }
-    int n_next = L;
+    // The least narrowed level that is as narrow as that; the narrowest if none is (twisting a
+    // bent trunk widens it again: the widths are not monotonic at the lowest levels).
+    int n_next = -1, n_narrowest = 0;
     for (int k = 0; k <= L; ++k) {
-      if (level(d_next, k).width <= w_target + 1e-9) {
-        n_next = k;
-        break;
-      }
+      if (level(d_next, k).width < level(d_next, n_narrowest).width) n_narrowest = k;
+      if (n_next < 0 && level(d_next, k).width <= w_target + 1e-9) n_next = k;
     }
-    // Sideways towards the middle of the tightest opening ahead.
-    double y_next = std::isfinite(tightest)
-                        ? y + std::clamp(center - y, -o.max_lateral_step_m, o.max_lateral_step_m)
-                        : y;
-    // Quantised levels and the rates' sampling: make sure the posture fits where the step ends,
-    // and that the robot, where it stands across the path, is inside the free interval; if it is
-    // not, the step only moves it sideways.
-    while (d_next < L && level(d_next, n_next).height > allowed_height(X_next)) ++d_next;
-    while (n_next < L &&
-           level(d_next, n_next).width > allowed_width(X_next, d_next, n_next, nullptr)) {
-      ++n_next;
-    }
-    // Where the robot stands across the path it must be inside the free interval: off the
-    // opening's middle a narrower or lower posture may still fit; if none does, the step only
-    // moves it sideways.
-    auto fit_at = [&](double Xp, double yp, bool change, int* dd, int* nn) {
-      const double h = allowed_height(Xp);
-      for (int a = *dd; a <= (change ? L : *dd); ++a) {
-        for (int b = *nn; b <= (change ? L : *nn); ++b) {
-          const PostureLevel& p = level(a, b);
-          if (p.height <= h && lateral_slack(Xp, yp, a, b) >= 0) {
-            *dd = a;
-            *nn = b;
-            return true;
-          }
-        }
-      }
-      return false;
-    };
-    // Towards the tightest opening ahead, as far as the robot still fits where the step ends, or
-    // towards the middle of the free space it will cover half a step further on (a step that
-    // cannot advance, the trailing foot catching up, looks there first); the posture as planned
-    // if it can, otherwise lower or narrower.
-    const double X_look = std::max(X_next, X + 0.5 * level(d_next, n_next).step_length);
-    double middle = y;
-    {
-      int i0, i1;
-      covered(X_look, &i0, &i1);
-      double lo = -std::numeric_limits<double>::infinity(), hi = -lo;
-      for (int i = i0; i <= i1; ++i) {
-        const auto [left, right] = interval(i, d_next, n_next);
-        hi = std::min(hi, left);
-        lo = std::max(lo, right);
-      }
-      const PostureLevel& p = level(d_next, n_next);
-      if (hi > lo) middle = 0.5 * (hi + lo) - 0.5 * (p.left + p.right);
-    }
-    const double y_middle = y + std::clamp(middle - y, -o.max_lateral_step_m, o.max_lateral_step_m);
+    if (n_next < 0) n_next = n_narrowest;
+    // Along the path, as far as a step may move sideways; where the posture does not fit there,
+    // part of the way, then lower or narrower postures.
+    const double y_path = reachable(path.y_at(X_next));
     const bool advances = X_next > X + 1e-9;
-    bool fits = false;
-    for (int change = 0; change < 2 && !fits; ++change) {
-      for (double f : {-1.0, 1.0, 0.75, 0.5, 0.25, 0.0, -2.0}) {
-        if ((f == -1.0 && advances) || (f == -2.0 && !advances)) continue;
-        const double yc = f >= 0 ? y + f * (y_next - y) : y_middle;
+    bool fitted = false;
+    double y_next = y;
+    for (std::size_t k = 0; k < o.lateral_fractions.size() && !fitted && advances; ++k) {
+      const double yc = y + o.lateral_fractions[k] * (y_path - y);
+      for (int change = 0; change < 3 && !fitted; ++change) {
         int a = d_next, b = n_next;
-        if (fit_at(X_next, yc, change == 1, &a, &b)) {
+        if (fit_at(X_next, yc, change, &a, &b)) {
           y_next = yc;
           d_next = a;
           n_next = b;
-          fits = true;
-          break;
+          fitted = true;
         }
       }
     }
-    if (fits && 2 * (X_next - support_x) > level(d_next, n_next).step_length + 1e-9) {
+    if (fitted && 2 * (X_next - support_x) > level(d_next, n_next).step_length + 1e-9) {
       // A lower posture takes shorter steps.
       X_next = std::max(X, support_x + 0.5 * level(d_next, n_next).step_length);
       int a = d_next, b = n_next;
-      fits = fit_at(X_next, y_next, false, &a, &b);
+      fitted = fit_at(X_next, y_next, 0, &a, &b);
     }
-    if (!fits) {  // in place, sideways if that fits, and no higher or wider than now
+    if (!fitted) {  // in place, toward the path half a step on, no higher or wider than now
       X_next = X;
+      const double X_look = X + 0.5 * level(d_next, n_next).step_length;
+      // At the goal's x, toward the goal's line.
+      const double y_side =
+          reachable(X >= o.goal_x_m - o.goal_tolerance_m ? o.goal_y_m : path.y_at(X_look));
       int a = std::min(d, d_next), b = std::min(n, n_next);
-      if (fit_at(X, y_middle, true, &a, &b)) {
+      if (fit_at(X, y_side, 1, &a, &b)) {
         d_next = a;
         n_next = b;
-        y_next = y_middle;
-      } else {  // nothing fits there either: stay as it is
-        d_next = d;
-        n_next = n;
-        y_next = y;
+        y_next = y_side;
+      } else {  // nothing fits there either: the robot stops where it stands
+        out.stop = true;
+        if (!path.blocked)
+          find_block(profile, X + core_front_ + 0.5 * res, X_look + front_, &out.path);
+        out.stop_reason = blocked_reason(out.path);
+        feet_together();
+        break;
       }
     }
-    const double side = moving == 0 ? 0.5 : -0.5;
     const double foot_x = 2 * X_next - support_x;
-    add_step(foot_x, y_next + side * o.foot_spacing_m, level(d_next, n_next), X_next, y_next);
+    add_step(foot_x, 2 * y_next - feet[1 - moving].y(), level(d_next, n_next), X_next, y_next);
     in_place = X_next > X + 1e-6 ? 0 : in_place + 1;
     X = X_next;
     y = y_next;

@@ -27,6 +27,10 @@ Eigen::Vector3d xy_yaw(const Eigen::Isometry3d& X) {
 
 }  // namespace
 
+namespace {
+double round_to_cm(double v) { return std::floor(v * 100.0) / 100.0; }
+}  // namespace
+
 loco::FreeSpaceGrid free_space_of(const map::DenseGridMap& m, int min_observations, int fill_gaps) {
   loco::FreeSpaceGrid out;
   loco::FreeSpaceGrid* g = &out;
@@ -135,11 +139,29 @@ GateSimulation::GateSimulation(const Scene& scene, const GateSimOptions& options
   m.model.emplace(loco::RobotModel::load(m.urdf));
   m.generator.emplace(*m.model, options.pattern);
   m.planner.emplace(*m.generator, options.planner);
+  // The goal: by default the map's far end less the robot's front and the safe distance; a goal
+  // given must be one the robot can stand at inside the map.
+  const double goal_x_max =
+      options.map_max.x() - m.planner->front() - m.o.planner.safe_distance_m - 0.05;
   if (m.o.planner.goal_x_m < 0 || m.o.planner.goal_x_m >= 1e9) {
-    m.o.planner.goal_x_m =
-        options.map_max.x() - m.planner->front() - m.o.planner.safe_distance_m - 0.05;
-    m.planner.emplace(*m.generator, m.o.planner);
+    m.o.planner.goal_x_m = goal_x_max;
+  } else {
+    FieldErrors e;
+    if (!(m.o.planner.goal_x_m > 0 && m.o.planner.goal_x_m <= goal_x_max + 1e-9))
+      e.add("goal x", format_number(m.o.planner.goal_x_m),
+            "in (0, " + format_number(round_to_cm(goal_x_max)) +
+                "] m: the map's far end less the robot's front and the safe distance");
+    e.throw_if_any("bad gate simulation options");
   }
+  {
+    FieldErrors e;
+    if (!(m.o.planner.goal_y_m > options.map_min.y() && m.o.planner.goal_y_m < options.map_max.y()))
+      e.add("goal y", format_number(m.o.planner.goal_y_m),
+            "inside the map's width (" + format_number(options.map_min.y()) + " to " +
+                format_number(options.map_max.y()) + " m)");
+    e.throw_if_any("bad gate simulation options");
+  }
+  m.planner.emplace(*m.generator, m.o.planner);
   const map::GridSpec spec =
       map::GridSpec::from_bounds(options.map_min, options.map_max, options.resolution_m);
   spec.validate(200'000'000);
@@ -188,6 +210,7 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
   std::uint64_t frame_index = 0;
   int stalled = 0;  // plans in a row whose first step does not get further
   double furthest_x = -std::numeric_limits<double>::infinity();
+  double nearest_goal_y = std::numeric_limits<double>::infinity();
   // See: the head cameras' pair rendered at the camera's pose, stereo, the map. The views during
   // a step run on a worker while the physics goes on to the next one (one view at a time, in
   // order, so the map is the same as run in line); a plan waits for every view before it.
@@ -236,9 +259,9 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
     state.left = xy_yaw(at.X_WLsole);
     state.right = xy_yaw(at.X_WRsole);
     const loco::StepPlan plan = m.planner->plan(state, free);
-    for (const auto& [x, h, w] : plan.profile) {
-      const long key = std::lround(x / free.resolution);
-      space[key] = SpaceRecord{x, h, w};
+    for (const loco::ProfilePoint& pt : plan.profile) {
+      const long key = std::lround(pt.x / free.resolution);
+      space[key] = SpaceRecord{pt.x, pt.y, pt.free_height, pt.free_width, pt.left, pt.right};
     }
     double t4 = now_s();
     r.times.plan_s += t4 - t3;
@@ -248,8 +271,14 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
     bool stalled_out = false;
     if (!plan.steps.empty() && !plan.stop && !plan.goal_reached) {
       const loco::PlannedStep& s = plan.steps.front();
-      stalled = s.x > furthest_x + 1e-3 ? 0 : stalled + 1;
+      // Progress: further along, or closer across to the goal's line at the goal's x.
+      const double off_goal = std::abs(s.y - m.o.planner.goal_y_m);
+      const bool closer = s.x >= m.o.planner.goal_x_m - m.o.planner.goal_tolerance_m &&
+                          off_goal < nearest_goal_y - 1e-3;
+      stalled = s.x > furthest_x + 1e-3 || closer ? 0 : stalled + 1;
       furthest_x = std::max(furthest_x, s.x);
+      if (s.x >= m.o.planner.goal_x_m - m.o.planner.goal_tolerance_m)
+        nearest_goal_y = std::min(nearest_goal_y, off_goal);
       if (stalled >= o.max_stalled_steps) {
         stalled_out = true;
         r.stop_reason = "no progress for " + std::to_string(stalled) +
@@ -294,6 +323,8 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
       rec.robot_height_m = s.robot_height;
       rec.free_width_m = s.free_width;
       rec.free_height_m = s.free_height;
+      rec.free_left_m = s.free_left;
+      rec.free_right_m = s.free_right;
       rec.duck = s.duck;
       rec.narrow = s.narrow;
       r.steps.push_back(rec);

@@ -263,17 +263,22 @@ TEST(GateSimulationTest, DucksUnderALowOpeningOnlyAsMuchAsItNeedsAndRisesAfter) 
       r.gates_passed, r.gates_total, r.goal_reached, r.stop_reason.c_str(), r.min_clearance_m,
       r.physics.min_clearance_link.c_str(), lowest, lowest_x, last.robot_height_m, last.x);
   expect_passed(r, 1);
-  // Standing until the opening is within reach of the smallest rate, then down: to under the
-  // opening less the clearance, but not to the lowest posture (1.072 m); up again after it.
+  // Standing until the opening is within reach of the smallest rate, then down to under the
+  // opening less the clearance. Behind the board the map's ceiling stays the opening's shadow
+  // (1.14 to 1.18 m: the cells above were never in view) for about a metre, so the robot stays
+  // low there until it sees them (at most the lowest posture, 1.072 m), then up again.
   for (const StepRecord& s : r.steps) {
     if (s.x < 2.5) {
       EXPECT_GT(s.robot_height_m, 1.49) << "x " << s.x;
     }
+    if (s.x > 3.9 && s.x < 4.2) {  // under the board: below its top less the clearance
+      EXPECT_LE(s.robot_height_m, 1.2 - 0.04 + 1e-9) << "x " << s.x;
+    }
   }
   EXPECT_LE(lowest, 1.2 - 0.03);
-  EXPECT_GT(lowest, 1.08);
+  EXPECT_GT(lowest, 1.07);
   EXPECT_GT(lowest_x, 3.5);
-  EXPECT_LT(lowest_x, 4.3);
+  EXPECT_LT(lowest_x, 5.5);
   EXPECT_GT(last.robot_height_m, 1.45);
 }
 
@@ -305,10 +310,16 @@ TEST(GateSimulationTest, ThePapersGatesAllPassedSeeingThemOnlyThroughStereo) {
       lowest_x, narrowest_at_7, r.frames, r.sim_time_s, r.wall_time_s);
   EXPECT_EQ(r.gates_total, 3);
   expect_passed(r, 3);
-  // Down for the first board only, narrow for the second; standing straight at the end.
+  // Down for the first board only (and over the metre behind it that the map shows only up to
+  // the opening's shadow), narrow for the second; standing straight at the end.
   EXPECT_LT(lowest, 1.2 - 0.04 + 1e-9);
   EXPECT_GT(lowest_x, 3.5);
-  EXPECT_LT(lowest_x, 4.5);
+  EXPECT_LT(lowest_x, 5.5);
+  for (const StepRecord& s : r.steps) {
+    if (s.x > 6.6 && s.x < 7.3) {  // up again at the second board
+      EXPECT_GT(s.robot_height_m, 1.45) << "x " << s.x;
+    }
+  }
   EXPECT_LE(narrowest_at_7, 0.8 - 2 * 0.08 + 1e-9);
   EXPECT_GT(r.steps.back().robot_height_m, 1.49);
 }
@@ -345,6 +356,170 @@ TEST(GateSimulationTest, TheSameInputsGiveBitIdenticalMapsAndTrajectoriesOnAnyTh
                  a.trunk_pitch_deg != b.trunk_pitch_deg || a.cop != b.cop;
   }
   EXPECT_EQ(differing, 0u);
+}
+
+}  // namespace
+}  // namespace gridwalk::sim
+
+// Issue 17: scenes beyond three boards on a line, and impassable variants. None of them is one
+// the issue reports (a 1.0 x 1.3 m opening 0.4 m off the path, a corridor then an offset
+// opening).
+namespace gridwalk::sim {
+namespace {
+
+Box box(double x0, double y0, double z0, double x1, double y1, double z1) {
+  return {Eigen::Vector3d(x0, y0, z0), Eigen::Vector3d(x1, y1, z1)};
+}
+
+Gate board(double x, std::vector<Opening> openings) {
+  Gate g;
+  g.x = x;
+  g.board_width = 3.0;
+  g.openings = std::move(openings);
+  return g;
+}
+
+// A 3 m wide map (the boards as wide) to map_end, a wall behind it.
+GateSimResult run_wide(Scene s, double map_end) {
+  s.boxes.push_back(box(map_end + 2.5, -3.0, 0.0, map_end + 2.7, 3.0, 3.0));
+  GateSimOptions o;
+  o.map_min.y() = -1.5;
+  o.map_max.y() = 1.5;
+  o.map_max.x() = map_end;
+  o.max_time_s = 90;
+  GateSimulation sim(s, o);
+  GateSimResult r = sim.run();
+  std::printf(
+      "  gates %d/%d, goal %d, stopped %d '%s', contacts %d, clearance %.3f m (%s), final x "
+      "%.3f, %zu steps\n",
+      r.gates_passed, r.gates_total, r.goal_reached, r.stopped, r.stop_reason.c_str(),
+      r.scene_contacts, r.min_clearance_m, r.physics.min_clearance_link.c_str(), r.final_x_m,
+      r.steps.size());
+  return r;
+}
+
+// Passed: as expect_passed, and every step inside the free run the map showed there.
+void expect_through(const GateSimResult& r, int gates) {
+  expect_passed(r, gates);
+  for (const StepRecord& s : r.steps) {
+    EXPECT_LE(s.free_right_m, s.y + 1e-9) << "x " << s.x;
+    EXPECT_GE(s.free_left_m, s.y - 1e-9) << "x " << s.x;
+  }
+}
+
+// Stopped untouched in front of an obstacle whose front is at x_front, saying why.
+void expect_stopped_before(const GateSimResult& r, double x_front) {
+  EXPECT_TRUE(r.stopped);
+  EXPECT_FALSE(r.goal_reached);
+  EXPECT_NE(r.stop_reason.find("no posture passes at x = "), std::string::npos) << r.stop_reason;
+  EXPECT_FALSE(r.fell) << r.fall_reason;
+  EXPECT_EQ(r.scene_contacts, 0);
+  EXPECT_GT(r.min_clearance_m, 0.08);
+  EXPECT_LT(r.final_x_m, x_front);
+  // The place named is the obstacle's, not where the robot stood.
+  const std::size_t at = r.stop_reason.find("x = ");
+  ASSERT_NE(at, std::string::npos);
+  const double x_named = std::stod(r.stop_reason.substr(at + 4));
+  EXPECT_GT(x_named, x_front - 0.05) << r.stop_reason;
+  EXPECT_LT(x_named, x_front + 0.6) << r.stop_reason;
+}
+
+double y_at_x(const GateSimResult& r, double x) {
+  double best = 1e9, y = 0;
+  for (const StepRecord& s : r.steps)
+    if (std::abs(s.x - x) < best) {
+      best = std::abs(s.x - x);
+      y = s.y;
+    }
+  return y;
+}
+
+TEST(SceneRunTest, OpeningsOffThePathEitherSideAndBackToTheGoalLine) {
+  for (const double cy : {0.4, -0.5}) {
+    Scene s;
+    s.gates.push_back(board(4.0, {Opening{1.0, 1.6, cy, 0.0}}));
+    std::printf("opening at y = %.1f:\n", cy);
+    const GateSimResult r = run_wide(s, 7.5);
+    expect_through(r, 1);
+    EXPECT_NEAR(y_at_x(r, 4.05), cy, 0.2) << cy;       // inside the opening's middle part
+    EXPECT_LT(std::abs(r.steps.back().y), 0.1) << cy;  // back on the goal's line
+  }
+}
+
+TEST(SceneRunTest, ALowOpeningOffThePathDucksAndSteers) {
+  Scene s;
+  s.gates.push_back(board(4.0, {Opening{1.0, 1.3, -0.35, 0.0}}));
+  const GateSimResult r = run_wide(s, 7.5);
+  expect_through(r, 1);
+  EXPECT_LT(y_at_x(r, 4.05), -0.15);
+  double lowest = 9;
+  for (const StepRecord& st : r.steps)
+    if (std::abs(st.x - 4.05) < 0.2) lowest = std::min(lowest, st.robot_height_m);
+  EXPECT_LE(lowest, 1.3 - 0.04 + 1e-9);
+}
+
+TEST(SceneRunTest, ABoardWithTwoOpeningsTakesThePassableOne) {
+  // Straight ahead one too small for any posture; 0.75 m to the left one it passes.
+  Scene s;
+  s.gates.push_back(board(4.0, {Opening{0.4, 1.0, 0.0, 0.0}, Opening{0.95, 1.6, 0.75, 0.0}}));
+  const GateSimResult r = run_wide(s, 7.5);
+  expect_through(r, 1);
+  EXPECT_GT(y_at_x(r, 4.05), 0.5);
+}
+
+TEST(SceneRunTest, ABeamThenACorridor) {
+  Scene s;
+  s.boxes.push_back(box(3.5, -1.5, 1.22, 3.65, 1.5, 1.6));  // a beam 1.22 m up
+  s.boxes.push_back(box(5.5, -1.5, 0.0, 6.3, -0.5, 1.65));  // a corridor 1.0 m wide
+  s.boxes.push_back(box(5.5, 0.5, 0.0, 6.3, 1.5, 1.65));
+  const GateSimResult r = run_wide(s, 8.5);
+  expect_passed(r, 0);
+  double lowest_at_beam = 9, widest_in_corridor = 0;
+  for (const StepRecord& st : r.steps) {
+    if (std::abs(st.x - 3.55) < 0.2) lowest_at_beam = std::min(lowest_at_beam, st.robot_height_m);
+    if (st.x > 5.6 && st.x < 6.2)
+      widest_in_corridor = std::max(widest_in_corridor, st.robot_width_m);
+  }
+  EXPECT_LE(lowest_at_beam, 1.22 - 0.04 + 1e-9);
+  EXPECT_LE(widest_in_corridor, 1.0 - 2 * 0.09 + 1e-9);  // inside it the whole length
+}
+
+TEST(SceneRunTest, ImpassableVariantsStopUntouchedBeforeTheObstacleSayingWhere) {
+  struct Case {
+    const char* name;
+    Scene scene;
+    double x_front;
+  };
+  std::vector<Case> cases;
+  {
+    Scene s;  // a beam 0.95 m up: below the lowest posture
+    s.boxes.push_back(box(4.0, -1.5, 0.95, 4.15, 1.5, 1.6));
+    cases.push_back({"low beam", s, 4.0});
+  }
+  {
+    Scene s;  // a corridor 0.4 m wide
+    s.boxes.push_back(box(4.0, -1.5, 0.0, 5.0, -0.2, 1.65));
+    s.boxes.push_back(box(4.0, 0.2, 0.0, 5.0, 1.5, 1.65));
+    cases.push_back({"narrow corridor", s, 4.0});
+  }
+  {
+    Scene s;  // a board whose only opening (0.6 m off the path) is too small
+    s.gates.push_back(board(4.0, {Opening{0.4, 0.9, 0.6, 0.0}}));
+    cases.push_back({"small offset opening", s, 4.0});
+  }
+  {
+    Scene s;  // a block with 0.35 m gaps beside it
+    s.boxes.push_back(box(4.0, -0.6, 0.0, 4.5, 0.6, 1.65));
+    s.boxes.push_back(box(4.0, -1.5, 0.0, 4.5, -0.95, 1.65));
+    s.boxes.push_back(box(4.0, 0.95, 0.0, 4.5, 1.5, 1.65));
+    cases.push_back({"block without room", s, 4.0});
+  }
+  for (const Case& c : cases) {
+    std::printf("%s:\n", c.name);
+    const GateSimResult r = run_wide(c.scene, 7.0);
+    SCOPED_TRACE(c.name);
+    expect_stopped_before(r, c.x_front);
+  }
 }
 
 }  // namespace

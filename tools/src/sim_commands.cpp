@@ -35,6 +35,8 @@ struct SimulateArgs {
   double step = sim::GateSimOptions().physics.fixed_step_s;
   int fill_gaps = sim::GateSimOptions().fill_gaps;
   double map_end = sim::GateSimOptions().map_max.x();
+  double map_width = sim::GateSimOptions().map_max.y() - sim::GateSimOptions().map_min.y();
+  std::vector<double> goal;  // x[, y]
   bool no_stabilizer = false;
   bool no_report = false;
 };
@@ -57,6 +59,16 @@ int run_simulate(const SimulateArgs& a) {
   o.physics.fixed_step_s = a.step;
   o.fill_gaps = a.fill_gaps;
   o.map_max.x() = a.map_end;
+  if (!(a.map_width > 0) || !std::isfinite(a.map_width))
+    throw InputError("--map-width = " + format_number(a.map_width) + " (> 0 m)");
+  o.map_min.y() = -0.5 * a.map_width;
+  o.map_max.y() = 0.5 * a.map_width;
+  if (!a.goal.empty()) {
+    if (a.goal.size() > 2)
+      throw InputError("--goal has " + std::to_string(a.goal.size()) + " numbers (X or X,Y)");
+    o.planner.goal_x_m = a.goal[0];
+    if (a.goal.size() == 2) o.planner.goal_y_m = a.goal[1];
+  }
   sim::GateSimulation simulation(scene, o);  // checks everything before anything is written
   std::error_code ec;
   fs::create_directories(a.out, ec);
@@ -96,17 +108,18 @@ int run_simulate(const SimulateArgs& a) {
   report::write_postures(a.out, r.physics);
   // The paper's Fig. 13: the movable space along the path, the robot at each step, the gates.
   std::ostringstream space, steps, gates;
-  space << std::setprecision(6) << "x_m,free_height_m,free_width_m\n";
+  space << std::setprecision(6) << "x_m,y_m,free_height_m,free_width_m,left_y_m,right_y_m\n";
   for (const sim::SpaceRecord& s : r.space)
-    space << s.x << ',' << s.free_height_m << ',' << s.free_width_m << '\n';
+    space << s.x << ',' << s.y << ',' << s.free_height_m << ',' << s.free_width_m << ','
+          << s.left_y_m << ',' << s.right_y_m << '\n';
   steps << std::setprecision(6)
         << "t_s,x_m,y_m,waist_height_m,robot_width_m,robot_height_m,free_width_m,free_height_m,"
-           "duck_level,narrow_level\n";
+           "duck_level,narrow_level,free_left_y_m,free_right_y_m\n";
   nlohmann::json step_list = nlohmann::json::array();
   for (const sim::StepRecord& s : r.steps) {
     steps << s.t << ',' << s.x << ',' << s.y << ',' << s.waist_height_m << ',' << s.robot_width_m
           << ',' << s.robot_height_m << ',' << s.free_width_m << ',' << s.free_height_m << ','
-          << s.duck << ',' << s.narrow << '\n';
+          << s.duck << ',' << s.narrow << ',' << s.free_left_m << ',' << s.free_right_m << '\n';
     step_list.push_back({{"t", s.t},
                          {"x", s.x},
                          {"y", s.y},
@@ -146,6 +159,8 @@ int run_simulate(const SimulateArgs& a) {
       {"stop_reason", r.stop_reason},
       {"goal_reached", r.goal_reached},
       {"goal_x_m", goal},
+      {"goal_y_m", simulation.planner().options().goal_y_m},
+      {"map_width_m", o.map_max.y() - o.map_min.y()},
       {"fell", r.fell},
       {"fall_reason", r.fall_reason},
       {"scene_contacts", r.scene_contacts},
@@ -340,6 +355,15 @@ void add_sim_commands(CLI::App& app) {
                   "far end of the map [m]; the walk's goal is short of it by the robot's front "
                   "and the safe distance")
       ->capture_default_str();
+  sub->add_option("--map-width", a->map_width,
+                  "width of the map across the path [m], centred on it (boards wider than it "
+                  "are cut at its sides)")
+      ->capture_default_str();
+  sub->add_option("--goal", a->goal,
+                  "where the walk ends: X or X,Y [m] (default: the map's far end less the "
+                  "robot's front and the safe distance, on the path)")
+      ->delimiter(',')
+      ->expected(1, 2);
   sub->add_option("--scheme", a->scheme,
                   "physics: fixed-step (anchored friction, fixed steps) or simbody (Simbody's "
                   "compliant contact, error-controlled steps)")

@@ -6,6 +6,8 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <limits>
+#include <map>
+#include <utility>
 #include <vector>
 
 namespace gridwalk::loco {
@@ -62,5 +64,62 @@ std::vector<std::pair<double, double>> free_intervals(const FreeSpaceGrid& grid,
 /// when none holds the band). Returns false when the slice has no free interval.
 bool best_center(const FreeSpaceGrid& grid, const SpaceQuery& q, double x, double y, double width,
                  double height, double* center);
+
+/// The free space's ceilings across the path over some slices: per column of the grid across the
+/// path, the height up to which every cell from the floor clearance is free, the lowest over the
+/// slices (0 where the cell at the floor clearance is not free, and outside the grid). A robot
+/// standing over the columns a band touches fits under the band's lowest ceiling.
+class ColumnEnvelope {
+ public:
+  ColumnEnvelope() = default;
+  /// `ceilings[j]` for the column centred on y0 + j * resolution.
+  ColumnEnvelope(std::vector<double> ceilings, double y0, double resolution);
+  int columns() const { return static_cast<int>(ceiling_.size()); }
+  double y(int j) const { return y0_ + j * resolution_; }
+  /// The column holding y (it may be outside [0, columns), where nothing is free).
+  int column(double y) const;
+  double ceiling(int j) const;
+  /// The lowest ceiling over the columns the band [y_right, y_left] touches (0 when it leaves the
+  /// grid or is empty).
+  double lowest(double y_right, double y_left) const;
+  /// The run of columns free up to `height` that holds the band [y_right, y_left], as its
+  /// (left, right) cell edges; empty (left == right) when the band itself is not free up to
+  /// `height`.
+  std::pair<double, double> run(double y_right, double y_left, double height) const;
+  /// Every maximal run free up to `height`, (left, right), right to left.
+  std::vector<std::pair<double, double>> runs(double height) const;
+  /// The highest ceiling.
+  double highest() const;
+
+ private:
+  std::vector<double> ceiling_;
+  std::vector<std::vector<double>> sparse_;  // sparse_[k][j]: lowest over columns j .. j + 2^k - 1
+  double y0_ = 0, resolution_ = 1;
+};
+
+/// The free space ahead slice by slice (x = x_first + i * resolution), as column ceilings; the
+/// envelopes over ranges of slices (what a robot covering them fits under) made once each.
+class SliceProfile {
+ public:
+  SliceProfile(const FreeSpaceGrid& grid, const SpaceQuery& q, double x_first, double x_last);
+  int slices() const { return static_cast<int>(ceilings_.size()); }
+  double x(int i) const { return x_first_ + i * resolution_; }
+  double resolution() const { return resolution_; }
+  /// The slice at or before x (clamped to the profile).
+  int slice_before(double x) const;
+  /// The slice at or after x (clamped to the profile).
+  int slice_after(double x) const;
+  /// The envelope over slices i0 to i1 (clamped to the profile). Not thread-safe (a cache).
+  const ColumnEnvelope& envelope(int i0, int i1) const;
+  /// The envelope over the slices from x0 to x1.
+  const ColumnEnvelope& envelope_over(double x0, double x1) const {
+    return envelope(slice_before(x0), slice_after(x1));
+  }
+
+ private:
+  double x_first_ = 0, resolution_ = 0.02, y0_ = 0;
+  std::vector<std::vector<double>> ceilings_;  // [slice][column]
+  mutable std::map<std::pair<int, int>, ColumnEnvelope> envelopes_;
+};
 
 }  // namespace gridwalk::loco

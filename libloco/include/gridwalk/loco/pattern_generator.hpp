@@ -102,6 +102,11 @@ class PatternGenerator {
   /// point (as CoM compensation keeps it). @throws InputError naming the leg and joint when the
   /// height is out of reach.
   Posture balanced_posture(double waist_height, const std::map<std::string, double>& upper);
+  /// How far sideways past its hip's standard place a swing sole can land, with the waist (of
+  /// the balanced posture at `waist_height`) halfway between the soles, within the legs' reach
+  /// and joint limits [m] (the smaller over the two legs; 0 when the soles' standard places are
+  /// out of reach). Bisection to 1 mm.
+  double lateral_reach(double waist_height);
   /// The upper-body joints of the standard walking posture.
   const std::map<std::string, double>& standard_upper() const { return standard_upper_; }
   const SoleShape& sole() const { return sole_; }

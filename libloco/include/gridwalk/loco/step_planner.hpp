@@ -18,7 +18,7 @@ namespace gridwalk::loco {
 struct PlannerOptions {
   double planning_length_m = 1.0;   //!< the walking planning space: up to this far ahead (paper)
   double clearance_m = 0.04;        //!< kept between the robot and the free space's bounds
-  double lateral_sway_m = 0.04;     //!< the upper body's sideways sway while walking, each side
+  double lateral_sway_m = 0.05;     //!< the upper body's sideways sway while walking, each side
   double step_length_m = 0.25;      //!< a foot's advance past the other at the standard height
   double low_step_length_m = 0.15;  //!< ... at the lowest waist
   double foot_spacing_m = 0.19;     //!< between the soles' centres across the path
@@ -34,11 +34,57 @@ struct PlannerOptions {
                                                {"RARM_SHOULDER_R", 0.0},
                                                {"LARM_SHOULDER_P", 0.0},
                                                {"RARM_SHOULDER_P", 0.0}};
-  int levels = 20;                   //!< posture levels between the standard and the extremes
-  double max_lateral_step_m = 0.08;  //!< sideways shift of the path per step
-  double rise_rate = 0.5;            //!< the fastest rise of height or width per metre walked
-  double safe_distance_m = 0.15;     //!< a stop leaves this between the robot and what blocks it
-  double goal_x_m = 1e9;             //!< the walk ends when the robot reaches this x
+  int levels = 20;  //!< posture levels between the standard and the extremes
+  /// Sideways steps: a swing sole lands at most this fraction of the legs' sideways reach
+  /// (PatternGenerator::lateral_reach, the smaller at the standard and the lowest waist) further
+  /// out than the standard spacing, and no more than max_step_out_m; at least min_foot_gap_m
+  /// between the soles' inner edges. The mid-soles point then moves sideways by at most half of
+  /// (step out + spacing - the closest spacing) a step.
+  double lateral_reach_fraction = 0.2;
+  double max_step_out_m = 0.15;
+  double min_foot_gap_m = 0.02;
+  double rise_rate = 0.5;         //!< the fastest rise of height or width per metre walked
+  double safe_distance_m = 0.15;  //!< a stop leaves this between the robot and what blocks it
+  /// The goal: the walk ends when the robot reaches x = goal_x_m within goal_tolerance_m, and
+  /// stands within goal_lateral_tolerance_m of y = goal_y_m; between boards the path comes back
+  /// toward the goal's line y = goal_y_m.
+  double goal_x_m = 1e9;
+  double goal_y_m = 0.0;
+  double goal_tolerance_m = 0.02;  //!< also: how close to a stop the robot comes before it stands
+  double goal_lateral_tolerance_m = 0.1;
+  /// The lateral path: stations this far apart (or further: path_slope_columns columns' width
+  /// over the steepest slope),
+  /// up to lookahead_m ahead, across the whole width
+  /// of the map; the path turns by at most max_path_slope (dy/dx; no more than a standard step's
+  /// sideways shift over its advance, step_length_m).
+  /// A path's cost per metre: deviation_weight times the distance from the goal's line, plus
+  /// turn_weight times the slope squared, posture_weight times how far the posture is from the
+  /// standard one (0 to 1: levels ducked and narrowed over twice the levels), and margin_weight
+  /// times the lateral slack short of preferred_slack_m (as a fraction of it). The path that
+  /// reaches furthest wins; among those, the cheapest.
+  /// Sidestepping in place costs sidestep_weight per metre. A path's end pays what coming back
+  /// to the goal's line at the steepest slope would.
+  double path_station_m = 0.05;
+  int path_slope_columns = 3;  //!< columns a station at the steepest slope
+  double lookahead_m = 3.0;
+  double max_path_slope = 0.4;
+  double deviation_weight = 0.3;
+  double turn_weight = 3.0;
+  double posture_weight = 2.0;
+  double margin_weight = 2.0;
+  double preferred_slack_m = 0.1;
+  double sidestep_weight = 5.0;
+  /// A step moves toward the path's point by the first of these fractions of the way where the
+  /// posture as planned fits, or failing that a lower or narrower one.
+  std::vector<double> lateral_fractions = {1.0, 0.75, 0.5, 0.25, 0.0};
+  int max_in_place_steps = 3;  //!< steps in a row that do not advance end a plan
+  /// Where neither the ramps' posture nor a lower or narrower one stands, the step may take any
+  /// width at up to this many levels higher (the family's widths are not monotonic: a bent
+  /// trunk twisted is wider on one side).
+  int relax_levels = 2;
+  /// A step whose mid-soles target is within this of where the robot stands goes straight: its
+  /// sole lands the usual spacing from the target (the spacing widened by steering comes back).
+  double straight_tolerance_m = 0.005;
   SpaceQuery space;
   /// @throws InputError naming every bad field.
   void validate() const;
@@ -68,19 +114,56 @@ struct PlannedStep {
   int duck = 0, narrow = 0;
   double x = 0, y = 0;  //!< the mid-soles point at the end of the step
   double robot_width = 0, robot_height = 0;
-  /// The movable space there: the tightest over the robot's extent (height at the robot's
-  /// width, width at the robot's height).
+  /// The movable space there: the tightest over the robot's extent (height over the robot's
+  /// width with the margins, width at the robot's height with the clearance), and the free run
+  /// across the path that holds the robot (its left and right edges).
   double free_width = 0, free_height = 0;
+  double free_left = 0, free_right = 0;
+};
+
+/// The free space along the path at one slice (for Fig. 13).
+struct ProfilePoint {
+  double x = 0, y = 0;                         //!< the slice and the path's y there
+  double free_height = 0;                      //!< over the narrowest posture's width at the path
+  double free_width = 0, left = 0, right = 0;  //!< the run holding the path at the robot's height
+};
+
+/// How well a posture stands at one place across the path under an envelope of ceilings.
+struct PostureFit {
+  bool fits = false;
+  int duck = 0, narrow = 0;  //!< the highest level at which a width fits, then the widest there
+  /// The free height over the posture's band (margins included) [m].
+  double free_height = 0;
+  double left = 0, right = 0;  //!< the free run that holds the posture, at its height [m]
+  double slack = 0;            //!< lateral room beyond the margins, the smaller side [m]
+};
+
+struct PathStation {
+  double x = 0, y = 0;  //!< the mid-soles point
+  PostureFit fit;
+};
+
+/// The lateral path ahead (paper IV-B's movable space, searched across the map's width): where
+/// across the path the robot walks, station by station, and how it fits there.
+struct LateralPath {
+  std::vector<PathStation> stations;  //!< stations[0] where the robot stands
+  /// Nothing passes further than the last station: at block_x (the first slice beyond it where
+  /// no posture stands anywhere across, or the first it cannot reach), with the free height
+  /// (the highest ceiling across) and width (the widest run at the lowest posture's height plus
+  /// clearance) there.
+  bool blocked = false;
+  double block_x = 0, block_free_height = 0, block_free_width = 0;
+  /// The path's y at x (linear between stations, constant past the ends).
+  double y_at(double x) const;
 };
 
 struct StepPlan {
   std::vector<PlannedStep> steps;  //!< ahead, within the planning space
   bool stop = false;               //!< no step can go on: the robot stops standing
   std::string stop_reason;
-  bool goal_reached = false;  //!< the steps end at the goal
-  /// The movable space along the planning space (for Fig. 13): x, free height at the minimum
-  /// width, free width at the planned height.
-  std::vector<std::array<double, 3>> profile;
+  bool goal_reached = false;          //!< the steps end at the goal
+  std::vector<ProfilePoint> profile;  //!< the movable space along the planning space
+  LateralPath path;                   //!< as planned from the robot's position
 };
 
 class StepPlanner {
@@ -92,17 +175,57 @@ class StepPlanner {
   /// The steps from `state` on, through the planning space of `space`.
   StepPlan plan(const PlannerState& state, const FreeSpaceGrid& space) const;
 
+  /// The parts of a plan, each testable alone.
+  /// Whether the posture (duck, narrow) stands at y under the envelope with its clearance above
+  /// and its margins (clearance and sway) each side.
+  bool fits_under(const ColumnEnvelope& e, double y, int duck, int narrow) const;
+  bool fits_under(const ColumnEnvelope& e, double y_right, double y_left, int duck,
+                  int narrow) const;
+  /// Whether the posture stands with its mid-soles point at (x, y): under the envelope of the
+  /// slices it covers there, from its back to its front. With a `from` point, over all it
+  /// sweeps moving there from it in a step (a posture reached during a step is taken on
+  /// from the step's start).
+  bool fits(const SliceProfile& profile, double x, double y, int duck, int narrow) const;
+  bool fits(const SliceProfile& profile, double x, double y, int duck, int narrow,
+            const Eigen::Vector2d& from) const;
+  /// The highest posture (level min_duck or lower) at which some width (level min_narrow or
+  /// narrower) stands at (x, y), then the widest there; with `from`, over the sweep from it.
+  PostureFit fit(const SliceProfile& profile, double x, double y, int min_duck = 0,
+                 int min_narrow = 0) const;
+  PostureFit fit(const SliceProfile& profile, double x, double y, int min_duck, int min_narrow,
+                 const Eigen::Vector2d& from) const;
+  /// The lateral path from (x, y) to x_end (dynamic programming over stations and places
+  /// across the profile's width).
+  LateralPath lateral_path(const SliceProfile& profile, double x, double y, double x_end) const;
+
   const PostureLevel& level(int duck, int narrow) const;
   int levels() const { return options_.levels; }
   const PlannerOptions& options() const { return options_; }
   /// The largest front and back extents over the family.
   double front() const { return front_; }
   double back() const { return back_; }
+  /// The sideways shift of the mid-soles point per step, from the robot's legs and soles and the
+  /// options [m].
+  double max_lateral_step() const { return max_lateral_step_; }
+  /// The soles' spacing (centre to centre across the path) a step may land at: from the closest
+  /// to the widest [m].
+  double min_spacing() const { return min_spacing_; }
+  double max_spacing() const { return max_spacing_; }
+  /// The legs' sideways reach at the lowest waist [m].
+  double lateral_reach() const { return lateral_reach_; }
 
  private:
+  // Marks `path` blocked at the first slice in [x_from, x_to] where no posture stands anywhere
+  // across (x_to's if none), with the free height and width there.
+  void find_block(const SliceProfile& profile, double x_from, double x_to, LateralPath* path) const;
+  std::string blocked_reason(const LateralPath& path) const;
   PlannerOptions options_;
   std::vector<PostureLevel> table_;  // (levels + 1)^2, duck major
   double front_ = 0, back_ = 0;
+  double h_min_ = 0, w_min_ = 0;  // the lowest and narrowest silhouettes of the family
+  // The band across and the extent along that every silhouette covers.
+  double core_left_ = 0, core_right_ = 0, core_front_ = 0, core_back_ = 0;
+  double lateral_reach_ = 0, max_lateral_step_ = 0, min_spacing_ = 0, max_spacing_ = 0;
 };
 
 }  // namespace gridwalk::loco

@@ -81,6 +81,7 @@ struct StepRecord {
   double waist_height_m = 0;
   double robot_width_m = 0, robot_height_m = 0;
   double free_width_m = 0, free_height_m = 0;  //!< the movable space there, from the map
+  double free_left_m = 0, free_right_m = 0;    //!< the free run holding the robot there
   int duck = 0, narrow = 0;                    //!< posture levels
 };
 
@@ -88,8 +89,10 @@ struct StepRecord {
 /// last estimate of each slice while it was in the planning space.
 struct SpaceRecord {
   double x = 0;
-  double free_height_m = 0;  //!< at the minimum walking width
-  double free_width_m = 0;   //!< at the robot's height then
+  double y = 0;              //!< the path's y there as planned
+  double free_height_m = 0;  //!< at the minimum walking width, at the path
+  double free_width_m = 0;   //!< at the robot's height then: the free run holding the path
+  double left_y_m = 0, right_y_m = 0;  //!< its edges
 };
 
 struct StageTimes {
