@@ -948,6 +948,9 @@ TEST_F(CliTest, SimulateAndSpaceBadInputsAreNamed) {
   expect_bad_input({"simulate", "--out", out, "--frames-per-step", "0"}, {"frames-per-step = 0"});
   expect_bad_input({"simulate", "--out", out, "--map-end", "2"}, {"map-end x = 2", "3.5"});
   expect_bad_input({"simulate", "--out", out, "--max-time", "-1"}, {"max-time = -1"});
+  expect_bad_input({"simulate", "--out", out, "--goal", "20"}, {"goal x = 20", "11.35"});
+  expect_bad_input({"simulate", "--out", out, "--goal", "5,1.5"}, {"goal y = 1.5", "-1 to 1"});
+  expect_bad_input({"simulate", "--out", out, "--map-width", "0"}, {"map-width = 0"});
   EXPECT_FALSE(fs::exists(out)) << "the output folder was made for a run that did not start";
   expect_bad_input({"space", "--map", path("nothing.gwm")}, {"nothing.gwm"});
   expect_bad_input({"space", "--map", path("junk.gwm")}, {"junk.gwm"});
