@@ -83,46 +83,6 @@ std::pair<double, double> free_interval(const FreeSpaceGrid& grid, const SpaceQu
   return {l.center(hi, 1) + 0.5 * grid.resolution, l.center(lo, 1) - 0.5 * grid.resolution};
 }
 
-std::vector<std::pair<double, double>> free_intervals(const FreeSpaceGrid& grid,
-                                                      const SpaceQuery& q, double x,
-                                                      double height) {
-  const Lattice l{grid};
-  const int i = l.cell(x, 0);
-  const int k0 = l.cell(q.floor_clearance_m, 2);
-  const int k1 = l.cell(std::min(height, q.ceiling_m) - 1e-9, 2);
-  std::vector<std::pair<double, double>> out;
-  int start = -1;
-  for (int j = 0; j <= grid.size.y(); ++j) {
-    bool free = j < grid.size.y();
-    for (int k = k0; free && k <= k1; ++k) free = l.free(i, j, k);
-    if (free && start < 0) start = j;
-    if (!free && start >= 0) {
-      out.emplace_back(l.center(j - 1, 1) + 0.5 * grid.resolution,
-                       l.center(start, 1) - 0.5 * grid.resolution);
-      start = -1;
-    }
-  }
-  return out;
-}
-
-bool best_center(const FreeSpaceGrid& grid, const SpaceQuery& q, double x, double y, double width,
-                 double height, double* center) {
-  const auto intervals = free_intervals(grid, q, x, height);
-  double best = std::numeric_limits<double>::infinity();
-  for (const auto& [left, right] : intervals) {
-    const double half = 0.5 * width;
-    const double c =
-        left - right >= width ? std::clamp(y, right + half, left - half) : 0.5 * (left + right);
-    // Prefer intervals that hold the band; among them the nearest.
-    const double cost = std::abs(c - y) + (left - right >= width ? 0.0 : 1e3 - (left - right));
-    if (cost < best) {
-      best = cost;
-      *center = c;
-    }
-  }
-  return std::isfinite(best);
-}
-
 ColumnEnvelope::ColumnEnvelope(std::vector<double> ceilings, double y0, double resolution)
     : ceiling_(std::move(ceilings)), y0_(y0), resolution_(resolution) {
   const std::size_t n = ceiling_.size();

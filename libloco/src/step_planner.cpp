@@ -153,6 +153,17 @@ double LateralPath::y_at(double x) const {
   return stations.back().y;
 }
 
+const ColumnEnvelope& StepPlanner::covered(const SliceProfile& profile, const PostureLevel& p,
+                                           double x0, double x1) const {
+  return profile.envelope_over(x0 + p.back - options_.clearance_m,
+                               x1 + p.front + options_.clearance_m);
+}
+
+std::pair<double, double> StepPlanner::band(const PostureLevel& p, double y0, double y1) const {
+  const double margin = options_.clearance_m + options_.lateral_sway_m;
+  return {y0 + p.right - margin, y1 + p.left + margin};
+}
+
 bool StepPlanner::fits_under(const ColumnEnvelope& e, double y, int duck, int narrow) const {
   return fits_under(e, y, y, duck, narrow);
 }
@@ -160,9 +171,8 @@ bool StepPlanner::fits_under(const ColumnEnvelope& e, double y, int duck, int na
 bool StepPlanner::fits_under(const ColumnEnvelope& e, double y_right, double y_left, int duck,
                              int narrow) const {
   const PostureLevel& p = level(duck, narrow);
-  const double margin = options_.clearance_m + options_.lateral_sway_m;
-  return e.lowest(y_right + p.right - margin, y_left + p.left + margin) >=
-         p.height + options_.clearance_m;
+  const auto [right, left] = band(p, y_right, y_left);
+  return e.lowest(right, left) >= p.height + options_.clearance_m;
 }
 
 bool StepPlanner::fits(const SliceProfile& profile, double x, double y, int duck,
@@ -172,10 +182,9 @@ bool StepPlanner::fits(const SliceProfile& profile, double x, double y, int duck
 
 bool StepPlanner::fits(const SliceProfile& profile, double x, double y, int duck, int narrow,
                        const Eigen::Vector2d& from) const {
-  const PostureLevel& p = level(duck, narrow);
-  return fits_under(profile.envelope_over(std::min(x, from.x()) + p.back - options_.clearance_m,
-                                          std::max(x, from.x()) + p.front + options_.clearance_m),
-                    std::min(y, from.y()), std::max(y, from.y()), duck, narrow);
+  return fits_under(
+      covered(profile, level(duck, narrow), std::min(x, from.x()), std::max(x, from.x())),
+      std::min(y, from.y()), std::max(y, from.y()), duck, narrow);
 }
 
 PostureFit StepPlanner::fit(const SliceProfile& profile, double x, double y, int min_duck,
@@ -206,17 +215,16 @@ PostureFit StepPlanner::fit(const SliceProfile& profile, double x, double y, int
   }
   if (d > L) return f;
   const PostureLevel& p = level(d, n);
-  const ColumnEnvelope& e =
-      profile.envelope_over(x0 + p.back - o.clearance_m, x1 + p.front + o.clearance_m);
+  const ColumnEnvelope& e = covered(profile, p, x0, x1);
+  const auto [b_right, b_left] = band(p, y0, y1);
   f.fits = true;
   f.duck = d;
   f.narrow = n;
-  f.free_height = e.lowest(y0 + p.right - margin, y1 + p.left + margin);
-  const auto [left, right] =
-      e.run(y0 + p.right - margin, y1 + p.left + margin, p.height + o.clearance_m);
+  f.free_height = e.lowest(b_right, b_left);
+  const auto [left, right] = e.run(b_right, b_left, p.height + o.clearance_m);
   f.left = left;
   f.right = right;
-  f.slack = std::min(left - (y1 + p.left + margin), (y0 + p.right - margin) - right);
+  f.slack = std::min(left - b_left, b_right - right);
   return f;
 }
 
@@ -398,7 +406,6 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
   const PlannerOptions& o = options_;
   const int L = o.levels;
   const double res = space.resolution;
-  const double margin = o.clearance_m + o.lateral_sway_m;  // each side, across the path
   const double x_start = 0.5 * (state.left.x() + state.right.x());
   const double y_start = 0.5 * (state.left.y() + state.right.y());
   const double x_plan_end = x_start + o.planning_length_m;
@@ -452,11 +459,10 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
     s.y = y_end;
     s.robot_width = p.width;
     s.robot_height = p.height;
-    const ColumnEnvelope& e =
-        profile.envelope_over(X_end + p.back - o.clearance_m, X_end + p.front + o.clearance_m);
-    s.free_height = e.lowest(y_end + p.right - margin, y_end + p.left + margin);
-    const auto [left, right] =
-        e.run(y_end + p.right - margin, y_end + p.left + margin, p.height + o.clearance_m);
+    const ColumnEnvelope& e = covered(profile, p, X_end, X_end);
+    const auto [b_right, b_left] = band(p, y_end, y_end);
+    s.free_height = e.lowest(b_right, b_left);
+    const auto [left, right] = e.run(b_right, b_left, p.height + o.clearance_m);
     s.free_left = left;
     s.free_right = right;
     s.free_width = std::max(0.0, left - right);
@@ -490,9 +496,9 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
         std::abs(feet[moving].y() - foot_y) > 1e-6)
       add_step(support.x(), foot_y, level(d, n), support.x(), y_end);
   };
-  // The posture (dd, nn) at (Xp, yp); with `change`, a lower or narrower one if it does not fit.
-  // change 0: that posture; 1: it or a lower or narrower one; 2: any width up to relax_levels
-  // higher.
+  // Whether a posture stands at (Xp, yp), from (X, y) on: with change 0 (dd, nn) itself; 1, it
+  // or a lower or narrower one; 2, any width up to relax_levels higher (the one found is put in
+  // dd, nn).
   auto fit_at = [&](double Xp, double yp, int change, int* dd, int* nn) {
     // The posture is taken on during the step: it must stand from where the step starts.
     const Eigen::Vector2d from(X, y);

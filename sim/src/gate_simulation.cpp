@@ -25,10 +25,8 @@ Eigen::Vector3d xy_yaw(const Eigen::Isometry3d& X) {
                          std::atan2(X.linear()(1, 0), X.linear()(0, 0)));
 }
 
-}  // namespace
+double round_down_to_cm(double v) { return std::floor(v * 100.0) / 100.0; }
 
-namespace {
-double round_to_cm(double v) { return std::floor(v * 100.0) / 100.0; }
 }  // namespace
 
 loco::FreeSpaceGrid free_space_of(const map::DenseGridMap& m, int min_observations, int fill_gaps) {
@@ -143,25 +141,20 @@ GateSimulation::GateSimulation(const Scene& scene, const GateSimOptions& options
   // given must be one the robot can stand at inside the map.
   const double goal_x_max =
       options.map_max.x() - m.planner->front() - m.o.planner.safe_distance_m - 0.05;
+  FieldErrors goal_errors;
   if (m.o.planner.goal_x_m < 0 || m.o.planner.goal_x_m >= 1e9) {
     m.o.planner.goal_x_m = goal_x_max;
-  } else {
-    FieldErrors e;
-    if (!(m.o.planner.goal_x_m > 0 && m.o.planner.goal_x_m <= goal_x_max + 1e-9))
-      e.add("goal x", format_number(m.o.planner.goal_x_m),
-            "in (0, " + format_number(round_to_cm(goal_x_max)) +
-                "] m: the map's far end less the robot's front and the safe distance");
-    e.throw_if_any("bad gate simulation options");
+    m.planner.emplace(*m.generator, m.o.planner);
+  } else if (!(m.o.planner.goal_x_m > 0 && m.o.planner.goal_x_m <= goal_x_max + 1e-9)) {
+    goal_errors.add("goal x", format_number(m.o.planner.goal_x_m),
+                    "in (0, " + format_number(round_down_to_cm(goal_x_max)) +
+                        "] m: the map's far end less the robot's front and the safe distance");
   }
-  {
-    FieldErrors e;
-    if (!(m.o.planner.goal_y_m > options.map_min.y() && m.o.planner.goal_y_m < options.map_max.y()))
-      e.add("goal y", format_number(m.o.planner.goal_y_m),
-            "inside the map's width (" + format_number(options.map_min.y()) + " to " +
-                format_number(options.map_max.y()) + " m)");
-    e.throw_if_any("bad gate simulation options");
-  }
-  m.planner.emplace(*m.generator, m.o.planner);
+  if (!(m.o.planner.goal_y_m > options.map_min.y() && m.o.planner.goal_y_m < options.map_max.y()))
+    goal_errors.add("goal y", format_number(m.o.planner.goal_y_m),
+                    "inside the map's width (" + format_number(options.map_min.y()) + " to " +
+                        format_number(options.map_max.y()) + " m)");
+  goal_errors.throw_if_any("bad gate simulation options");
   const map::GridSpec spec =
       map::GridSpec::from_bounds(options.map_min, options.map_max, options.resolution_m);
   spec.validate(200'000'000);

@@ -63,9 +63,7 @@ int run_simulate(const SimulateArgs& a) {
     throw InputError("--map-width = " + format_number(a.map_width) + " (> 0 m)");
   o.map_min.y() = -0.5 * a.map_width;
   o.map_max.y() = 0.5 * a.map_width;
-  if (!a.goal.empty()) {
-    if (a.goal.size() > 2)
-      throw InputError("--goal has " + std::to_string(a.goal.size()) + " numbers (X or X,Y)");
+  if (!a.goal.empty()) {  // CLI11 takes one or two numbers
     o.planner.goal_x_m = a.goal[0];
     if (a.goal.size() == 2) o.planner.goal_y_m = a.goal[1];
   }

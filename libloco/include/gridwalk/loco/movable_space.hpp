@@ -55,16 +55,6 @@ double free_height(const FreeSpaceGrid& grid, const SpaceQuery& q, double x, dou
 std::pair<double, double> free_interval(const FreeSpaceGrid& grid, const SpaceQuery& q, double x,
                                         double y_center, double height);
 
-/// Every maximal free interval (left_y, right_y) of the slice at x up to `height`, right to left.
-std::vector<std::pair<double, double>> free_intervals(const FreeSpaceGrid& grid,
-                                                      const SpaceQuery& q, double x, double height);
-
-/// Where across the slice at x a band of `width` fits best near `y`: the point closest to y that
-/// centres the band inside a free interval up to `height` (the middle of the nearest interval
-/// when none holds the band). Returns false when the slice has no free interval.
-bool best_center(const FreeSpaceGrid& grid, const SpaceQuery& q, double x, double y, double width,
-                 double height, double* center);
-
 /// The free space's ceilings across the path over some slices: per column of the grid across the
 /// path, the height up to which every cell from the floor clearance is free, the lowest over the
 /// slices (0 where the cell at the floor clearance is not free, and outside the grid). A robot

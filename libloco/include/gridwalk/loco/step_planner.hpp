@@ -215,6 +215,12 @@ class StepPlanner {
   double lateral_reach() const { return lateral_reach_; }
 
  private:
+  // The slices a posture covers with its mid-soles point anywhere from x0 to x1 (x0 <= x1), the
+  // clearance kept ahead and behind; and the band across it covers from y0 to y1 (y0 <= y1)
+  // with its margins (clearance and sway) each side, as (right, left).
+  const ColumnEnvelope& covered(const SliceProfile& profile, const PostureLevel& p, double x0,
+                                double x1) const;
+  std::pair<double, double> band(const PostureLevel& p, double y0, double y1) const;
   // Marks `path` blocked at the first slice in [x_from, x_to] where no posture stands anywhere
   // across (x_to's if none), with the free height and width there.
   void find_block(const SliceProfile& profile, double x_from, double x_to, LateralPath* path) const;
