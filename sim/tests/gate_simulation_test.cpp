@@ -484,6 +484,18 @@ TEST(SceneRunTest, ABeamThenACorridor) {
   EXPECT_LE(widest_in_corridor, 1.0 - 2 * 0.09 + 1e-9);  // inside it the whole length
 }
 
+TEST(SceneRunTest, ABlockWithRoomOnItsLeftIsWalkedAround) {
+  Scene s;
+  s.boxes.push_back(box(4.0, -0.9, 0.0, 4.3, 0.2, 1.65));  // 1.3 m of room to the map's edge
+  const GateSimResult r = run_wide(s, 7.5);
+  expect_through(r, 0);
+  for (const StepRecord& st : r.steps) {
+    if (st.x > 3.8 && st.x < 4.5) {  // beside the block: its left face at 0.2 m, with a margin
+      EXPECT_GT(st.y - 0.5 * st.robot_width_m, 0.2 + 0.04) << "x " << st.x;
+    }
+  }
+}
+
 TEST(SceneRunTest, ImpassableVariantsStopUntouchedBeforeTheObstacleSayingWhere) {
   struct Case {
     const char* name;
