@@ -16,6 +16,7 @@
 
 #include "gridwalk/core/atomic_file.hpp"
 #include "gridwalk/core/pose_file.hpp"
+#include "gridwalk/core/tum.hpp"
 #include "gridwalk/map/dense_map.hpp"
 #include "gridwalk/stereo/image_io.hpp"
 #include "gridwalk/stereo/point_cloud.hpp"
@@ -786,6 +787,43 @@ TEST_F(CliTest, SimulateWritesTheRunItsMapAndTheFigureData) {
        {"sim/fig13_space.csv", "sim/fig13_steps.csv", "sim/fig13_gates.csv", "sim/scene.yaml"}) {
     EXPECT_TRUE(fs::exists(path(f))) << f;
   }
+  // truth.tum: the left camera at every mapped view, in time order; against the trace's base
+  // (another output of the physics) at the same time: the head's camera ahead of the root (up
+  // to 0.4 m with the trunk bent), left of it (0.072 m; up to 0.38 m with it twisted) and above
+  // it (0.38 to 0.57 m over the paper's run), looking ahead.
+  const std::vector<StampedPose> cams = read_tum(path("sim/truth.tum"));
+  EXPECT_EQ(static_cast<int>(cams.size()), j["frames"].get<int>());
+  std::map<long, std::array<double, 3>> base;  // trace rows by 5 ms tick
+  {
+    std::istringstream tr(trace);
+    std::string line;
+    std::getline(tr, line);
+    while (std::getline(tr, line)) {
+      std::istringstream f(line);
+      std::string col[4];
+      for (std::string& v : col) std::getline(f, v, ',');
+      base[std::lround(std::stod(col[0]) / 0.005)] = {std::stod(col[1]), std::stod(col[2]),
+                                                      std::stod(col[3])};
+    }
+  }
+  int matched = 0;
+  for (std::size_t k = 0; k < cams.size(); ++k) {
+    if (k > 0) {
+      EXPECT_GE(cams[k].stamp, cams[k - 1].stamp);
+    }
+    const auto it = base.lower_bound(std::lround(cams[k].stamp / 0.005));
+    if (it == base.end()) continue;
+    const Eigen::Vector3d cam = cams[k].X_WS.translation();
+    EXPECT_GT(cam.x() - it->second[0], 0.0) << "view " << k;
+    EXPECT_LT(cam.x() - it->second[0], 0.45) << "view " << k;
+    EXPECT_GT(cam.y() - it->second[1], 0.0) << "view " << k;
+    EXPECT_LT(cam.y() - it->second[1], 0.4) << "view " << k;
+    EXPECT_GT(cam.z() - it->second[2], 0.3) << "view " << k;
+    EXPECT_LT(cam.z() - it->second[2], 0.65) << "view " << k;
+    EXPECT_GT(cams[k].X_WS.linear().col(2).x(), 0.9) << "view " << k;  // the optical axis
+    ++matched;
+  }
+  EXPECT_GT(matched, 10);
   // The space command reads the saved map: at the board the free height is the opening's.
   const Outcome sp = run({"space", "--map", path("sim/map.gwm"), "--from", "4.02", "--to", "4.02"});
   ASSERT_EQ(sp.code, 0) << sp.err;
@@ -951,6 +989,8 @@ TEST_F(CliTest, SimulateAndSpaceBadInputsAreNamed) {
   expect_bad_input({"simulate", "--out", out, "--goal", "20"}, {"goal x = 20", "11.35"});
   expect_bad_input({"simulate", "--out", out, "--goal", "5,1.5"}, {"goal y = 1.5", "-1 to 1"});
   expect_bad_input({"simulate", "--out", out, "--map-width", "0"}, {"map-width = 0"});
+  expect_bad_input({"simulate", "--out", out, "--band", "4:2"}, {"band far = 2"});
+  expect_bad_input({"simulate", "--out", out, "--band", "4"}, {"--band = 4"});
   EXPECT_FALSE(fs::exists(out)) << "the output folder was made for a run that did not start";
   expect_bad_input({"space", "--map", path("nothing.gwm")}, {"nothing.gwm"});
   expect_bad_input({"space", "--map", path("junk.gwm")}, {"junk.gwm"});

@@ -211,7 +211,7 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
   auto wait_for_views = [&] {
     if (pending.valid()) pending.get();  // (rethrows what the worker threw)
   };
-  auto see = [&](const Eigen::Isometry3d& X_WC, std::uint64_t index) {
+  auto see = [&](const Eigen::Isometry3d& X_WC, std::uint64_t index, double t_view) {
     double t0 = now_s();
     const RenderedFrame f = m.renderer->render_stereo(X_WC, index);
     double t1 = now_s();
@@ -220,18 +220,23 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
     const Status status = m.stereo->compute(f.left, f.right, X_WC, &frame);
     double t2 = now_s();
     r.times.stereo_s += t2 - t1;
-    if (status && m.map->add(frame)) ++r.frames;
+    if (status && m.map->add(frame)) {
+      ++r.frames;
+      r.cameras.push_back({t_view, X_WC});
+    }
     r.times.map_s += now_s() - t2;
   };
   auto perceive = [&](std::uint64_t /*decision*/) {
     wait_for_views();
-    see(physics.link_pose(camera), frame_index++);
+    see(physics.link_pose(camera), frame_index++, physics.time());
   };
   auto perceive_later = [&] {
     wait_for_views();
     const Eigen::Isometry3d X_WC = physics.link_pose(camera);
     const std::uint64_t index = frame_index++;
-    pending = std::async(std::launch::async, [&see, X_WC, index] { see(X_WC, index); });
+    const double t_view = physics.time();
+    pending =
+        std::async(std::launch::async, [&see, X_WC, index, t_view] { see(X_WC, index, t_view); });
   };
   for (std::uint64_t decision = 0;; ++decision) {
     // See: the head cameras' pair from the simulated robot, stereo, the map.

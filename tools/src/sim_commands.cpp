@@ -37,6 +37,7 @@ struct SimulateArgs {
   double map_end = sim::GateSimOptions().map_max.x();
   double map_width = sim::GateSimOptions().map_max.y() - sim::GateSimOptions().map_min.y();
   std::vector<double> goal;  // x[, y]
+  std::string band;          // near:far (empty: the paper's)
   bool no_stabilizer = false;
   bool no_report = false;
 };
@@ -54,6 +55,7 @@ int run_simulate(const SimulateArgs& a) {
   o.stereo.matcher.threads = a.threads;
   o.physics.stabilizer = !a.no_stabilizer;
   o.frames_per_step = a.frames_per_step;
+  if (!a.band.empty()) parse_pair("--band", a.band, &o.map.band_near_m, &o.map.band_far_m);
   o.physics.transition_velocity = a.transition_velocity;
   o.physics.scheme = a.scheme;
   o.physics.fixed_step_s = a.step;
@@ -139,6 +141,7 @@ int run_simulate(const SimulateArgs& a) {
   write_bytes_atomically((out / "fig13_steps.csv").string(), steps.str());
   write_bytes_atomically((out / "fig13_gates.csv").string(), gates.str());
   write_bytes_atomically((out / "scene.yaml").string(), sim::format_scene(scene));
+  write_tum((out / "truth.tum").string(), r.cameras);  // the mapped views' true camera poses
 
   const double physics_s = r.times.physics_s;
   const double total = r.wall_time_s > 0 ? r.wall_time_s : 1;
@@ -334,9 +337,10 @@ void add_sim_commands(CLI::App& app) {
       "the gate simulation: rendered stereo -> map -> movable space -> steps -> pattern -> "
       "Simbody walk, in a closed loop");
   sub->add_option("--scene", a->scene, "scene YAML (default: the paper's three gates)");
-  sub->add_option("--out", a->out,
-                  "output folder: summary.json, map.bt, occupied.pcd, map.gwm, trace.csv, "
-                  "pattern.csv, footsteps.csv, postures.json, fig13_*.csv, report/index.html")
+  sub->add_option(
+         "--out", a->out,
+         "output folder: summary.json, map.bt, occupied.pcd, map.gwm, trace.csv, "
+         "pattern.csv, footsteps.csv, postures.json, fig13_*.csv, truth.tum, report/index.html")
       ->required();
   sub->add_option("--robot", a->robot, "robot URDF (default: the project's gridwalker)");
   sub->add_option("--max-time", a->max_time, "simulated time limit [s]")->capture_default_str();
@@ -374,6 +378,9 @@ void add_sim_commands(CLI::App& app) {
   sub->add_option("--fill-gaps", a->fill_gaps,
                   "Unknown streaks up to this many cells between free cells count as free (0: off)")
       ->capture_default_str();
+  sub->add_option("--band", a->band,
+                  "NEAR:FAR: the camera depths [m] whose cells a view labels (default: the "
+                  "paper's 2,4)");
   sub->add_flag("--no-stabilizer", a->no_stabilizer, "switch the ankle stabilizer off");
   sub->add_flag("--no-report", a->no_report,
                 "do not write report/ (gridwalk report makes it later)");

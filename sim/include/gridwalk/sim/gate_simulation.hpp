@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "gridwalk/core/tum.hpp"
 #include "gridwalk/loco/pattern_generator.hpp"
 #include "gridwalk/loco/step_planner.hpp"
 #include "gridwalk/map/dense_map.hpp"
@@ -112,6 +113,8 @@ struct GateSimResult {
   double final_x_m = 0;         //!< the simulated robot's root at the end
   double sim_time_s = 0, wall_time_s = 0;
   int frames = 0;  //!< stereo pairs mapped
+  /// The left camera's true pose at each mapped pair (stamp: simulated time [s]).
+  std::vector<StampedPose> cameras;
   StageTimes times;
   std::vector<StepRecord> steps;
   std::vector<SpaceRecord> space;
