@@ -1165,6 +1165,8 @@ TEST_F(CliTest, ZeroAndNegativeValuesAreNamed) {
        {"extra-stand = -1"}},
       {{"walk", "--steps", steps, "--out", path("walk"), "--transition-velocity", "0"},
        {"transition"}},
+      {{"walk", "--steps", steps, "--out", path("walk"), "--friction", "0"}, {"friction = 0/0"}},
+      {{"simulate", "--out", path("sim"), "--friction", "-1"}, {"friction = -1/-0.8"}},
       {{"simulate", "--out", path("sim"), "--max-time", "0"}, {"max-time = 0"}},
       {{"simulate", "--out", path("sim"), "--threads", "0"}, {"threads = 0"}},
       {{"render", "--scene", path("scene.yaml"), "--poses", path("poses.txt"), "--out",

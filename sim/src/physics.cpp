@@ -51,9 +51,10 @@ void PhysicsOptions::validate() const {
   if (!(contact_stiffness > 0)) e.add("contact-stiffness", format_number(contact_stiffness), "> 0");
   if (!(contact_dissipation >= 0))
     e.add("contact-dissipation", format_number(contact_dissipation), ">= 0");
-  if (!(static_friction >= dynamic_friction && dynamic_friction >= 0)) {
+  if (!(static_friction >= dynamic_friction && dynamic_friction > 0) ||
+      !std::isfinite(static_friction)) {
     e.add("friction", format_number(static_friction) + "/" + format_number(dynamic_friction),
-          "static >= dynamic >= 0");
+          "static >= dynamic > 0, finite");
   }
   if (!(transition_velocity > 0))
     e.add("transition-velocity", format_number(transition_velocity), "> 0");

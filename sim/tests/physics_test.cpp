@@ -57,6 +57,25 @@ std::pair<double, double> inclination(const WalkResult& r, double t0, double t1)
   return {roll, pitch};
 }
 
+// The soles' friction coefficient (--friction): walking needs a tangential force of about a
+// tenth of the normal one (the CoM's acceleration over g), so at 0.05 the stance sole slides
+// and at 0.4 it holds as at the default 1.0.
+TEST(PhysicsTest, FrictionCoefficientSetsTheSlip) {
+  double slip[2] = {0, 0};
+  const double mu[2] = {0.4, 0.05};
+  for (int k = 0; k < 2; ++k) {
+    PhysicsOptions o;
+    o.set_friction(mu[k]);
+    EXPECT_DOUBLE_EQ(o.dynamic_friction, 0.8 * mu[k]);
+    const Simulated s = simulate("flat_walk.yaml", true, o);
+    print(k == 0 ? "flat walk, friction 0.4" : "flat walk, friction 0.05", s.result);
+    EXPECT_FALSE(s.result.fell) << s.result.fall_reason;
+    slip[k] = s.result.max_slip_m;
+  }
+  EXPECT_LT(slip[0], 0.005);
+  EXPECT_GT(slip[1], 0.02);
+}
+
 TEST(PhysicsTest, ThreeMetreWalkThenStanding) {
   const Simulated on = simulate("flat_3m_walk.yaml", true, PhysicsOptions());
   print("3 m walk + 3 s standing, stabilizer on", on.result);

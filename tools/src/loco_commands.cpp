@@ -5,6 +5,7 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "cli_util.hpp"
@@ -128,6 +129,7 @@ struct WalkArgs {
   std::string steps, scene, out, robot;
   bool no_compensation = false, no_stabilizer = false, compare = false, no_figures = false;
   sim::PhysicsOptions physics;
+  std::optional<double> friction;  // --friction MU
 };
 
 // One walk into `dir`: trace.csv, pattern.csv, footsteps.csv, postures.json, summary.json.
@@ -136,6 +138,7 @@ nlohmann::json walk_once(const WalkArgs& a, const std::string& dir, bool compens
   const sim::Scene scene = a.scene.empty() ? sim::Scene() : sim::load_scene(a.scene);
   const std::string urdf = a.robot.empty() ? default_robot_path() : a.robot;
   sim::PhysicsOptions po = a.physics;
+  if (a.friction) po.set_friction(*a.friction);
   po.stabilizer = !a.no_stabilizer;
   po.validate();
   RobotModel model = RobotModel::load(urdf);
@@ -167,6 +170,8 @@ nlohmann::json walk_once(const WalkArgs& a, const std::string& dir, bool compens
       {"integrator", po.integrator},
       {"accuracy", po.accuracy},
       {"mass_scale", po.mass_scale},
+      {"static_friction", po.static_friction},
+      {"dynamic_friction", po.dynamic_friction},
       {"fell", r.fell},
       {"fall_reason", r.fall_reason},
       {"fall_time_s", r.fall_time_s},
@@ -394,12 +399,17 @@ void add_loco_commands(CLI::App& app, CLI::App* bench) {
     sub->add_option("--friction-damping", w->physics.friction_damping,
                     "fixed-step scheme: its damper [N s/m]")
         ->capture_default_str();
-    sub->add_option("--static-friction", w->physics.static_friction,
-                    "the soles' static friction coefficient")
-        ->capture_default_str();
-    sub->add_option("--dynamic-friction", w->physics.dynamic_friction,
-                    "the soles' dynamic friction coefficient")
-        ->capture_default_str();
+    CLI::Option* mu_s = sub->add_option("--static-friction", w->physics.static_friction,
+                                        "the soles' static friction coefficient")
+                            ->capture_default_str();
+    CLI::Option* mu_d = sub->add_option("--dynamic-friction", w->physics.dynamic_friction,
+                                        "the soles' dynamic friction coefficient")
+                            ->capture_default_str();
+    sub->add_option("--friction", w->friction,
+                    "the soles' friction coefficient MU: static MU, dynamic 0.8 MU (as the "
+                    "defaults 1.0 and 0.8)")
+        ->excludes(mu_s)
+        ->excludes(mu_d);
     sub->add_option("--accuracy", w->physics.accuracy, "simbody scheme: integrator accuracy")
         ->capture_default_str();
     sub->add_option("--integrator", w->physics.integrator,

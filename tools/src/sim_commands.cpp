@@ -4,6 +4,7 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "cli_util.hpp"
@@ -38,6 +39,7 @@ struct SimulateArgs {
   double map_width = sim::GateSimOptions().map_max.y() - sim::GateSimOptions().map_min.y();
   std::vector<double> goal;  // x[, y]
   std::string band;          // near:far (empty: the paper's)
+  std::optional<double> friction;
   bool no_stabilizer = false;
   bool no_report = false;
 };
@@ -59,6 +61,7 @@ int run_simulate(const SimulateArgs& a) {
   o.physics.transition_velocity = a.transition_velocity;
   o.physics.scheme = a.scheme;
   o.physics.fixed_step_s = a.step;
+  if (a.friction) o.physics.set_friction(*a.friction);
   o.fill_gaps = a.fill_gaps;
   o.map_max.x() = a.map_end;
   if (!(a.map_width > 0) || !std::isfinite(a.map_width))
@@ -174,6 +177,9 @@ int run_simulate(const SimulateArgs& a) {
       {"max_slip_m", r.physics.max_slip_m},
       {"stabilizer", o.physics.stabilizer},
       {"physics_scheme", o.physics.scheme},
+      {"static_friction", o.physics.static_friction},
+      {"dynamic_friction", o.physics.dynamic_friction},
+      {"map_band_m", {o.map.band_near_m, o.map.band_far_m}},
       {"frames", r.frames},
       {"sim_time_s", r.sim_time_s},
       {"wall_time_s", r.wall_time_s},
@@ -378,6 +384,8 @@ void add_sim_commands(CLI::App& app) {
   sub->add_option("--fill-gaps", a->fill_gaps,
                   "Unknown streaks up to this many cells between free cells count as free (0: off)")
       ->capture_default_str();
+  sub->add_option("--friction", a->friction,
+                  "the soles' friction coefficient MU: static MU, dynamic 0.8 MU (default 1.0)");
   sub->add_option("--band", a->band,
                   "NEAR:FAR: the camera depths [m] whose cells a view labels (default: the "
                   "paper's 2,4)");

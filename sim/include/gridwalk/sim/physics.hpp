@@ -42,6 +42,13 @@ struct PhysicsOptions {
   double contact_stiffness = 1e5;
   double contact_dissipation = 2.0;  //!< Hunt-Crossley dissipation [s/m]
   double static_friction = 1.0, dynamic_friction = 0.8;
+  /// One coefficient for both (`--friction MU`): static MU, dynamic kDynamicToStatic MU, the
+  /// ratio of the defaults.
+  static constexpr double kDynamicToStatic = 0.8;
+  void set_friction(double mu) {
+    static_friction = mu;
+    dynamic_friction = kDynamicToStatic * mu;
+  }
   /// [m/s] (simbody scheme) friction's stick-slip regularisation: loaded soles creep at a fraction
   /// of it; 1e-3 halves the slip but needs ten times smaller steps.
   double transition_velocity = 1e-2;
