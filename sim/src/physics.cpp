@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <random>
 
 #include "gridwalk/core/atomic_file.hpp"
 #include "gridwalk/core/error.hpp"
@@ -24,7 +25,24 @@ double wall_seconds() {
 
 }  // namespace
 
+void SensorOptions::validate() const {
+  FieldErrors e;
+  auto non_negative = [&](const char* name, double v) {
+    if (!(v >= 0) || !std::isfinite(v)) e.add(name, format_number(v), ">= 0");
+  };
+  non_negative("sensors gyro-noise-density", gyro_noise_density);
+  non_negative("sensors gyro-random-walk", gyro_random_walk);
+  non_negative("sensors gyro-bias-initial", gyro_bias_initial);
+  non_negative("sensors accel-noise-density", accel_noise_density);
+  non_negative("sensors accel-random-walk", accel_random_walk);
+  non_negative("sensors accel-bias-initial", accel_bias_initial);
+  non_negative("sensors encoder-resolution", encoder_resolution_rad);
+  non_negative("sensors force-noise", force_noise_n);
+  e.throw_if_any("bad sensor options");
+}
+
 void PhysicsOptions::validate() const {
+  sensors.validate();
   FieldErrors e;
   if (scheme != "fixed-step" && scheme != "simbody")
     e.add("scheme", scheme, "fixed-step or simbody");
@@ -138,6 +156,9 @@ struct WalkSimulator::Impl {
     int next_record = 0;
     long measured = 0, evaluations = 0;
     std::vector<long> saturated;
+    // The sensors' noise and their biases now.
+    std::mt19937_64 noise;
+    Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero(), accel_bias = Eigen::Vector3d::Zero();
     SimTK::Vector_<SimTK::SpatialVec> body_forces;
     SimTK::Vector_<SimTK::Vec3> particle_forces;
     SimTK::Vector mobility_forces;
@@ -158,6 +179,9 @@ struct WalkSimulator::Impl {
   void measure_slip(const SimTK::State& s, const Eigen::Isometry3d soles[2], TraceRow* row);
   void measure_touches(const SimTK::State& s, bool record, TraceRow* row);
   void measure_saturation(const SimTK::State& s);
+  // The sensors and the truth (with options().sensors.enabled), at a trace row.
+  void measure_sensors(const SimTK::State& s, const TraceRow& row,
+                       const Eigen::Isometry3d soles[2]);
   std::string fall_verdict(const TraceRow& row, double tilt) const;
 
   // The fixed-step scheme: forces at the current state, then one semi-explicit Euler step.
@@ -654,6 +678,7 @@ bool WalkSimulator::Impl::measure(const SimTK::State& s, bool record) {
   r.max_slip_m = std::max(r.max_slip_m, row.slip_m);
   r.min_base_height_m = std::min(r.min_base_height_m, row.base.z());
   if (record) {
+    if (o.sensors.enabled) measure_sensors(s, row, soles);
     r.trace.push_back(row);
     if (o.posture_dt_s > 0) {
       const int every = static_cast<int>(std::lround(o.posture_dt_s / o.record_dt_s));
@@ -678,6 +703,74 @@ bool WalkSimulator::Impl::measure(const SimTK::State& s, bool record) {
     return false;
   }
   return true;
+}
+
+void WalkSimulator::Impl::measure_sensors(const SimTK::State& s, const TraceRow& row,
+                                          const Eigen::Isometry3d soles[2]) {
+  Run& u = *run;
+  const SensorOptions& so = o.sensors;
+  if (!fixed()) system.realize(s, SimTK::Stage::Acceleration);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  auto draw = [&]() { return Eigen::Vector3d(normal(u.noise), normal(u.noise), normal(u.noise)); };
+  const double dt = o.record_dt_s;
+  if (u.r.sensors.empty()) {  // the turn-on biases
+    u.gyro_bias = so.gyro_bias_initial * draw();
+    u.accel_bias = so.accel_bias_initial * draw();
+  } else {  // their random walk since the last sample
+    u.gyro_bias += so.gyro_random_walk * std::sqrt(dt) * draw();
+    u.accel_bias += so.accel_random_walk * std::sqrt(dt) * draw();
+  }
+  const SimTK::MobilizedBody& body = robot.link[static_cast<std::size_t>(root)];
+  const SimTK::Vec3 station = robot.link_offset[static_cast<std::size_t>(root)].p();
+  BaseTruth t;
+  t.t = row.t;
+  t.X_WB = loco::to_eigen(robot.link_transform(s, static_cast<std::size_t>(root)));
+  const SimTK::Vec3 v = body.findStationVelocityInGround(s, station);
+  const SimTK::Vec3 a = body.findStationAccelerationInGround(s, station);
+  const SimTK::Vec3 w = body.getBodyAngularVelocity(s);
+  const Eigen::Matrix3d R_BW = t.X_WB.linear().transpose();
+  t.v_WB = Eigen::Vector3d(v[0], v[1], v[2]);
+  t.a_WB = Eigen::Vector3d(a[0], a[1], a[2]);
+  t.omega_B = R_BW * Eigen::Vector3d(w[0], w[1], w[2]);
+  t.gyro_bias = u.gyro_bias;
+  t.accel_bias = u.accel_bias;
+  t.X_WS[0] = soles[0];
+  t.X_WS[1] = soles[1];
+  // The IMU reads the means over its sample interval (as its decimation filter gives them): the
+  // angle turned and the velocity gained since the last sample, over the interval.
+  Eigen::Vector3d omega_mean = t.omega_B,
+                  f_mean = R_BW * (t.a_WB + Eigen::Vector3d(0, 0, o.gravity));
+  if (!u.r.truth.empty()) {
+    const BaseTruth& p = u.r.truth.back();
+    const double h = t.t - p.t;
+    const Eigen::AngleAxisd turn(p.X_WB.linear().transpose() * t.X_WB.linear());
+    // The turn is about the same axis in the frames at both ends.
+    omega_mean = turn.angle() * turn.axis() / h;
+    // Specific force in the frame halfway through the turn.
+    const Eigen::Matrix3d R_mid =
+        p.X_WB.linear() * Eigen::AngleAxisd(0.5 * turn.angle(), turn.axis()).toRotationMatrix();
+    f_mean = R_mid.transpose() * ((t.v_WB - p.v_WB) / h + Eigen::Vector3d(0, 0, o.gravity));
+  }
+  t.omega_mean_B = omega_mean;
+  t.specific_force_mean_B = f_mean;
+  SensorSample m;
+  m.t = row.t;
+  const double rate = 1.0 / dt;
+  m.gyro = omega_mean + u.gyro_bias + so.gyro_noise_density * std::sqrt(rate) * draw();
+  m.accel = f_mean + u.accel_bias + so.accel_noise_density * std::sqrt(rate) * draw();
+  m.joints.resize(static_cast<Eigen::Index>(robot.joint.size()));
+  const double* q = s.getQ().getContiguousScalarData();
+  for (std::size_t j = 0; j < robot.joint.size(); ++j) {
+    const double qj = q[joint_q[j]];
+    m.joints[static_cast<Eigen::Index>(j)] =
+        so.encoder_resolution_rad > 0
+            ? std::round(qj / so.encoder_resolution_rad) * so.encoder_resolution_rad
+            : qj;
+  }
+  m.force_left_n = row.normal_force_left + so.force_noise_n * normal(u.noise);
+  m.force_right_n = row.normal_force_right + so.force_noise_n * normal(u.noise);
+  u.r.sensors.push_back(std::move(m));
+  u.r.truth.push_back(t);
 }
 
 void WalkSimulator::Impl::realize_forces() {
@@ -795,6 +888,7 @@ void WalkSimulator::start(const loco::Pattern& pattern) {
   r.min_clearance_m = std::numeric_limits<double>::infinity();
   u.scene_link_seen.assign(m.d.links.size(), false);
   u.saturated.assign(m.robot.joint.size(), 0);
+  u.noise.seed(m.o.sensors.seed);
   // Measured after every integration step; a trace row every record_dt_s.
   const double w0 = wall_seconds();
   if (m.fixed()) m.realize_forces();

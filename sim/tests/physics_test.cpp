@@ -76,6 +76,131 @@ TEST(PhysicsTest, FrictionCoefficientSetsTheSlip) {
   EXPECT_GT(slip[1], 0.02);
 }
 
+// The sensors (issue: the closed loop on the robot's own estimate), two ways each: the truth
+// they are made from against the motion itself (the angular velocity against the change of the
+// root's orientation, the velocity and acceleration against finite differences of the
+// position), and the readings against the truth with the noise model's statistics.
+TEST(SensorTest, ImuEncodersAndForcesMatchTheMotionAndTheNoiseModel) {
+  PhysicsOptions o;
+  o.sensors.enabled = true;
+  const Simulated w = simulate("flat_walk.yaml", true, o);
+  ASSERT_FALSE(w.result.fell);
+  const std::vector<SensorSample>& m = w.result.sensors;
+  const std::vector<BaseTruth>& t = w.result.truth;
+  ASSERT_EQ(m.size(), w.result.trace.size());
+  ASSERT_EQ(t.size(), m.size());
+  const double dt = o.record_dt_s;
+  double rot_err = 0, vel_err = 0, acc_err = 0, v_max = 0, w_max = 0;
+  for (std::size_t k = 1; k + 1 < t.size(); ++k) {
+    // Orientation: R(k+1) = R(k-1) exp(omega(k) 2 dt) to second order.
+    const Eigen::Matrix3d R0 = t[k - 1].X_WB.linear(), R2 = t[k + 1].X_WB.linear();
+    const Eigen::AngleAxisd d(R0.transpose() * R2);
+    const Eigen::Vector3d omega_fd = d.angle() * d.axis() / (2 * dt);
+    const Eigen::Vector3d omega_mid =
+        t[k - 1].X_WB.linear().transpose() * (t[k].X_WB.linear() * t[k].omega_B);
+    rot_err = std::max(rot_err, (omega_fd - omega_mid).norm());
+    const Eigen::Vector3d v_fd =
+        (t[k + 1].X_WB.translation() - t[k - 1].X_WB.translation()) / (2 * dt);
+    vel_err = std::max(vel_err, (v_fd - t[k].v_WB).norm());
+    v_max = std::max(v_max, t[k].v_WB.norm());
+    w_max = std::max(w_max, t[k].omega_B.norm());
+  }
+  // Dead reckoning on the ideal IMU's means from the first true state: back to the true pose at
+  // the end of the walk (the means are of the motion itself, not of 5 ms samples of it).
+  Eigen::Matrix3d R = t[0].X_WB.linear();
+  Eigen::Vector3d v = t[0].v_WB, p = t[0].X_WB.translation();
+  for (std::size_t k = 1; k < t.size(); ++k) {
+    const double h = t[k].t - t[k - 1].t;
+    const Eigen::Vector3d turn = t[k].omega_mean_B * h;
+    const Eigen::Matrix3d half =
+        turn.norm() > 0 ? Eigen::AngleAxisd(0.5 * turn.norm(), turn.normalized()).toRotationMatrix()
+                        : Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d v_next =
+        v + h * (R * half * t[k].specific_force_mean_B - Eigen::Vector3d(0, 0, o.gravity));
+    p += 0.5 * h * (v + v_next);
+    v = v_next;
+    R = R * half * half;
+  }
+  const double p_err = (p - t.back().X_WB.translation()).norm();
+  const double r_err = Eigen::AngleAxisd(R.transpose() * t.back().X_WB.linear()).angle();
+  acc_err = (v - t.back().v_WB).norm();
+  std::printf(
+      "truth vs finite differences: angular velocity %.4f rad/s (largest %.3f), velocity %.4f "
+      "m/s (largest %.3f); ideal IMU dead reckoning over %.1f s, %.2f m: %.4f m, %.4f deg, "
+      "%.4f m/s\n",
+      rot_err, w_max, vel_err, v_max, t.back().t, t.back().X_WB.translation().x(), p_err,
+      r_err * 180 / M_PI, acc_err);
+  EXPECT_GT(v_max, 0.2);  // it walked
+  EXPECT_LT(rot_err, 0.02 + 0.05 * w_max);
+  EXPECT_LT(vel_err, 0.01 + 0.05 * v_max);
+  EXPECT_LT(p_err, 0.01);
+  EXPECT_LT(r_err, 1e-3);
+  EXPECT_LT(acc_err, 1e-3);
+  // Readings less truth less bias: zero-mean white noise of the stated density.
+  const double rate = 1.0 / dt;
+  Eigen::Vector3d g_sum = Eigen::Vector3d::Zero(), a_sum = Eigen::Vector3d::Zero();
+  double g_sq = 0, a_sq = 0;
+  double quant_err = 0, weight_err = 0;
+  int standing = 0;
+  const double weight = loco::RobotModel::load(loco::default_robot_path()).mass() * o.gravity;
+  for (std::size_t k = 0; k < m.size(); ++k) {
+    const Eigen::Vector3d g = m[k].gyro - t[k].omega_mean_B - t[k].gyro_bias;
+    const Eigen::Vector3d a = m[k].accel - t[k].specific_force_mean_B - t[k].accel_bias;
+    g_sum += g;
+    a_sum += a;
+    g_sq += g.squaredNorm();
+    a_sq += a.squaredNorm();
+    for (Eigen::Index j = 0; j < m[k].joints.size(); ++j) {
+      const double c = m[k].joints[j] / o.sensors.encoder_resolution_rad;
+      quant_err = std::max(quant_err, std::abs(c - std::round(c)));
+    }
+    if (m[k].t > 0.5 && m[k].t < 1.5) {  // standing before the first step (at 1.6 s)
+      weight_err += std::abs(m[k].force_left_n + m[k].force_right_n - weight);
+      ++standing;
+    }
+  }
+  const double n = static_cast<double>(m.size());
+  const double g_sigma = std::sqrt(g_sq / (3 * n)), a_sigma = std::sqrt(a_sq / (3 * n));
+  std::printf(
+      "gyro noise %.3e rad/s (model %.3e), accel noise %.3e m/s^2 (model %.3e), "
+      "standing load error %.2f N\n",
+      g_sigma, o.sensors.gyro_noise_density * std::sqrt(rate), a_sigma,
+      o.sensors.accel_noise_density * std::sqrt(rate), weight_err / standing);
+  EXPECT_NEAR(g_sigma / (o.sensors.gyro_noise_density * std::sqrt(rate)), 1.0, 0.05);
+  EXPECT_NEAR(a_sigma / (o.sensors.accel_noise_density * std::sqrt(rate)), 1.0, 0.05);
+  EXPECT_LT((g_sum / n).norm(), 5 * g_sigma / std::sqrt(n));
+  EXPECT_LT((a_sum / n).norm(), 5 * a_sigma / std::sqrt(n));
+  EXPECT_LT(quant_err, 1e-6);  // whole counts of the encoder
+  ASSERT_GT(standing, 100);
+  EXPECT_LT(weight_err / standing, 3.0);  // the force sensors' noise is 2 N each
+  // The bias walks as its density says: the spread of its increments.
+  double db_sq = 0;
+  for (std::size_t k = 1; k < t.size(); ++k)
+    db_sq += (t[k].gyro_bias - t[k - 1].gyro_bias).squaredNorm();
+  EXPECT_NEAR(std::sqrt(db_sq / (3 * (n - 1))) / (o.sensors.gyro_random_walk * std::sqrt(dt)), 1.0,
+              0.05);
+  // Same seed, same readings; another seed, others.
+  const Simulated again = simulate("flat_walk.yaml", true, o);
+  EXPECT_EQ(again.result.sensors[500].gyro, m[500].gyro);
+  o.sensors.seed = 2;
+  const Simulated other = simulate("flat_walk.yaml", true, o);
+  EXPECT_NE(other.result.sensors[500].gyro, m[500].gyro);
+}
+
+TEST(SensorTest, BadOptionsAreNamed) {
+  PhysicsOptions o;
+  o.sensors.gyro_noise_density = -1;
+  o.sensors.force_noise_n = std::nan("");
+  try {
+    o.validate();
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("gyro-noise-density = -1"), std::string::npos) << what;
+    EXPECT_NE(what.find("force-noise"), std::string::npos) << what;
+  }
+}
+
 TEST(PhysicsTest, ThreeMetreWalkThenStanding) {
   const Simulated on = simulate("flat_3m_walk.yaml", true, PhysicsOptions());
   print("3 m walk + 3 s standing, stabilizer on", on.result);

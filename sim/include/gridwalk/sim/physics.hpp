@@ -14,6 +14,7 @@
 /// - "simbody": Simbody's CompliantContactSubsystem with BrickHalfSpacePenalty (friction
 ///   regularised by a transition velocity) and its error-controlled integrators.
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <utility>
@@ -23,6 +24,54 @@
 #include "gridwalk/sim/scene.hpp"
 
 namespace gridwalk::sim {
+
+/// The robot's sensors, sampled at every trace row (record_dt_s; 5 ms: 200 Hz, the rate of
+/// EuRoC's ADIS16448). The IMU sits at the root link's origin, axes along it: the gyro gives
+/// the angular velocity, the accelerometer the specific force (acceleration less gravity), both
+/// in that frame, as means over the sample interval (the delta angle and delta velocity of an
+/// IMU's decimation filter), each with white noise (density sigma: sigma sqrt(rate) a sample) and a
+/// bias that starts at a draw of N(0, initial sigma) per axis and then walks (density sigma: sigma
+/// sqrt(dt) a sample). Defaults: the ADIS16448 of EuRoC's imu0/sensor.yaml (the turn-on biases
+/// of its data sheet's order). Encoders: every joint's angle rounded to the resolution. The
+/// soles' force sensors: the normal force with white noise.
+struct SensorOptions {
+  bool enabled = false;
+  double gyro_noise_density = 1.6968e-4;      //!< [rad/s/sqrt(Hz)]
+  double gyro_random_walk = 1.9393e-5;        //!< [rad/s^2/sqrt(Hz)]
+  double gyro_bias_initial = 2e-3;            //!< [rad/s]
+  double accel_noise_density = 2.0e-3;        //!< [m/s^2/sqrt(Hz)]
+  double accel_random_walk = 3.0e-3;          //!< [m/s^3/sqrt(Hz)]
+  double accel_bias_initial = 2e-2;           //!< [m/s^2]
+  double encoder_resolution_rad = 9.5874e-5;  //!< 2 pi / 2^16: a 16-bit encoder at the joint
+  double force_noise_n = 2.0;                 //!< [N]
+  std::uint64_t seed = 1;
+  /// @throws InputError naming every bad field.
+  void validate() const;
+};
+
+/// What the sensors read at one time (never the truth: see BaseTruth).
+struct SensorSample {
+  double t = 0;
+  Eigen::Vector3d gyro = Eigen::Vector3d::Zero();   //!< [rad/s], IMU frame
+  Eigen::Vector3d accel = Eigen::Vector3d::Zero();  //!< specific force [m/s^2], IMU frame
+  Eigen::VectorXd joints;  //!< encoder angles [rad], in the robot model's joint order
+  double force_left_n = 0, force_right_n = 0;  //!< the soles' normal forces [N]
+};
+
+/// The truth at a sensor sample: for scoring and tests, never for an estimator.
+struct BaseTruth {
+  double t = 0;
+  Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();  //!< root link in the world
+  Eigen::Vector3d v_WB = Eigen::Vector3d::Zero();          //!< its origin's velocity, world
+  Eigen::Vector3d omega_B = Eigen::Vector3d::Zero();       //!< angular velocity, root frame
+  Eigen::Vector3d a_WB = Eigen::Vector3d::Zero();          //!< origin acceleration, world
+  /// What an ideal IMU reads: the means since the last sample (the angle turned over the
+  /// interval; the velocity gained less gravity, in the frame halfway through the turn).
+  Eigen::Vector3d omega_mean_B = Eigen::Vector3d::Zero();
+  Eigen::Vector3d specific_force_mean_B = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero(), accel_bias = Eigen::Vector3d::Zero();
+  Eigen::Isometry3d X_WS[2];  //!< the soles (left, right) in the world
+};
 
 struct PhysicsOptions {
   std::string scheme = "fixed-step";  //!< "fixed-step" or "simbody" (see the file's comment)
@@ -79,6 +128,7 @@ struct PhysicsOptions {
   double fall_tilt_deg = 20;          //!< fallen: the trunk tilts more ...
   double fall_height_fraction = 0.6;  //!< ... or the base sinks below this share of its height
   double gravity = 9.81;              //!< [m/s^2]
+  SensorOptions sensors;              //!< off by default
   /// @throws InputError naming every bad field.
   void validate() const;
 };
@@ -129,6 +179,9 @@ struct WalkResult {
   std::vector<Eigen::Vector3d> box_half_sizes;
   std::vector<PostureSample> postures;
   loco::SoleShape sole;  //!< the sole rectangle in its sole frame
+  /// With options.sensors.enabled: the sensors and the truth at every trace row.
+  std::vector<SensorSample> sensors;
+  std::vector<BaseTruth> truth;
 };
 
 /// Runs a pattern in physics. The robot is the model's (its URDF, built again in its own Simbody
