@@ -1,0 +1,105 @@
+#pragma once
+/// @file
+/// The robot's own estimate of where it is, from its sensors alone: an extended Kalman filter
+/// fusing the trunk IMU with the legs' kinematics, in the style of Bloesch et al., "State
+/// Estimation for Legged Robots: Consistent Fusion of Leg Kinematics and IMU" (RSS 2012). The
+/// state: the root link's position r, velocity v and orientation R (world), the two soles'
+/// points p_L, p_R (world) and the IMU's biases b_a, b_g. The IMU propagates r, v, R; a sole's
+/// point stays put while it bears load (a random walk of stance_noise, for slip) and wanders
+/// freely in the air (swing_noise); the encoders measure each sole from the root, R^T (p - r).
+/// Roll and pitch are observable through gravity; position and yaw are not (they drift with
+/// slip and the gyro's bias about the vertical): a pose from vision corrects them
+/// (update_pose).
+
+#include <Eigen/Geometry>
+#include <array>
+
+namespace gridwalk::estimate {
+
+struct EkfOptions {
+  // The IMU's noise (densities as in SensorOptions: EuRoC's ADIS16448 by default).
+  double gyro_noise_density = 1.6968e-4;  //!< [rad/s/sqrt(Hz)]
+  double gyro_random_walk = 1.9393e-5;    //!< [rad/s^2/sqrt(Hz)]
+  double accel_noise_density = 2.0e-3;    //!< [m/s^2/sqrt(Hz)]
+  double accel_random_walk = 3.0e-3;      //!< [m/s^3/sqrt(Hz)]
+  /// A loaded sole's point moves by this much per sqrt(s) (slip) [m/sqrt(s)]; an unloaded one's
+  /// by swing_noise.
+  double stance_noise = 0.002;
+  double swing_noise = 1.0;
+  /// A loaded sole whose point moves faster than this (the root's velocity and turn through the
+  /// legs' kinematics and their rates) slides: for that sample it is let go as in the air.
+  double slip_speed = 0.05;  //!< [m/s]
+  /// The kinematic measurement's noise (encoders through the legs, link lengths) [m].
+  double kinematics_noise_m = 0.003;
+  /// A sole bears load above this normal force [N].
+  double contact_force_n = 60.0;
+  /// The initial uncertainty: position [m], velocity [m/s], roll/pitch and yaw [rad], and the
+  /// biases [rad/s, m/s^2] (the turn-on biases' spread).
+  double initial_position_m = 1e-3, initial_velocity = 0.01;
+  double initial_tilt_rad = 0.01, initial_yaw_rad = 1e-3;
+  double initial_gyro_bias = 2e-3, initial_accel_bias = 2e-2;
+  double gravity = 9.81;
+  /// @throws InputError naming every bad field.
+  void validate() const;
+};
+
+/// Both soles' poses in the root link's frame, from the encoders (left, right).
+using SolesInBase = std::array<Eigen::Isometry3d, 2>;
+
+class LegImuEkf {
+ public:
+  static constexpr int kStates = 21;  // dr, dv, dphi (root frame), dp_L, dp_R, db_a, db_g
+  using Covariance = Eigen::Matrix<double, kStates, kStates>;
+
+  explicit LegImuEkf(const EkfOptions& options = EkfOptions());
+
+  /// Starts at a known pose and velocity, the soles where the kinematics put them.
+  void reset(double t, const Eigen::Isometry3d& X_WB, const Eigen::Vector3d& v_W,
+             const SolesInBase& soles);
+  /// Propagates to time t with the IMU's readings there (the means since the last ones).
+  /// @throws InputError when t is not after the last time.
+  void predict(double t, const Eigen::Vector3d& gyro, const Eigen::Vector3d& accel,
+               const std::array<bool, 2>& loaded);
+  /// The encoders' soles (each in the root frame).
+  void update_kinematics(const SolesInBase& soles);
+  /// A measured root pose (from vision) with its 6x6 covariance (rotation [rad] in the root
+  /// frame first, then position [m] in the world); returns the normalised innovation squared
+  /// (chi-square with 6 degrees of freedom) or a negative value when it was rejected as larger
+  /// than `gate`.
+  double update_pose(const Eigen::Isometry3d& X_WB, const Eigen::Matrix<double, 6, 6>& cov,
+                     double gate = 1e9);
+
+  double time() const { return t_; }
+  Eigen::Isometry3d pose() const;  //!< X_WB
+  const Eigen::Vector3d& velocity() const { return v_; }
+  const Eigen::Vector3d& sole(int i) const { return p_[i]; }
+  const Eigen::Vector3d& gyro_bias() const { return bg_; }
+  const Eigen::Vector3d& accel_bias() const { return ba_; }
+  /// Whether each sole was taken as sliding at the last kinematic update, and how many samples
+  /// each has been so far.
+  const std::array<bool, 2>& sliding() const { return sliding_; }
+  const std::array<long, 2>& slide_samples() const { return slide_samples_; }
+  const Covariance& covariance() const { return P_; }
+  /// The 6x6 covariance of pose() (rotation in the root frame, then position).
+  Eigen::Matrix<double, 6, 6> pose_covariance() const;
+
+ private:
+  void correct(const Eigen::Matrix<double, kStates, 1>& dx);
+  EkfOptions o_;
+  double t_ = 0;
+  bool started_ = false;
+  Eigen::Vector3d r_ = Eigen::Vector3d::Zero(), v_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d R_ = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p_[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  Eigen::Vector3d ba_ = Eigen::Vector3d::Zero(), bg_ = Eigen::Vector3d::Zero();
+  std::array<bool, 2> loaded_{{true, true}};
+  std::array<bool, 2> sliding_{{false, false}};
+  std::array<long, 2> slide_samples_{{0, 0}};
+  double dt_ = 0;                                // of the last prediction
+  Eigen::Vector3d w_ = Eigen::Vector3d::Zero();  // the last bias-corrected turn rate
+  SolesInBase last_soles_;
+  bool has_last_soles_ = false;
+  Covariance P_ = Covariance::Identity();
+};
+
+}  // namespace gridwalk::estimate

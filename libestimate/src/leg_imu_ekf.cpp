@@ -1,0 +1,220 @@
+#include "gridwalk/estimate/leg_imu_ekf.hpp"
+
+#include <cmath>
+
+#include "gridwalk/core/error.hpp"
+
+namespace gridwalk::estimate {
+namespace {
+
+Eigen::Matrix3d skew(const Eigen::Vector3d& w) {
+  Eigen::Matrix3d S;
+  S << 0, -w.z(), w.y(), w.z(), 0, -w.x(), -w.y(), w.x(), 0;
+  return S;
+}
+
+Eigen::Matrix3d exp_so3(const Eigen::Vector3d& w) {
+  const double a = w.norm();
+  if (a < 1e-12) return Eigen::Matrix3d::Identity() + skew(w);
+  return Eigen::AngleAxisd(a, w / a).toRotationMatrix();
+}
+
+Eigen::Vector3d log_so3(const Eigen::Matrix3d& R) {
+  const Eigen::AngleAxisd aa(R);
+  return aa.angle() * aa.axis();
+}
+
+// The error state's blocks.
+constexpr int kR = 0, kV = 3, kPhi = 6, kP0 = 9, kBa = 15, kBg = 18;
+
+}  // namespace
+
+void EkfOptions::validate() const {
+  FieldErrors e;
+  auto non_negative = [&](const char* name, double v) {
+    if (!(v >= 0) || !std::isfinite(v)) e.add(name, format_number(v), ">= 0");
+  };
+  auto positive = [&](const char* name, double v) {
+    if (!(v > 0) || !std::isfinite(v)) e.add(name, format_number(v), "> 0");
+  };
+  non_negative("gyro-noise-density", gyro_noise_density);
+  non_negative("gyro-random-walk", gyro_random_walk);
+  non_negative("accel-noise-density", accel_noise_density);
+  non_negative("accel-random-walk", accel_random_walk);
+  positive("stance-noise", stance_noise);
+  positive("swing-noise", swing_noise);
+  positive("slip-speed", slip_speed);
+  positive("kinematics-noise", kinematics_noise_m);
+  non_negative("contact-force", contact_force_n);
+  positive("initial-position", initial_position_m);
+  positive("initial-velocity", initial_velocity);
+  positive("initial-tilt", initial_tilt_rad);
+  positive("initial-yaw", initial_yaw_rad);
+  positive("initial-gyro-bias", initial_gyro_bias);
+  positive("initial-accel-bias", initial_accel_bias);
+  positive("gravity", gravity);
+  e.throw_if_any("bad estimator options");
+}
+
+LegImuEkf::LegImuEkf(const EkfOptions& options) : o_(options) { o_.validate(); }
+
+void LegImuEkf::reset(double t, const Eigen::Isometry3d& X_WB, const Eigen::Vector3d& v_W,
+                      const SolesInBase& soles) {
+  t_ = t;
+  started_ = true;
+  R_ = X_WB.linear();
+  r_ = X_WB.translation();
+  v_ = v_W;
+  for (int i = 0; i < 2; ++i) p_[i] = r_ + R_ * soles[static_cast<std::size_t>(i)].translation();
+  ba_.setZero();
+  bg_.setZero();
+  sliding_ = {false, false};
+  slide_samples_ = {0, 0};
+  has_last_soles_ = false;
+  P_.setZero();
+  const auto sq = [](double x) { return x * x; };
+  P_.block<3, 3>(kR, kR).diagonal().setConstant(sq(o_.initial_position_m));
+  P_.block<3, 3>(kV, kV).diagonal().setConstant(sq(o_.initial_velocity));
+  P_.block<3, 3>(kPhi, kPhi).diagonal() << sq(o_.initial_tilt_rad), sq(o_.initial_tilt_rad),
+      sq(o_.initial_yaw_rad);
+  for (int i = 0; i < 2; ++i)
+    P_.block<3, 3>(kP0 + 3 * i, kP0 + 3 * i)
+        .diagonal()
+        .setConstant(sq(o_.initial_position_m) + sq(o_.kinematics_noise_m));
+  P_.block<3, 3>(kBa, kBa).diagonal().setConstant(sq(o_.initial_accel_bias));
+  P_.block<3, 3>(kBg, kBg).diagonal().setConstant(sq(o_.initial_gyro_bias));
+}
+
+void LegImuEkf::predict(double t, const Eigen::Vector3d& gyro, const Eigen::Vector3d& accel,
+                        const std::array<bool, 2>& loaded) {
+  if (!started_) throw InputError("estimator: predict() before reset()");
+  const double dt = t - t_;
+  if (!(dt > 0))
+    throw InputError("estimator: IMU time " + format_number(t) + " s is not after " +
+                     format_number(t_) + " s");
+  const Eigen::Vector3d w = gyro - bg_, f = accel - ba_;
+  const Eigen::Vector3d g(0, 0, -o_.gravity);
+  // The readings are means over the interval: the specific force in the frame halfway through
+  // the turn.
+  const Eigen::Matrix3d R_mid = R_ * exp_so3(0.5 * dt * w);
+  const Eigen::Vector3d a = R_mid * f + g;
+  // The error state's transition, to first order (and the position's second-order terms).
+  Covariance F = Covariance::Identity();
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d Rf = R_mid * skew(f);
+  F.block<3, 3>(kR, kV) = dt * I;
+  F.block<3, 3>(kR, kPhi) = -0.5 * dt * dt * Rf;
+  F.block<3, 3>(kR, kBa) = -0.5 * dt * dt * R_mid;
+  F.block<3, 3>(kV, kPhi) = -dt * Rf;
+  F.block<3, 3>(kV, kBa) = -dt * R_mid;
+  F.block<3, 3>(kPhi, kPhi) = exp_so3(-dt * w);
+  F.block<3, 3>(kPhi, kBg) = -dt * I;
+  Covariance Q = Covariance::Zero();
+  const auto sq = [](double x) { return x * x; };
+  Q.block<3, 3>(kV, kV).diagonal().setConstant(sq(o_.accel_noise_density) * dt);
+  Q.block<3, 3>(kR, kR).diagonal().setConstant(sq(o_.accel_noise_density) * dt * dt * dt / 3);
+  Q.block<3, 3>(kPhi, kPhi).diagonal().setConstant(sq(o_.gyro_noise_density) * dt);
+  for (int i = 0; i < 2; ++i) {
+    const double s = loaded[static_cast<std::size_t>(i)] ? o_.stance_noise : o_.swing_noise;
+    Q.block<3, 3>(kP0 + 3 * i, kP0 + 3 * i).diagonal().setConstant(sq(s) * dt);
+  }
+  Q.block<3, 3>(kBa, kBa).diagonal().setConstant(sq(o_.accel_random_walk) * dt);
+  Q.block<3, 3>(kBg, kBg).diagonal().setConstant(sq(o_.gyro_random_walk) * dt);
+  P_ = F * P_ * F.transpose() + Q;
+  P_ = 0.5 * (P_ + P_.transpose());
+  r_ += dt * v_ + 0.5 * dt * dt * a;
+  v_ += dt * a;
+  R_ = R_ * exp_so3(dt * w);
+  loaded_ = loaded;
+  dt_ = dt;
+  w_ = w;
+  t_ = t;
+}
+
+void LegImuEkf::correct(const Eigen::Matrix<double, kStates, 1>& dx) {
+  r_ += dx.segment<3>(kR);
+  v_ += dx.segment<3>(kV);
+  R_ = R_ * exp_so3(dx.segment<3>(kPhi));
+  for (int i = 0; i < 2; ++i) p_[i] += dx.segment<3>(kP0 + 3 * i);
+  ba_ += dx.segment<3>(kBa);
+  bg_ += dx.segment<3>(kBg);
+  // Keep R a rotation.
+  const Eigen::Quaterniond q(R_);
+  R_ = q.normalized().toRotationMatrix();
+}
+
+void LegImuEkf::update_kinematics(const SolesInBase& soles) {
+  if (!started_) throw InputError("estimator: update_kinematics() before reset()");
+  // A loaded sole sliding: its point's velocity from the root's and the legs' rates.
+  for (int i = 0; i < 2; ++i) {
+    const std::size_t f = static_cast<std::size_t>(i);
+    sliding_[f] = false;
+    if (!loaded_[f] || !has_last_soles_ || !(dt_ > 0)) continue;
+    const Eigen::Vector3d s = soles[f].translation();
+    const Eigen::Vector3d s_rate = (s - last_soles_[f].translation()) / dt_;
+    const Eigen::Vector3d u = v_ + R_ * (w_.cross(s) + s_rate);
+    if (u.norm() > o_.slip_speed) {
+      sliding_[f] = true;
+      ++slide_samples_[f];
+      P_.block<3, 3>(kP0 + 3 * i, kP0 + 3 * i).diagonal().array() +=
+          (o_.swing_noise * o_.swing_noise - o_.stance_noise * o_.stance_noise) * dt_;
+    }
+  }
+  last_soles_ = soles;
+  has_last_soles_ = true;
+  Eigen::Matrix<double, 6, kStates> H = Eigen::Matrix<double, 6, kStates>::Zero();
+  Eigen::Matrix<double, 6, 1> y;
+  const Eigen::Matrix3d Rt = R_.transpose();
+  for (int i = 0; i < 2; ++i) {
+    const Eigen::Vector3d h = Rt * (p_[i] - r_);
+    y.segment<3>(3 * i) = soles[static_cast<std::size_t>(i)].translation() - h;
+    H.block<3, 3>(3 * i, kR) = -Rt;
+    H.block<3, 3>(3 * i, kPhi) = skew(h);
+    H.block<3, 3>(3 * i, kP0 + 3 * i) = Rt;
+  }
+  const Eigen::Matrix<double, 6, 6> Rm =
+      Eigen::Matrix<double, 6, 6>::Identity() * o_.kinematics_noise_m * o_.kinematics_noise_m;
+  const Eigen::Matrix<double, 6, 6> S = H * P_ * H.transpose() + Rm;
+  const Eigen::Matrix<double, kStates, 6> K = P_ * H.transpose() * S.inverse();
+  const Covariance IKH = Covariance::Identity() - K * H;
+  P_ = IKH * P_ * IKH.transpose() + K * Rm * K.transpose();
+  correct(K * y);
+}
+
+double LegImuEkf::update_pose(const Eigen::Isometry3d& X_WB, const Eigen::Matrix<double, 6, 6>& cov,
+                              double gate) {
+  if (!started_) throw InputError("estimator: update_pose() before reset()");
+  Eigen::Matrix<double, 6, kStates> H = Eigen::Matrix<double, 6, kStates>::Zero();
+  H.block<3, 3>(0, kPhi).setIdentity();
+  H.block<3, 3>(3, kR).setIdentity();
+  Eigen::Matrix<double, 6, 1> y;
+  y.head<3>() = log_so3(R_.transpose() * X_WB.linear());
+  y.tail<3>() = X_WB.translation() - r_;
+  const Eigen::Matrix<double, 6, 6> S = H * P_ * H.transpose() + cov;
+  const Eigen::Matrix<double, 6, 6> S_inv = S.inverse();
+  const double nis = y.dot(S_inv * y);
+  if (!(nis <= gate)) return -1.0;
+  const Eigen::Matrix<double, kStates, 6> K = P_ * H.transpose() * S_inv;
+  const Covariance IKH = Covariance::Identity() - K * H;
+  P_ = IKH * P_ * IKH.transpose() + K * cov * K.transpose();
+  correct(K * y);
+  return nis;
+}
+
+Eigen::Isometry3d LegImuEkf::pose() const {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = R_;
+  X.translation() = r_;
+  return X;
+}
+
+Eigen::Matrix<double, 6, 6> LegImuEkf::pose_covariance() const {
+  Eigen::Matrix<double, 6, 6> C;
+  C.block<3, 3>(0, 0) = P_.block<3, 3>(kPhi, kPhi);
+  C.block<3, 3>(0, 3) = P_.block<3, 3>(kPhi, kR);
+  C.block<3, 3>(3, 0) = P_.block<3, 3>(kR, kPhi);
+  C.block<3, 3>(3, 3) = P_.block<3, 3>(kR, kR);
+  return C;
+}
+
+}  // namespace gridwalk::estimate
