@@ -3,7 +3,7 @@ find_package(Simbody REQUIRED)
 find_package(fcl REQUIRED)
 gridwalk_library(sim SOURCES src/scene.cpp src/renderer.cpp src/physics.cpp src/gate_simulation.cpp)
 gridwalk_simbody_sources(src/physics.cpp)
-target_link_libraries(gridwalk_sim PUBLIC gridwalk::core gridwalk::stereo gridwalk::map gridwalk::loco Eigen3::Eigen
+target_link_libraries(gridwalk_sim PUBLIC gridwalk::core gridwalk::stereo gridwalk::map gridwalk::loco gridwalk::estimate gridwalk::odometry Eigen3::Eigen
                       PRIVATE yaml-cpp Threads::Threads ${Simbody_LIBRARIES} fcl)
 target_include_directories(gridwalk_sim SYSTEM PRIVATE ${Simbody_INCLUDE_DIR})
 if(GRIDWALK_BUILD_TESTS)

@@ -793,6 +793,16 @@ TEST_F(CliTest, SimulateWritesTheRunItsMapAndTheFigureData) {
   // it (0.38 to 0.57 m over the paper's run), looking ahead.
   const std::vector<StampedPose> cams = read_tum(path("sim/truth.tum"));
   EXPECT_EQ(static_cast<int>(cams.size()), j["frames"].get<int>());
+  // estimate.tum: the map's poses of the same views; on the truth (the default) the same poses.
+  EXPECT_EQ(j["pose_source"], "truth");
+  const std::vector<StampedPose> map_cams = read_tum(path("sim/estimate.tum"));
+  ASSERT_EQ(map_cams.size(), cams.size());
+  EXPECT_EQ(j["camera_position_rmse_m"].get<double>(), 0.0);
+  for (std::size_t k = 0; k < cams.size(); ++k)
+    EXPECT_LT((map_cams[k].X_WS.translation() - cams[k].X_WS.translation()).norm(), 1e-9);
+  // The legs + IMU estimate runs beside it all the same: a few millimetres off at the end.
+  EXPECT_GT(j["final_position_error_m"].get<double>(), 0.0);
+  EXPECT_LT(j["final_position_error_m"].get<double>(), 0.05);
   std::map<long, std::array<double, 3>> base;  // trace rows by 5 ms tick
   {
     std::istringstream tr(trace);
@@ -991,6 +1001,7 @@ TEST_F(CliTest, SimulateAndSpaceBadInputsAreNamed) {
   expect_bad_input({"simulate", "--out", out, "--map-width", "0"}, {"map-width = 0"});
   expect_bad_input({"simulate", "--out", out, "--band", "4:2"}, {"band far = 2"});
   expect_bad_input({"simulate", "--out", out, "--band", "4"}, {"--band = 4"});
+  expect_bad_input({"simulate", "--out", out, "--pose-source", "gps"}, {"pose source = gps"});
   EXPECT_FALSE(fs::exists(out)) << "the output folder was made for a run that did not start";
   expect_bad_input({"space", "--map", path("nothing.gwm")}, {"nothing.gwm"});
   expect_bad_input({"space", "--map", path("junk.gwm")}, {"junk.gwm"});

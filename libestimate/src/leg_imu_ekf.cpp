@@ -45,6 +45,9 @@ void EkfOptions::validate() const {
   positive("swing-noise", swing_noise);
   positive("slip-speed", slip_speed);
   positive("kinematics-noise", kinematics_noise_m);
+  positive("floor-noise", floor_noise_m);
+  if (std::isinf(floor_height_m))
+    e.add("floor-height", format_number(floor_height_m), "finite or NaN (none)");
   non_negative("contact-force", contact_force_n);
   positive("initial-position", initial_position_m);
   positive("initial-velocity", initial_velocity);
@@ -162,9 +165,26 @@ void LegImuEkf::update_kinematics(const SolesInBase& soles) {
   }
   last_soles_ = soles;
   has_last_soles_ = true;
-  Eigen::Matrix<double, 6, kStates> H = Eigen::Matrix<double, 6, kStates>::Zero();
-  Eigen::Matrix<double, 6, 1> y;
+  // The kinematics of both soles, then the floor under each loaded one that does not slide.
+  const bool floor = !std::isnan(o_.floor_height_m);
+  int n_floor = 0;
+  for (int i = 0; i < 2; ++i)
+    n_floor +=
+        floor && loaded_[static_cast<std::size_t>(i)] && !sliding_[static_cast<std::size_t>(i)];
+  const int M = 6 + n_floor;
+  Eigen::Matrix<double, Eigen::Dynamic, kStates> H =
+      Eigen::Matrix<double, Eigen::Dynamic, kStates>::Zero(M, kStates);
+  Eigen::VectorXd y(M);
+  Eigen::VectorXd noise = Eigen::VectorXd::Constant(M, o_.kinematics_noise_m);
   const Eigen::Matrix3d Rt = R_.transpose();
+  for (int i = 0, row = 6; i < 2; ++i) {
+    const std::size_t f = static_cast<std::size_t>(i);
+    if (!(floor && loaded_[f] && !sliding_[f])) continue;
+    H(row, kP0 + 3 * i + 2) = 1;
+    y(row) = o_.floor_height_m - p_[i].z();
+    noise(row) = o_.floor_noise_m;
+    ++row;
+  }
   for (int i = 0; i < 2; ++i) {
     const Eigen::Vector3d h = Rt * (p_[i] - r_);
     y.segment<3>(3 * i) = soles[static_cast<std::size_t>(i)].translation() - h;
@@ -172,10 +192,9 @@ void LegImuEkf::update_kinematics(const SolesInBase& soles) {
     H.block<3, 3>(3 * i, kPhi) = skew(h);
     H.block<3, 3>(3 * i, kP0 + 3 * i) = Rt;
   }
-  const Eigen::Matrix<double, 6, 6> Rm =
-      Eigen::Matrix<double, 6, 6>::Identity() * o_.kinematics_noise_m * o_.kinematics_noise_m;
-  const Eigen::Matrix<double, 6, 6> S = H * P_ * H.transpose() + Rm;
-  const Eigen::Matrix<double, kStates, 6> K = P_ * H.transpose() * S.inverse();
+  const Eigen::MatrixXd Rm = noise.array().square().matrix().asDiagonal();
+  const Eigen::MatrixXd S = H * P_ * H.transpose() + Rm;
+  const Eigen::Matrix<double, kStates, Eigen::Dynamic> K = P_ * H.transpose() * S.inverse();
   const Covariance IKH = Covariance::Identity() - K * H;
   P_ = IKH * P_ * IKH.transpose() + K * Rm * K.transpose();
   correct(K * y);

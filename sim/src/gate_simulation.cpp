@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "gridwalk/core/error.hpp"
+#include "gridwalk/estimate/leg_kinematics.hpp"
 #include "gridwalk/loco/robot_model.hpp"
 #include "gridwalk/map/map_builder.hpp"
 
@@ -27,7 +28,48 @@ Eigen::Vector3d xy_yaw(const Eigen::Isometry3d& X) {
 
 double round_down_to_cm(double v) { return std::floor(v * 100.0) / 100.0; }
 
+// A planar rigid motion (x, y, yaw) applied to a pose (x, y, yaw), and its inverse.
+Eigen::Vector3d apply_2d(const Eigen::Vector3d& D, const Eigen::Vector3d& p) {
+  const double c = std::cos(D.z()), s = std::sin(D.z());
+  return Eigen::Vector3d(D.x() + c * p.x() - s * p.y(), D.y() + s * p.x() + c * p.y(),
+                         p.z() + D.z());
+}
+Eigen::Vector3d inverse_2d(const Eigen::Vector3d& D) {
+  const double c = std::cos(D.z()), s = std::sin(D.z());
+  return Eigen::Vector3d(-(c * D.x() + s * D.y()), -(-s * D.x() + c * D.y()), -D.z());
+}
+// The planar motion that takes the pair of soles `a` (left, right) onto `b`: their mid points
+// onto each other, turned by the mean of their yaw differences.
+Eigen::Vector3d pair_motion(const Eigen::Vector3d a[2], const Eigen::Vector3d b[2]) {
+  const double yaw = std::atan2(std::sin(b[0].z() - a[0].z()) + std::sin(b[1].z() - a[1].z()),
+                                std::cos(b[0].z() - a[0].z()) + std::cos(b[1].z() - a[1].z()));
+  const Eigen::Vector2d ma = 0.5 * (a[0].head<2>() + a[1].head<2>()),
+                        mb = 0.5 * (b[0].head<2>() + b[1].head<2>());
+  const Eigen::Vector2d t = mb - Eigen::Rotation2Dd(yaw) * ma;
+  return Eigen::Vector3d(t.x(), t.y(), yaw);
+}
+
+double yaw_of(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
+
 }  // namespace
+
+const char* pose_source_name(PoseSource s) {
+  switch (s) {
+    case PoseSource::kEstimated:
+      return "estimated";
+    case PoseSource::kOdometry:
+      return "odometry";
+    case PoseSource::kTruth:
+      return "truth";
+  }
+  return "?";
+}
+
+PoseSource parse_pose_source(const std::string& name) {
+  for (PoseSource s : {PoseSource::kEstimated, PoseSource::kOdometry, PoseSource::kTruth})
+    if (name == pose_source_name(s)) return s;
+  throw InputError("pose source = " + name + " (expected estimated, odometry or truth)");
+}
 
 loco::FreeSpaceGrid free_space_of(const map::DenseGridMap& m, int min_observations, int fill_gaps) {
   loco::FreeSpaceGrid out;
@@ -108,7 +150,15 @@ void GateSimOptions::validate() const {
   if (max_stalled_steps < 1) e.add("max-stalled-steps", std::to_string(max_stalled_steps), ">= 1");
   if (frames_per_step < 1 || frames_per_step > 10)
     e.add("frames-per-step", std::to_string(frames_per_step), "1 to 10");
+  if (!(vision_gate > 0)) e.add("vision-gate", format_number(vision_gate), "> 0");
+  if (!(vision_scale > 0) || !std::isfinite(vision_scale))
+    e.add("vision-scale", format_number(vision_scale), "> 0");
+  if (!(vision_floor_m > 0) || !(vision_floor_rad > 0))
+    e.add("vision-floor",
+          format_number(vision_floor_m) + " m, " + format_number(vision_floor_rad) + " rad", "> 0");
   e.throw_if_any("bad gate simulation options");
+  estimator.validate();
+  vision.validate();
   map.validate();
   camera.validate();
   planner.validate();
@@ -189,9 +239,94 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
   loco::Pattern& pattern = r.pattern;
   pattern = m.generator->generate(start);
   const double dt = pattern.dt;
-  WalkSimulator physics(*m.model, m.scene, o.physics);
+  PhysicsOptions po = o.physics;
+  po.sensors.enabled = true;  // the estimates are made (and reported) whatever the source
+  WalkSimulator physics(*m.model, m.scene, po);
   physics.start(pattern);
   const int camera = physics.link_index(o.camera_link);
+  r.pose_source = pose_source_name(o.pose_source);
+
+  // The robot's own estimate: legs + IMU, with vision (ekf) and without (ekf_odometry), fed with
+  // the sensors as the physics goes on; a model of its own for the kinematics.
+  loco::RobotModel kin_model = loco::RobotModel::load(m.urdf);
+  const estimate::LegKinematics kin(kin_model);
+  const int camera_link = kin_model.require_link(o.camera_link);
+  estimate::EkfOptions eo = o.estimator;
+  eo.gyro_noise_density = po.sensors.gyro_noise_density;
+  eo.gyro_random_walk = po.sensors.gyro_random_walk;
+  eo.accel_noise_density = po.sensors.accel_noise_density;
+  eo.accel_random_walk = po.sensors.accel_random_walk;
+  eo.gravity = po.gravity;
+  estimate::LegImuEkf ekf(eo), ekf_odometry(eo);
+  std::size_t next_sensor = 0;
+  Eigen::Isometry3d X_BC = Eigen::Isometry3d::Identity();  // the camera in the root, now
+  auto feed = [&] {
+    const std::vector<SensorSample>& S = physics.result().sensors;
+    for (; next_sensor < S.size(); ++next_sensor) {
+      const SensorSample& sm = S[next_sensor];
+      const estimate::SolesInBase soles = kin.soles(sm.joints);
+      if (next_sensor == 0) {  // the robot starts where it is told it stands
+        const BaseTruth& t0 = physics.result().truth.front();
+        ekf.reset(sm.t, t0.X_WB, t0.v_WB, soles);
+        ekf_odometry.reset(sm.t, t0.X_WB, t0.v_WB, soles);
+        continue;
+      }
+      const std::array<bool, 2> loaded = {sm.force_left_n > eo.contact_force_n,
+                                          sm.force_right_n > eo.contact_force_n};
+      for (estimate::LegImuEkf* e : {&ekf, &ekf_odometry}) {
+        e->predict(sm.t, sm.gyro, sm.accel, loaded);
+        e->update_kinematics(soles);
+      }
+    }
+    if (!S.empty()) {
+      loco::Posture p = kin_model.zero_posture();
+      p.X_WB = Eigen::Isometry3d::Identity();
+      p.q = S.back().joints;
+      kin_model.set_posture(p);
+      X_BC = kin_model.link_pose(camera_link);
+    }
+  };
+  const bool on_estimate = o.pose_source != PoseSource::kTruth;
+  estimate::LegImuEkf& used = o.pose_source == PoseSource::kOdometry ? ekf_odometry : ekf;
+  // Vision: stereo odometry on every view; its motion between two views corrects the estimate
+  // (applied on the main thread when the estimate is at the later view's time).
+  std::optional<odometry::StereoOdometry> vo;
+  if (o.pose_source == PoseSource::kEstimated)
+    vo.emplace(o.camera.calibration().rectified_geometry(), o.vision);
+  std::optional<odometry::OdometryFrame> vo_pending;
+  bool vo_has_previous = false;
+  Eigen::Isometry3d vo_previous_0C = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d previous_WB = Eigen::Isometry3d::Identity(), previous_BC = X_BC;
+  Eigen::Isometry3d view_BC = X_BC;  // the camera in the root at the pending view
+  auto apply_vision = [&] {
+    if (!vo_pending) return;
+    const odometry::OdometryFrame fr = *vo_pending;
+    vo_pending.reset();
+    if (!fr.tracked) {
+      ++r.vision_lost;
+      vo_has_previous = false;
+      return;
+    }
+    if (vo_has_previous) {
+      const Eigen::Isometry3d step_C = vo_previous_0C.inverse() * fr.X_0C;
+      const Eigen::Isometry3d X_WB_meas = previous_WB * previous_BC * step_C * view_BC.inverse();
+      const Eigen::Matrix3d R_BC = view_BC.linear(), R_WC = X_WB_meas.linear() * R_BC;
+      Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Zero();
+      cov.block<3, 3>(0, 0) = R_BC * fr.covariance.block<3, 3>(0, 0) * R_BC.transpose();
+      cov.block<3, 3>(3, 3) = R_WC * fr.covariance.block<3, 3>(3, 3) * R_WC.transpose();
+      cov *= o.vision_scale;
+      cov.block<3, 3>(0, 0).diagonal().array() += o.vision_floor_rad * o.vision_floor_rad;
+      cov.block<3, 3>(3, 3).diagonal().array() += o.vision_floor_m * o.vision_floor_m;
+      if (ekf.update_pose(X_WB_meas, cov, o.vision_gate) >= 0)
+        ++r.vision_updates;
+      else
+        ++r.vision_rejected;
+    }
+    vo_has_previous = true;
+    vo_previous_0C = fr.X_0C;
+    previous_WB = ekf.pose();
+    previous_BC = view_BC;
+  };
 
   loco::PlannerState state;
   state.left = start.left_start;
@@ -211,32 +346,57 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
   auto wait_for_views = [&] {
     if (pending.valid()) pending.get();  // (rethrows what the worker threw)
   };
-  auto see = [&](const Eigen::Isometry3d& X_WC, std::uint64_t index, double t_view) {
+  // One view: rendered at the camera's true pose, mapped at the pose the robot thinks it has.
+  struct View {
+    std::uint64_t index = 0;
+    double t = 0;
+    Eigen::Isometry3d X_WC, X_WC_map, X_WB_estimate, X_WB_odometry, X_WB_truth;
+  };
+  auto see = [&](const View& v) {
     double t0 = now_s();
-    const RenderedFrame f = m.renderer->render_stereo(X_WC, index);
+    const RenderedFrame f = m.renderer->render_stereo(v.X_WC, v.index);
     double t1 = now_s();
     r.times.render_s += t1 - t0;
+    if (vo) vo_pending = vo->track(f.left, f.right);
+    double t_vo = now_s();
+    r.times.vision_s += t_vo - t1;
     map::DepthFrame frame;
-    const Status status = m.stereo->compute(f.left, f.right, X_WC, &frame);
+    const Status status = m.stereo->compute(f.left, f.right, v.X_WC_map, &frame);
     double t2 = now_s();
-    r.times.stereo_s += t2 - t1;
+    r.times.stereo_s += t2 - t_vo;
     if (status && m.map->add(frame)) {
       ++r.frames;
-      r.cameras.push_back({t_view, X_WC});
+      r.cameras.push_back({v.t, v.X_WC});
+      r.camera_estimates.push_back({v.t, v.X_WC_map});
+      r.base_estimates.push_back({v.t, v.X_WB_estimate});
+      r.base_odometry.push_back({v.t, v.X_WB_odometry});
+      r.base_truth.push_back({v.t, v.X_WB_truth});
     }
     r.times.map_s += now_s() - t2;
   };
+  // The view now (after the estimate took the last view's vision and the sensors since).
+  auto view_now = [&] {
+    apply_vision();
+    feed();
+    View v;
+    v.index = frame_index++;
+    v.t = physics.time();
+    v.X_WC = physics.link_pose(camera);
+    v.X_WC_map = on_estimate ? used.pose() * X_BC : v.X_WC;
+    v.X_WB_estimate = ekf.pose();
+    v.X_WB_odometry = ekf_odometry.pose();
+    v.X_WB_truth = physics.result().truth.back().X_WB;
+    view_BC = X_BC;
+    return v;
+  };
   auto perceive = [&](std::uint64_t /*decision*/) {
     wait_for_views();
-    see(physics.link_pose(camera), frame_index++, physics.time());
+    see(view_now());
   };
   auto perceive_later = [&] {
     wait_for_views();
-    const Eigen::Isometry3d X_WC = physics.link_pose(camera);
-    const std::uint64_t index = frame_index++;
-    const double t_view = physics.time();
-    pending =
-        std::async(std::launch::async, [&see, X_WC, index, t_view] { see(X_WC, index, t_view); });
+    const View v = view_now();
+    pending = std::async(std::launch::async, [&see, v] { see(v); });
   };
   for (std::uint64_t decision = 0;; ++decision) {
     // See: the head cameras' pair from the simulated robot, stereo, the map.
@@ -254,9 +414,27 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
                        static_cast<std::size_t>(std::max(
                            0L, std::lround(T / dt) - static_cast<long>(pattern.first_index))));
     const loco::PatternSample& at = pattern.samples[k];
-    state.left = xy_yaw(at.X_WLsole);
-    state.right = xy_yaw(at.X_WRsole);
+    const Eigen::Vector3d pattern_soles[2] = {xy_yaw(at.X_WLsole), xy_yaw(at.X_WRsole)};
+    // On the estimate: the planner starts from the soles where the robot thinks they will be
+    // (the pattern's at T, moved by the planar motion between the pattern's soles now and the
+    // estimated ones: the estimated root through the encoders' kinematics); its steps go back
+    // into the pattern's frame by the inverse motion.
+    Eigen::Vector3d to_world(0, 0, 0);
+    if (on_estimate) {
+      const estimate::SolesInBase soles = kin.soles(physics.result().sensors.back().joints);
+      const Eigen::Vector3d estimated[2] = {xy_yaw(used.pose() * soles[0]),
+                                            xy_yaw(used.pose() * soles[1])};
+      const loco::PatternSample& now = pattern.samples[std::min(
+          pattern.samples.size() - 1,
+          static_cast<std::size_t>(std::max(
+              0L, std::lround(physics.time() / dt) - static_cast<long>(pattern.first_index))))];
+      const Eigen::Vector3d pattern_now[2] = {xy_yaw(now.X_WLsole), xy_yaw(now.X_WRsole)};
+      to_world = pair_motion(pattern_now, estimated);
+    }
+    state.left = apply_2d(to_world, pattern_soles[0]);
+    state.right = apply_2d(to_world, pattern_soles[1]);
     const loco::StepPlan plan = m.planner->plan(state, free);
+    const Eigen::Vector3d to_pattern = inverse_2d(to_world);
     for (const loco::ProfilePoint& pt : plan.profile) {
       const long key = std::lround(pt.x / free.resolution);
       space[key] = SpaceRecord{pt.x, pt.y, pt.free_height, pt.free_width, pt.left, pt.right};
@@ -292,8 +470,13 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
     loco::WalkPlan rest;
     rest.stand_before_s = decision == 0 ? o.stand_before_s : 0;
     rest.stand_after_s = o.stand_after_s;
-    if (!stalled_out)
-      for (const loco::PlannedStep& s : plan.steps) rest.steps.push_back(s.spec);
+    if (!stalled_out) {
+      for (const loco::PlannedStep& s : plan.steps) {
+        loco::StepSpec spec = s.spec;
+        spec.to = apply_2d(to_pattern, spec.to);
+        rest.steps.push_back(spec);
+      }
+    }
     const loco::Continuation from{&pattern, k};
     loco::Pattern cont;
     bool unwalkable = stalled_out;
@@ -381,6 +564,21 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
   for (const Gate& g : m.scene.gates) {
     if (lo.x() > g.x + g.thickness) ++r.gates_passed;
   }
+  feed();
+  const Eigen::Isometry3d X_WB_end = physics.result().truth.back().X_WB;
+  r.final_position_error_m = (ekf.pose().translation() - X_WB_end.translation()).norm();
+  r.odometry_final_position_error_m =
+      (ekf_odometry.pose().translation() - X_WB_end.translation()).norm();
+  if (o.pose_source == PoseSource::kOdometry)
+    r.final_position_error_m = r.odometry_final_position_error_m;
+  double sq = 0;
+  for (std::size_t k = 0; k < r.cameras.size(); ++k) {
+    const Eigen::Isometry3d &a = r.cameras[k].X_WS, &b = r.camera_estimates[k].X_WS;
+    sq += (a.translation() - b.translation()).squaredNorm();
+    const double yaw = std::remainder(yaw_of(b.linear()) - yaw_of(a.linear()), 2 * M_PI);
+    r.camera_yaw_error_max_deg = std::max(r.camera_yaw_error_max_deg, std::abs(yaw) * 180 / M_PI);
+  }
+  if (!r.cameras.empty()) r.camera_position_rmse_m = std::sqrt(sq / r.cameras.size());
   r.physics = physics.finish();
   r.fell = r.physics.fell;
   r.fall_reason = r.physics.fall_reason;

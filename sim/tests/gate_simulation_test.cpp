@@ -536,3 +536,94 @@ TEST(SceneRunTest, ImpassableVariantsStopUntouchedBeforeTheObstacleSayingWhere) 
 
 }  // namespace
 }  // namespace gridwalk::sim
+
+namespace gridwalk::sim {
+namespace {
+
+// The loop on the robot's own estimate (issue: no ground-truth pose): the map's views at the
+// estimated camera pose, the plans from the estimated soles. Scored against the truth the
+// physics keeps: the camera's error over the views, the root's at the end, and the legs + IMU
+// alone beside it.
+void print_estimate(const char* what, const GateSimResult& r) {
+  std::printf(
+      "%s (%s): gates %d/%d, goal %d, contacts %d, clearance %.3f m (%s), camera RMSE %.4f m, "
+      "yaw max %.3f deg, final %.4f m (legs + IMU alone %.4f m), vision %d taken, %d gated, %d "
+      "lost\n",
+      what, r.pose_source.c_str(), r.gates_passed, r.gates_total, r.goal_reached, r.scene_contacts,
+      r.min_clearance_m, r.physics.min_clearance_link.c_str(), r.camera_position_rmse_m,
+      r.camera_yaw_error_max_deg, r.final_position_error_m, r.odometry_final_position_error_m,
+      r.vision_updates, r.vision_rejected, r.vision_lost);
+}
+
+// Camera errors recomputed from the poses the run reports (an independent check of the
+// summary's figures).
+double camera_rmse(const GateSimResult& r) {
+  double sq = 0;
+  for (std::size_t k = 0; k < r.cameras.size(); ++k)
+    sq +=
+        (r.cameras[k].X_WS.translation() - r.camera_estimates[k].X_WS.translation()).squaredNorm();
+  return std::sqrt(sq / static_cast<double>(r.cameras.size()));
+}
+
+TEST(EstimatedPoseTest, ThePapersGatesOnTheRobotsOwnEstimate) {
+  GateSimOptions o;
+  o.pose_source = PoseSource::kEstimated;
+  GateSimulation sim(paper_gate_room(), o);
+  const GateSimResult r = sim.run();
+  print_estimate("paper gates", r);
+  expect_passed(r, 3);
+  ASSERT_EQ(r.cameras.size(), r.camera_estimates.size());
+  ASSERT_EQ(static_cast<int>(r.cameras.size()), r.frames);
+  EXPECT_NEAR(camera_rmse(r), r.camera_position_rmse_m, 1e-9);
+  // Measured 0.023 m, 0.26 deg, 0.042 m; the legs + IMU alone 0.37 m (the issue's targets, 1 cm
+  // and 2 cm, need the map registration still to come).
+  EXPECT_LT(r.camera_position_rmse_m, 0.04);
+  EXPECT_LT(r.camera_yaw_error_max_deg, 0.6);
+  EXPECT_LT(r.final_position_error_m, 0.08);
+  EXPECT_GT(r.odometry_final_position_error_m, 3 * r.final_position_error_m);
+  EXPECT_GT(r.vision_updates, 150);
+  EXPECT_LT(r.vision_rejected + r.vision_lost, r.vision_updates / 10);
+}
+
+// A held-out scene on the estimate: an opening 0.4 m off the path (steering into it and back),
+// and on the legs + IMU alone, whose heading drifts.
+TEST(EstimatedPoseTest, AnOffsetOpeningOnTheEstimateAndOnTheLegsAndImuAlone) {
+  for (const PoseSource source : {PoseSource::kEstimated, PoseSource::kOdometry}) {
+    Scene s;
+    s.gates.push_back(board(4.0, {Opening{1.0, 1.6, 0.4, 0.0}}));
+    s.boxes.push_back(box(10.0, -3.0, 0.0, 10.2, 3.0, 3.0));
+    GateSimOptions o;
+    o.map_min.y() = -1.5;
+    o.map_max.y() = 1.5;
+    o.map_max.x() = 7.5;
+    o.max_time_s = 90;
+    o.pose_source = source;
+    GateSimulation sim(s, o);
+    const GateSimResult r = sim.run();
+    print_estimate("opening 0.4 m left", r);
+    expect_passed(r, 1);
+    EXPECT_EQ(r.pose_source, pose_source_name(source));
+    if (source == PoseSource::kEstimated) {
+      EXPECT_LT(r.camera_position_rmse_m, 0.03);
+      EXPECT_LT(r.final_position_error_m, 0.05);
+      EXPECT_EQ(r.vision_lost, 0);
+    } else {
+      EXPECT_EQ(r.vision_updates, 0);
+      EXPECT_NEAR(r.final_position_error_m, r.odometry_final_position_error_m, 1e-12);
+    }
+  }
+}
+
+TEST(EstimatedPoseTest, PoseSourcesAreNamed) {
+  EXPECT_EQ(parse_pose_source("odometry"), PoseSource::kOdometry);
+  EXPECT_STREQ(pose_source_name(PoseSource::kTruth), "truth");
+  try {
+    parse_pose_source("gps");
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("pose source = gps"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace gridwalk::sim

@@ -40,6 +40,7 @@ struct SimulateArgs {
   std::vector<double> goal;  // x[, y]
   std::string band;          // near:far (empty: the paper's)
   std::optional<double> friction;
+  std::string pose_source = "truth";
   bool no_stabilizer = false;
   bool no_report = false;
 };
@@ -62,6 +63,7 @@ int run_simulate(const SimulateArgs& a) {
   o.physics.scheme = a.scheme;
   o.physics.fixed_step_s = a.step;
   if (a.friction) o.physics.set_friction(*a.friction);
+  o.pose_source = sim::parse_pose_source(a.pose_source);
   o.fill_gaps = a.fill_gaps;
   o.map_max.x() = a.map_end;
   if (!(a.map_width > 0) || !std::isfinite(a.map_width))
@@ -145,12 +147,13 @@ int run_simulate(const SimulateArgs& a) {
   write_bytes_atomically((out / "fig13_gates.csv").string(), gates.str());
   write_bytes_atomically((out / "scene.yaml").string(), sim::format_scene(scene));
   write_tum((out / "truth.tum").string(), r.cameras);  // the mapped views' true camera poses
+  write_tum((out / "estimate.tum").string(), r.camera_estimates);  // ... and the map's
 
   const double physics_s = r.times.physics_s;
   const double total = r.wall_time_s > 0 ? r.wall_time_s : 1;
   // What the stages do not account for: free space, bookkeeping, progress.
-  const double staged = r.times.render_s + r.times.stereo_s + r.times.map_s + r.times.plan_s +
-                        r.times.pattern_s + physics_s;
+  const double staged = r.times.render_s + r.times.vision_s + r.times.stereo_s + r.times.map_s +
+                        r.times.plan_s + r.times.pattern_s + physics_s;
   const double other_s = std::max(0.0, total - staged);
   // The views during a step overlap the physics: shares are of the stages' sum (with other).
   const double share_of = std::max(1e-9, staged + other_s);
@@ -180,12 +183,21 @@ int run_simulate(const SimulateArgs& a) {
       {"static_friction", o.physics.static_friction},
       {"dynamic_friction", o.physics.dynamic_friction},
       {"map_band_m", {o.map.band_near_m, o.map.band_far_m}},
+      {"pose_source", r.pose_source},
+      {"camera_position_rmse_m", r.camera_position_rmse_m},
+      {"camera_yaw_error_max_deg", r.camera_yaw_error_max_deg},
+      {"final_position_error_m", r.final_position_error_m},
+      {"odometry_final_position_error_m", r.odometry_final_position_error_m},
+      {"vision_updates", r.vision_updates},
+      {"vision_rejected", r.vision_rejected},
+      {"vision_lost", r.vision_lost},
       {"frames", r.frames},
       {"sim_time_s", r.sim_time_s},
       {"wall_time_s", r.wall_time_s},
       {"real_time_factor", r.sim_time_s / total},
       {"stage_wall_s",
        {{"render", r.times.render_s},
+        {"vision", r.times.vision_s},
         {"stereo", r.times.stereo_s},
         {"map", r.times.map_s},
         {"plan", r.times.plan_s},
@@ -195,6 +207,7 @@ int run_simulate(const SimulateArgs& a) {
       {"stage_overlap_s", std::max(0.0, staged - total)},
       {"stage_share",
        {{"render", r.times.render_s / share_of},
+        {"vision", r.times.vision_s / share_of},
         {"stereo", r.times.stereo_s / share_of},
         {"map", r.times.map_s / share_of},
         {"plan", r.times.plan_s / share_of},
@@ -343,10 +356,10 @@ void add_sim_commands(CLI::App& app) {
       "the gate simulation: rendered stereo -> map -> movable space -> steps -> pattern -> "
       "Simbody walk, in a closed loop");
   sub->add_option("--scene", a->scene, "scene YAML (default: the paper's three gates)");
-  sub->add_option(
-         "--out", a->out,
-         "output folder: summary.json, map.bt, occupied.pcd, map.gwm, trace.csv, "
-         "pattern.csv, footsteps.csv, postures.json, fig13_*.csv, truth.tum, report/index.html")
+  sub->add_option("--out", a->out,
+                  "output folder: summary.json, map.bt, occupied.pcd, map.gwm, trace.csv, "
+                  "pattern.csv, footsteps.csv, postures.json, fig13_*.csv, truth.tum, "
+                  "estimate.tum, report/index.html")
       ->required();
   sub->add_option("--robot", a->robot, "robot URDF (default: the project's gridwalker)");
   sub->add_option("--max-time", a->max_time, "simulated time limit [s]")->capture_default_str();
@@ -383,6 +396,10 @@ void add_sim_commands(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--fill-gaps", a->fill_gaps,
                   "Unknown streaks up to this many cells between free cells count as free (0: off)")
+      ->capture_default_str();
+  sub->add_option("--pose-source", a->pose_source,
+                  "where the robot thinks it is, for the map's views and the plans: estimated "
+                  "(legs + IMU + stereo odometry), odometry (legs + IMU) or truth")
       ->capture_default_str();
   sub->add_option("--friction", a->friction,
                   "the soles' friction coefficient MU: static MU, dynamic 0.8 MU (default 1.0)");

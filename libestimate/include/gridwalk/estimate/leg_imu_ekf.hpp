@@ -31,6 +31,10 @@ struct EkfOptions {
   double slip_speed = 0.05;  //!< [m/s]
   /// The kinematic measurement's noise (encoders through the legs, link lengths) [m].
   double kinematics_noise_m = 0.003;
+  /// A loaded sole stands on a level floor at this height (a flat-ground prior: it makes the
+  /// height and the tilt observable from the legs), with this noise [m]; NaN: no such prior.
+  double floor_height_m = 0.0;
+  double floor_noise_m = 0.002;
   /// A sole bears load above this normal force [N].
   double contact_force_n = 60.0;
   /// The initial uncertainty: position [m], velocity [m/s], roll/pitch and yaw [rad], and the

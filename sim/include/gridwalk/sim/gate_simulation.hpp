@@ -12,15 +12,28 @@
 #include <vector>
 
 #include "gridwalk/core/tum.hpp"
+#include "gridwalk/estimate/leg_imu_ekf.hpp"
 #include "gridwalk/loco/pattern_generator.hpp"
 #include "gridwalk/loco/step_planner.hpp"
 #include "gridwalk/map/dense_map.hpp"
 #include "gridwalk/map/stereo_depth.hpp"
+#include "gridwalk/odometry/stereo_odometry.hpp"
 #include "gridwalk/sim/physics.hpp"
 #include "gridwalk/sim/renderer.hpp"
 #include "gridwalk/sim/scene.hpp"
 
 namespace gridwalk::sim {
+
+/// Where the robot thinks it is (issue: the closed loop with no ground-truth pose): the camera
+/// pose the map takes each view at, the soles the planner starts from.
+enum class PoseSource {
+  kEstimated,  //!< legs + IMU (estimate::LegImuEkf) corrected by stereo odometry's motion
+  kOdometry,   //!< legs + IMU alone
+  kTruth,      //!< the simulation's truth (the map at the true camera, plans from the pattern)
+};
+const char* pose_source_name(PoseSource s);
+/// "estimated", "odometry" or "truth". @throws InputError naming the value.
+PoseSource parse_pose_source(const std::string& name);
 
 struct GateSimOptions {
   std::string robot_urdf;  //!< empty: the project's robot
@@ -55,6 +68,15 @@ struct GateSimOptions {
     p.standard_height_m = 1.65;
     return p;
   }();
+  PoseSource pose_source = PoseSource::kTruth;  //!< (estimated when it meets its targets)
+  estimate::EkfOptions estimator;               //!< its IMU noise: physics.sensors'
+  odometry::OdometryOptions vision;             //!< the stereo odometry that corrects it
+  /// A view's motion from stereo odometry is taken when its normalised innovation squared (6
+  /// degrees of freedom) is below this; its covariance is the odometry's times vision_scale,
+  /// with floors of vision_floor_m and vision_floor_rad.
+  double vision_gate = 30.0;
+  double vision_scale = 2.0;
+  double vision_floor_m = 3e-4, vision_floor_rad = 5e-4;
   /// Stereo views per step: one where each step is planned, the others during the step.
   int frames_per_step = 4;
   loco::PlannerOptions planner;  //!< goal_x_m: < 0 (default) is the map's far end less the
@@ -98,6 +120,7 @@ struct SpaceRecord {
 
 struct StageTimes {
   double render_s = 0, stereo_s = 0, map_s = 0, plan_s = 0, pattern_s = 0, physics_s = 0;
+  double vision_s = 0;  //!< stereo odometry (pose source estimated)
 };
 
 struct GateSimResult {
@@ -115,6 +138,14 @@ struct GateSimResult {
   int frames = 0;  //!< stereo pairs mapped
   /// The left camera's true pose at each mapped pair (stamp: simulated time [s]).
   std::vector<StampedPose> cameras;
+  /// ... and where the robot thought it was (the map's pose of each view), with the root's
+  /// estimate and the legs + IMU alone (without vision) at each view.
+  std::vector<StampedPose> camera_estimates, base_estimates, base_odometry, base_truth;
+  std::string pose_source;
+  double camera_position_rmse_m = 0, camera_yaw_error_max_deg = 0;
+  double final_position_error_m = 0;           //!< the root's estimate against the truth
+  double odometry_final_position_error_m = 0;  //!< the legs + IMU alone's
+  int vision_updates = 0, vision_rejected = 0, vision_lost = 0;
   StageTimes times;
   std::vector<StepRecord> steps;
   std::vector<SpaceRecord> space;
