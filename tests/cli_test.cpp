@@ -800,6 +800,25 @@ TEST_F(CliTest, SimulateWritesTheRunItsMapAndTheFigureData) {
   EXPECT_EQ(j["camera_position_rmse_m"].get<double>(), 0.0);
   for (std::size_t k = 0; k < cams.size(); ++k)
     EXPECT_LT((map_cams[k].X_WS.translation() - cams[k].X_WS.translation()).norm(), 1e-9);
+  // paths.csv: the root at every view, its errors the distances between its columns.
+  {
+    std::istringstream pc(read_file(path("sim/paths.csv")));
+    std::string line;
+    std::getline(pc, line);
+    EXPECT_EQ(line.rfind("t_s,true_x_m,true_y_m,true_z_m,estimate_x_m", 0), 0u) << line;
+    std::size_t n_rows = 0;
+    while (std::getline(pc, line)) {
+      std::vector<double> v;
+      std::istringstream f(line);
+      for (std::string cell; std::getline(f, cell, ',');) v.push_back(std::stod(cell));
+      ASSERT_EQ(v.size(), 12u) << line;
+      const Eigen::Vector3d t(v[1], v[2], v[3]), e(v[4], v[5], v[6]), o(v[7], v[8], v[9]);
+      EXPECT_NEAR(v[10], (e - t).norm(), 1e-6);
+      EXPECT_NEAR(v[11], (o - t).norm(), 1e-6);
+      ++n_rows;
+    }
+    EXPECT_EQ(n_rows, cams.size());
+  }
   // The legs + IMU estimate runs beside it all the same: a few millimetres off at the end.
   EXPECT_GT(j["final_position_error_m"].get<double>(), 0.0);
   EXPECT_LT(j["final_position_error_m"].get<double>(), 0.05);
@@ -856,8 +875,9 @@ TEST_F(CliTest, SimulateReportOpensInHeadlessChromium) {
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["report_failures"].size(), 0u) << j.dump();
-  EXPECT_EQ(j["report_figures"], 6);
-  for (const char* f : {"fig13", "zmp_com", "attitude", "snapshots", "map_cells", "map_slices"}) {
+  EXPECT_EQ(j["report_figures"], 8);
+  for (const char* f : {"fig13", "fig13_top", "paths", "zmp_com", "attitude", "snapshots",
+                        "map_cells", "map_slices"}) {
     const cv::Mat png = cv::imread(path(std::string("sim/report/") + f + ".png"));
     EXPECT_GT(png.cols, 600) << f;
     EXPECT_GT(png.rows, 300) << f;

@@ -339,6 +339,105 @@ Figure plot_fig13(const std::string& run, const std::string& dir) {
               std::to_string(scene.gates.size()) + " openings (blue boxes)."};
 }
 
+Figure plot_fig13_top(const std::string& run, const std::string& dir) {
+  make_dir(dir);
+  const sim::Scene scene = sim::load_scene(path_in(run, "scene.yaml"));
+  const Table space = Table::read(path_in(run, "fig13_space.csv"));
+  const Table steps = Table::read(path_in(run, "fig13_steps.csv"));
+  const std::vector<double>& sy = steps.column("y_m");
+  (void)space.column("left_y_m");
+  (void)space.column("right_y_m");
+  const double x_max = std::max(space.rows() ? space.column("x_m").back() : 1.0,
+                                steps.rows() ? steps.column("x_m").back() + 0.5 : 1.0);
+  std::ostringstream gp, walls;
+  int obj = 1;
+  double y_lo = -1.0, y_hi = 1.0;
+  for (const sim::Gate& g : scene.gates) {
+    // The board's solid parts across, at its height of the walking robot (below 1 m).
+    for (const sim::Box& b : g.parts()) {
+      if (b.min.z() > 1.0) continue;
+      walls << "set object " << obj++ << " rectangle from " << b.min.x() << "," << b.min.y()
+            << " to " << b.max.x() << "," << b.max.y()
+            << " fs solid 0.6 noborder fc rgb '#1f4e9c'\n";
+    }
+    y_lo = std::min(y_lo, g.board_center_y - 0.5 * g.board_width);
+    y_hi = std::max(y_hi, g.board_center_y + 0.5 * g.board_width);
+  }
+  for (const sim::Box& b : scene.boxes) {
+    if (b.min.z() > 1.0 || b.max.x() > x_max + 1) continue;
+    walls << "set object " << obj++ << " rectangle from " << b.min.x() << "," << b.min.y() << " to "
+          << b.max.x() << "," << b.max.y() << " fs solid 0.6 noborder fc rgb '#1f4e9c'\n";
+  }
+  const double half = std::min(1.6, std::max(std::abs(y_lo), std::abs(y_hi)));
+  const std::string sp = quoted(fs::absolute(path_in(run, "fig13_space.csv")).string());
+  const std::string st = quoted(fs::absolute(path_in(run, "fig13_steps.csv")).string());
+  gp << "set datafile separator ','; set datafile columnheaders\n"
+     << "set title 'The movable space from above: the free run across the path (Fig. 13)'\n"
+     << "set xrange [0:" << x_max << "]; set yrange [" << -half << ":" << half << "]\n"
+     << "set grid; set key outside bottom center horizontal\n"
+     << "set xlabel 'x [m]'; set ylabel 'y (left) [m]'\n"
+     << walls.str() << "plot " << sp
+     << " using 'x_m':'right_y_m':'left_y_m' with filledcurves fc rgb '#f4c7c3' fs transparent "
+        "solid 0.6 title 'free run at the robot height (map)', "
+     << sp << " using 'x_m':'y_m' with lines lw 1 dt 2 lc rgb '#d62728' title 'planned path', "
+     << st
+     << " using 'x_m':'y_m' with linespoints pt 7 ps 0.6 lw 2 lc rgb '#2ca02c' title "
+        "'steps walked (mid-soles)', NaN with boxes fs solid 0.6 fc rgb '#1f4e9c' title "
+        "'boards and boxes (true, below 1 m)'\n";
+  plot(gp.str(), path_in(dir, "fig13_top"), 1400, 700, dir);
+  double y_min = 0, y_max = 0;
+  for (double v : sy) y_min = std::min(y_min, v), y_max = std::max(y_max, v);
+  return {"fig13_top", "Fig. 13 from above: the free run around the path walked",
+          "The free run across the path that holds the robot at its height, slice by slice as "
+          "the map showed it (red band), the steps' mid-soles points (green: " +
+              std::to_string(steps.rows()) + " steps, y from " + num(y_min, 3) + " to " +
+              num(y_max, 3) + " m) and the scene's solids below 1 m (blue)."};
+}
+
+Figure plot_paths(const std::string& run, const std::string& dir) {
+  make_dir(dir);
+  const Table paths = Table::read(path_in(run, "paths.csv"));
+  const std::vector<double>& e = paths.column("estimate_error_m");
+  const std::vector<double>& o = paths.column("odometry_error_m");
+  (void)paths.column("true_x_m");
+  if (paths.rows() == 0) throw InputError(path_in(run, "paths.csv") + ": no rows");
+  const std::string p = quoted(fs::absolute(path_in(run, "paths.csv")).string());
+  // With the truth as the pose source the map and the plans used the truth; the estimate (legs
+  // + IMU then) ran beside it.
+  const std::string source = read_json(path_in(run, "summary.json")).value("pose_source", "");
+  const std::string used = source == "truth" ? "estimate (beside; the map used the truth)"
+                                             : "estimate (the map and the plans used it)";
+  std::ostringstream gp;
+  gp << "set datafile separator ','; set datafile columnheaders\n"
+     << "set multiplot layout 2,1 title 'Where the robot thought it was: the root at each view'\n"
+     << "set grid; set key outside right top\n"
+     << "set xlabel 'x [m]'; set ylabel 'y (left) [m]'\n"
+     << "plot " << p
+     << " using 'true_x_m':'true_y_m' with lines lw 3 lc rgb '#1f4e9c' title "
+        "'truth', "
+     << p << " using 'estimate_x_m':'estimate_y_m' with lines lw 2 lc rgb '#d62728' title '" << used
+     << "', " << p
+     << " using 'odometry_x_m':'odometry_y_m' with lines lw 2 dt 2 lc rgb '#2ca02c' title "
+        "'legs + IMU alone'\n"
+     << "set xlabel 't [s]'; set ylabel 'position error [m]'\n"
+     << "plot " << p
+     << " using 't_s':'estimate_error_m' with lines lw 2 lc rgb '#d62728' title "
+        "'estimate', "
+     << p
+     << " using 't_s':'odometry_error_m' with lines lw 2 dt 2 lc rgb '#2ca02c' title "
+        "'legs + IMU alone'\n"
+     << "unset multiplot\n";
+  plot(gp.str(), path_in(dir, "paths"), 1400, 900, dir);
+  const double e_max = *std::max_element(e.begin(), e.end());
+  const double o_max = *std::max_element(o.begin(), o.end());
+  return {"paths", "Where the robot thought it was",
+          "The root's true path, the estimate the map and the plans used, and the legs + IMU "
+          "alone, at the " +
+              std::to_string(paths.rows()) + " mapped views; largest errors " + num(e_max, 3) +
+              " m (estimate, " + num(e.back(), 3) + " m at the end) and " + num(o_max, 3) +
+              " m (legs + IMU alone)."};
+}
+
 Figure plot_zmp_com(const std::string& run, const std::string& dir) {
   make_dir(dir);
   const Table pattern = Table::read(path_in(run, "pattern.csv"));

@@ -216,6 +216,9 @@ ReportResult write_gate_report(const std::string& run) {
     }
   };
   attempt("Fig. 13", [&] { return plot_fig13(run, dir); });
+  attempt("Fig. 13 from above", [&] { return plot_fig13_top(run, dir); });
+  if (fs::exists(fs::path(run) / "paths.csv"))  // (run folders from before it was written)
+    attempt("paths", [&] { return plot_paths(run, dir); });
   attempt("ZMP and CoM", [&] { return plot_zmp_com(run, dir); });
   attempt("attitude", [&] { return plot_attitude(run, dir); });
   attempt("snapshots", [&] { return plot_snapshots(run, dir, 8); });

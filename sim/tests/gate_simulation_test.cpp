@@ -614,6 +614,21 @@ TEST(EstimatedPoseTest, AnOffsetOpeningOnTheEstimateAndOnTheLegsAndImuAlone) {
   }
 }
 
+// The slippery floor (friction 0.4; 3.6 mm of slip a step): the paper's gates untouched
+// on the estimate, within 5 cm at the end, while the legs + IMU alone drift further.
+TEST(EstimatedPoseTest, ThePapersGatesOnASlipperyFloor) {
+  GateSimOptions o;
+  o.pose_source = PoseSource::kEstimated;
+  o.physics.set_friction(0.4);
+  GateSimulation sim(paper_gate_room(), o);
+  const GateSimResult r = sim.run();
+  print_estimate("paper gates, friction 0.4", r);
+  expect_passed(r, 3);
+  EXPECT_LT(r.final_position_error_m, 0.05);                                   // 0.043 m
+  EXPECT_GT(r.odometry_final_position_error_m, 2 * r.final_position_error_m);  // 0.26 m
+  EXPECT_GT(r.physics.max_slip_m, 0.002);
+}
+
 TEST(EstimatedPoseTest, PoseSourcesAreNamed) {
   EXPECT_EQ(parse_pose_source("odometry"), PoseSource::kOdometry);
   EXPECT_STREQ(pose_source_name(PoseSource::kTruth), "truth");

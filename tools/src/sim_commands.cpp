@@ -148,6 +148,21 @@ int run_simulate(const SimulateArgs& a) {
   write_bytes_atomically((out / "scene.yaml").string(), sim::format_scene(scene));
   write_tum((out / "truth.tum").string(), r.cameras);  // the mapped views' true camera poses
   write_tum((out / "estimate.tum").string(), r.camera_estimates);  // ... and the map's
+  {  // The root at each view: true, estimated, legs + IMU alone (the report's paths figure).
+    std::ostringstream paths;
+    paths << std::setprecision(9)
+          << "t_s,true_x_m,true_y_m,true_z_m,estimate_x_m,estimate_y_m,estimate_z_m,odometry_x_m,"
+             "odometry_y_m,odometry_z_m,estimate_error_m,odometry_error_m\n";
+    for (std::size_t k = 0; k < r.base_truth.size(); ++k) {
+      const Eigen::Vector3d t = r.base_truth[k].X_WS.translation(),
+                            e = r.base_estimates[k].X_WS.translation(),
+                            l = r.base_odometry[k].X_WS.translation();
+      paths << r.base_truth[k].stamp << ',' << t.x() << ',' << t.y() << ',' << t.z() << ',' << e.x()
+            << ',' << e.y() << ',' << e.z() << ',' << l.x() << ',' << l.y() << ',' << l.z() << ','
+            << (e - t).norm() << ',' << (l - t).norm() << '\n';
+    }
+    write_bytes_atomically((out / "paths.csv").string(), paths.str());
+  }
 
   const double physics_s = r.times.physics_s;
   const double total = r.wall_time_s > 0 ? r.wall_time_s : 1;

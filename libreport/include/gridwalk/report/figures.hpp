@@ -61,6 +61,12 @@ Figure plot_trajectory(const std::vector<Eigen::Vector3d>& estimate,
 /// Fig. 13: free height and width along the path from the map, the robot's at each step, the
 /// true openings as boxes.
 Figure plot_fig13(const std::string& run_dir, const std::string& dir);
+/// Fig. 13 from above: the free run across the path at each slice (its left and right edges)
+/// around the path the steps walked, the openings' true edges at the boards.
+Figure plot_fig13_top(const std::string& run_dir, const std::string& dir);
+/// Where the robot thought it was (paths.csv): the true, estimated and legs + IMU paths of the
+/// root from above, and their errors over time.
+Figure plot_paths(const std::string& run_dir, const std::string& dir);
 /// The planned ZMP, the CoM and the measured CoP over the footprints (top view).
 Figure plot_zmp_com(const std::string& run_dir, const std::string& dir);
 /// Trunk roll and pitch, the CoP's margin to the support polygon's edge, and the slip.
