@@ -793,13 +793,19 @@ TEST_F(CliTest, SimulateWritesTheRunItsMapAndTheFigureData) {
   // it (0.38 to 0.57 m over the paper's run), looking ahead.
   const std::vector<StampedPose> cams = read_tum(path("sim/truth.tum"));
   EXPECT_EQ(static_cast<int>(cams.size()), j["frames"].get<int>());
-  // estimate.tum: the map's poses of the same views; on the truth (the default) the same poses.
-  EXPECT_EQ(j["pose_source"], "truth");
+  // estimate.tum: the map's poses of the same views, on the robot's own estimate (the default):
+  // their RMSE against truth.tum is the summary's, and small.
+  EXPECT_EQ(j["pose_source"], "estimated");
   const std::vector<StampedPose> map_cams = read_tum(path("sim/estimate.tum"));
   ASSERT_EQ(map_cams.size(), cams.size());
-  EXPECT_EQ(j["camera_position_rmse_m"].get<double>(), 0.0);
+  double sq = 0;
   for (std::size_t k = 0; k < cams.size(); ++k)
-    EXPECT_LT((map_cams[k].X_WS.translation() - cams[k].X_WS.translation()).norm(), 1e-9);
+    sq += (map_cams[k].X_WS.translation() - cams[k].X_WS.translation()).squaredNorm();
+  const double rmse = std::sqrt(sq / static_cast<double>(cams.size()));
+  EXPECT_NEAR(rmse, j["camera_position_rmse_m"].get<double>(), 1e-6);
+  EXPECT_GT(rmse, 0.0);
+  EXPECT_LT(rmse, 0.02);
+  EXPECT_LT(j["final_position_error_m"].get<double>(), 0.03);
   // paths.csv: the root at every view, its errors the distances between its columns.
   {
     std::istringstream pc(read_file(path("sim/paths.csv")));
@@ -819,9 +825,6 @@ TEST_F(CliTest, SimulateWritesTheRunItsMapAndTheFigureData) {
     }
     EXPECT_EQ(n_rows, cams.size());
   }
-  // The legs + IMU estimate runs beside it all the same: a few millimetres off at the end.
-  EXPECT_GT(j["final_position_error_m"].get<double>(), 0.0);
-  EXPECT_LT(j["final_position_error_m"].get<double>(), 0.05);
   std::map<long, std::array<double, 3>> base;  // trace rows by 5 ms tick
   {
     std::istringstream tr(trace);

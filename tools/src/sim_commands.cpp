@@ -40,7 +40,7 @@ struct SimulateArgs {
   std::vector<double> goal;  // x[, y]
   std::string band;          // near:far (empty: the paper's)
   std::optional<double> friction;
-  std::string pose_source = "truth";
+  std::string pose_source = "estimated";
   bool no_stabilizer = false;
   bool no_report = false;
 };

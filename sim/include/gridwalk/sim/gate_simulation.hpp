@@ -68,15 +68,15 @@ struct GateSimOptions {
     p.standard_height_m = 1.65;
     return p;
   }();
-  PoseSource pose_source = PoseSource::kTruth;  //!< (estimated when it meets its targets)
-  estimate::EkfOptions estimator;               //!< its IMU noise: physics.sensors'
-  odometry::OdometryOptions vision;             //!< the stereo odometry that corrects it
+  PoseSource pose_source = PoseSource::kEstimated;
+  estimate::EkfOptions estimator;    //!< its IMU noise: physics.sensors'
+  odometry::OdometryOptions vision;  //!< the stereo odometry that corrects it
   /// A view's motion from stereo odometry is taken when its normalised innovation squared (6
   /// degrees of freedom) is below this; its covariance is the odometry's times vision_scale,
   /// with floors of vision_floor_m and vision_floor_rad.
   double vision_gate = 30.0;
-  double vision_scale = 2.0;
-  double vision_floor_m = 3e-4, vision_floor_rad = 5e-4;
+  double vision_scale = 1.0;
+  double vision_floor_m = 1e-4, vision_floor_rad = 1e-4;
   /// Stereo views per step: one where each step is planned, the others during the step.
   int frames_per_step = 4;
   loco::PlannerOptions planner;  //!< goal_x_m: < 0 (default) is the map's far end less the
