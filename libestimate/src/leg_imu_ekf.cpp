@@ -1,6 +1,7 @@
 #include "gridwalk/estimate/leg_imu_ekf.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "gridwalk/core/error.hpp"
 
@@ -72,7 +73,6 @@ void LegImuEkf::reset(double t, const Eigen::Isometry3d& X_WB, const Eigen::Vect
   ba_.setZero();
   bg_.setZero();
   sliding_ = {false, false};
-  slide_samples_ = {0, 0};
   has_last_soles_ = false;
   P_.setZero();
   const auto sq = [](double x) { return x * x; };
@@ -158,7 +158,6 @@ void LegImuEkf::update_kinematics(const SolesInBase& soles) {
     const Eigen::Vector3d u = v_ + R_ * (w_.cross(s) + s_rate);
     if (u.norm() > o_.slip_speed) {
       sliding_[f] = true;
-      ++slide_samples_[f];
       P_.block<3, 3>(kP0 + 3 * i, kP0 + 3 * i).diagonal().array() +=
           (o_.swing_noise * o_.swing_noise - o_.stance_noise * o_.stance_noise) * dt_;
     }
@@ -192,12 +191,20 @@ void LegImuEkf::update_kinematics(const SolesInBase& soles) {
     H.block<3, 3>(3 * i, kPhi) = skew(h);
     H.block<3, 3>(3 * i, kP0 + 3 * i) = Rt;
   }
-  const Eigen::MatrixXd Rm = noise.array().square().matrix().asDiagonal();
-  const Eigen::MatrixXd S = H * P_ * H.transpose() + Rm;
-  const Eigen::Matrix<double, kStates, Eigen::Dynamic> K = P_ * H.transpose() * S.inverse();
+  update(H, y, noise.array().square().matrix().asDiagonal(),
+         std::numeric_limits<double>::infinity());
+}
+
+double LegImuEkf::update(const Eigen::MatrixXd& H, const Eigen::VectorXd& y,
+                         const Eigen::MatrixXd& Rm, double gate) {
+  const Eigen::MatrixXd S_inv = (H * P_ * H.transpose() + Rm).inverse();
+  const double nis = y.dot(S_inv * y);
+  if (!(nis <= gate)) return -1.0;
+  const Eigen::Matrix<double, kStates, Eigen::Dynamic> K = P_ * H.transpose() * S_inv;
   const Covariance IKH = Covariance::Identity() - K * H;
   P_ = IKH * P_ * IKH.transpose() + K * Rm * K.transpose();
   correct(K * y);
+  return nis;
 }
 
 double LegImuEkf::update_pose(const Eigen::Isometry3d& X_WB, const Eigen::Matrix<double, 6, 6>& cov,
@@ -209,15 +216,7 @@ double LegImuEkf::update_pose(const Eigen::Isometry3d& X_WB, const Eigen::Matrix
   Eigen::Matrix<double, 6, 1> y;
   y.head<3>() = log_so3(R_.transpose() * X_WB.linear());
   y.tail<3>() = X_WB.translation() - r_;
-  const Eigen::Matrix<double, 6, 6> S = H * P_ * H.transpose() + cov;
-  const Eigen::Matrix<double, 6, 6> S_inv = S.inverse();
-  const double nis = y.dot(S_inv * y);
-  if (!(nis <= gate)) return -1.0;
-  const Eigen::Matrix<double, kStates, 6> K = P_ * H.transpose() * S_inv;
-  const Covariance IKH = Covariance::Identity() - K * H;
-  P_ = IKH * P_ * IKH.transpose() + K * cov * K.transpose();
-  correct(K * y);
-  return nis;
+  return update(H, y, cov, gate);
 }
 
 Eigen::Isometry3d LegImuEkf::pose() const {

@@ -289,6 +289,14 @@ Figure plot_stereo(const cv::Mat& left, const stereo::DisparityImage& d, const s
 
 // --- the gate run -----------------------------------------------------------------------------
 
+namespace {
+// Fig. 13's x range: to the last slice, or half a metre past the last step.
+double fig13_x_max(const Table& space, const Table& steps) {
+  return std::max(space.rows() ? space.column("x_m").back() : 1.0,
+                  steps.rows() ? steps.column("x_m").back() + 0.5 : 1.0);
+}
+}  // namespace
+
 Figure plot_fig13(const std::string& run, const std::string& dir) {
   make_dir(dir);
   const sim::Scene scene = sim::load_scene(path_in(run, "scene.yaml"));
@@ -297,8 +305,7 @@ Figure plot_fig13(const std::string& run, const std::string& dir) {
   const std::vector<double>& rh = steps.column("robot_height_m");
   const std::vector<double>& rw = steps.column("robot_width_m");
   (void)space.column("free_height_m");
-  const double x_max = std::max(space.rows() ? space.column("x_m").back() : 1.0,
-                                steps.rows() ? steps.column("x_m").back() + 0.5 : 1.0);
+  const double x_max = fig13_x_max(space, steps);
   std::ostringstream gp, boxes_h, boxes_w;
   int obj = 1;
   for (const sim::Gate& g : scene.gates) {
@@ -347,8 +354,7 @@ Figure plot_fig13_top(const std::string& run, const std::string& dir) {
   const std::vector<double>& sy = steps.column("y_m");
   (void)space.column("left_y_m");
   (void)space.column("right_y_m");
-  const double x_max = std::max(space.rows() ? space.column("x_m").back() : 1.0,
-                                steps.rows() ? steps.column("x_m").back() + 0.5 : 1.0);
+  const double x_max = fig13_x_max(space, steps);
   std::ostringstream gp, walls;
   int obj = 1;
   double y_lo = -1.0, y_hi = 1.0;

@@ -21,9 +21,10 @@ double now_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
+double yaw_of(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
+
 Eigen::Vector3d xy_yaw(const Eigen::Isometry3d& X) {
-  return Eigen::Vector3d(X.translation().x(), X.translation().y(),
-                         std::atan2(X.linear()(1, 0), X.linear()(0, 0)));
+  return Eigen::Vector3d(X.translation().x(), X.translation().y(), yaw_of(X.linear()));
 }
 
 double round_down_to_cm(double v) { return std::floor(v * 100.0) / 100.0; }
@@ -48,8 +49,6 @@ Eigen::Vector3d pair_motion(const Eigen::Vector3d a[2], const Eigen::Vector3d b[
   const Eigen::Vector2d t = mb - Eigen::Rotation2Dd(yaw) * ma;
   return Eigen::Vector3d(t.x(), t.y(), yaw);
 }
-
-double yaw_of(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
 
 }  // namespace
 
@@ -245,6 +244,12 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
   physics.start(pattern);
   const int camera = physics.link_index(o.camera_link);
   r.pose_source = pose_source_name(o.pose_source);
+  // The pattern's sample at time t.
+  auto sample_at = [&](double t) {
+    return std::min(pattern.samples.size() - 1,
+                    static_cast<std::size_t>(std::max(
+                        0L, std::lround(t / dt) - static_cast<long>(pattern.first_index))));
+  };
 
   // The robot's own estimate: legs + IMU, with vision (ekf) and without (ekf_odometry), fed with
   // the sensors as the physics goes on; a model of its own for the kinematics.
@@ -260,11 +265,13 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
   estimate::LegImuEkf ekf(eo), ekf_odometry(eo);
   std::size_t next_sensor = 0;
   Eigen::Isometry3d X_BC = Eigen::Isometry3d::Identity();  // the camera in the root, now
+  estimate::SolesInBase soles_now;                         // the soles in the root, now
   auto feed = [&] {
     const std::vector<SensorSample>& S = physics.result().sensors;
     for (; next_sensor < S.size(); ++next_sensor) {
       const SensorSample& sm = S[next_sensor];
       const estimate::SolesInBase soles = kin.soles(sm.joints);
+      soles_now = soles;
       if (next_sensor == 0) {  // the robot starts where it is told it stands
         const BaseTruth& t0 = physics.result().truth.front();
         ekf.reset(sm.t, t0.X_WB, t0.v_WB, soles);
@@ -407,12 +414,7 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
     free = free_space_of(*m.map->dense(), o.min_observations, o.fill_gaps);
     // The first plan continues from the start, so that the standing before the first step is
     // the preview of it; later ones from T.
-    const std::size_t k =
-        decision == 0
-            ? 0
-            : std::min(pattern.samples.size() - 1,
-                       static_cast<std::size_t>(std::max(
-                           0L, std::lround(T / dt) - static_cast<long>(pattern.first_index))));
+    const std::size_t k = decision == 0 ? 0 : sample_at(T);
     const loco::PatternSample& at = pattern.samples[k];
     const Eigen::Vector3d pattern_soles[2] = {xy_yaw(at.X_WLsole), xy_yaw(at.X_WRsole)};
     // On the estimate: the planner starts from the soles where the robot thinks they will be
@@ -421,13 +423,9 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
     // into the pattern's frame by the inverse motion.
     Eigen::Vector3d to_world(0, 0, 0);
     if (on_estimate) {
-      const estimate::SolesInBase soles = kin.soles(physics.result().sensors.back().joints);
-      const Eigen::Vector3d estimated[2] = {xy_yaw(used.pose() * soles[0]),
-                                            xy_yaw(used.pose() * soles[1])};
-      const loco::PatternSample& now = pattern.samples[std::min(
-          pattern.samples.size() - 1,
-          static_cast<std::size_t>(std::max(
-              0L, std::lround(physics.time() / dt) - static_cast<long>(pattern.first_index))))];
+      const Eigen::Vector3d estimated[2] = {xy_yaw(used.pose() * soles_now[0]),
+                                            xy_yaw(used.pose() * soles_now[1])};
+      const loco::PatternSample& now = pattern.samples[sample_at(physics.time())];
       const Eigen::Vector3d pattern_now[2] = {xy_yaw(now.X_WLsole), xy_yaw(now.X_WRsole)};
       to_world = pair_motion(pattern_now, estimated);
     }

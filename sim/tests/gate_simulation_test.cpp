@@ -593,6 +593,7 @@ TEST(EstimatedPoseTest, ThePapersGatesOnTheRobotsOwnEstimate) {
 // A held-out scene on the estimate: an opening 0.4 m off the path (steering into it and back),
 // and on the legs + IMU alone, whose heading drifts.
 TEST(EstimatedPoseTest, AnOffsetOpeningOnTheEstimateAndOnTheLegsAndImuAlone) {
+  double estimated_rmse = 0;
   for (const PoseSource source : {PoseSource::kEstimated, PoseSource::kOdometry}) {
     Scene s;
     s.gates.push_back(board(4.0, {Opening{1.0, 1.6, 0.4, 0.0}}));
@@ -612,9 +613,10 @@ TEST(EstimatedPoseTest, AnOffsetOpeningOnTheEstimateAndOnTheLegsAndImuAlone) {
       EXPECT_LT(r.camera_position_rmse_m, 0.015);  // 0.0079 m
       EXPECT_LT(r.final_position_error_m, 0.025);  // 0.0134 m
       EXPECT_EQ(r.vision_lost, 0);
-    } else {
+      estimated_rmse = r.camera_position_rmse_m;
+    } else {  // the heading drifts without vision: 0.049 m against 0.008 m
       EXPECT_EQ(r.vision_updates, 0);
-      EXPECT_NEAR(r.final_position_error_m, r.odometry_final_position_error_m, 1e-12);
+      EXPECT_GT(r.camera_position_rmse_m, 3 * estimated_rmse);
     }
   }
 }

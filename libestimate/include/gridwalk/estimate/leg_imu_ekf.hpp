@@ -79,16 +79,16 @@ class LegImuEkf {
   const Eigen::Vector3d& sole(int i) const { return p_[i]; }
   const Eigen::Vector3d& gyro_bias() const { return bg_; }
   const Eigen::Vector3d& accel_bias() const { return ba_; }
-  /// Whether each sole was taken as sliding at the last kinematic update, and how many samples
-  /// each has been so far.
-  const std::array<bool, 2>& sliding() const { return sliding_; }
-  const std::array<long, 2>& slide_samples() const { return slide_samples_; }
   const Covariance& covariance() const { return P_; }
   /// The 6x6 covariance of pose() (rotation in the root frame, then position).
   Eigen::Matrix<double, 6, 6> pose_covariance() const;
 
  private:
   void correct(const Eigen::Matrix<double, kStates, 1>& dx);
+  // The Kalman update with measurement Jacobian H, innovation y and noise Rm (Joseph form);
+  // skipped when the normalised innovation squared is above gate. Returns it (or -1 skipped).
+  double update(const Eigen::MatrixXd& H, const Eigen::VectorXd& y, const Eigen::MatrixXd& Rm,
+                double gate);
   EkfOptions o_;
   double t_ = 0;
   bool started_ = false;
@@ -98,7 +98,6 @@ class LegImuEkf {
   Eigen::Vector3d ba_ = Eigen::Vector3d::Zero(), bg_ = Eigen::Vector3d::Zero();
   std::array<bool, 2> loaded_{{true, true}};
   std::array<bool, 2> sliding_{{false, false}};
-  std::array<long, 2> slide_samples_{{0, 0}};
   double dt_ = 0;                                // of the last prediction
   Eigen::Vector3d w_ = Eigen::Vector3d::Zero();  // the last bias-corrected turn rate
   SolesInBase last_soles_;
