@@ -26,7 +26,7 @@ Eigen::Vector3d log_so3(const Eigen::Matrix3d& R) {
 }
 
 // The error state's blocks.
-constexpr int kR = 0, kV = 3, kPhi = 6, kP0 = 9, kBa = 15, kBg = 18;
+constexpr int kR = 0, kV = 3, kPhi = 6, kP0 = 9, kBa = 15, kBg = 18, kCr = 21, kCphi = 24;
 
 }  // namespace
 
@@ -50,6 +50,8 @@ void EkfOptions::validate() const {
   if (std::isinf(floor_height_m))
     e.add("floor-height", format_number(floor_height_m), "finite or NaN (none)");
   non_negative("contact-force", contact_force_n);
+  if (!(sole_stiffness_n_per_m > 0))
+    e.add("sole-stiffness", format_number(sole_stiffness_n_per_m), "> 0 N/m (infinity: rigid)");
   positive("initial-position", initial_position_m);
   positive("initial-velocity", initial_velocity);
   positive("initial-tilt", initial_tilt_rad);
@@ -74,6 +76,7 @@ void LegImuEkf::reset(double t, const Eigen::Isometry3d& X_WB, const Eigen::Vect
   bg_.setZero();
   sliding_ = {false, false};
   has_last_soles_ = false;
+  has_clone_ = false;
   P_.setZero();
   const auto sq = [](double x) { return x * x; };
   P_.block<3, 3>(kR, kR).diagonal().setConstant(sq(o_.initial_position_m));
@@ -89,8 +92,10 @@ void LegImuEkf::reset(double t, const Eigen::Isometry3d& X_WB, const Eigen::Vect
 }
 
 void LegImuEkf::predict(double t, const Eigen::Vector3d& gyro, const Eigen::Vector3d& accel,
-                        const std::array<bool, 2>& loaded) {
+                        const std::array<double, 2>& normal_force_n) {
   if (!started_) throw InputError("estimator: predict() before reset()");
+  const std::array<bool, 2> loaded = {normal_force_n[0] > o_.contact_force_n,
+                                      normal_force_n[1] > o_.contact_force_n};
   const double dt = t - t_;
   if (!(dt > 0))
     throw InputError("estimator: IMU time " + format_number(t) + " s is not after " +
@@ -129,6 +134,7 @@ void LegImuEkf::predict(double t, const Eigen::Vector3d& gyro, const Eigen::Vect
   v_ += dt * a;
   R_ = R_ * exp_so3(dt * w);
   loaded_ = loaded;
+  force_ = normal_force_n;
   dt_ = dt;
   w_ = w;
   t_ = t;
@@ -144,6 +150,12 @@ void LegImuEkf::correct(const Eigen::Matrix<double, kStates, 1>& dx) {
   // Keep R a rotation.
   const Eigen::Quaterniond q(R_);
   R_ = q.normalized().toRotationMatrix();
+  if (has_clone_) {
+    r_clone_ += dx.segment<3>(kCr);
+    R_clone_ = Eigen::Quaterniond(R_clone_ * exp_so3(dx.segment<3>(kCphi)))
+                   .normalized()
+                   .toRotationMatrix();
+  }
 }
 
 void LegImuEkf::update_kinematics(const SolesInBase& soles) {
@@ -180,7 +192,10 @@ void LegImuEkf::update_kinematics(const SolesInBase& soles) {
     const std::size_t f = static_cast<std::size_t>(i);
     if (!(floor && loaded_[f] && !sliding_[f])) continue;
     H(row, kP0 + 3 * i + 2) = 1;
-    y(row) = o_.floor_height_m - p_[i].z();
+    const double sink = std::isinf(o_.sole_stiffness_n_per_m)
+                            ? 0.0
+                            : std::max(0.0, force_[f]) / o_.sole_stiffness_n_per_m;
+    y(row) = o_.floor_height_m - sink - p_[i].z();
     noise(row) = o_.floor_noise_m;
     ++row;
   }
@@ -217,6 +232,60 @@ double LegImuEkf::update_pose(const Eigen::Isometry3d& X_WB, const Eigen::Matrix
   y.head<3>() = log_so3(R_.transpose() * X_WB.linear());
   y.tail<3>() = X_WB.translation() - r_;
   return update(H, y, cov, gate);
+}
+
+void LegImuEkf::clone_pose() {
+  if (!started_) throw InputError("estimator: clone_pose() before reset()");
+  r_clone_ = r_;
+  R_clone_ = R_;
+  has_clone_ = true;
+  // The clone's error is the pose's error now: its rows and columns are the pose's.
+  Eigen::Matrix<int, 6, 1> from;
+  from << kR, kR + 1, kR + 2, kPhi, kPhi + 1, kPhi + 2;
+  for (int a = 0; a < 6; ++a) {
+    const int ca = kCr + a;
+    for (int j = 0; j < kStates; ++j) P_(ca, j) = j >= kCr ? 0.0 : P_(from(a), j);
+  }
+  for (int a = 0; a < 6; ++a)
+    for (int b = 0; b < 6; ++b) P_(kCr + a, kCr + b) = P_(from(a), from(b));
+  for (int a = 0; a < 6; ++a)
+    for (int j = 0; j < kStates; ++j) P_(j, kCr + a) = P_(kCr + a, j);
+}
+
+void LegImuEkf::drop_clone() {
+  has_clone_ = false;
+  P_.middleRows<6>(kCr).setZero();
+  P_.middleCols<6>(kCr).setZero();
+}
+
+double LegImuEkf::update_motion(const Eigen::Isometry3d& X_B0B1,
+                                const Eigen::Matrix<double, 6, 6>& cov, double gate) {
+  if (!has_clone_) throw InputError("estimator: update_motion() without clone_pose()");
+  // The predicted motion: rotation R_c^T R, translation R_c^T (r - r_c) (in the clone's frame).
+  const Eigen::Matrix3d dR = R_clone_.transpose() * R_;
+  const Eigen::Vector3d dt = R_clone_.transpose() * (r_ - r_clone_);
+  Eigen::Matrix<double, 6, kStates> H = Eigen::Matrix<double, 6, kStates>::Zero();
+  // Rotation residual log(dR^T Z) ~ dphi - dR^T dphi_c.
+  H.block<3, 3>(0, kPhi).setIdentity();
+  H.block<3, 3>(0, kCphi) = -dR.transpose();
+  // Translation residual R_c^T (dr - dr_c) + [dt]x dphi_c, in the clone's frame.
+  H.block<3, 3>(3, kR) = R_clone_.transpose();
+  H.block<3, 3>(3, kCr) = -R_clone_.transpose();
+  H.block<3, 3>(3, kCphi) = skew(dt);
+  Eigen::Matrix<double, 6, 1> y;
+  y.head<3>() = log_so3(dR.transpose() * X_B0B1.linear());
+  y.tail<3>() = X_B0B1.translation() - dt;
+  // The measurement's translation perturbation is in the root's frame now: into the clone's.
+  Eigen::Matrix<double, 6, 6> T = Eigen::Matrix<double, 6, 6>::Identity();
+  T.block<3, 3>(3, 3) = X_B0B1.linear();
+  return update(H, y, T * cov * T.transpose(), gate);
+}
+
+Eigen::Isometry3d LegImuEkf::cloned_pose() const {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = R_clone_;
+  X.translation() = r_clone_;
+  return X;
 }
 
 Eigen::Isometry3d LegImuEkf::pose() const {

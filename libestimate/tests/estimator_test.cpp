@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <random>
 
 #include "gridwalk/core/error.hpp"
 #include "gridwalk/estimate/leg_kinematics.hpp"
@@ -72,8 +73,7 @@ std::vector<Eigen::Isometry3d> filter(const sim::WalkResult& w, const EkfOptions
   ekf.reset(m[0].t, w.truth[0].X_WB, w.truth[0].v_WB, kin.soles(m[0].joints));
   std::vector<Eigen::Isometry3d> track = {ekf.pose()};
   for (std::size_t k = 1; k < m.size(); ++k) {
-    ekf.predict(m[k].t, m[k].gyro, m[k].accel,
-                {m[k].force_left_n > o.contact_force_n, m[k].force_right_n > o.contact_force_n});
+    ekf.predict(m[k].t, m[k].gyro, m[k].accel, {m[k].force_left_n, m[k].force_right_n});
     ekf.update_kinematics(kin.soles(m[k].joints));
     track.push_back(ekf.pose());
   }
@@ -248,6 +248,172 @@ TEST(LegImuEkfTest, APoseMeasurementIsWeighedByItsCovariance) {
   }
 }
 
+// The fixed-step contact's sole stiffness: four loaded corners, each half the material's.
+double sole_stiffness() { return 4 * 0.5 * sim::PhysicsOptions().contact_stiffness; }
+
+// The flat-floor prior with the soles' compliance: a loaded sole sinks by its load over the
+// stiffness. Checked two ways: the physics' own soles sit that deep (truth), and the root's
+// height estimate loses the bias a rigid prior gives it.
+TEST(LegImuEkfTest, LoadedSolesSinkIntoTheFloorByTheirLoad) {
+  loco::WalkPlan plan;
+  plan.stand_before_s = 2.0;
+  plan.stand_after_s = 0.0;
+  const sim::WalkResult w = run_physics(plan, 1.0);
+  ASSERT_FALSE(w.fell);
+  const double k = sole_stiffness();
+  // The truth: each sole's depth against its load over k (the soles' frame is their bottom).
+  const sim::SensorSample& last = w.sensors.back();
+  const sim::BaseTruth& t = w.truth.back();
+  const double sink[2] = {last.force_left_n / k, last.force_right_n / k};
+  std::printf("  loads %.0f / %.0f N: sink %.2f / %.2f mm, the physics' soles at %.2f / %.2f mm\n",
+              last.force_left_n, last.force_right_n, 1e3 * sink[0], 1e3 * sink[1],
+              1e3 * t.X_WS[0].translation().z(), 1e3 * t.X_WS[1].translation().z());
+  for (int i = 0; i < 2; ++i) EXPECT_NEAR(t.X_WS[i].translation().z(), -sink[i], 3e-4);
+  EkfOptions rigid;
+  EkfOptions compliant;
+  compliant.sole_stiffness_n_per_m = k;
+  const double dz_rigid = filter(w, rigid).back().translation().z() - t.X_WB.translation().z();
+  const double dz_compliant =
+      filter(w, compliant).back().translation().z() - t.X_WB.translation().z();
+  std::printf("  root height error: rigid floor %.2f mm, compliant soles %.2f mm\n", 1e3 * dz_rigid,
+              1e3 * dz_compliant);
+  EXPECT_GT(dz_rigid, 0.6 * 0.5 * (sink[0] + sink[1]));  // the rigid prior lifts the root
+  EXPECT_LT(std::abs(dz_compliant), 3e-4);
+}
+
+// A motion measured between a cloned instant and now is weighed against the filter's own
+// motion since then (its relative covariance), not against its absolute pose: right after the
+// clone the filter knows it has not moved and takes nothing; later, a measurement as sharp as
+// its relative motion takes half of an offset (P_rel / (P_rel + sigma^2)), and a pose
+// measurement of the same sharpness would take more (P_abs > P_rel).
+TEST(LegImuEkfTest, AMotionIsWeighedAgainstTheFiltersOwnMotion) {
+  loco::WalkPlan plan;
+  plan.stand_before_s = 2.0;
+  plan.stand_after_s = 0.0;
+  const sim::WalkResult w = run_physics(plan, 1.0);
+  const EkfOptions o;
+  loco::RobotModel model = loco::RobotModel::load(loco::default_robot_path());
+  LegKinematics kin(model);
+  const auto& m = w.sensors;
+  LegImuEkf ekf(o);
+  ekf.reset(m[0].t, w.truth[0].X_WB, w.truth[0].v_WB, kin.soles(m[0].joints));
+  const std::size_t half = m.size() / 2;
+  auto run = [&](std::size_t from, std::size_t to) {
+    for (std::size_t k = from; k < to; ++k) {
+      ekf.predict(m[k].t, m[k].gyro, m[k].accel, {m[k].force_left_n, m[k].force_right_n});
+      ekf.update_kinematics(kin.soles(m[k].joints));
+    }
+  };
+  run(1, half);
+  EXPECT_FALSE(ekf.has_clone());
+  ekf.clone_pose();
+  ASSERT_TRUE(ekf.has_clone());
+  const Eigen::Isometry3d X_clone = ekf.pose();
+  auto offset_motion = [&](const LegImuEkf& f, double dx) {
+    Eigen::Isometry3d M = X_clone.inverse() * f.pose();
+    M.translation().x() += dx;
+    return M;
+  };
+  auto cov_of = [](double sigma_m, double sigma_rad) {
+    Eigen::Matrix<double, 6, 6> c = Eigen::Matrix<double, 6, 6>::Zero();
+    c.diagonal().head<3>().setConstant(sigma_rad * sigma_rad);
+    c.diagonal().tail<3>() << sigma_m * sigma_m, 100, 100;  // x only
+    return c;
+  };
+  {  // at once: no relative uncertainty, nothing taken
+    LegImuEkf f = ekf;
+    f.update_motion(offset_motion(f, 0.005), cov_of(1e-3, 10.0));
+    EXPECT_NEAR((f.pose().translation() - X_clone.translation()).x(), 0.0, 1e-6);
+    EXPECT_NEAR((f.cloned_pose().translation() - X_clone.translation()).x(), 0.0, 1e-6);
+  }
+  run(half, m.size());
+  // The filter's relative variance of x since the clone (the clone's rows follow the pose's).
+  const LegImuEkf::Covariance& P = ekf.covariance();
+  const double p_rel = P(0, 0) + P(21, 21) - 2 * P(0, 21), p_abs = P(0, 0);
+  std::printf("  x since the clone: sigma %.2e m; absolute sigma %.2e m\n", std::sqrt(p_rel),
+              std::sqrt(p_abs));
+  ASSERT_GT(p_abs, 1.5 * p_rel);
+  const double sigma = std::sqrt(p_rel);
+  LegImuEkf f = ekf;
+  const double nis = f.update_motion(offset_motion(f, 0.005), cov_of(sigma, 10.0));
+  // The motion's change (both ends move: the clone by its correlation with now).
+  auto motion_x = [](const LegImuEkf& e) {
+    return (e.cloned_pose().inverse() * e.pose()).translation().x();
+  };
+  const double taken = (motion_x(f) - motion_x(ekf)) / 0.005;
+  LegImuEkf g = ekf;
+  Eigen::Isometry3d X = ekf.pose();
+  X.translation().x() += 0.005;
+  g.update_pose(X, cov_of(sigma, 10.0));
+  const double taken_pose = (g.pose().translation() - ekf.pose().translation()).x() / 0.005;
+  std::printf("  took %.3f of the motion's offset (NIS %.2f), %.3f as a pose\n", taken, nis,
+              taken_pose);
+  EXPECT_NEAR(taken, 0.5, 0.03);
+  EXPECT_NEAR(taken_pose, p_abs / (p_abs + sigma * sigma), 0.03);
+  EXPECT_GT(taken_pose, taken + 0.1);
+  // Without a clone there is no motion to measure.
+  f.drop_clone();
+  EXPECT_THROW(f.update_motion(offset_motion(f, 0.0), cov_of(1e-3, 1e-3)), InputError);
+}
+
+// Vision's motions between views (here the true root's motion every 0.2 s with 0.3 mm and
+// 0.1 mrad of noise, fixed seed: the stereo odometry's between views in the gate runs) on the
+// slippery walk: the fused estimate follows the truth far closer than the legs + IMU alone,
+// and ends closer than the motions chained on their own.
+TEST(LegImuEkfTest, MotionsBetweenViewsBoundTheDrift) {
+  const sim::WalkResult w = run_physics(loco::load_walk_plan(walk_file("flat_walk.yaml")), 0.05);
+  ASSERT_FALSE(w.fell);
+  EkfOptions o;
+  o.sole_stiffness_n_per_m = sole_stiffness();
+  loco::RobotModel model = loco::RobotModel::load(loco::default_robot_path());
+  LegKinematics kin(model);
+  const auto& m = w.sensors;
+  LegImuEkf ekf(o);
+  ekf.reset(m[0].t, w.truth[0].X_WB, w.truth[0].v_WB, kin.soles(m[0].joints));
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  const double sm = 3e-4, sr = 1e-4;  // the stereo odometry's increments in the gate runs
+  auto noisy = [&](const Eigen::Isometry3d& M) {
+    Eigen::Vector3d dr(n01(rng), n01(rng), n01(rng)), dt(n01(rng), n01(rng), n01(rng));
+    Eigen::Isometry3d N = M;
+    N.linear() = M.linear() * Eigen::AngleAxisd(sr * dr.norm(), dr.normalized()).toRotationMatrix();
+    N.translation() += M.linear() * (sm * dt);
+    return N;
+  };
+  Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Zero();
+  cov.diagonal() << sr * sr, sr * sr, sr * sr, sm * sm, sm * sm, sm * sm;
+  std::vector<Eigen::Isometry3d> track = {ekf.pose()}, chained = {w.truth[0].X_WB};
+  std::vector<sim::BaseTruth> at_views = {w.truth[0]};
+  Eigen::Isometry3d X_chain = w.truth[0].X_WB, X_true_clone = w.truth[0].X_WB;
+  ekf.clone_pose();
+  int rejected = 0;
+  for (std::size_t k = 1; k < m.size(); ++k) {
+    ekf.predict(m[k].t, m[k].gyro, m[k].accel, {m[k].force_left_n, m[k].force_right_n});
+    ekf.update_kinematics(kin.soles(m[k].joints));
+    if (k % 40 == 0) {  // 0.2 s at 5 ms
+      const Eigen::Isometry3d M = noisy(X_true_clone.inverse() * w.truth[k].X_WB);
+      X_chain = X_chain * M;
+      if (ekf.update_motion(M, cov, 30.0) < 0) ++rejected;
+      ekf.clone_pose();
+      X_true_clone = w.truth[k].X_WB;
+      chained.push_back(X_chain);
+      at_views.push_back(w.truth[k]);
+    }
+    track.push_back(ekf.pose());
+  }
+  const Errors fused = score(track, w.truth);
+  const Errors legs_imu = score(filter(w, o), w.truth);
+  const Errors motions = score(chained, at_views);
+  std::printf("slippery walk, slip %.1f mm:\n", 1e3 * w.max_slip_m);
+  print("legs + IMU + motions", fused);
+  print("legs + IMU", legs_imu);
+  print("motions chained (at views)", motions);
+  EXPECT_EQ(rejected, 0);
+  EXPECT_LT(fused.position_rmse, 0.25 * legs_imu.position_rmse);
+  EXPECT_LT(fused.yaw_max_deg, 0.25 * legs_imu.yaw_max_deg);
+  EXPECT_LT(fused.position_final, motions.position_final);
+}
+
 TEST(LegImuEkfTest, BadInputsAreNamed) {
   EkfOptions o;
   o.stance_noise = 0;
@@ -260,12 +426,12 @@ TEST(LegImuEkfTest, BadInputsAreNamed) {
     EXPECT_NE(std::string(e.what()).find("gravity = -1"), std::string::npos) << e.what();
   }
   LegImuEkf ekf;
-  EXPECT_THROW(ekf.predict(0.1, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), {true, true}),
+  EXPECT_THROW(ekf.predict(0.1, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), {300.0, 300.0}),
                InputError);
   SolesInBase s = {Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity()};
   ekf.reset(1.0, Eigen::Isometry3d::Identity(), Eigen::Vector3d::Zero(), s);
   try {
-    ekf.predict(1.0, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 9.81), {true, true});
+    ekf.predict(1.0, Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 9.81), {300.0, 300.0});
     FAIL() << "accepted";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("IMU time 1 s is not after 1 s"), std::string::npos)

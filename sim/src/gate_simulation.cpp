@@ -23,6 +23,12 @@ double now_s() {
 
 double yaw_of(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
 
+Eigen::Matrix3d skew3(const Eigen::Vector3d& w) {
+  Eigen::Matrix3d S;
+  S << 0, -w.z(), w.y(), w.z(), 0, -w.x(), -w.y(), w.x(), 0;
+  return S;
+}
+
 Eigen::Vector3d xy_yaw(const Eigen::Isometry3d& X) {
   return Eigen::Vector3d(X.translation().x(), X.translation().y(), yaw_of(X.linear()));
 }
@@ -262,6 +268,10 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
   eo.accel_noise_density = po.sensors.accel_noise_density;
   eo.accel_random_walk = po.sensors.accel_random_walk;
   eo.gravity = po.gravity;
+  // The soles' compliance (the fixed-step contact: four loaded corners, each half the material's
+  // stiffness), unless the caller gave one.
+  if (std::isinf(eo.sole_stiffness_n_per_m) && po.scheme == "fixed-step")
+    eo.sole_stiffness_n_per_m = 4 * 0.5 * po.contact_stiffness;
   estimate::LegImuEkf ekf(eo), ekf_odometry(eo);
   std::size_t next_sensor = 0;
   Eigen::Isometry3d X_BC = Eigen::Isometry3d::Identity();  // the camera in the root, now
@@ -278,10 +288,8 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
         ekf_odometry.reset(sm.t, t0.X_WB, t0.v_WB, soles);
         continue;
       }
-      const std::array<bool, 2> loaded = {sm.force_left_n > eo.contact_force_n,
-                                          sm.force_right_n > eo.contact_force_n};
       for (estimate::LegImuEkf* e : {&ekf, &ekf_odometry}) {
-        e->predict(sm.t, sm.gyro, sm.accel, loaded);
+        e->predict(sm.t, sm.gyro, sm.accel, {sm.force_left_n, sm.force_right_n});
         e->update_kinematics(soles);
       }
     }
@@ -301,37 +309,39 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
   if (o.pose_source == PoseSource::kEstimated)
     vo.emplace(o.camera.calibration().rectified_geometry(), o.vision);
   std::optional<odometry::OdometryFrame> vo_pending;
-  bool vo_has_previous = false;
-  Eigen::Isometry3d vo_previous_0C = Eigen::Isometry3d::Identity();
-  Eigen::Isometry3d previous_WB = Eigen::Isometry3d::Identity(), previous_BC = X_BC;
+  Eigen::Isometry3d vo_previous_0C = Eigen::Isometry3d::Identity(), previous_BC = X_BC;
   Eigen::Isometry3d view_BC = X_BC;  // the camera in the root at the pending view
+  // The camera's motion between the previous view (whose pose the estimate cloned) and this
+  // one, through the encoders' camera in the root at each: the root's motion, weighed by the
+  // odometry's covariance moved into the root's frame.
   auto apply_vision = [&] {
     if (!vo_pending) return;
     const odometry::OdometryFrame fr = *vo_pending;
     vo_pending.reset();
     if (!fr.tracked) {
       ++r.vision_lost;
-      vo_has_previous = false;
+      ekf.drop_clone();
       return;
     }
-    if (vo_has_previous) {
+    if (ekf.has_clone()) {
       const Eigen::Isometry3d step_C = vo_previous_0C.inverse() * fr.X_0C;
-      const Eigen::Isometry3d X_WB_meas = previous_WB * previous_BC * step_C * view_BC.inverse();
-      const Eigen::Matrix3d R_BC = view_BC.linear(), R_WC = X_WB_meas.linear() * R_BC;
-      Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Zero();
-      cov.block<3, 3>(0, 0) = R_BC * fr.covariance.block<3, 3>(0, 0) * R_BC.transpose();
-      cov.block<3, 3>(3, 3) = R_WC * fr.covariance.block<3, 3>(3, 3) * R_WC.transpose();
-      cov *= o.vision_scale;
+      const Eigen::Isometry3d X_B0B1 = previous_BC * step_C * view_BC.inverse();
+      // A perturbation of the camera on the right, exp(xi), is one of the root by Ad(X_BC) xi.
+      const Eigen::Matrix3d R_BC = view_BC.linear();
+      Eigen::Matrix<double, 6, 6> Ad = Eigen::Matrix<double, 6, 6>::Zero();
+      Ad.block<3, 3>(0, 0) = R_BC;
+      Ad.block<3, 3>(3, 3) = R_BC;
+      Ad.block<3, 3>(3, 0) = skew3(view_BC.translation()) * R_BC;
+      Eigen::Matrix<double, 6, 6> cov = Ad * fr.covariance * Ad.transpose() * o.vision_scale;
       cov.block<3, 3>(0, 0).diagonal().array() += o.vision_floor_rad * o.vision_floor_rad;
       cov.block<3, 3>(3, 3).diagonal().array() += o.vision_floor_m * o.vision_floor_m;
-      if (ekf.update_pose(X_WB_meas, cov, o.vision_gate) >= 0)
+      if (ekf.update_motion(X_B0B1, cov, o.vision_gate) >= 0)
         ++r.vision_updates;
       else
         ++r.vision_rejected;
     }
-    vo_has_previous = true;
+    ekf.clone_pose();
     vo_previous_0C = fr.X_0C;
-    previous_WB = ekf.pose();
     previous_BC = view_BC;
   };
 

@@ -580,14 +580,14 @@ TEST(EstimatedPoseTest, ThePapersGatesOnTheRobotsOwnEstimate) {
   ASSERT_EQ(r.cameras.size(), r.camera_estimates.size());
   ASSERT_EQ(static_cast<int>(r.cameras.size()), r.frames);
   EXPECT_NEAR(camera_rmse(r), r.camera_position_rmse_m, 1e-9);
-  // Measured 0.013 m, 0.10 deg, 0.019 m; the legs + IMU alone 0.40 m (the issue's targets:
-  // 1 cm and 2 cm).
-  EXPECT_LT(r.camera_position_rmse_m, 0.02);
-  EXPECT_LT(r.camera_yaw_error_max_deg, 0.3);
-  EXPECT_LT(r.final_position_error_m, 0.03);
-  EXPECT_GT(r.odometry_final_position_error_m, 3 * r.final_position_error_m);
+  // The issue's targets: 1 cm and 2 cm. Measured 0.0042 m, 0.09 deg, 0.0058 m; the legs + IMU
+  // alone 0.22 m; 196 motions taken, 8 gated, 10 frames lost (close to the boards).
+  EXPECT_LT(r.camera_position_rmse_m, 0.01);
+  EXPECT_LT(r.camera_yaw_error_max_deg, 0.2);
+  EXPECT_LT(r.final_position_error_m, 0.02);
+  EXPECT_GT(r.odometry_final_position_error_m, 10 * r.final_position_error_m);
   EXPECT_GT(r.vision_updates, 150);
-  EXPECT_LT(r.vision_rejected + r.vision_lost, r.vision_updates / 10);
+  EXPECT_LT(r.vision_rejected + r.vision_lost, r.vision_updates / 5);
 }
 
 // A held-out scene on the estimate: an opening 0.4 m off the path (steering into it and back),
@@ -610,19 +610,20 @@ TEST(EstimatedPoseTest, AnOffsetOpeningOnTheEstimateAndOnTheLegsAndImuAlone) {
     expect_passed(r, 1);
     EXPECT_EQ(r.pose_source, pose_source_name(source));
     if (source == PoseSource::kEstimated) {
-      EXPECT_LT(r.camera_position_rmse_m, 0.015);  // 0.0079 m
-      EXPECT_LT(r.final_position_error_m, 0.025);  // 0.0134 m
+      EXPECT_LT(r.camera_position_rmse_m, 0.01);   // 0.0027 m
+      EXPECT_LT(r.final_position_error_m, 0.015);  // 0.0070 m
       EXPECT_EQ(r.vision_lost, 0);
       estimated_rmse = r.camera_position_rmse_m;
-    } else {  // the heading drifts without vision: 0.049 m against 0.008 m
+    } else {  // the heading drifts without vision: 0.051 m against 0.0027 m
       EXPECT_EQ(r.vision_updates, 0);
-      EXPECT_GT(r.camera_position_rmse_m, 3 * estimated_rmse);
+      EXPECT_GT(r.camera_position_rmse_m, 5 * estimated_rmse);
     }
   }
 }
 
 // The issue's slippery floor (friction 0.4; 3.6 mm of slip a step): the paper's gates untouched
-// on the estimate, within 5 cm at the end, while the legs + IMU alone drift further.
+// on the estimate, within 2 cm at the end (the issue asks 5 cm), while the legs + IMU alone
+// drift further.
 TEST(EstimatedPoseTest, ThePapersGatesOnASlipperyFloor) {
   GateSimOptions o;
   o.pose_source = PoseSource::kEstimated;
@@ -631,8 +632,9 @@ TEST(EstimatedPoseTest, ThePapersGatesOnASlipperyFloor) {
   const GateSimResult r = sim.run();
   print_estimate("paper gates, friction 0.4", r);
   expect_passed(r, 3);
-  EXPECT_LT(r.final_position_error_m, 0.05);                                   // 0.026 m
-  EXPECT_GT(r.odometry_final_position_error_m, 2 * r.final_position_error_m);  // 0.31 m
+  EXPECT_LT(r.final_position_error_m, 0.02);                                    // 0.0061 m
+  EXPECT_LT(r.camera_position_rmse_m, 0.01);                                    // 0.0028 m
+  EXPECT_GT(r.odometry_final_position_error_m, 10 * r.final_position_error_m);  // 0.30 m
   EXPECT_GT(r.physics.max_slip_m, 0.002);
 }
 

@@ -8,11 +8,14 @@
 /// point stays put while it bears load (a random walk of stance_noise, for slip) and wanders
 /// freely in the air (swing_noise); the encoders measure each sole from the root, R^T (p - r).
 /// Roll and pitch are observable through gravity; position and yaw are not (they drift with
-/// slip and the gyro's bias about the vertical): a pose from vision corrects them
-/// (update_pose).
+/// slip and the gyro's bias about the vertical): vision corrects them, either as a pose
+/// (update_pose) or as a motion between two instants (clone_pose, then update_motion: the
+/// stochastic cloning of Roumeliotis and Burdick, ICRA 2002, so that a relative measurement is
+/// weighed against the filter's own motion between the two, not against its absolute pose).
 
 #include <Eigen/Geometry>
 #include <array>
+#include <limits>
 
 namespace gridwalk::estimate {
 
@@ -37,6 +40,9 @@ struct EkfOptions {
   double floor_noise_m = 0.002;
   /// A sole bears load above this normal force [N].
   double contact_force_n = 60.0;
+  /// The sole and floor's vertical stiffness [N/m]: a loaded sole sinks by its normal force over
+  /// this below the floor (the flat-ground prior's height); infinity: rigid.
+  double sole_stiffness_n_per_m = std::numeric_limits<double>::infinity();
   /// The initial uncertainty: position [m], velocity [m/s], roll/pitch and yaw [rad], and the
   /// biases [rad/s, m/s^2] (the turn-on biases' spread).
   double initial_position_m = 1e-3, initial_velocity = 0.01;
@@ -52,7 +58,9 @@ using SolesInBase = std::array<Eigen::Isometry3d, 2>;
 
 class LegImuEkf {
  public:
-  static constexpr int kStates = 21;  // dr, dv, dphi (root frame), dp_L, dp_R, db_a, db_g
+  /// dr, dv, dphi (root frame), dp_L, dp_R, db_a, db_g, and a clone of the pose (dr, dphi) at
+  /// the last clone_pose() (zero and unused before).
+  static constexpr int kStates = 27;
   using Covariance = Eigen::Matrix<double, kStates, kStates>;
 
   explicit LegImuEkf(const EkfOptions& options = EkfOptions());
@@ -60,10 +68,11 @@ class LegImuEkf {
   /// Starts at a known pose and velocity, the soles where the kinematics put them.
   void reset(double t, const Eigen::Isometry3d& X_WB, const Eigen::Vector3d& v_W,
              const SolesInBase& soles);
-  /// Propagates to time t with the IMU's readings there (the means since the last ones).
+  /// Propagates to time t with the IMU's readings there (the means since the last ones) and the
+  /// soles' normal forces [N] (left, right; a sole is loaded above contact_force_n).
   /// @throws InputError when t is not after the last time.
   void predict(double t, const Eigen::Vector3d& gyro, const Eigen::Vector3d& accel,
-               const std::array<bool, 2>& loaded);
+               const std::array<double, 2>& normal_force_n);
   /// The encoders' soles (each in the root frame).
   void update_kinematics(const SolesInBase& soles);
   /// A measured root pose (from vision) with its 6x6 covariance (rotation [rad] in the root
@@ -72,6 +81,20 @@ class LegImuEkf {
   /// than `gate`.
   double update_pose(const Eigen::Isometry3d& X_WB, const Eigen::Matrix<double, 6, 6>& cov,
                      double gate = 1e9);
+  /// Keeps the pose now (with its correlations) for a later update_motion().
+  void clone_pose();
+  /// Forgets the clone (the next motion has no start).
+  void drop_clone();
+  bool has_clone() const { return has_clone_; }
+  /// The cloned pose as corrected since (a motion's update moves both ends).
+  Eigen::Isometry3d cloned_pose() const;
+  /// A measured motion of the root from the cloned instant to now, X_B0B1 (the root now in the
+  /// root then), with its 6x6 covariance (a perturbation on the right: rotation, then
+  /// translation, both in the root's frame now); returns the normalised innovation squared, or
+  /// a negative value when rejected as larger than `gate`.
+  /// @throws InputError without a clone.
+  double update_motion(const Eigen::Isometry3d& X_B0B1, const Eigen::Matrix<double, 6, 6>& cov,
+                       double gate = 1e9);
 
   double time() const { return t_; }
   Eigen::Isometry3d pose() const;  //!< X_WB
@@ -97,6 +120,10 @@ class LegImuEkf {
   Eigen::Vector3d p_[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   Eigen::Vector3d ba_ = Eigen::Vector3d::Zero(), bg_ = Eigen::Vector3d::Zero();
   std::array<bool, 2> loaded_{{true, true}};
+  std::array<double, 2> force_{{0, 0}};
+  bool has_clone_ = false;
+  Eigen::Vector3d r_clone_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d R_clone_ = Eigen::Matrix3d::Identity();
   std::array<bool, 2> sliding_{{false, false}};
   double dt_ = 0;                                // of the last prediction
   Eigen::Vector3d w_ = Eigen::Vector3d::Zero();  // the last bias-corrected turn rate
