@@ -728,7 +728,29 @@ TEST_F(CliTest, PatternBadInputsAreNamed) {
   if (fs::exists(jvrc)) {
     expect_bad_input({"pattern", "--steps", steps, "--out", path("out.csv"), "--robot", jvrc},
                      {"jvrc1.urdf", "no joint LLEG_HIP_Y"});
+    // With its configuration: the legs' numerical IK, a pattern within 1 cm of its ZMP.
+    const std::string config = std::string(GRIDWALK_SOURCE_DIR) + "/datasets/robots/jvrc1.yaml";
+    const Outcome r = run({"pattern", "--steps", steps, "--out", path("jvrc.csv"), "--robot", jvrc,
+                           "--robot-config", config});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    EXPECT_LT(j["zmp_error_max_m"].get<double>(), 0.01) << r.out;
+    EXPECT_GT(j["min_support_margin_m"].get<double>(), 0.0) << r.out;
+    // The project's configuration does not fit JVRC-1: every field it lacks is named.
+    expect_bad_input(
+        {"pattern", "--steps", steps, "--out", path("out.csv"), "--robot", jvrc, "--robot-config",
+         std::string(GRIDWALK_SOURCE_DIR) + "/datasets/robots/gridwalker.yaml"},
+        {"gridwalker.yaml", "legs.left.joints[0] = LLEG_HIP_Y", "cameras.left"});
   }
+  write_bytes_atomically(path("five.yaml"),
+                         "legs:\n  left: {joints: [LLEG_HIP_Y, LLEG_HIP_R, LLEG_HIP_P, LLEG_KNEE, "
+                         "LLEG_ANKLE_P]}\n");
+  expect_bad_input(
+      {"pattern", "--steps", steps, "--out", path("out.csv"), "--robot-config", path("five.yaml")},
+      {"five.yaml", "legs.left.joints: 5 joints"});
+  expect_bad_input({"pattern", "--steps", steps, "--out", path("out.csv"), "--robot-config",
+                    path("absent.yaml")},
+                   {"absent.yaml", "cannot be read"});
   write_bytes_atomically(path("broken.urdf"), "<robot name='x'><link name='a'>");
   expect_bad_input(
       {"pattern", "--steps", steps, "--out", path("out.csv"), "--robot", path("broken.urdf")},

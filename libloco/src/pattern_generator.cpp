@@ -64,13 +64,25 @@ std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> p) {
   return h;  // counter-clockwise
 }
 
+LegGeometry read_leg_of(RobotModel& model, const LegJoints& leg, const std::string& what) {
+  std::string sole = leg.sole_link;
+  if (sole.empty()) {
+    const int j = model.joint_index(leg.joints[5]);
+    if (j < 0)
+      throw InputError("robot " + model.source() + ": " + what + ": no joint " + leg.joints[5] +
+                       " in the robot");
+    sole = model.joints()[j].child_link;
+  }
+  return read_leg(model, leg.joints, sole, leg.X_LinkSole, what);
+}
+
 }  // namespace
 
 PatternGenerator::PatternGenerator(RobotModel& model, const PatternOptions& options)
     : model_(model),
       options_(options),
-      left_(read_leg(model, "LLEG_")),
-      right_(read_leg(model, "RLEG_")) {
+      left_(read_leg_of(model, options.left_leg, "left leg")),
+      right_(read_leg_of(model, options.right_leg, "right leg")) {
   options_.preview.validate();
   // The sole's contact rectangle: the footprint of the foot's collision boxes in the sole frame.
   model_.set_posture(model_.zero_posture());
@@ -91,15 +103,19 @@ PatternGenerator::PatternGenerator(RobotModel& model, const PatternOptions& opti
     found = true;
   }
   if (found) sole_ = s;
-  // The standard walking posture: arms a little out and bent (for the project's robot).
-  const std::map<std::string, double> standard = {
-      {"LARM_SHOULDER_R", 0.20}, {"RARM_SHOULDER_R", -0.20}, {"LARM_ELBOW", -0.30},
-      {"RARM_ELBOW", -0.30},     {"LARM_SHOULDER_P", 0.05},  {"RARM_SHOULDER_P", 0.05}};
-  for (const auto& [name, v] : standard) {
+  // The standard walking posture's upper body.
+  for (const auto& [name, v] : options_.standard_upper) {
     if (model_.joint_index(name) >= 0) standard_upper_[name] = v;
   }
-  straight_waist_z_ =
-      -(left_.hip_in_root.z() - left_.thigh - left_.shank + left_.sole_in_ankle.z());
+  // The root's height over the sole with the legs straight (the zero posture).
+  {
+    Posture z = model_.zero_posture();
+    model_.set_posture(z);
+    const Eigen::Isometry3d X_WS = model_.link_pose(left_.sole_link) * left_.X_LinkSole;
+    straight_waist_z_ =
+        -(model_.link_pose(model_.link_index(model_.root_link())).inverse() * X_WS.translation())
+             .z();
+  }
 }
 
 Posture PatternGenerator::posture_at(double waist_z, const Eigen::Vector3d& left,

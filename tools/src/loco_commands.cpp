@@ -12,6 +12,7 @@
 #include "gridwalk/core/atomic_file.hpp"
 #include "gridwalk/core/error.hpp"
 #include "gridwalk/loco/pattern_generator.hpp"
+#include "gridwalk/loco/robot_config.hpp"
 #include "gridwalk/loco/robot_model.hpp"
 #include "gridwalk/loco/walk_plan.hpp"
 #include "gridwalk/report/figures.hpp"
@@ -25,9 +26,35 @@ namespace {
 using namespace gridwalk::loco;
 
 struct PatternArgs {
-  std::string steps, out, robot, model = "time-varying";
+  std::string steps, out, robot, robot_config, model = "time-varying";
   bool no_compensation = false;
 };
+
+// The robot's configuration (--robot-config, checked against its URDF; without one the
+// project's defaults, whose joints another robot may lack: the generator names what it needs).
+RobotConfig robot_config_for(const std::string& path, const RobotModel& model) {
+  if (path.empty()) return RobotConfig::defaults();
+  const RobotConfig c = RobotConfig::load(path);
+  c.check(model);
+  return c;
+}
+
+// The physics' feet (the last leg joints' links) and servo gains from the configuration.
+void apply_config(const RobotConfig& c, const RobotModel& model, sim::PhysicsOptions* po) {
+  po->left_foot = model.joints()[model.require_joint(c.left_leg.joints[5])].child_link;
+  po->right_foot = model.joints()[model.require_joint(c.right_leg.joints[5])].child_link;
+  po->kp_leg = c.kp_leg;
+  po->kd_leg = c.kd_leg;
+  po->kp_body = c.kp_body;
+  po->kd_body = c.kd_body;
+  if (c.sole_half_size.minCoeff() > 0) {
+    // The bricks' bottom faces at the sole frames (in the foot links: the sole links here).
+    const Eigen::Vector3d up(0, 0, c.sole_half_size.z());
+    po->sole_half_size = c.sole_half_size;
+    po->left_sole_center = c.left_leg.X_LinkSole * up;
+    po->right_sole_center = c.right_leg.X_LinkSole * up;
+  }
+}
 
 PreviewModel parse_model(const std::string& text) {
   if (text == "time-varying") return PreviewModel::kTimeVarying;
@@ -53,6 +80,7 @@ int run_pattern(const PatternArgs& a) {
     throw InputError("--out = " + a.out + " (expected a .csv file)");
   RobotModel model = RobotModel::load(a.robot.empty() ? default_robot_path() : a.robot);
   PatternOptions o;
+  robot_config_for(a.robot_config, model).apply(&o);
   o.preview.model = parse_model(a.model);
   o.com_compensation = !a.no_compensation;
   PatternGenerator generator(model, o);
@@ -126,7 +154,7 @@ int run_pattern(const PatternArgs& a) {
 }
 
 struct WalkArgs {
-  std::string steps, scene, out, robot;
+  std::string steps, scene, out, robot, robot_config;
   bool no_compensation = false, no_stabilizer = false, compare = false, no_figures = false;
   sim::PhysicsOptions physics;
   std::optional<double> friction;  // --friction MU
@@ -142,7 +170,10 @@ nlohmann::json walk_once(const WalkArgs& a, const std::string& dir, bool compens
   po.stabilizer = !a.no_stabilizer;
   po.validate();
   RobotModel model = RobotModel::load(urdf);
+  const RobotConfig config = robot_config_for(a.robot_config, model);
+  if (!a.robot_config.empty()) apply_config(config, model, &po);
   PatternOptions o;
+  config.apply(&o);
   o.com_compensation = compensation;
   PatternGenerator generator(model, o);
   const Pattern pattern = generator.generate(plan);
@@ -379,6 +410,9 @@ void add_loco_commands(CLI::App& app, CLI::App* bench) {
                     "postures.json, figures/")
         ->required();
     sub->add_option("--robot", w->robot, "robot URDF (default: the project's gridwalker)");
+    sub->add_option("--robot-config", w->robot_config,
+                    "the robot's configuration YAML: legs, soles, cameras, trunk, neck, "
+                    "postures, gains (default: the project's, datasets/robots/gridwalker.yaml)");
     sub->add_flag("--no-compensation", w->no_compensation,
                   "do not compensate the upper body's CoM shift");
     sub->add_flag("--no-stabilizer", w->no_stabilizer, "switch the ankle stabilizer off");
@@ -432,6 +466,9 @@ void add_loco_commands(CLI::App& app, CLI::App* bench) {
   sub->add_option("--steps", a->steps, "step file (YAML)")->required();
   sub->add_option("--out", a->out, "whole-body trajectory at 5 ms (CSV)")->required();
   sub->add_option("--robot", a->robot, "robot URDF (default: the project's gridwalker)");
+  sub->add_option("--robot-config", a->robot_config,
+                  "the robot's configuration YAML: legs, soles, cameras, trunk, neck, postures, "
+                  "gains (default: the project's, datasets/robots/gridwalker.yaml)");
   sub->add_option("--preview-model", a->model, "time-varying, fixed or rescheduled")
       ->capture_default_str();
   sub->add_flag("--no-compensation", a->no_compensation,

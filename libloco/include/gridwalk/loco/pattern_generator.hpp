@@ -4,6 +4,8 @@
 /// control of the mass point with a changing height; waist and feet trajectories; CoM
 /// compensation of the upper-body posture; leg IK; the whole-body posture every 5 ms.
 
+#include <array>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -15,8 +17,29 @@
 
 namespace gridwalk::loco {
 
+/// A leg as the generator drives it: six joints from the root to the foot (the fourth the
+/// knee), and the sole frame (X_LinkSole in sole_link; an empty sole_link: the last joint's
+/// child link).
+struct LegJoints {
+  std::array<std::string, 6> joints;
+  std::string sole_link;
+  Eigen::Isometry3d X_LinkSole = Eigen::Isometry3d::Identity();
+};
+
 struct PatternOptions {
   PreviewOptions preview;
+  /// The legs (the project's robot's by default; see RobotConfig for others).
+  LegJoints left_leg{
+      {"LLEG_HIP_Y", "LLEG_HIP_R", "LLEG_HIP_P", "LLEG_KNEE", "LLEG_ANKLE_P", "LLEG_ANKLE_R"},
+      "LLEG_SOLE"};
+  LegJoints right_leg{
+      {"RLEG_HIP_Y", "RLEG_HIP_R", "RLEG_HIP_P", "RLEG_KNEE", "RLEG_ANKLE_P", "RLEG_ANKLE_R"},
+      "RLEG_SOLE"};
+  /// The standard walking posture's upper body: arms a little out and bent (joints the robot
+  /// lacks are left out).
+  std::map<std::string, double> standard_upper = {
+      {"LARM_SHOULDER_R", 0.20}, {"RARM_SHOULDER_R", -0.20}, {"LARM_ELBOW", -0.30},
+      {"RARM_ELBOW", -0.30},     {"LARM_SHOULDER_P", 0.05},  {"RARM_SHOULDER_P", 0.05}};
   bool com_compensation = true;  //!< shift the waist by the CoM error of the upper body (Fig. 8)
   /// Passes of Kajita's second preview stage: the multibody model's ZMP error fed back through the
   /// preview controller to correct the mass point (0: the paper's single mass point only).
@@ -81,7 +104,8 @@ struct SoleShape {
 
 class PatternGenerator {
  public:
-  /// Reads the legs (LLEG_ / RLEG_ joints, see read_leg) and the standard walking posture.
+  /// Reads the legs (options.left_leg, right_leg, see read_leg) and the standard walking
+  /// posture.
   /// @throws InputError when the model lacks what the generator needs.
   PatternGenerator(RobotModel& model, const PatternOptions& options = PatternOptions());
 

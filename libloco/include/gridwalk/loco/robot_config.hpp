@@ -1,0 +1,59 @@
+#pragma once
+/// @file
+/// A humanoid's configuration beside its URDF (`--robot-config FILE`): which joints are each
+/// leg's, the soles' frames, the stereo cameras' frames, the trunk and neck joints that bend and
+/// twist, the standard walking posture and the folded arms, the lowest posture, the servo gains.
+/// The project's robot has one too (datasets/robots/gridwalker.yaml: today's defaults).
+///
+/// ```yaml
+/// legs:
+///   left:  {joints: [HIP_Y, HIP_R, HIP_P, KNEE, ANKLE_P, ANKLE_R], sole: LLEG_SOLE,
+///           sole_offset: [0, 0, -0.1]}   # the sole frame in the sole link [m] (optional)
+///   right: {...}
+/// cameras: {left: CAMERA_L_OPTICAL, right: CAMERA_R_OPTICAL}
+/// trunk: {pitch: CHEST_P, yaw: CHEST_Y}
+/// neck: {pitch: HEAD_P, yaw: HEAD_Y}
+/// standard_upper: {LARM_SHOULDER_R: 0.2, ...}   # joint: angle [rad]
+/// folded_arms: {LARM_SHOULDER_R: 0.0, ...}
+/// lowest: {waist_drop: 0.24, chest_pitch: 0.85}  # [m], [rad]
+/// soles: {half_size: [0.10, 0.04, 0.01]}  # the contact bricks, their bottom face at each sole
+///                                          # frame (optional: the feet's collision boxes) [m]
+/// servo: {kp_leg: 10000, kd_leg: 100, kp_body: 600, kd_body: 12}
+/// ```
+
+#include <map>
+#include <string>
+
+#include "gridwalk/loco/pattern_generator.hpp"
+#include "gridwalk/loco/robot_model.hpp"
+#include "gridwalk/loco/step_planner.hpp"
+
+namespace gridwalk::loco {
+
+struct RobotConfig {
+  std::string source;  //!< the file it was read from ("(defaults)" for the built-in one)
+  LegJoints left_leg, right_leg;
+  std::string camera_left_link, camera_right_link;
+  std::string chest_pitch_joint, chest_yaw_joint;  //!< empty: none
+  std::string neck_pitch_joint, neck_yaw_joint;    //!< empty: none
+  std::map<std::string, double> standard_upper, folded_arms;
+  double lowest_waist_drop_m = 0, lowest_chest_pitch_rad = 0;
+  double kp_leg = 0, kd_leg = 0, kp_body = 0, kd_body = 0;  //!< [N m/rad], [N m s/rad]
+  /// The soles' contact bricks' half sizes [m] (zero: the feet's collision boxes).
+  Eigen::Vector3d sole_half_size = Eigen::Vector3d::Zero();
+
+  /// The project's robot's (the options' defaults).
+  static RobotConfig defaults();
+  /// Reads a configuration file; keys it lacks keep defaults()' values.
+  /// @throws InputError naming the file, the key and the value.
+  static RobotConfig load(const std::string& path);
+  static RobotConfig parse(const std::string& yaml_text, const std::string& source);
+  /// Every name against the robot: a joint or link it lacks, a value outside a joint's limits.
+  /// @throws InputError naming the file, the field and the value (every bad field at once).
+  void check(const RobotModel& model) const;
+  /// Into the generator's and the planner's options.
+  void apply(PatternOptions* pattern) const;
+  void apply(PlannerOptions* planner) const;
+};
+
+}  // namespace gridwalk::loco
