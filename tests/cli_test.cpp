@@ -975,6 +975,22 @@ TEST_F(CliTest, SimulateReportOpensInHeadlessChromium) {
 
 // gridwalk walk leaves the run's data and its figures: postures every 0.1 s of the simulated
 // time, the footsteps of the step file, and the attitude, ZMP/CoM and snapshot figures.
+// Another robot through its configuration: JVRC-1's flat walk in physics, its feet, gains and
+// sole bricks from datasets/robots/jvrc1.yaml.
+TEST_F(CliTest, WalkTakesARobotConfiguration) {
+  const std::string jvrc = std::string(GRIDWALK_SHARED_DIR) + "/datasets/jvrc1/urdf/jvrc1.urdf";
+  if (!fs::exists(jvrc)) GTEST_SKIP() << jvrc << " not found (../shared is absent)";
+  const std::string src = GRIDWALK_SOURCE_DIR;
+  const Outcome r = run({"walk", "--steps", src + "/datasets/walks/jvrc1_flat_walk.yaml", "--robot",
+                         jvrc, "--robot-config", src + "/datasets/robots/jvrc1.yaml", "--out",
+                         path("jw"), "--no-figures"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(read_file(path("jw/summary.json")));
+  EXPECT_EQ(j["fell"], false) << j["fall_reason"];
+  EXPECT_LT(j["max_trunk_tilt_deg"].get<double>(), 4.0);
+  EXPECT_LT(j["max_slip_m"].get<double>(), 0.01);
+}
+
 TEST_F(CliTest, WalkWritesItsDataAndFigures) {
   const std::string steps = std::string(GRIDWALK_SOURCE_DIR) + "/datasets/walks/flat_walk.yaml";
   const Outcome r = run({"walk", "--steps", steps, "--out", path("walk")});

@@ -1013,4 +1013,21 @@ WalkResult WalkSimulator::run(const loco::Pattern& pattern) {
   return finish();
 }
 
+void apply_robot_config(const loco::RobotConfig& c, const loco::RobotModel& model,
+                        PhysicsOptions* po) {
+  po->left_foot = model.joints()[model.require_joint(c.left_leg.joints[5])].child_link;
+  po->right_foot = model.joints()[model.require_joint(c.right_leg.joints[5])].child_link;
+  po->kp_leg = c.kp_leg;
+  po->kd_leg = c.kd_leg;
+  po->kp_body = c.kp_body;
+  po->kd_body = c.kd_body;
+  if (c.sole_half_size.minCoeff() > 0) {
+    // In the feet's links: the sole links here (the configuration's sole offsets).
+    const Eigen::Vector3d up(0, 0, c.sole_half_size.z());
+    po->sole_half_size = c.sole_half_size;
+    po->left_sole_center = c.left_leg.X_LinkSole * up;
+    po->right_sole_center = c.right_leg.X_LinkSole * up;
+  }
+}
+
 }  // namespace gridwalk::sim

@@ -384,5 +384,45 @@ TEST(PhysicsTest, Jvrc1StandsInHalfSitting) {
               0.02 * model.mass() * 9.81);
 }
 
+// JVRC-1 through its configuration (datasets/robots/jvrc1.yaml): the generator's numerical
+// legs, the physics' feet, gains and sole bricks from it. Its flat walk (the mass point at
+// 0.82 m) walks 2 m without falling; at the project robot's 0.73 m the knees pass the URDF's
+// 100 N m and it falls in the second step.
+TEST(PhysicsTest, Jvrc1WalksThroughItsConfiguration) {
+  const std::string path = std::string(GRIDWALK_SHARED_DIR) + "/datasets/jvrc1/urdf/jvrc1.urdf";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not found (../shared is absent)";
+  loco::RobotModel model = loco::RobotModel::load(path);
+  const loco::RobotConfig c =
+      loco::RobotConfig::load(std::string(GRIDWALK_SOURCE_DIR) + "/datasets/robots/jvrc1.yaml");
+  c.check(model);
+  loco::PatternOptions po;
+  c.apply(&po);
+  PhysicsOptions o;
+  apply_robot_config(c, model, &o);
+  EXPECT_EQ(o.left_foot, "L_ANKLE_P_S");
+  const std::string walks = std::string(GRIDWALK_SOURCE_DIR) + "/datasets/walks/";
+  for (const char* file : {"jvrc1_flat_walk.yaml", "flat_walk.yaml"}) {
+    loco::PatternGenerator g(model, po);
+    const loco::Pattern pattern = g.generate(loco::load_walk_plan(walks + file));
+    WalkSimulator sim(model, Scene(), o);
+    const WalkResult r = sim.run(pattern);
+    print(file, r);
+    double knee = 0;
+    for (const auto& [name, share] : r.saturated_joints)
+      if (name.find("KNEE") != std::string::npos) knee = std::max(knee, share);
+    std::printf("  knees at their effort limit %.2f %% of the time\n", 100 * knee);
+    if (std::string(file) == "jvrc1_flat_walk.yaml") {
+      EXPECT_FALSE(r.fell) << r.fall_reason;
+      EXPECT_LT(r.max_trunk_tilt_deg, 4.0);  // 2.2 deg
+      EXPECT_LT(r.max_slip_m, 0.01);         // 1.9 mm
+      EXPECT_GT(r.trace.back().base.x(), 1.8);
+      EXPECT_LT(knee, 0.005);
+    } else {
+      EXPECT_TRUE(r.fell);
+      EXPECT_GT(knee, 0.01);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace gridwalk::sim

@@ -39,23 +39,6 @@ RobotConfig robot_config_for(const std::string& path, const RobotModel& model) {
   return c;
 }
 
-// The physics' feet (the last leg joints' links) and servo gains from the configuration.
-void apply_config(const RobotConfig& c, const RobotModel& model, sim::PhysicsOptions* po) {
-  po->left_foot = model.joints()[model.require_joint(c.left_leg.joints[5])].child_link;
-  po->right_foot = model.joints()[model.require_joint(c.right_leg.joints[5])].child_link;
-  po->kp_leg = c.kp_leg;
-  po->kd_leg = c.kd_leg;
-  po->kp_body = c.kp_body;
-  po->kd_body = c.kd_body;
-  if (c.sole_half_size.minCoeff() > 0) {
-    // The bricks' bottom faces at the sole frames (in the foot links: the sole links here).
-    const Eigen::Vector3d up(0, 0, c.sole_half_size.z());
-    po->sole_half_size = c.sole_half_size;
-    po->left_sole_center = c.left_leg.X_LinkSole * up;
-    po->right_sole_center = c.right_leg.X_LinkSole * up;
-  }
-}
-
 PreviewModel parse_model(const std::string& text) {
   if (text == "time-varying") return PreviewModel::kTimeVarying;
   if (text == "fixed") return PreviewModel::kFixedGains;
@@ -171,7 +154,7 @@ nlohmann::json walk_once(const WalkArgs& a, const std::string& dir, bool compens
   po.validate();
   RobotModel model = RobotModel::load(urdf);
   const RobotConfig config = robot_config_for(a.robot_config, model);
-  if (!a.robot_config.empty()) apply_config(config, model, &po);
+  if (!a.robot_config.empty()) sim::apply_robot_config(config, model, &po);
   PatternOptions o;
   config.apply(&o);
   o.com_compensation = compensation;

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "gridwalk/loco/pattern_generator.hpp"
+#include "gridwalk/loco/robot_config.hpp"
 #include "gridwalk/sim/scene.hpp"
 
 namespace gridwalk::sim {
@@ -187,6 +188,11 @@ struct WalkResult {
 /// Runs a pattern in physics. The robot is the model's (its URDF, built again in its own Simbody
 /// system); its legs as the pattern generator reads them; the scene's boxes and gates are
 /// obstacles whose touches are counted.
+/// The robot configuration's feet (the legs' last joints' links), servo gains and (where it
+/// gives them) sole bricks, their bottom faces at the sole frames.
+void apply_robot_config(const loco::RobotConfig& config, const loco::RobotModel& model,
+                        PhysicsOptions* options);
+
 class WalkSimulator {
  public:
   /// @throws InputError when the robot, scene or options are bad.
