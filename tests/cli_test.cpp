@@ -1123,6 +1123,11 @@ TEST_F(CliTest, BadCalibrationsAreNamed) {
   write_bytes_atomically(path("zero_t.yaml"), calibration_yaml(160, 120, "200.", "0."));
   write_bytes_atomically(path("other_size.yaml"), calibration_yaml(640, 480, "200.", "-0.1"));
   expect_bad_input(stereo_with("cut.yaml"), {"cut.yaml"});
+  // A malformed document OpenCV's parser loops on forever (found by fuzzing): named, at once.
+  write_bytes_atomically(path("loops.yaml"), read_file(std::string(GRIDWALK_SOURCE_DIR) +
+                                                       "/fuzz/regressions/calibration_yaml/"
+                                                       "parser_loops_on_malformed_yaml.yaml"));
+  expect_bad_input(stereo_with("loops.yaml"), {"loops.yaml", "not YAML"});
   expect_bad_input(stereo_with("nan.yaml"), {"nan.yaml", "K1", "finite"});
   expect_bad_input(stereo_with("inf.yaml"), {"inf.yaml", "T"});
   expect_bad_input(stereo_with("zero_t.yaml"), {"zero_t.yaml", "T = [0, 0, 0]"});

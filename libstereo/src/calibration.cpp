@@ -8,6 +8,8 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
+#include <yaml-cpp/yaml.h>
+
 #include "gridwalk/core/atomic_file.hpp"
 #include "gridwalk/core/error.hpp"
 
@@ -272,6 +274,20 @@ StereoCalibration load_calibration(const std::string& path) {
   if (text.find("cam0") != std::string::npos && text.find("baseline") != std::string::npos &&
       text.find("%YAML") == std::string::npos && text.find("<?xml") == std::string::npos) {
     return load_middlebury(path, text);
+  }
+  // OpenCV's YAML parser also loops forever on some malformed documents (found by fuzzing: a
+  // 105-byte file): a YAML file must first be YAML to yaml-cpp (OpenCV's "%YAML:1.0" line, not
+  // YAML's own directive syntax, set aside).
+  if (text.find("<?xml") == std::string::npos &&
+      text.find("<opencv_storage") == std::string::npos) {
+    std::string body = text;
+    if (body.rfind("%YAML", 0) == 0) body = body.substr(std::min(body.size(), body.find('\n')));
+    try {
+      YAML::Load(body);
+    } catch (const YAML::Exception& ex) {
+      throw InputError("cannot parse calibration " + path + ": not YAML (line " +
+                       std::to_string(ex.mark.line + 1) + ": " + ex.msg + ")");
+    }
   }
   try {
     return load_opencv(path);
