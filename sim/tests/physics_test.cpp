@@ -389,6 +389,13 @@ TEST(PhysicsTest, Jvrc1StandsInHalfSitting) {
 // 0.82 m) walks 2 m without falling; at the project robot's 0.73 m the knees pass the URDF's
 // 100 N m and it falls in the second step.
 TEST(PhysicsTest, Jvrc1WalksThroughItsConfiguration) {
+  // The configuration's built-in servo gains are the physics' defaults.
+  const loco::RobotConfig d = loco::RobotConfig::defaults();
+  const PhysicsOptions p0;
+  EXPECT_EQ(d.kp_leg, p0.kp_leg);
+  EXPECT_EQ(d.kd_leg, p0.kd_leg);
+  EXPECT_EQ(d.kp_body, p0.kp_body);
+  EXPECT_EQ(d.kd_body, p0.kd_body);
   const std::string path = std::string(GRIDWALK_SHARED_DIR) + "/datasets/jvrc1/urdf/jvrc1.urdf";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not found (../shared is absent)";
   loco::RobotModel model = loco::RobotModel::load(path);

@@ -1,0 +1,18 @@
+# JVRC-1 (../shared/datasets/jvrc1/urdf/jvrc1.urdf, BSD-2; give its path with --robot): hips
+# pitch-roll-yaw and ankles roll-pitch (the legs' IK is numerical), the waist yaw-pitch-roll,
+# the cameras lcamera / rcamera.
+robot: jvrc1
+legs:
+  # The sole: 0.108 m below the ankle, 0.03 m ahead (its contact surface is about
+  # +-0.10 x +-0.04 m there).
+  left: {joints: [L_HIP_P, L_HIP_R, L_HIP_Y, L_KNEE, L_ANKLE_R, L_ANKLE_P], sole: L_ANKLE_P_S, sole_offset: [0.03, 0.0, -0.108]}
+  right: {joints: [R_HIP_P, R_HIP_R, R_HIP_Y, R_KNEE, R_ANKLE_R, R_ANKLE_P], sole: R_ANKLE_P_S, sole_offset: [0.03, 0.0, -0.108]}
+cameras: {left: lcamera, right: rcamera}
+trunk: {pitch: WAIST_P, yaw: WAIST_Y}
+neck: {pitch: NECK_P, yaw: NECK_Y}
+standard_upper: {L_SHOULDER_R: 0.2, R_SHOULDER_R: -0.2, L_ELBOW_P: -0.3, R_ELBOW_P: -0.3}
+folded_arms: {L_SHOULDER_R: 0.0, R_SHOULDER_R: 0.0, L_SHOULDER_P: 0.0, R_SHOULDER_P: 0.0}
+lowest: {waist_drop: 0.24, chest_pitch: 0.85}
+servo: {kp_leg: 10000, kd_leg: 100, kp_body: 600, kd_body: 12}
+# Its feet are meshes: the contact bricks, 0.2 x 0.08 m, their bottom at the sole frames.
+soles: {half_size: [0.10, 0.04, 0.01]}
