@@ -37,4 +37,8 @@ endif()
 if(GRIDWALK_BUILD_TESTS)
   gridwalk_test(report_test SOURCES tests/report_test.cpp LIBS gridwalk::report gridwalk::sim
                 gridwalk::map nlohmann_json::nlohmann_json opencv_imgcodecs)
+  # The run folder written from code against the command line's.
+  target_compile_definitions(report_test PRIVATE GRIDWALK_EXE="$<TARGET_FILE:gridwalk>"
+                             GRIDWALK_TESTING_DIR="${CMAKE_BINARY_DIR}/Testing")
+  add_dependencies(report_test gridwalk)
 endif()

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -691,20 +692,42 @@ TEST_F(CliTest, PatternWritesTheTrajectoryAndItsChecks) {
   std::istringstream lines(csv);
   std::string header, line;
   std::getline(lines, header);
-  EXPECT_NE(header.find("LLEG_KNEE"), std::string::npos);
-  EXPECT_NE(header.find("zmp_multibody_x"), std::string::npos);
+  // The run folder's pattern.csv columns first, then the whole body's (one writer for both).
+  EXPECT_EQ(header.rfind("t_s,zmp_ref_x_m,zmp_ref_y_m,com_x_m,com_y_m,com_z_m,support,", 0), 0u)
+      << header;
+  EXPECT_NE(header.find(",LLEG_KNEE_rad,"), std::string::npos);
+  EXPECT_NE(header.find(",zmp_multibody_x_m,"), std::string::npos);
+  std::vector<std::string> names;
+  {
+    std::istringstream cells(header);
+    std::string cell;
+    while (std::getline(cells, cell, ',')) names.push_back(cell);
+  }
+  auto column = [&](const std::string& name) {
+    const auto it = std::find(names.begin(), names.end(), name);
+    EXPECT_NE(it, names.end()) << name;
+    return static_cast<std::size_t>(it - names.begin());
+  };
+  const std::size_t base_z = column("base_z_m"), com_x = column("com_x_m"),
+                    model_x = column("com_model_x_m");
   long rows = 0;
-  double lowest = 1e9;
-  const std::size_t base_z_column = 3;
+  double lowest = 1e9, com_gap = 0;
   while (std::getline(lines, line)) {
     ++rows;
     std::istringstream cells(line);
+    std::vector<double> v;
     std::string cell;
-    for (std::size_t c = 0; c <= base_z_column; ++c) std::getline(cells, cell, ',');
-    lowest = std::min(lowest, std::stod(cell));
+    while (std::getline(cells, cell, ',')) v.push_back(std::stod(cell));
+    ASSERT_EQ(v.size(), names.size()) << "row " << rows;
+    lowest = std::min(lowest, v[base_z]);
+    com_gap = std::max(com_gap, std::abs(v[model_x] - v[com_x]));
   }
   EXPECT_EQ(rows, j["samples"].get<long>());
   EXPECT_NEAR(lowest, 0.76 - 0.15, 0.03);  // the waist goes down about 0.15 m
+  // The multibody model's CoM follows the planned mass point (CoM compensation), within
+  // 0.026 m along the path while the trunk bends forward to duck.
+  std::printf("pattern: the model's CoM within %.4f m of the mass point\n", com_gap);
+  EXPECT_LT(com_gap, 0.035);
 }
 
 TEST_F(CliTest, PatternBadInputsAreNamed) {

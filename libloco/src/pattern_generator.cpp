@@ -84,6 +84,14 @@ PatternGenerator::PatternGenerator(RobotModel& model, const PatternOptions& opti
       left_(read_leg_of(model, options.left_leg, "left leg")),
       right_(read_leg_of(model, options.right_leg, "right leg")) {
   options_.preview.validate();
+  {
+    FieldErrors e;
+    if (!(options_.view_nod_rad >= 0 && options_.view_nod_rad <= 0.6))
+      e.add("view nod", format_number(options_.view_nod_rad), "0 to 0.6 rad");
+    if (!(options_.view_nod_period_s > 0) || !std::isfinite(options_.view_nod_period_s))
+      e.add("view nod period", format_number(options_.view_nod_period_s), "> 0 s");
+    e.throw_if_any("bad pattern options");
+  }
   // The sole's contact rectangle: the footprint of the foot's collision boxes in the sole frame.
   model_.set_posture(model_.zero_posture());
   const int foot = model_.link_index(model_.joints()[left_.joints[5]].child_link);
@@ -173,6 +181,35 @@ Posture PatternGenerator::balanced_posture(double waist_height,
     shift -= model_.com() - Eigen::Vector3d(0, 0, waist_height);
   }
   return p;
+}
+
+void PatternGenerator::apply_view_control(Eigen::VectorXd* q, double camera_height_m,
+                                          double nod) const {
+  const int camera = model_.link_index(options_.camera_link);
+  const int neck = model_.joint_index(options_.neck_pitch_joint);
+  const int chest_p = model_.joint_index(options_.chest_pitch_joint);
+  const int neck_y = model_.joint_index(options_.neck_yaw_joint);
+  const int chest_y = model_.joint_index(options_.chest_yaw_joint);
+  if (neck < 0 || camera < 0) return;
+  const double Hc = camera_height_m;
+  if (Hc > 0 && Hc < options_.standard_height_m) {
+    const ViewDirection v =
+        view_direction(options_.standard_height_m, Hc, options_.camera_vfov_rad);
+    const double chest = chest_p >= 0 ? (*q)[chest_p] : 0.0;
+    const JointInfo& nj = model_.joints()[neck];
+    (*q)[neck] = std::clamp(v.neck_pitch - chest + nod * options_.view_nod_rad, nj.lower, nj.upper);
+  }
+  if (neck_y >= 0 && chest_y >= 0) {
+    const JointInfo& yj = model_.joints()[neck_y];
+    (*q)[neck_y] = std::clamp(-(*q)[chest_y], yj.lower, yj.upper);
+  }
+}
+
+void PatternGenerator::apply_view_control(Posture* posture, double nod) {
+  const int camera = model_.link_index(options_.camera_link);
+  if (camera < 0) return;
+  model_.set_posture(*posture);
+  apply_view_control(&posture->q, model_.link_pose(camera).translation().z(), nod);
 }
 
 double PatternGenerator::lateral_reach(double waist_height) {
@@ -393,10 +430,6 @@ Pattern PatternGenerator::generate(const WalkPlan& plan, const Continuation* fro
     Eigen::Vector3d c_err_local = Eigen::Vector3d::Zero();
     double camera_above_waist = 0;
     const int camera = model_.link_index(options_.camera_link);
-    const int neck = model_.joint_index(options_.neck_pitch_joint);
-    const int chest_p = model_.joint_index(options_.chest_pitch_joint);
-    const int neck_y = model_.joint_index(options_.neck_yaw_joint);
-    const int chest_y = model_.joint_index(options_.chest_yaw_joint);
     std::vector<bool> is_leg(model_.num_joints(), false);
     for (int j : left_.joints) is_leg[j] = true;
     for (int j : right_.joints) is_leg[j] = true;
@@ -446,19 +479,9 @@ Pattern PatternGenerator::generate(const WalkPlan& plan, const Continuation* fro
       P.X_WB.translation() = waist;
       P.q = q_upper;
       s.q_upper = q_upper;
-      if (plan.view_control && neck >= 0 && camera >= 0) {
-        const double Hc = waist.z() + camera_above_waist;
-        if (Hc > 0 && Hc < options_.standard_height_m) {
-          const ViewDirection v =
-              view_direction(options_.standard_height_m, Hc, options_.camera_vfov_rad);
-          const double chest = chest_p >= 0 ? P.q[chest_p] : 0.0;
-          const JointInfo& nj = model_.joints()[neck];
-          P.q[neck] = std::clamp(v.neck_pitch - chest, nj.lower, nj.upper);
-        }
-        if (neck_y >= 0 && chest_y >= 0) {
-          const JointInfo& yj = model_.joints()[neck_y];
-          P.q[neck_y] = std::clamp(-P.q[chest_y], yj.lower, yj.upper);
-        }
+      if (plan.view_control) {
+        const double nod = 0.5 * (1 - std::cos(2 * M_PI * s.t / options_.view_nod_period_s));
+        apply_view_control(&P.q, waist.z() + camera_above_waist, nod);
       }
       std::array<double, 6> q;
       std::string w;

@@ -95,14 +95,30 @@ StepPlanner::StepPlanner(PatternGenerator& generator, const PlannerOptions& opti
       }
       p.step_length =
           options_.step_length_m + a * (options_.low_step_length_m - options_.step_length_m);
-      const Posture posture = generator.balanced_posture(p.waist_height, p.upper);
-      const Silhouette s = silhouette(model, posture, 0.0);
-      p.width = s.width;
-      p.height = s.height;
-      p.left = s.left + posture.X_WB.translation().y();
-      p.right = s.right + posture.X_WB.translation().y();
-      p.front = s.front + posture.X_WB.translation().x();
-      p.back = s.back + posture.X_WB.translation().x();
+      {
+        constexpr double kGravity = 9.81;
+        const double omega = std::sqrt(kGravity / p.waist_height);
+        const double T = options_.single_support_s + options_.double_support_s;
+        p.sway_gain = 1.0 - 1.0 / std::cosh(0.5 * omega * T);
+      }
+      // As walked: the neck where view control turns it, over the head's nod (its extremes),
+      // and as the posture has it (the view control's camera height, and so its neck, follow
+      // the waist as walked: the union covers the head between them).
+      const Posture balanced = generator.balanced_posture(p.waist_height, p.upper);
+      p.height = p.left = p.front = -std::numeric_limits<double>::infinity();
+      p.right = p.back = std::numeric_limits<double>::infinity();
+      for (const double nod : {-1.0, 0.0, 1.0}) {
+        Posture posture = balanced;
+        if (nod >= 0) generator.apply_view_control(&posture, nod);
+        const Silhouette s = silhouette(model, posture, 0.0);
+        const Eigen::Vector3d& at = posture.X_WB.translation();
+        p.height = std::max(p.height, s.height);
+        p.left = std::max(p.left, s.left + at.y());
+        p.right = std::min(p.right, s.right + at.y());
+        p.front = std::max(p.front, s.front + at.x());
+        p.back = std::min(p.back, s.back + at.x());
+      }
+      p.width = p.left - p.right;
       front_ = std::max(front_, p.front);
       back_ = std::min(back_, p.back);
     }
@@ -131,6 +147,14 @@ StepPlanner::StepPlanner(PatternGenerator& generator, const PlannerOptions& opti
                      " m is closer than the soles' width plus min-foot-gap (" +
                      format_number(min_spacing_) + " m)");
   max_lateral_step_ = 0.5 * (max_spacing_ - min_spacing_);
+  min_margin_ = std::numeric_limits<double>::infinity();
+  for (const PostureLevel& p : table_)
+    min_margin_ = std::min(min_margin_, lateral_margin(p, 0.5 * min_spacing_));
+}
+
+double StepPlanner::lateral_margin(const PostureLevel& p, double support_offset) const {
+  const double d = support_offset > 0 ? support_offset : 0.5 * options_.foot_spacing_m;
+  return options_.clearance_m + options_.lateral_sway_m + p.sway_gain * d;
 }
 
 const PostureLevel& StepPlanner::level(int duck, int narrow) const {
@@ -159,8 +183,9 @@ const ColumnEnvelope& StepPlanner::covered(const SliceProfile& profile, const Po
                                x1 + p.front + options_.clearance_m);
 }
 
-std::pair<double, double> StepPlanner::band(const PostureLevel& p, double y0, double y1) const {
-  const double margin = options_.clearance_m + options_.lateral_sway_m;
+std::pair<double, double> StepPlanner::band(const PostureLevel& p, double y0, double y1,
+                                            double support_offset) const {
+  const double margin = lateral_margin(p, support_offset);
   return {y0 + p.right - margin, y1 + p.left + margin};
 }
 
@@ -169,9 +194,9 @@ bool StepPlanner::fits_under(const ColumnEnvelope& e, double y, int duck, int na
 }
 
 bool StepPlanner::fits_under(const ColumnEnvelope& e, double y_right, double y_left, int duck,
-                             int narrow) const {
+                             int narrow, double support_offset) const {
   const PostureLevel& p = level(duck, narrow);
-  const auto [right, left] = band(p, y_right, y_left);
+  const auto [right, left] = band(p, y_right, y_left, support_offset);
   return e.lowest(right, left) >= p.height + options_.clearance_m;
 }
 
@@ -181,10 +206,10 @@ bool StepPlanner::fits(const SliceProfile& profile, double x, double y, int duck
 }
 
 bool StepPlanner::fits(const SliceProfile& profile, double x, double y, int duck, int narrow,
-                       const Eigen::Vector2d& from) const {
+                       const Eigen::Vector2d& from, double support_offset) const {
   return fits_under(
       covered(profile, level(duck, narrow), std::min(x, from.x()), std::max(x, from.x())),
-      std::min(y, from.y()), std::max(y, from.y()), duck, narrow);
+      std::min(y, from.y()), std::max(y, from.y()), duck, narrow, support_offset);
 }
 
 PostureFit StepPlanner::fit(const SliceProfile& profile, double x, double y, int min_duck,
@@ -193,10 +218,11 @@ PostureFit StepPlanner::fit(const SliceProfile& profile, double x, double y, int
 }
 
 PostureFit StepPlanner::fit(const SliceProfile& profile, double x, double y, int min_duck,
-                            int min_narrow, const Eigen::Vector2d& from) const {
+                            int min_narrow, const Eigen::Vector2d& from,
+                            double support_offset) const {
   const PlannerOptions& o = options_;
   const int L = o.levels;
-  const double margin = o.clearance_m + o.lateral_sway_m;
+  const double margin = min_margin_;
   const double x0 = std::min(x, from.x()), x1 = std::max(x, from.x());
   const double y0 = std::min(y, from.y()), y1 = std::max(y, from.y());
   PostureFit f;
@@ -209,14 +235,15 @@ PostureFit StepPlanner::fit(const SliceProfile& profile, double x, double y, int
   // The height first (the highest level at which some width fits), then the widest width there.
   int d = std::clamp(min_duck, 0, L), n = L + 1;
   for (; d <= L; ++d) {
-    for (n = std::clamp(min_narrow, 0, L); n <= L && !fits(profile, x, y, d, n, from); ++n) {
+    for (n = std::clamp(min_narrow, 0, L);
+         n <= L && !fits(profile, x, y, d, n, from, support_offset); ++n) {
     }
     if (n <= L) break;
   }
   if (d > L) return f;
   const PostureLevel& p = level(d, n);
   const ColumnEnvelope& e = covered(profile, p, x0, x1);
-  const auto [b_right, b_left] = band(p, y0, y1);
+  const auto [b_right, b_left] = band(p, y0, y1, support_offset);
   f.fits = true;
   f.duck = d;
   f.narrow = n;
@@ -375,16 +402,20 @@ void StepPlanner::find_block(const SliceProfile& profile, double x_from, double 
   path->blocked = true;
   const int i_from = profile.slice_after(x_from);
   const int i_to = std::max(i_from, profile.slice_after(x_to));
-  int i_block = i_to;
-  for (int i = i_from; i <= i_to && i_block == i_to; ++i) {
+  // Whether some posture stands somewhere across slice i alone.
+  auto room_in = [&](int i) {
     const ColumnEnvelope& e = profile.envelope(i, i);
-    bool any = false;
-    for (int j = 0; j < e.columns() && !any; ++j)
-      for (int dd = 0; dd <= L && !any; ++dd)
-        for (int nn = 0; nn <= L && !any; ++nn) any = fits_under(e, e.y(j), dd, nn);
-    if (!any) i_block = i;
-  }
+    for (int j = 0; j < e.columns(); ++j)
+      for (int dd = 0; dd <= L; ++dd)
+        for (int nn = 0; nn <= L; ++nn)
+          if (fits_under(e, e.y(j), dd, nn)) return true;
+    return false;
+  };
+  int i_block = i_to;
+  for (int i = i_from; i <= i_to && i_block == i_to; ++i)
+    if (!room_in(i)) i_block = i;
   const ColumnEnvelope& e = profile.envelope(i_block, i_block);
+  path->block_has_room = i_block == i_to && room_in(i_block);
   path->block_x = profile.x(i_block);
   path->block_free_height = e.highest();
   path->block_free_width = 0;
@@ -394,11 +425,20 @@ void StepPlanner::find_block(const SliceProfile& profile, double x_from, double 
 
 std::string StepPlanner::blocked_reason(const LateralPath& path) const {
   const PlannerOptions& o = options_;
-  return "no posture passes at x = " + mm(path.block_x) + " m: free height " +
-         mm(path.block_free_height) + " m, free width " + mm(path.block_free_width) +
+  const std::string why =
+      path.block_has_room
+          ? " m (every slice up to there has room for a posture, but none stands there with its "
+            "extent along the path, " +
+                mm(front_ - back_) +
+                " m at most: the map does not show the space around it free, blocked or not "
+                "seen): there free height "
+          : " m: free height ";
+  return "no posture passes at x = " + mm(path.block_x) + why + mm(path.block_free_height) +
+         " m, free width " + mm(path.block_free_width) +
          " m at the lowest posture's height; the lowest posture is " + mm(h_min_) +
          " m high, the narrowest " + mm(w_min_) + " m wide, with clearance " + mm(o.clearance_m) +
-         " m and sway " + mm(o.lateral_sway_m) + " m a side";
+         " m and sway " + mm(lateral_margin(level(0, 0)) - o.clearance_m) +
+         " m a side (standing straight; more when ducked)";
 }
 
 StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space) const {
@@ -459,8 +499,9 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
     s.y = y_end;
     s.robot_width = p.width;
     s.robot_height = p.height;
+    // The band as the step was checked: the sway toward the support sole.
     const ColumnEnvelope& e = covered(profile, p, X_end, X_end);
-    const auto [b_right, b_left] = band(p, y_end, y_end);
+    const auto [b_right, b_left] = band(p, y_end, y_end, std::abs(feet[1 - moving].y() - y_end));
     s.free_height = e.lowest(b_right, b_left);
     const auto [left, right] = e.run(b_right, b_left, p.height + o.clearance_m);
     s.free_left = left;
@@ -499,18 +540,54 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
   // Whether a posture stands at (Xp, yp), from (X, y) on: with change 0 (dd, nn) itself; 1, it
   // or a lower or narrower one; 2, any width up to relax_levels higher (the one found is put in
   // dd, nn).
-  auto fit_at = [&](double Xp, double yp, int change, int* dd, int* nn) {
-    // The posture is taken on during the step: it must stand from where the step starts.
-    const Eigen::Vector2d from(X, y);
-    if (change == 0) return fits(profile, Xp, yp, *dd, *nn, from);
-    const PostureFit f = change == 1
-                             ? fit(profile, Xp, yp, *dd, *nn, from)
-                             : fit(profile, Xp, yp, std::max(0, *dd - o.relax_levels), 0, from);
-    if (f.fits) {
-      *dd = f.duck;
-      *nn = f.narrow;
+  // The posture changes over the step from the one it starts in (d, n at (X, y)) to the one it
+  // ends in: at each quarter of the way, the posture between them (rounded toward the one it
+  // starts in, the higher where it ducks) stands over the quarter before it.
+  // Where a step's posture stands at its end but the way there does not: that posture (the
+  // robot changes to it in place first).
+  int want_d = -1, want_n = -1;
+  auto fits_on_the_way = [&](double Xp, double yp, int dd, int nn, double offset) {
+    // In place the robot only moves between the two (down from the one it stands in).
+    if (!o.check_transitions || Xp <= X + 1e-9) return true;
+    Eigen::Vector2d from(X, y);
+    for (const double u : {0.25, 0.5, 0.75}) {
+      const double xu = X + u * (Xp - X), yu = y + u * (yp - y);
+      const int du = d + static_cast<int>(std::trunc(u * (dd - d)));
+      const int nu = nn;  // the height only (the width's levels are not monotonic)
+      if (!fits(profile, xu, yu, du, nu, from, offset)) return false;
+      from = Eigen::Vector2d(xu, yu);
     }
-    return f.fits;
+    return true;
+  };
+  auto fit_at = [&](double Xp, double yp, int change, int* dd, int* nn) {
+    // The posture is taken on during the step: it must stand from where the step starts, with
+    // the upper body swaying toward the support sole, and so must the postures on the way.
+    const Eigen::Vector2d from(X, y);
+    const double support_y = feet[1 - moving].y();
+    const double offset = std::max(std::abs(support_y - y), std::abs(support_y - yp));
+    if (change == 0) {
+      if (!fits(profile, Xp, yp, *dd, *nn, from, offset)) return false;
+      if (fits_on_the_way(Xp, yp, *dd, *nn, offset)) return true;
+      if (want_d < 0 && Xp > X + 1e-9) {
+        want_d = *dd;
+        want_n = *nn;
+      }
+      return false;
+    }
+    const PostureFit f =
+        change == 1 ? fit(profile, Xp, yp, *dd, *nn, from, offset)
+                    : fit(profile, Xp, yp, std::max(0, *dd - o.relax_levels), 0, from, offset);
+    if (!f.fits) return false;
+    if (!fits_on_the_way(Xp, yp, f.duck, f.narrow, offset)) {
+      if (want_d < 0) {  // the posture to change to in place first
+        want_d = f.duck;
+        want_n = f.narrow;
+      }
+      return false;
+    }
+    *dd = f.duck;
+    *nn = f.narrow;
+    return true;
   };
   const double X_reach = std::min(x_plan_end, X_limit);  // positions the rates look at
   // How the robot fits along the path, slice by slice, up to there.
@@ -606,6 +683,7 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
     const bool advances = X_next > X + 1e-9;
     bool fitted = false;
     double y_next = y;
+    want_d = want_n = -1;
     for (std::size_t k = 0; k < o.lateral_fractions.size() && !fitted && advances; ++k) {
       const double yc = y + o.lateral_fractions[k] * (y_path - y);
       for (int change = 0; change < 3 && !fitted; ++change) {
@@ -630,11 +708,27 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
       // At the goal's x, toward the goal's line.
       const double y_side =
           reachable(X >= o.goal_x_m - o.goal_tolerance_m ? o.goal_y_m : path.y_at(X_look));
-      int a = std::min(d, d_next), b = std::min(n, n_next);
-      if (fit_at(X, y_side, 1, &a, &b)) {
+      // First down in place to what the step ahead needs where only the way there did not
+      // fit (check_transitions); else no higher or wider than now.
+      int a = want_d, b = want_n;
+      double y_in_place = y_side;
+      bool ok = false;
+      if (want_d >= 0 && (a != d || b != n)) {
+        ok = fit_at(X, y_side, 0, &a, &b);
+        if (!ok && std::abs(y_side - y) > 1e-9) {  // without the sidestep
+          ok = fit_at(X, y, 0, &a, &b);
+          if (ok) y_in_place = y;
+        }
+      }
+      if (!ok) {
+        a = std::min(d, d_next);
+        b = std::min(n, n_next);
+        ok = fit_at(X, y_side, 1, &a, &b);
+      }
+      if (ok) {
         d_next = a;
         n_next = b;
-        y_next = y_side;
+        y_next = y_in_place;
       } else {  // nothing fits there either: the robot stops where it stands
         out.stop = true;
         if (!path.blocked)

@@ -76,8 +76,10 @@ class PlannerTest : public ::testing::Test {
     delete model_;
   }
   // Walks the planner alone: each plan's first step is taken, then it plans again.
-  static std::vector<PlannedStep> walk(const FreeSpaceGrid& g, StepPlan* last, double goal) {
+  static std::vector<PlannedStep> walk(const FreeSpaceGrid& g, StepPlan* last, double goal,
+                                       bool check_transitions = false) {
     PlannerOptions o = planner_->options();
+    o.check_transitions = check_transitions;
     std::vector<PlannedStep> taken;
     PlannerState s;
     const StepPlanner planner(*generator_, [&] {
@@ -110,19 +112,70 @@ TEST_F(PlannerTest, PostureFamilySpansTheGates) {
   const int L = p.levels();
   const PostureLevel& standard = p.level(0, 0);
   EXPECT_NEAR(standard.width, 0.763, 0.01);
-  EXPECT_NEAR(standard.height, 1.50, 0.01);
+  // 1.50 m with the head level; view control pitches it down while walking, which raises the
+  // back of the head by about 1 cm.
+  EXPECT_NEAR(standard.height, 1.51, 0.01);
   std::printf("standard %.3f x %.3f m, lowest %.3f m high, narrowest %.3f m wide\n", standard.width,
               standard.height, p.level(L, 0).height, p.level(0, L).width);
   // Low enough for the 1.2 m opening and narrow enough for the 0.8 m one, with the clearance
   // and the sway.
   const PlannerOptions& o = p.options();
   EXPECT_LT(p.level(L, 0).height, 1.2 - o.clearance_m);
-  EXPECT_LT(p.level(0, L).width, 0.8 - 2 * (o.clearance_m + o.lateral_sway_m));
+  EXPECT_LT(p.level(0, L).width, 0.8 - 2 * p.lateral_margin(p.level(0, L)));
   for (int k = 1; k <= L; ++k) {
     EXPECT_LT(p.level(k, 0).height, p.level(k - 1, 0).height) << k;
     EXPECT_LT(p.level(0, k).width, p.level(0, k - 1).width) << k;
     EXPECT_LE(p.level(k, 0).step_length, p.level(k - 1, 0).step_length) << k;
   }
+}
+
+// The sway the planner keeps room for (the linear inverted pendulum's periodic solution for a
+// ZMP alternating between the soles) against the sway of the preview controller's mass point
+// and of the waist in the generator's pattern, straight walks at the standard and the lowest
+// waist, the soles at the standard spacing and 0.27 m apart (a steering step's).
+TEST_F(PlannerTest, TheSwayKeptIsThePatternsSway) {
+  const StepPlanner& p = *planner_;
+  const PlannerOptions& o = p.options();
+  const int L = p.levels();
+  for (const int duck : {0, L}) {
+    for (const double spacing : {o.foot_spacing_m, 0.27}) {
+      const PostureLevel& level = p.level(duck, 0);
+      WalkPlan plan;
+      plan.waist_height = level.waist_height;
+      plan.posture = level.upper;
+      plan.view_control = false;
+      plan.left_start = Eigen::Vector3d(0, 0.5 * spacing, 0);
+      plan.right_start = Eigen::Vector3d(0, -0.5 * spacing, 0);
+      for (int k = 0; k < 12; ++k) {
+        StepSpec st;
+        st.foot = k % 2 == 0 ? Foot::kRight : Foot::kLeft;
+        st.to = Eigen::Vector3d(0.1 * (k + 1), (k % 2 == 0 ? -0.5 : 0.5) * spacing, 0);
+        st.waist_height = level.waist_height;
+        st.upper_body = level.upper;
+        plan.steps.push_back(st);
+      }
+      const Pattern pat = generator_->generate(plan);
+      // Steps 4 to 8: the periodic sway.
+      double com = 0, waist = 0;
+      for (const PatternSample& s : pat.samples) {
+        if (s.step < 4 || s.step > 8) continue;
+        com = std::max(com, std::abs(s.com_plan.y[0]));
+        waist = std::max(waist, std::abs(s.posture.X_WB.translation().y()));
+      }
+      const double kept = p.lateral_margin(level, 0.5 * spacing) - o.clearance_m - o.lateral_sway_m;
+      std::printf(
+          "z_c %.3f m, soles %.2f m apart: sway kept %.4f m, mass point %.4f m, waist %.4f m\n",
+          level.waist_height, spacing, kept, com, waist);
+      // The square wave's solution bounds the pattern's (its ZMP moves over the double support);
+      // the waist follows the mass point within the extra margin.
+      EXPECT_GE(kept, com) << duck << " " << spacing;
+      EXPECT_LT(kept, com + 0.002) << duck << " " << spacing;
+      EXPECT_LT(waist, kept + o.lateral_sway_m) << duck << " " << spacing;
+    }
+  }
+  // Ducked with the soles apart it is 0.09 m: the constant 0.05 m kept before let an arm pass
+  // 4 mm from a board.
+  EXPECT_GT(p.lateral_margin(p.level(L, 0), 0.135) - o.clearance_m, 0.09);
 }
 
 TEST_F(PlannerTest, ThePapersGatesFromTheTrueFreeSpace) {
@@ -137,8 +190,9 @@ TEST_F(PlannerTest, ThePapersGatesFromTheTrueFreeSpace) {
   double lowest_at_gate1 = 9, narrowest_at_gate2 = 9, height_between = 0, width_at_gate1 = 0;
   for (const PlannedStep& s : steps) {
     EXPECT_LE(s.robot_height, s.free_height - o.clearance_m + 1e-9) << "x " << s.x;
-    EXPECT_LE(s.robot_width, s.free_width - 2 * (o.clearance_m + o.lateral_sway_m) + 1e-9)
-        << "x " << s.x;
+    const double margin =
+        planner_->lateral_margin(planner_->level(s.duck, s.narrow), 0.5 * planner_->min_spacing());
+    EXPECT_LE(s.robot_width, s.free_width - 2 * margin + 1e-9) << "x " << s.x;
     std::printf("  x %.3f y %.3f: %.3f x %.3f m in %.3f x %.3f m, z_c %.3f\n", s.x, s.y,
                 s.robot_width, s.robot_height, s.free_width, s.free_height, s.spec.waist_height);
     if (std::abs(s.x - 4.0) < 0.3) {
@@ -158,10 +212,47 @@ TEST_F(PlannerTest, ThePapersGatesFromTheTrueFreeSpace) {
   EXPECT_GT(lowest_at_gate1, 1.2 - o.clearance_m - 0.05);
   EXPECT_NEAR(width_at_gate1, planner_->level(0, 0).width, 0.02);
   EXPECT_NEAR(height_between, planner_->level(0, 0).height, 0.01);
-  EXPECT_LT(narrowest_at_gate2, 0.8 - 2 * (o.clearance_m + o.lateral_sway_m));
+  EXPECT_LT(narrowest_at_gate2, 0.8 - 2 * planner_->lateral_margin(planner_->level(0, 0)));
   // Smoothly: the waist changes over several steps, never by more than one step's share.
   for (std::size_t i = 1; i < steps.size(); ++i)
     EXPECT_LT(std::abs(steps[i].spec.waist_height - steps[i - 1].spec.waist_height), 0.09) << i;
+}
+
+// How far above the first board's top (1.2 m, at x 4.0 to 4.05) less the clearance the
+// postures on the way through the steps reach, where their extent along the path overlaps it:
+// at each quarter of a step, the height level between the one it starts and the one it ends in
+// (rounded toward the start). From the boards' geometry, not the planner's check.
+double worst_on_the_way(const StepPlanner& planner, const std::vector<PlannedStep>& steps) {
+  const double c = planner.options().clearance_m;
+  double worst = -1;
+  for (std::size_t i = 1; i < steps.size(); ++i) {
+    const PlannedStep& a = steps[i - 1];
+    const PlannedStep& b = steps[i];
+    for (const double u : {0.0, 0.25, 0.5, 0.75, 1.0}) {
+      const double xu = a.x + u * (b.x - a.x);
+      const int du = a.duck + static_cast<int>(std::trunc(u * (b.duck - a.duck)));
+      const PostureLevel& p = planner.level(du, b.narrow);
+      if (xu + p.front + c > 4.0 && xu + p.back - c < 4.05)
+        worst = std::max(worst, p.height + c - 1.2);
+    }
+  }
+  return worst;
+}
+
+TEST_F(PlannerTest, PosturesOnTheWayDownStayUnderTheBoardWithTransitionsChecked) {
+  const double goal = 10.5 - planner_->front() - planner_->options().safe_distance_m - 0.01;
+  StepPlan last;
+  const std::vector<PlannedStep> unchecked = walk(grid_with(paper_boards()), &last, goal);
+  const double without = worst_on_the_way(*planner_, unchecked);
+  const std::vector<PlannedStep> checked = walk(grid_with(paper_boards()), &last, goal, true);
+  EXPECT_TRUE(last.goal_reached) << last.stop_reason;
+  const double with = worst_on_the_way(*planner_, checked);
+  std::printf(
+      "postures on the way above the board's top less the clearance: %.3f m unchecked, "
+      "%.3f m checked (%zu and %zu steps)\n",
+      without, with, unchecked.size(), checked.size());
+  EXPECT_GT(without, 0.0);  // the head mid-step, still higher, under the board (measured 0.034 m)
+  EXPECT_LE(with, 1e-9);
 }
 
 TEST_F(PlannerTest, StopsBeforeAGateTooSmall) {
@@ -188,7 +279,7 @@ TEST_F(PlannerTest, SteersToAnOffsetOpening) {
       // The opening's free cells are centred from -0.13 to 0.83 m: its edges at -0.14 and
       // 0.84 m on the grid.
       const PostureLevel& p = planner_->level(s.duck, s.narrow);
-      const double margin = planner_->options().clearance_m + planner_->options().lateral_sway_m;
+      const double margin = planner_->lateral_margin(p, 0.5 * planner_->min_spacing());
       EXPECT_GT(s.y, 0.2) << "x " << s.x;
       EXPECT_GE(s.y + p.right - margin, -0.14 - 1e-9) << "x " << s.x;
       EXPECT_LE(s.y + p.left + margin, 0.84 + 1e-9) << "x " << s.x;

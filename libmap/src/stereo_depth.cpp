@@ -71,16 +71,35 @@ Status StereoDepth::compute(const cv::Mat& left, const cv::Mat& right,
     }
   }
   if (options_.edge_free_space) {
-    // The nearest range around every pixel (invalid ones are +inf and never the minimum).
+    // The nearest range around every pixel (invalid ones are +inf and never the minimum); a
+    // pixel whose surface is nearer than the searched range counts as at its near end (an
+    // upper bound), so that no line of sight beside a surface too near to be ranged is cleared
+    // past it.
     const int k = 2 * options_.edge_free_radius_px + 1;
+    cv::Mat1f bounded = out->depth_m.clone();
+    const float near_depth = static_cast<float>(options_.depth_near_m);
+    for (int y = 0; y < bounded.rows; ++y) {
+      float* b = bounded[y];
+      const std::uint8_t* near = d.nearer_than_range[y];
+      for (int x = 0; x < bounded.cols; ++x)
+        if (near[x]) b[x] = near_depth;
+    }
     cv::Mat1f nearest;
-    cv::erode(out->depth_m, nearest, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k)));
+    cv::erode(bounded, nearest, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(k, k)));
     const float margin = static_cast<float>(options_.edge_free_margin_m);
+    const std::uint8_t kBorder = static_cast<std::uint8_t>(stereo::Rejection::kBorder);
+    // Not where the disparity range was cut short, nor where such columns are in the radius:
+    // a near surface at the image's left edge has no ranged pixels of its own to be nearest.
+    const int x_from = d.full_range_x + options_.edge_free_radius_px;
     for (int y = 0; y < nearest.rows; ++y) {
       float* z = out->depth_m[y];
       const float* n = nearest[y];
-      for (int x = 0; x < nearest.cols; ++x) {
-        if (!std::isfinite(z[x]) && std::isfinite(n[x]) && n[x] > margin) z[x] = -(n[x] - margin);
+      const std::uint8_t* reason = d.rejection[y];
+      const std::uint8_t* near = d.nearer_than_range[y];
+      for (int x = x_from; x < nearest.cols; ++x) {
+        if (!std::isfinite(z[x]) && reason[x] != kBorder && !near[x] && std::isfinite(n[x]) &&
+            n[x] > margin)
+          z[x] = -(n[x] - margin);
       }
     }
   }

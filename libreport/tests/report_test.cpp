@@ -3,10 +3,13 @@
 // projected box, and the footsteps against the step plan.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <iterator>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -20,6 +23,7 @@
 #include "gridwalk/report/gnuplot.hpp"
 #include "gridwalk/report/run_files.hpp"
 #include "gridwalk/report/table.hpp"
+#include "gridwalk/sim/gate_simulation.hpp"
 #include "gridwalk/sim/renderer.hpp"
 #include "gridwalk/sim/scene.hpp"
 
@@ -231,6 +235,80 @@ TEST_F(PatternFilesTest, FootstepsAreThePlansSteps) {
   EXPECT_EQ(p.rows(), (n - 1) / 4 + 1 + ((n - 1) % 4 ? 1 : 0));
   EXPECT_NEAR(p.column("t_s").back(), pattern.samples.back().t, 1e-6);
   EXPECT_NEAR(p.column("zmp_ref_x_m")[10], pattern.samples[40].zmp_ref.x(), 1e-6);
+}
+
+}  // namespace
+}  // namespace gridwalk::report
+
+namespace gridwalk::report {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string file_bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// A program that runs GateSimulation from code and writes its folder with write_gate_run gets
+// the folder gridwalk simulate writes: the same files, byte for byte, and the same summary but
+// for the wall times (and the scene's label). A board whose opening no posture passes: the robot
+// stops in front of it (about 17 s simulated).
+TEST(RunFolderTest, TheFolderWrittenFromCodeIsTheCommandLines) {
+  const fs::path dir = fs::path(GRIDWALK_TESTING_DIR) / "run_folder_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string scene_file = (dir / "small.yaml").string();
+  write_bytes_atomically(
+      scene_file,
+      "gates:\n  - {x: 4.0, thickness: 0.05, board_width: 2.0, board_height: 2.0, "
+      "opening_width: 0.4, opening_height: 0.9, opening_center_y: 0.0, opening_bottom: 0.0}\n"
+      "boxes:\n  - {min: [8.0, -3.0, 0.0], max: [8.2, 3.0, 3.0]}\n");
+  const fs::path cli = dir / "cli", code = dir / "code";
+  const std::string command = std::string(GRIDWALK_EXE) + " simulate --scene " + scene_file +
+                              " --map-end 5.5 --max-time 40 --no-report --out " + cli.string() +
+                              " > " + (dir / "cli.json").string() + " 2> " +
+                              (dir / "cli.err").string();
+  ASSERT_EQ(std::system(command.c_str()), 0) << file_bytes(dir / "cli.err");
+
+  const sim::Scene scene = sim::load_scene(scene_file);
+  sim::GateSimOptions o;
+  o.map_max.x() = 5.5;
+  o.max_time_s = 40;
+  sim::GateSimulation simulation(scene, o);
+  const sim::GateSimResult r = simulation.run();
+  const nlohmann::json summary = write_gate_run(code.string(), simulation, scene, o, r, scene_file);
+  EXPECT_TRUE(r.stopped) << r.stop_reason;
+
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(cli)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  std::vector<std::string> from_code;
+  for (const auto& e : fs::directory_iterator(code))
+    from_code.push_back(e.path().filename().string());
+  std::sort(from_code.begin(), from_code.end());
+  EXPECT_EQ(names, from_code);
+  EXPECT_EQ(names.size(), 15u);
+  for (const std::string& n : names) {
+    if (n == run_file::kSummary) continue;
+    EXPECT_EQ(file_bytes(cli / n), file_bytes(code / n)) << n;
+  }
+  nlohmann::json a = nlohmann::json::parse(file_bytes(cli / run_file::kSummary));
+  nlohmann::json b = nlohmann::json::parse(file_bytes(code / run_file::kSummary));
+  EXPECT_EQ(b, summary);
+  for (nlohmann::json* j : {&a, &b})
+    for (const char* k :
+         {"wall_time_s", "real_time_factor", "stage_wall_s", "stage_share", "stage_overlap_s"})
+      j->erase(k);
+  EXPECT_EQ(a, b);
+  EXPECT_GT(a["steps"].size(), 5u);
+  EXPECT_EQ(a["steps"].size(), r.steps.size());
+  // The files read back by their columns' names (the figures' way).
+  const Table steps = Table::read((code / run_file::kFig13Steps).string());
+  ASSERT_EQ(steps.rows(), r.steps.size());
+  EXPECT_NEAR(steps.column("x_m").back(), r.steps.back().x, 1e-5);
+  const Table pattern = Table::read((code / run_file::kPattern).string());
+  EXPECT_NEAR(pattern.column("t_s").back(), r.pattern.samples.back().t, 1e-6);
 }
 
 }  // namespace

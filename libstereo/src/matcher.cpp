@@ -325,6 +325,7 @@ Status SadMatcher::compute(const cv::Mat& left, const cv::Mat& right, DisparityI
   out->rejection.setTo(static_cast<int>(Rejection::kBorder));
   out->min_disparity = d_min;
   out->num_disparities = n;
+  out->full_range_x = g.x_full;
 
   detail::KernelImages images;
   images.left = ws.left_match.ptr<std::uint8_t>();
@@ -402,17 +403,23 @@ Status SadMatcher::compute(const cv::Mat& left, const cv::Mat& right, DisparityI
     for (std::thread& t : pool) t.join();
   }
 
-  // Beyond the range: removed by the limit filter at the smallest disparity.
+  // Beyond the range: removed by the limit filter at the smallest disparity; nearer than it:
+  // at the largest.
   out->beyond_range.create(H, W);
+  out->nearer_than_range.create(H, W);
   {
     const std::uint8_t kLim = static_cast<std::uint8_t>(Rejection::kLimit);
     for (int y = 0; y < H; ++y) {
       const std::uint8_t* __restrict reason = out->rejection[y];
       const std::int16_t* __restrict best = ws.best.data() + static_cast<std::size_t>(y) * W;
       std::uint8_t* __restrict far = out->beyond_range[y];
+      std::uint8_t* __restrict near = out->nearer_than_range[y];
       const bool computed_row = y >= y_begin && y < y_end;
-      for (int x = 0; x < W; ++x)
-        far[x] = computed_row && reason[x] == kLim && best[x] == 0 ? 255 : 0;
+      for (int x = 0; x < W; ++x) {
+        const bool limited = computed_row && x >= g.x_full && reason[x] == kLim;
+        far[x] = limited && best[x] == 0 ? 255 : 0;
+        near[x] = limited && best[x] == n - 1 ? 255 : 0;
+      }
     }
   }
   FilterCounts counts;

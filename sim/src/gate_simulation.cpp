@@ -161,6 +161,10 @@ void GateSimOptions::validate() const {
   if (!(vision_floor_m > 0) || !(vision_floor_rad > 0))
     e.add("vision-floor",
           format_number(vision_floor_m) + " m, " + format_number(vision_floor_rad) + " rad", "> 0");
+  if (map.band_near_m < stereo.depth_near_m - 1e-9)
+    e.add("band near", format_number(map.band_near_m),
+          ">= the stereo's nearest searched depth " + format_number(stereo.depth_near_m) +
+              " m (nothing nearer is ranged)");
   e.throw_if_any("bad gate simulation options");
   estimator.validate();
   vision.validate();
@@ -488,15 +492,25 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
     const loco::Continuation from{&pattern, k};
     loco::Pattern cont;
     bool unwalkable = stalled_out;
-    try {
-      cont = m.generator->generate(rest, &from);
-    } catch (const InputError& e) {
-      // The robot stops where it is and says why (the steps stay in the result).
-      unwalkable = true;
-      r.stop_reason = std::string("at t = ") + format_number(std::round(T * 1000) / 1000) +
-                      " s the planned steps cannot be walked: " + e.what();
-      rest.steps.clear();
-      cont = m.generator->generate(rest, &from);
+    // A later step beyond the legs' range (the preview of later steps shapes the earlier ones)
+    // ends the steps walked before it: the next plan starts from there. Where the first cannot
+    // be walked, the robot stops where it is and says why (the steps stay in the result).
+    for (;;) {
+      try {
+        cont = m.generator->generate(rest, &from);
+        break;
+      } catch (const InputError& e) {
+        if (rest.steps.size() > 1) {
+          rest.steps.pop_back();
+          continue;
+        }
+        unwalkable = true;
+        r.stop_reason = std::string("at t = ") + format_number(std::round(T * 1000) / 1000) +
+                        " s the planned steps cannot be walked: " + e.what();
+        rest.steps.clear();
+        cont = m.generator->generate(rest, &from);
+        break;
+      }
     }
     loco::splice(&pattern, cont);
     double t5 = now_s();

@@ -46,17 +46,6 @@ PreviewModel parse_model(const std::string& text) {
   throw InputError("preview-model = " + text + " (expected time-varying, fixed or rescheduled)");
 }
 
-std::string pattern_csv_header(const RobotModel& model) {
-  std::ostringstream out;
-  out << std::setprecision(9);
-  out << "t,base_x,base_y,base_z,base_qx,base_qy,base_qz,base_qw";
-  for (const JointInfo& j : model.joints()) out << ',' << j.name;
-  out << ",com_x,com_y,com_z,com_plan_x,com_plan_y,com_plan_z,zmp_ref_x,zmp_ref_y,zmp_cart_x,zmp_"
-         "cart_y,"
-         "zmp_multibody_x,zmp_multibody_y,support_margin_m,support\n";
-  return out.str();
-}
-
 int run_pattern(const PatternArgs& a) {
   const WalkPlan plan = load_walk_plan(a.steps);
   if (a.out.size() < 4 || a.out.substr(a.out.size() - 4) != ".csv")
@@ -95,30 +84,11 @@ int run_pattern(const PatternArgs& a) {
         max_zmp_error(run_preview_control(po, ref, z, zdd), ref, z, zdd, po.gravity);
   }
 
-  const std::string csv = pattern_csv_header(model);
-  std::ostringstream rows;
-  rows << std::setprecision(9);
-  const double g = o.preview.gravity;
-  for (std::size_t k = 0; k < pattern.samples.size(); ++k) {
-    const PatternSample& s = pattern.samples[k];
-    const Eigen::Quaterniond q(s.posture.X_WB.linear());
-    const Eigen::Vector3d b = s.posture.X_WB.translation();
-    rows << s.t << ',' << b.x() << ',' << b.y() << ',' << b.z() << ',' << q.x() << ',' << q.y()
-         << ',' << q.z() << ',' << q.w();
-    for (int j = 0; j < model.num_joints(); ++j) rows << ',' << s.posture.q[j];
-    model.set_posture(s.posture);
-    const Eigen::Vector3d c = model.com();
-    rows << ',' << c.x() << ',' << c.y() << ',' << c.z() << ',' << s.com_plan.x[0] << ','
-         << s.com_plan.y[0] << ',' << s.z << ',' << s.zmp_ref.x() << ',' << s.zmp_ref.y() << ','
-         << cart_table_zmp(s.com_plan.x[0], s.com_plan.x[2], s.z, s.zdd, g) << ','
-         << cart_table_zmp(s.com_plan.y[0], s.com_plan.y[2], s.z, s.zdd, g) << ',' << mb.zmp[k].x()
-         << ',' << mb.zmp[k].y() << ',' << mb.margin[k] << ','
-         << (s.support == Support::kDouble ? "double"
-             : s.support == Support::kLeft ? "left"
-                                           : "right")
-         << '\n';
-  }
-  write_bytes_atomically(a.out, csv + rows.str());
+  report::PatternDetail detail;
+  detail.model = &model;
+  detail.multibody = &mb;
+  detail.gravity = o.preview.gravity;
+  report::write_pattern_csv(a.out, pattern, 1, detail);
   print_json({{"steps", a.steps},
               {"out", a.out},
               {"robot", model.source()},

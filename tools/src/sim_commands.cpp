@@ -40,6 +40,7 @@ struct SimulateArgs {
   std::vector<double> goal;  // x[, y]
   std::string band;          // near:far (empty: the paper's)
   std::optional<double> friction;
+  double view_nod = sim::GateSimOptions().pattern.view_nod_rad;
   std::string pose_source = "estimated";
   bool no_stabilizer = false;
   bool no_report = false;
@@ -63,6 +64,7 @@ int run_simulate(const SimulateArgs& a) {
   o.physics.scheme = a.scheme;
   o.physics.fixed_step_s = a.step;
   if (a.friction) o.physics.set_friction(*a.friction);
+  o.pattern.view_nod_rad = a.view_nod;
   o.pose_source = sim::parse_pose_source(a.pose_source);
   o.fill_gaps = a.fill_gaps;
   o.map_max.x() = a.map_end;
@@ -103,134 +105,9 @@ int run_simulate(const SimulateArgs& a) {
   if (r.interrupted)
     std::cerr << "gridwalk simulate: interrupted; writing what there is" << std::endl;
 
-  // The map.
-  map::write_octree((out / "map.bt").string(), simulation.map());
-  map::write_occupied_pcd((out / "occupied.pcd").string(), simulation.map());
-  simulation.map().save((out / "map.gwm").string());
-  // The physics trace, the pattern and the footsteps, the postures (the figures read them).
-  report::write_trace(a.out, r.physics);
-  report::write_pattern_files(a.out, r.pattern, r.physics.sole);
-  report::write_postures(a.out, r.physics);
-  // The paper's Fig. 13: the movable space along the path, the robot at each step, the gates.
-  std::ostringstream space, steps, gates;
-  space << std::setprecision(6) << "x_m,y_m,free_height_m,free_width_m,left_y_m,right_y_m\n";
-  for (const sim::SpaceRecord& s : r.space)
-    space << s.x << ',' << s.y << ',' << s.free_height_m << ',' << s.free_width_m << ','
-          << s.left_y_m << ',' << s.right_y_m << '\n';
-  steps << std::setprecision(6)
-        << "t_s,x_m,y_m,waist_height_m,robot_width_m,robot_height_m,free_width_m,free_height_m,"
-           "duck_level,narrow_level,free_left_y_m,free_right_y_m\n";
-  nlohmann::json step_list = nlohmann::json::array();
-  for (const sim::StepRecord& s : r.steps) {
-    steps << s.t << ',' << s.x << ',' << s.y << ',' << s.waist_height_m << ',' << s.robot_width_m
-          << ',' << s.robot_height_m << ',' << s.free_width_m << ',' << s.free_height_m << ','
-          << s.duck << ',' << s.narrow << ',' << s.free_left_m << ',' << s.free_right_m << '\n';
-    step_list.push_back({{"t", s.t},
-                         {"x", s.x},
-                         {"y", s.y},
-                         {"waist_height_m", s.waist_height_m},
-                         {"robot_width_m", s.robot_width_m},
-                         {"robot_height_m", s.robot_height_m},
-                         {"free_width_m", s.free_width_m},
-                         {"free_height_m", s.free_height_m}});
-  }
-  gates << std::setprecision(6)
-        << "x_front_m,x_back_m,opening_width_m,opening_height_m,opening_center_y_m,"
-           "opening_bottom_m\n";
-  for (const sim::Gate& g : scene.gates) {
-    for (const sim::Opening& op : g.openings)  // one row per opening
-      gates << g.x << ',' << g.x + g.thickness << ',' << op.width << ',' << op.height << ','
-            << op.center_y << ',' << op.bottom << '\n';
-  }
-  write_bytes_atomically((out / "fig13_space.csv").string(), space.str());
-  write_bytes_atomically((out / "fig13_steps.csv").string(), steps.str());
-  write_bytes_atomically((out / "fig13_gates.csv").string(), gates.str());
-  write_bytes_atomically((out / "scene.yaml").string(), sim::format_scene(scene));
-  write_tum((out / "truth.tum").string(), r.cameras);  // the mapped views' true camera poses
-  write_tum((out / "estimate.tum").string(), r.camera_estimates);  // ... and the map's
-  {  // The root at each view: true, estimated, legs + IMU alone (the report's paths figure).
-    std::ostringstream paths;
-    paths << std::setprecision(9)
-          << "t_s,true_x_m,true_y_m,true_z_m,estimate_x_m,estimate_y_m,estimate_z_m,odometry_x_m,"
-             "odometry_y_m,odometry_z_m,estimate_error_m,odometry_error_m\n";
-    for (std::size_t k = 0; k < r.base_truth.size(); ++k) {
-      const Eigen::Vector3d t = r.base_truth[k].X_WS.translation(),
-                            e = r.base_estimates[k].X_WS.translation(),
-                            l = r.base_odometry[k].X_WS.translation();
-      paths << r.base_truth[k].stamp << ',' << t.x() << ',' << t.y() << ',' << t.z() << ',' << e.x()
-            << ',' << e.y() << ',' << e.z() << ',' << l.x() << ',' << l.y() << ',' << l.z() << ','
-            << (e - t).norm() << ',' << (l - t).norm() << '\n';
-    }
-    write_bytes_atomically((out / "paths.csv").string(), paths.str());
-  }
-
-  const double physics_s = r.times.physics_s;
-  const double total = r.wall_time_s > 0 ? r.wall_time_s : 1;
-  // What the stages do not account for: free space, bookkeeping, progress.
-  const double staged = r.times.render_s + r.times.vision_s + r.times.stereo_s + r.times.map_s +
-                        r.times.plan_s + r.times.pattern_s + physics_s;
-  const double other_s = std::max(0.0, total - staged);
-  // The views during a step overlap the physics: shares are of the stages' sum (with other).
-  const double share_of = std::max(1e-9, staged + other_s);
-  nlohmann::json summary = {
-      {"scene", a.scene.empty() ? std::string("(the paper's gates, back wall at 13 m)") : a.scene},
-      {"gates_total", r.gates_total},
-      {"gates_passed", r.gates_passed},
-      {"stopped", r.stopped},
-      {"interrupted", r.interrupted},
-      {"stop_reason", r.stop_reason},
-      {"goal_reached", r.goal_reached},
-      {"goal_x_m", goal},
-      {"goal_y_m", simulation.planner().options().goal_y_m},
-      {"map_width_m", o.map_max.y() - o.map_min.y()},
-      {"fell", r.fell},
-      {"fall_reason", r.fall_reason},
-      {"scene_contacts", r.scene_contacts},
-      {"scene_contact_links", r.physics.scene_contact_links},
-      {"min_clearance_m", r.min_clearance_m},
-      {"min_clearance_link", r.physics.min_clearance_link},
-      {"min_clearance_t_s", r.physics.min_clearance_t_s},
-      {"final_x_m", r.final_x_m},
-      {"max_trunk_tilt_deg", r.physics.max_trunk_tilt_deg},
-      {"max_slip_m", r.physics.max_slip_m},
-      {"stabilizer", o.physics.stabilizer},
-      {"physics_scheme", o.physics.scheme},
-      {"static_friction", o.physics.static_friction},
-      {"dynamic_friction", o.physics.dynamic_friction},
-      {"map_band_m", {o.map.band_near_m, o.map.band_far_m}},
-      {"pose_source", r.pose_source},
-      {"camera_position_rmse_m", r.camera_position_rmse_m},
-      {"camera_yaw_error_max_deg", r.camera_yaw_error_max_deg},
-      {"final_position_error_m", r.final_position_error_m},
-      {"odometry_final_position_error_m", r.odometry_final_position_error_m},
-      {"vision_updates", r.vision_updates},
-      {"vision_rejected", r.vision_rejected},
-      {"vision_lost", r.vision_lost},
-      {"frames", r.frames},
-      {"sim_time_s", r.sim_time_s},
-      {"wall_time_s", r.wall_time_s},
-      {"real_time_factor", r.sim_time_s / total},
-      {"stage_wall_s",
-       {{"render", r.times.render_s},
-        {"vision", r.times.vision_s},
-        {"stereo", r.times.stereo_s},
-        {"map", r.times.map_s},
-        {"plan", r.times.plan_s},
-        {"pattern", r.times.pattern_s},
-        {"physics", physics_s},
-        {"other", other_s}}},
-      {"stage_overlap_s", std::max(0.0, staged - total)},
-      {"stage_share",
-       {{"render", r.times.render_s / share_of},
-        {"vision", r.times.vision_s / share_of},
-        {"stereo", r.times.stereo_s / share_of},
-        {"map", r.times.map_s / share_of},
-        {"plan", r.times.plan_s / share_of},
-        {"pattern", r.times.pattern_s / share_of},
-        {"physics", physics_s / share_of},
-        {"other", other_s / share_of}}},
-      {"steps", step_list}};
-  write_bytes_atomically((out / "summary.json").string(), summary.dump(2) + "\n");
+  const nlohmann::json summary = report::write_gate_run(
+      a.out, simulation, scene, o, r,
+      a.scene.empty() ? std::string("(the paper's gates, back wall at 13 m)") : a.scene);
   nlohmann::json brief = summary;
   brief.erase("steps");
   brief["steps"] = r.steps.size();
@@ -419,8 +296,12 @@ void add_sim_commands(CLI::App& app) {
   sub->add_option("--friction", a->friction,
                   "the soles' friction coefficient MU: static MU, dynamic 0.8 MU (default 1.0)");
   sub->add_option("--band", a->band,
-                  "NEAR:FAR: the camera depths [m] whose cells a view labels (default: the "
-                  "paper's 2,4)");
+                  "NEAR:FAR: the camera depths [m] whose cells a view labels (default 1.7:4; "
+                  "the paper's 2:4)");
+  sub->add_option("--view-nod", a->view_nod,
+                  "the head nods down by up to this much every 1.6 s, so that the views sweep "
+                  "the floor nearer than the paper's view direction shows [rad] (0: the paper's)")
+      ->capture_default_str();
   sub->add_flag("--no-stabilizer", a->no_stabilizer, "switch the ankle stabilizer off");
   sub->add_flag("--no-report", a->no_report,
                 "do not write report/ (gridwalk report makes it later)");

@@ -48,6 +48,12 @@ struct PatternOptions {
   double camera_vfov_rad = 25.4 * M_PI / 180;  //!< theta of eq. 8 - 10
   std::string camera_link = "CAMERA_L_OPTICAL";
   std::string neck_pitch_joint = "HEAD_P";
+  /// With view control, the head also nods down by up to this much, 0.5 (1 - cos(2 pi t / T))
+  /// with T = view_nod_period_s, so that the views sweep the floor nearer than the paper's view
+  /// direction shows (it covers the heights up to H at D, and the floor only from about D on)
+  /// [rad]; 0: the paper's view direction alone.
+  double view_nod_rad = 0.0;
+  double view_nod_period_s = 1.6;
   std::string chest_pitch_joint = "CHEST_P";
   /// With view control, the neck yaw undoes the trunk's twist so that the cameras keep looking
   /// along the path (empty names: off).
@@ -131,6 +137,13 @@ class PatternGenerator {
   /// and joint limits [m] (the smaller over the two legs; 0 when the soles' standard places are
   /// out of reach). Bisection to 1 mm.
   double lateral_reach(double waist_height);
+  /// The neck as view control sets it while walking (eq. 8 - 10): its pitch from the camera's
+  /// height `camera_height_m` and the chest's pitch in `q`, nodded down by `nod` (0 to 1) of
+  /// view_nod_rad, and its yaw undoing the chest's twist; within the joints' limits. Nothing
+  /// changes where the robot has no such neck or camera, or the camera is not below H.
+  void apply_view_control(Eigen::VectorXd* q, double camera_height_m, double nod) const;
+  /// The same for a whole posture, the camera's height from its kinematics.
+  void apply_view_control(Posture* posture, double nod);
   /// The upper-body joints of the standard walking posture.
   const std::map<std::string, double>& standard_upper() const { return standard_upper_; }
   const SoleShape& sole() const { return sole_; }

@@ -16,9 +16,15 @@
 namespace gridwalk::loco {
 
 struct PlannerOptions {
-  double planning_length_m = 1.0;   //!< the walking planning space: up to this far ahead (paper)
-  double clearance_m = 0.04;        //!< kept between the robot and the free space's bounds
-  double lateral_sway_m = 0.05;     //!< the upper body's sideways sway while walking, each side
+  double planning_length_m = 1.0;  //!< the walking planning space: up to this far ahead (paper)
+  double clearance_m = 0.04;       //!< kept between the robot and the free space's bounds
+  /// The upper body sways sideways while walking, toward each support sole: by the linear
+  /// inverted pendulum's periodic sway at the posture's mass point height z_c (for a ZMP
+  /// alternating between soles d to either side of the mid-soles point, every T =
+  /// single_support_s + double_support_s: d (1 - 1 / cosh(sqrt(g / z_c) T / 2)), 0.053 m at the
+  /// standard waist and spacing, 0.09 m ducked to the lowest with the soles 0.27 m apart), plus
+  /// this much more each side (the trunk's roll, the servos' lag) [m].
+  double lateral_sway_m = 0.0;
   double step_length_m = 0.25;      //!< a foot's advance past the other at the standard height
   double low_step_length_m = 0.15;  //!< ... at the lowest waist
   double foot_spacing_m = 0.19;     //!< between the soles' centres across the path
@@ -82,6 +88,15 @@ struct PlannerOptions {
   /// width at up to this many levels higher (the family's widths are not monotonic: a bent
   /// trunk twisted is wider on one side).
   int relax_levels = 2;
+  /// A step that advances while its posture goes down also checks the postures on the way (at
+  /// each quarter of the step, the height level between the one it starts and the one it ends
+  /// in, rounded toward the start), and where they do not stand the robot goes down in place
+  /// first. Without it (the default), a step checks only the posture it ends in over the whole
+  /// step, and the head, still higher mid-step, can come up to 0.02 m nearer a board's top than
+  /// the clearance (measured: 0.019 m on the paper's gates at friction 0.4). Off by default: in
+  /// the closed loop the robot then stalls in front of a low opening off its path (the test
+  /// SceneRunTest.ALowOpeningOffThePathDucksAndSteers), not yet understood.
+  bool check_transitions = false;
   /// A step whose mid-soles target is within this of where the robot stands goes straight: its
   /// sole lands the usual spacing from the target (the spacing widened by steering comes back).
   double straight_tolerance_m = 0.005;
@@ -100,6 +115,9 @@ struct PostureLevel {
   double front = 0, back = 0;    //!< extents ahead of and behind the mid-soles point [m]
   double left = 0, right = 0;    //!< extents left (+) and right (-) of the mid-soles point [m]
   double step_length = 0;
+  /// The upper body's sway each side per metre of the support sole's distance across from the
+  /// mid-soles point: 1 - 1 / cosh(sqrt(g / z_c) T / 2) (see PlannerOptions::lateral_sway_m).
+  double sway_gain = 0;
 };
 
 /// The robot where a plan starts: at the start of a step, in double support.
@@ -153,6 +171,10 @@ struct LateralPath {
   /// clearance) there.
   bool blocked = false;
   double block_x = 0, block_free_height = 0, block_free_width = 0;
+  /// Every slice up to block_x has room for some posture somewhere across, but none stands
+  /// there with its whole extent along the path (the space around it is not free: blocked, or
+  /// not seen).
+  bool block_has_room = false;
   /// The path's y at x (linear between stations, constant past the ends).
   double y_at(double x) const;
 };
@@ -179,21 +201,27 @@ class StepPlanner {
   /// Whether the posture (duck, narrow) stands at y under the envelope with its clearance above
   /// and its margins (clearance and sway) each side.
   bool fits_under(const ColumnEnvelope& e, double y, int duck, int narrow) const;
-  bool fits_under(const ColumnEnvelope& e, double y_right, double y_left, int duck,
-                  int narrow) const;
+  bool fits_under(const ColumnEnvelope& e, double y_right, double y_left, int duck, int narrow,
+                  double support_offset = 0) const;
   /// Whether the posture stands with its mid-soles point at (x, y): under the envelope of the
   /// slices it covers there, from its back to its front. With a `from` point, over all it
   /// sweeps moving there from it in a step (a posture reached during a step is taken on
   /// from the step's start).
+  /// `support_offset` is the support sole's distance across from the mid-soles points during
+  /// the step (the sway grows with it); <= 0: half the standard foot spacing.
   bool fits(const SliceProfile& profile, double x, double y, int duck, int narrow) const;
   bool fits(const SliceProfile& profile, double x, double y, int duck, int narrow,
-            const Eigen::Vector2d& from) const;
+            const Eigen::Vector2d& from, double support_offset = 0) const;
   /// The highest posture (level min_duck or lower) at which some width (level min_narrow or
   /// narrower) stands at (x, y), then the widest there; with `from`, over the sweep from it.
   PostureFit fit(const SliceProfile& profile, double x, double y, int min_duck = 0,
                  int min_narrow = 0) const;
   PostureFit fit(const SliceProfile& profile, double x, double y, int min_duck, int min_narrow,
-                 const Eigen::Vector2d& from) const;
+                 const Eigen::Vector2d& from, double support_offset = 0) const;
+  /// The margin kept each side of the posture across the path: the clearance and the sway with
+  /// the support sole `support_offset` across from the mid-soles point (<= 0: half the standard
+  /// foot spacing) [m].
+  double lateral_margin(const PostureLevel& p, double support_offset = 0) const;
   /// The lateral path from (x, y) to x_end (dynamic programming over stations and places
   /// across the profile's width).
   LateralPath lateral_path(const SliceProfile& profile, double x, double y, double x_end) const;
@@ -220,7 +248,8 @@ class StepPlanner {
   // with its margins (clearance and sway) each side, as (right, left).
   const ColumnEnvelope& covered(const SliceProfile& profile, const PostureLevel& p, double x0,
                                 double x1) const;
-  std::pair<double, double> band(const PostureLevel& p, double y0, double y1) const;
+  std::pair<double, double> band(const PostureLevel& p, double y0, double y1,
+                                 double support_offset = 0) const;
   // Marks `path` blocked at the first slice in [x_from, x_to] where no posture stands anywhere
   // across (x_to's if none), with the free height and width there.
   void find_block(const SliceProfile& profile, double x_from, double x_to, LateralPath* path) const;
@@ -229,6 +258,7 @@ class StepPlanner {
   std::vector<PostureLevel> table_;  // (levels + 1)^2, duck major
   double front_ = 0, back_ = 0;
   double h_min_ = 0, w_min_ = 0;  // the lowest and narrowest silhouettes of the family
+  double min_margin_ = 0;         // the smallest lateral margin of any level and step
   // The band across and the extent along that every silhouette covers.
   double core_left_ = 0, core_right_ = 0, core_front_ = 0, core_back_ = 0;
   double lateral_reach_ = 0, max_lateral_step_ = 0, min_spacing_ = 0, max_spacing_ = 0;

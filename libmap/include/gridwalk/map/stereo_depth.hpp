@@ -25,7 +25,13 @@ struct StereoDepthOptions {
   /// sight up to the nearest of those ranges less edge_free_margin_m (a negative depth, see
   /// DepthFrame): whatever the pixel sees is at least that far. Off (the paper), such lines of
   /// sight stay Unknown. An obstacle smaller than the radius with no ranged pixel of its own
-  /// would be missed.
+  /// would be missed. Pixels the matcher did not compute (the image's border) and the columns
+  /// by the left edge where the disparity range was cut short, with the radius beside them,
+  /// never get one: nothing is known of what they see (a board at the image's edge beside an
+  /// opening onto the far floor was cleared). Nor does a pixel whose surface is nearer than the
+  /// searched depths (the limit filter at the largest disparity), and such a pixel bounds its
+  /// neighbours' lines of sight at depth_near_m (a board too near to be ranged beside an
+  /// opening was cleared otherwise).
   bool edge_free_space = false;
   int edge_free_radius_px = 7;
   double edge_free_margin_m = 0.1;

@@ -109,8 +109,17 @@ struct DisparityImage {
   cv::Mat1f disparity_px;  //!< +infinity where invalid
   cv::Mat1b rejection;     //!< Rejection of every pixel
   /// 255 where the limit filter removed a pixel whose best match was the smallest disparity
-  /// searched: its surface lies beyond the search range (farther than the depth it stands for).
+  /// searched over the whole range: its surface lies beyond the search range (farther than the
+  /// depth it stands for). Never in the columns left of full_range_x (see there).
   cv::Mat1b beyond_range;
+  /// 255 where the limit filter removed a pixel whose best match was the largest disparity
+  /// searched: its surface is nearer than the search range (nearer than the depth it stands
+  /// for). Only in the columns from full_range_x on.
+  cv::Mat1b nearer_than_range;
+  /// The first column searched over every disparity (the window's half plus the largest
+  /// disparity): columns left of it search only the disparities that stay in the right image,
+  /// so a best match at the smallest one says nothing about the depth.
+  int full_range_x = 0;
   FilterCounts counts;
   int min_disparity = 0;
   int num_disparities = 0;

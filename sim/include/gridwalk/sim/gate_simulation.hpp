@@ -42,16 +42,26 @@ struct GateSimOptions {
   /// openings' tops are in it. Nothing blocks before its near end (a priori free).
   Eigen::Vector3d map_min{3.5, -1.0, 0.0}, map_max{12.0, 1.0, 1.7};
   double resolution_m = 0.02;
-  map::MapOptions map;       //!< band 2 m to 4 m, p_thd 80 % (the paper's)
+  /// p_thd 80 % (the paper's); the band from 1.7 m to 4 m (the paper: from 2 m), the nearest
+  /// the stereo searches: the space right behind a board is in it from closer, so that the
+  /// robot sees it through an opening off its path before it is too close to see it at all.
+  map::MapOptions map = [] {
+    map::MapOptions m;
+    m.band_near_m = 1.7;
+    return m;
+  }();
   int min_observations = 1;  //!< a cell counts as free when observed this often, below p_thd
   int fill_gaps = 3;         //!< see free_space_of (0: off)
-  /// Stereo: the paper's matcher; depths searched from 1 m to 40 m (the paper: 10 m), so that
-  /// rays through the openings that end on the far floor still show the space before them as
-  /// vacant (the map only takes 2 m to 4 m; precision far away does not matter); pixels beyond
-  /// that range count as far (beyond_range_as_far), and lines of sight along depth edges as
-  /// free up to the nearer surface (edge_free_space).
+  /// Stereo: the paper's matcher; depths searched from 1.7 m to 40 m (the paper: 1 m to 10 m),
+  /// so that rays through the openings that end on the far floor still show the space before
+  /// them as vacant (the map only takes 2 m to 4 m; precision far away does not matter), and so
+  /// that the image's left columns where the right image cannot hold the whole disparity range
+  /// (which give no depth and clear nothing) are 84 px of disparity wide, not 151; pixels beyond
+  /// that range count as far (beyond_range_as_far), and lines of sight along depth edges as free
+  /// up to the nearer surface (edge_free_space).
   map::StereoDepthOptions stereo = [] {
     map::StereoDepthOptions s;
+    s.depth_near_m = 1.7;
     s.depth_far_m = 40.0;
     s.beyond_range_as_far = true;
     s.edge_free_space = true;
@@ -62,10 +72,13 @@ struct GateSimOptions {
   std::string camera_link = "CAMERA_L_OPTICAL";
   /// The pattern generator's; H of the view control (eq. 8 - 10) is the robot's height plus
   /// 0.15 m here (the paper: the height itself), so that the map sees the space just above the
-  /// robot's head, which the planner needs free with its clearance.
+  /// robot's head, which the planner needs free with its clearance; the head nods 0.12 rad
+  /// every 1.6 s (the paper: not), so that the floor right behind a board is seen from where
+  /// it is in the depth band (the paper's view shows the floor only from about 3.4 m on).
   loco::PatternOptions pattern = [] {
     loco::PatternOptions p;
     p.standard_height_m = 1.65;
+    p.view_nod_rad = 0.12;
     return p;
   }();
   PoseSource pose_source = PoseSource::kEstimated;
