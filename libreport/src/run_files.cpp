@@ -214,6 +214,42 @@ void write_paths(const std::string& dir, const sim::GateSimResult& r) {
   paths.write((fs::path(dir) / run_file::kPaths).string());
 }
 
+nlohmann::json walk_summary(const sim::WalkResult& r, const sim::PhysicsOptions& po) {
+  nlohmann::json saturated = nlohmann::json::object();
+  for (const auto& [name, share] : r.saturated_joints) saturated[name] = share;
+  return {{"stabilizer", po.stabilizer},
+          {"scheme", po.scheme},
+          {"step_s", po.fixed_step_s},
+          {"integrator", po.integrator},
+          {"accuracy", po.accuracy},
+          {"mass_scale", po.mass_scale},
+          {"static_friction", po.static_friction},
+          {"dynamic_friction", po.dynamic_friction},
+          {"fell", r.fell},
+          {"fall_reason", r.fall_reason},
+          {"fall_time_s", r.fall_time_s},
+          {"max_trunk_tilt_deg", r.max_trunk_tilt_deg},
+          {"max_trunk_roll_deg", r.max_trunk_roll_deg},
+          {"max_trunk_pitch_deg", r.max_trunk_pitch_deg},
+          {"max_slip_m", r.max_slip_m},
+          {"scene_contacts", r.scene_contacts},
+          {"min_clearance_m", r.min_clearance_m},
+          {"min_clearance_link", r.min_clearance_link},
+          {"min_clearance_t_s", r.min_clearance_t_s},
+          {"scene_contact_links", r.scene_contact_links},
+          {"other_body_on_floor", r.other_body_on_floor},
+          {"standing_height_m", r.standing_height_m},
+          {"min_base_height_m", r.min_base_height_m},
+          {"min_cop_margin_m", r.min_cop_margin_m},
+          {"sim_time_s", r.sim_time_s},
+          {"wall_time_s", r.wall_time_s},
+          {"real_time_factor", r.wall_time_s > 0 ? r.sim_time_s / r.wall_time_s : 0.0},
+          {"integrator_steps", r.integrator_steps},
+          {"force_evaluations", r.force_evaluations},
+          {"measured_steps", r.measured_steps},
+          {"saturated_joints", saturated}};
+}
+
 nlohmann::json gate_summary(const sim::GateSimResult& r, const sim::GateSimOptions& o,
                             double goal_x_m, double goal_y_m, const std::string& scene_label) {
   const double total = r.wall_time_s > 0 ? r.wall_time_s : 1;

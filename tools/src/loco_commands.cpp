@@ -143,45 +143,12 @@ nlohmann::json walk_once(const WalkArgs& a, const std::string& dir, bool compens
   report::write_trace(dir, r);
   report::write_pattern_files(dir, pattern, generator.sole());
   report::write_postures(dir, r);
-  nlohmann::json summary = {
-      {"steps", a.steps},
-      {"scene", a.scene},
-      {"robot", urdf},
-      {"com_compensation", o.com_compensation},
-      {"stabilizer", po.stabilizer},
-      {"scheme", po.scheme},
-      {"step_s", po.fixed_step_s},
-      {"integrator", po.integrator},
-      {"accuracy", po.accuracy},
-      {"mass_scale", po.mass_scale},
-      {"static_friction", po.static_friction},
-      {"dynamic_friction", po.dynamic_friction},
-      {"fell", r.fell},
-      {"fall_reason", r.fall_reason},
-      {"fall_time_s", r.fall_time_s},
-      {"max_trunk_tilt_deg", r.max_trunk_tilt_deg},
-      {"max_trunk_roll_deg", r.max_trunk_roll_deg},
-      {"max_trunk_pitch_deg", r.max_trunk_pitch_deg},
-      {"max_slip_m", r.max_slip_m},
-      {"scene_contacts", r.scene_contacts},
-      {"min_clearance_m", r.min_clearance_m},
-      {"min_clearance_link", r.min_clearance_link},
-      {"min_clearance_t_s", r.min_clearance_t_s},
-      {"scene_contact_links", r.scene_contact_links},
-      {"other_body_on_floor", r.other_body_on_floor},
-      {"standing_height_m", r.standing_height_m},
-      {"min_base_height_m", r.min_base_height_m},
-      {"min_cop_margin_m", r.min_cop_margin_m},
-      {"sim_time_s", r.sim_time_s},
-      {"wall_time_s", r.wall_time_s},
-      {"real_time_factor", r.wall_time_s > 0 ? r.sim_time_s / r.wall_time_s : 0.0},
-      {"integrator_steps", r.integrator_steps},
-      {"force_evaluations", r.force_evaluations},
-      {"measured_steps", r.measured_steps}};
-  nlohmann::json saturated = nlohmann::json::object();
-  for (const auto& [name, share] : r.saturated_joints) saturated[name] = share;
-  summary["saturated_joints"] = saturated;
-  write_bytes_atomically((out / "summary.json").string(), summary.dump(2) + "\n");
+  nlohmann::json summary = report::walk_summary(r, po);
+  summary["steps"] = a.steps;
+  summary["scene"] = a.scene;
+  summary["robot"] = urdf;
+  summary["com_compensation"] = o.com_compensation;
+  write_bytes_atomically((out / report::run_file::kSummary).string(), summary.dump(2) + "\n");
   return summary;
 }
 

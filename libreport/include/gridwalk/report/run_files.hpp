@@ -99,6 +99,9 @@ void write_fig13(const std::string& dir, const sim::GateSimResult& r, const sim:
 /// Writes paths.csv into `dir`.
 void write_paths(const std::string& dir, const sim::GateSimResult& r);
 
+/// summary.json of a walk in physics (gridwalk walk): the result and the physics' options.
+nlohmann::json walk_summary(const sim::WalkResult& r, const sim::PhysicsOptions& physics);
+
 /// summary.json of a gate simulation: the result, the options that shaped it, the goal, and
 /// the stages' wall times and shares. `scene_label` names the scene (a file, or what it is).
 nlohmann::json gate_summary(const sim::GateSimResult& r, const sim::GateSimOptions& o,
