@@ -1151,6 +1151,13 @@ TEST_F(CliTest, BadCalibrationsAreNamed) {
                                                        "/fuzz/regressions/calibration_yaml/"
                                                        "parser_loops_on_malformed_yaml.yaml"));
   expect_bad_input(stereo_with("loops.yaml"), {"loops.yaml", "not YAML"});
+  // One yaml-cpp reads but OpenCV's parser loops on (found by the CI's fuzzing run): YAML is now
+  // read by yaml-cpp alone, so this is named too (its fields are missing).
+  write_bytes_atomically(path("loops2.yaml"),
+                         read_file(std::string(GRIDWALK_SOURCE_DIR) +
+                                   "/fuzz/regressions/calibration_yaml/"
+                                   "opencv_loops_on_yaml_that_yaml_cpp_reads.yaml"));
+  expect_bad_input(stereo_with("loops2.yaml"), {"loops2.yaml"});
   expect_bad_input(stereo_with("nan.yaml"), {"nan.yaml", "K1", "finite"});
   expect_bad_input(stereo_with("inf.yaml"), {"inf.yaml", "T"});
   expect_bad_input(stereo_with("zero_t.yaml"), {"zero_t.yaml", "T = [0, 0, 0]"});

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <map>
 #include <opencv2/calib3d.hpp>
@@ -137,13 +138,20 @@ cv::Mat read_node_matrix(const cv::FileStorage& fs, const std::string& key, Fiel
 
 bool finite_mat(const cv::Mat& m) { return cv::checkRange(m); }
 
-// An image size from a number node (checked before the conversion to int).
-bool size_of(const cv::FileNode& n, int* out) {
-  const double v = n.real();
+// Where a calibration's fields come from: OpenCV's FileStorage (XML) or yaml-cpp (YAML).
+struct CalibrationFields {
+  std::function<bool(const std::string&)> has;
+  std::function<double(const std::string&)> number;                 // NaN where it is not one
+  std::function<cv::Mat(const std::string&, FieldErrors*)> matrix;  // empty where absent
+};
+
+bool size_of(double v, int* out) {
   if (!(v >= 1 && v <= 65536) || v != std::floor(v)) return false;
   *out = static_cast<int>(v);
   return true;
 }
+
+StereoCalibration calibration_from(const CalibrationFields& f, const std::string& path);
 
 StereoCalibration load_opencv(const std::string& path) {
   cv::FileStorage fs;
@@ -155,23 +163,130 @@ StereoCalibration load_opencv(const std::string& path) {
   if (!fs.isOpened())
     throw InputError("cannot parse calibration " + path +
                      " (not OpenCV YAML/XML nor Middlebury calib.txt)");
+  CalibrationFields f;
+  f.has = [&](const std::string& k) { return !fs[k].empty(); };
+  f.number = [&](const std::string& k) {
+    const cv::FileNode n = fs[k];
+    return n.isInt() || n.isReal() ? n.real() : std::numeric_limits<double>::quiet_NaN();
+  };
+  f.matrix = [&](const std::string& k, FieldErrors* e) { return read_node_matrix(fs, k, e); };
+  return calibration_from(f, path);
+}
+
+// A YAML node as a matrix: OpenCV's !!opencv-matrix map (rows, cols, data), a sequence of
+// numbers (one row) or of sequences (rows).
+cv::Mat yaml_matrix(const YAML::Node& node, const std::string& key, FieldErrors* e) {
+  auto numbers = [&](const YAML::Node& seq, std::vector<double>* out) {
+    for (const YAML::Node& v : seq) {
+      if (!v.IsScalar()) return false;
+      try {
+        out->push_back(v.as<double>());
+      } catch (const YAML::Exception&) {
+        return false;
+      }
+    }
+    return true;
+  };
+  std::vector<double> data;
+  int rows = 0, cols = 0;
+  if (node.IsMap()) {
+    const YAML::Node d = node["data"];
+    if (!d || !d.IsSequence() || !numbers(d, &data)) {
+      e->add(key + ".data", "unreadable", "a sequence of numbers");
+      return cv::Mat();
+    }
+    for (const char* dim : {"rows", "cols"}) {
+      const YAML::Node n = node[dim];
+      double v = -1;
+      try {
+        v = n ? n.as<double>() : -1;
+      } catch (const YAML::Exception&) {
+      }
+      if (n && !(v >= 0 && v <= 16 && v == std::floor(v))) {
+        e->add(key + "." + dim, n.IsScalar() ? n.Scalar() : "not a number", "0 to 16");
+        return cv::Mat();
+      }
+      (dim[0] == 'r' ? rows : cols) = n ? static_cast<int>(v) : 0;
+    }
+    if (rows == 0 && cols == 0) {
+      rows = 1;
+      cols = static_cast<int>(data.size());
+    }
+    if (static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols) != data.size()) {
+      e->add(key,
+             std::to_string(data.size()) + " values for " + std::to_string(rows) + "x" +
+                 std::to_string(cols),
+             "rows x cols values");
+      return cv::Mat();
+    }
+  } else if (node.IsSequence()) {
+    rows = 0;
+    for (const YAML::Node& row : node) {
+      if (row.IsSequence()) {
+        std::vector<double> r;
+        if (!numbers(row, &r) || (cols && static_cast<int>(r.size()) != cols) || r.empty()) {
+          e->add(key, "rows of unequal length or not numbers", "a matrix");
+          return cv::Mat();
+        }
+        cols = static_cast<int>(r.size());
+        data.insert(data.end(), r.begin(), r.end());
+        ++rows;
+      } else {
+        if (rows > 0 || !numbers(node, &data)) {
+          e->add(key, "not numbers", "a matrix");
+          return cv::Mat();
+        }
+        rows = 1;
+        cols = static_cast<int>(data.size());
+        break;
+      }
+    }
+  } else {
+    e->add(key, "unreadable", "an OpenCV matrix");
+    return cv::Mat();
+  }
+  if (data.empty()) return cv::Mat();
+  return cv::Mat(data, true).reshape(1, rows);
+}
+
+StereoCalibration load_yaml(const YAML::Node& root, const std::string& path) {
+  if (!root.IsMap())
+    throw InputError("cannot parse calibration " + path + ": not a YAML mapping of fields");
+  CalibrationFields f;
+  f.has = [&](const std::string& k) { return static_cast<bool>(root[k]); };
+  f.number = [&](const std::string& k) {
+    const YAML::Node n = root[k];
+    try {
+      if (n && n.IsScalar()) return n.as<double>();
+    } catch (const YAML::Exception&) {
+    }
+    return std::numeric_limits<double>::quiet_NaN();
+  };
+  f.matrix = [&](const std::string& k, FieldErrors* e) {
+    const YAML::Node n = root[k];
+    return n ? yaml_matrix(n, k, e) : cv::Mat();
+  };
+  return calibration_from(f, path);
+}
+
+StereoCalibration calibration_from(const CalibrationFields& f, const std::string& path) {
   FieldErrors e;
   StereoCalibration c;
   int width = 0, height = 0;
-  if (fs["image_width"].empty())
+  if (!f.has("image_width"))
     e.add("image_width", "missing", "a positive integer");
-  else if (!size_of(fs["image_width"], &width))
-    e.add("image_width", format_number(fs["image_width"].real()), "an integer from 1 to 65536");
-  if (fs["image_height"].empty())
+  else if (!size_of(f.number("image_width"), &width))
+    e.add("image_width", format_number(f.number("image_width")), "an integer from 1 to 65536");
+  if (!f.has("image_height"))
     e.add("image_height", "missing", "a positive integer");
-  else if (!size_of(fs["image_height"], &height))
-    e.add("image_height", format_number(fs["image_height"].real()), "an integer from 1 to 65536");
+  else if (!size_of(f.number("image_height"), &height))
+    e.add("image_height", format_number(f.number("image_height")), "an integer from 1 to 65536");
   auto matrix3 = [&](const std::string& key, const std::string& alias, cv::Matx33d* out,
                      bool required) {
-    cv::Mat m = read_node_matrix(fs, key, &e);
+    cv::Mat m = f.matrix(key, &e);
     std::string used = key;
     if (m.empty() && !alias.empty()) {
-      m = read_node_matrix(fs, alias, &e);
+      m = f.matrix(alias, &e);
       used = alias;
     }
     if (m.empty()) {
@@ -190,7 +305,7 @@ StereoCalibration load_opencv(const std::string& path) {
     for (int i = 0; i < 9; ++i) out->val[i] = m.at<double>(i / 3, i % 3);
   };
   auto distortion = [&](const std::string& key, std::vector<double>* out) {
-    cv::Mat m = read_node_matrix(fs, key, &e);
+    cv::Mat m = f.matrix(key, &e);
     if (m.empty()) return;
     const size_t nd = m.total();
     if (nd != 4 && nd != 5 && nd != 8 && nd != 12 && nd != 14) {
@@ -209,7 +324,7 @@ StereoCalibration load_opencv(const std::string& path) {
   distortion("D1", &c.D_left);
   distortion("D2", &c.D_right);
   matrix3("R", "", &c.R, true);
-  cv::Mat T = read_node_matrix(fs, "T", &e);
+  cv::Mat T = f.matrix("T", &e);
   if (T.empty()) {
     e.add("T", "missing", "a 3-vector in metres");
   } else if (T.total() != 3) {
@@ -278,16 +393,20 @@ StereoCalibration load_calibration(const std::string& path) {
   // OpenCV's YAML parser also loops forever on some malformed documents (found by fuzzing: a
   // 105-byte file): a YAML file must first be YAML to yaml-cpp (OpenCV's "%YAML:1.0" line, not
   // YAML's own directive syntax, set aside).
+  // So a YAML file is read by yaml-cpp alone (OpenCV's "%YAML:1.0" line, not YAML's own
+  // directive syntax, set aside; its !!opencv-matrix maps read here), XML by OpenCV.
   if (text.find("<?xml") == std::string::npos &&
       text.find("<opencv_storage") == std::string::npos) {
     std::string body = text;
     if (body.rfind("%YAML", 0) == 0) body = body.substr(std::min(body.size(), body.find('\n')));
+    YAML::Node root;
     try {
-      YAML::Load(body);
+      root = YAML::Load(body);
     } catch (const YAML::Exception& ex) {
       throw InputError("cannot parse calibration " + path + ": not YAML (line " +
                        std::to_string(ex.mark.line + 1) + ": " + ex.msg + ")");
     }
+    return load_yaml(root, path);
   }
   try {
     return load_opencv(path);
