@@ -163,6 +163,52 @@ TEST_F(CalibrationTest, DisparityRangeOfTheDepthRange) {
   EXPECT_THROW(disparity_range_for_depths(g, 0.0, 1.0), InputError);
 }
 
+// The matrix forms a YAML calibration may take (read by yaml-cpp): OpenCV's !!opencv-matrix map,
+// nested sequences (rows) and a flat sequence: the same calibration each way, equal to the one
+// OpenCV itself wrote; a map whose data does not fill rows x cols is named.
+TEST_F(CalibrationTest, YamlMatricesAsOpenCvMapsOrSequences) {
+  StereoCalibration c;
+  c.image_size = cv::Size(640, 480);
+  c.K_left = cv::Matx33d(500, 0, 320.5, 0, 501, 240.25, 0, 0, 1);
+  c.K_right = c.K_left;
+  c.D_left = {0.01, -0.02, 0.001, 0.002, 0.0};
+  c.D_right = c.D_left;
+  c.T = cv::Vec3d(-0.12, 0, 0);
+  const std::string written = (dir_ / "opencv.yaml").string();
+  save_calibration_yaml(written, c);
+  const std::string common =
+      "image_width: 640\nimage_height: 480\nD1: [0.01, -0.02, 0.001, 0.002, 0.0]\n"
+      "D2: [0.01, -0.02, 0.001, 0.002, 0.0]\nR: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\n"
+      "T: [-0.12, 0, 0]\n";
+  const std::string nested =
+      write("nested.yaml", "%YAML:1.0\n" + common +
+                               "K1: [[500, 0, 320.5], [0, 501, 240.25], [0, 0, 1]]\n"
+                               "K2: [[500, 0, 320.5], [0, 501, 240.25], [0, 0, 1]]\n");
+  const std::string flat = write("flat.yaml", common +
+                                                  "K1: [500, 0, 320.5, 0, 501, 240.25, 0, 0, 1]\n"
+                                                  "K2: !!opencv-matrix\n  rows: 3\n  cols: 3\n"
+                                                  "  dt: d\n  data: [500, 0, 320.5, 0, 501, "
+                                                  "240.25, 0, 0, 1]\n");
+  for (const std::string& p : {written, nested, flat}) {
+    const StereoCalibration r = load_calibration(p);
+    EXPECT_EQ(r.image_size, c.image_size) << p;
+    EXPECT_LT(cv::norm(cv::Mat(r.K_left), cv::Mat(c.K_left)), 1e-12) << p;
+    EXPECT_LT(cv::norm(cv::Mat(r.K_right), cv::Mat(c.K_right)), 1e-12) << p;
+    EXPECT_LT(cv::norm(cv::Mat(r.R), cv::Mat(cv::Matx33d::eye())), 1e-12) << p;
+    EXPECT_LT(cv::norm(r.T - c.T), 1e-12) << p;
+    ASSERT_EQ(r.D_right.size(), 5u) << p;
+    EXPECT_DOUBLE_EQ(r.D_right[3], 0.002) << p;
+  }
+  const std::string short_data =
+      error_of(write("short.yaml", common + "K1: !!opencv-matrix\n  rows: 3\n  cols: 3\n"
+                                            "  data: [1, 2, 3]\nK2: [[1, 0, 0], [0, 1, 0], "
+                                            "[0, 0, 1]]\n"));
+  EXPECT_NE(short_data.find("K1 = 3 values for 3x3"), std::string::npos) << short_data;
+  const std::string ragged = error_of(write(
+      "ragged.yaml", common + "K1: [[1, 0], [0, 1, 0]]\nK2: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\n"));
+  EXPECT_NE(ragged.find("K1 = rows of unequal length"), std::string::npos) << ragged;
+}
+
 TEST_F(CalibrationTest, ErrorsNameTheFileAndTheKey) {
   std::string m = error_of((dir_ / "missing.yaml").string());
   EXPECT_NE(m.find("missing.yaml"), std::string::npos) << m;
