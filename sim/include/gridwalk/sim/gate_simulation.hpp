@@ -54,7 +54,7 @@ struct GateSimOptions {
   int fill_gaps = 3;         //!< see free_space_of (0: off)
   /// Stereo: the paper's matcher; depths searched from 1.7 m to 40 m (the paper: 1 m to 10 m),
   /// so that rays through the openings that end on the far floor still show the space before
-  /// them as vacant (the map only takes 2 m to 4 m; precision far away does not matter), and so
+  /// them as vacant (the map only takes 1.7 m to 4 m; precision far away does not matter), and so
   /// that the image's left columns where the right image cannot hold the whole disparity range
   /// (which give no depth and clear nothing) are 84 px of disparity wide, not 151; pixels beyond
   /// that range count as far (beyond_range_as_far), and lines of sight along depth edges as free
