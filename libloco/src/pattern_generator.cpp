@@ -84,6 +84,11 @@ PatternGenerator::PatternGenerator(RobotModel& model, const PatternOptions& opti
       left_(read_leg_of(model, options.left_leg, "left leg")),
       right_(read_leg_of(model, options.right_leg, "right leg")) {
   options_.preview.validate();
+  view_camera_ = model.link_index(options_.camera_link);
+  view_neck_ = model.joint_index(options_.neck_pitch_joint);
+  view_chest_p_ = model.joint_index(options_.chest_pitch_joint);
+  view_neck_y_ = model.joint_index(options_.neck_yaw_joint);
+  view_chest_y_ = model.joint_index(options_.chest_yaw_joint);
   {
     FieldErrors e;
     if (!(options_.view_nod_rad >= 0 && options_.view_nod_rad <= 0.6))
@@ -185,12 +190,9 @@ Posture PatternGenerator::balanced_posture(double waist_height,
 
 void PatternGenerator::apply_view_control(Eigen::VectorXd* q, double camera_height_m,
                                           double nod) const {
-  const int camera = model_.link_index(options_.camera_link);
-  const int neck = model_.joint_index(options_.neck_pitch_joint);
-  const int chest_p = model_.joint_index(options_.chest_pitch_joint);
-  const int neck_y = model_.joint_index(options_.neck_yaw_joint);
-  const int chest_y = model_.joint_index(options_.chest_yaw_joint);
-  if (neck < 0 || camera < 0) return;
+  const int neck = view_neck_, chest_p = view_chest_p_, neck_y = view_neck_y_,
+            chest_y = view_chest_y_;
+  if (neck < 0 || view_camera_ < 0) return;
   const double Hc = camera_height_m;
   if (Hc > 0 && Hc < options_.standard_height_m) {
     const ViewDirection v =
@@ -206,10 +208,9 @@ void PatternGenerator::apply_view_control(Eigen::VectorXd* q, double camera_heig
 }
 
 void PatternGenerator::apply_view_control(Posture* posture, double nod) {
-  const int camera = model_.link_index(options_.camera_link);
-  if (camera < 0) return;
+  if (view_camera_ < 0) return;
   model_.set_posture(*posture);
-  apply_view_control(&posture->q, model_.link_pose(camera).translation().z(), nod);
+  apply_view_control(&posture->q, model_.link_pose(view_camera_).translation().z(), nod);
 }
 
 double PatternGenerator::lateral_reach(double waist_height) {

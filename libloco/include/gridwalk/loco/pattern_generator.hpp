@@ -158,6 +158,8 @@ class PatternGenerator {
   SoleShape sole_;
   std::map<std::string, double> standard_upper_;
   double straight_waist_z_ = 0;
+  // View control's camera link and neck and chest joints (-1: the robot has none), found once.
+  int view_camera_ = -1, view_neck_ = -1, view_chest_p_ = -1, view_neck_y_ = -1, view_chest_y_ = -1;
 };
 
 /// The ZMP computed back from the multibody model (Simbody inverse dynamics along the joint
