@@ -6,6 +6,7 @@ PACKAGES=(
   cmake make g++ pkg-config
   libopencv-dev libpcl-dev libeigen3-dev liboctomap-dev libyaml-cpp-dev zlib1g-dev
   libsimbody-dev liburdfdom-dev libfcl-dev
+  libassimp-dev                  # the URDFs' collision meshes
   libceres-dev                   # the odometry's bundle adjustment
   libcli11-dev nlohmann-json3-dev
   libgtest-dev libbenchmark-dev

@@ -1086,6 +1086,16 @@ TEST_F(CliTest, SimulateAndSpaceBadInputsAreNamed) {
   expect_bad_input({"simulate", "--out", out, "--band", "4:2"}, {"band far = 2"});
   expect_bad_input({"simulate", "--out", out, "--band", "4"}, {"--band = 4"});
   expect_bad_input({"simulate", "--out", out, "--pose-source", "gps"}, {"pose source = gps"});
+  // Robot configurations: missing, naming what the URDF lacks, cameras that are no pair.
+  expect_bad_input({"simulate", "--out", out, "--robot-config", path("nothing.yaml")},
+                   {"robot configuration", "nothing.yaml", "cannot be read"});
+  write_bytes_atomically(path("eyes.yaml"), "cameras: {left: EYE_L, right: CAMERA_R_OPTICAL}\n");
+  expect_bad_input({"simulate", "--out", out, "--robot-config", path("eyes.yaml")},
+                   {"eyes.yaml", "cameras.left = EYE_L"});
+  write_bytes_atomically(path("pair.yaml"),
+                         "cameras: {left: CAMERA_R_OPTICAL, right: CAMERA_L_OPTICAL}\n");
+  expect_bad_input({"simulate", "--out", out, "--robot-config", path("pair.yaml")},
+                   {"pair.yaml", "cameras.right = CAMERA_L_OPTICAL", "beside CAMERA_R_OPTICAL"});
   EXPECT_FALSE(fs::exists(out)) << "the output folder was made for a run that did not start";
   expect_bad_input({"space", "--map", path("nothing.gwm")}, {"nothing.gwm"});
   expect_bad_input({"space", "--map", path("junk.gwm")}, {"junk.gwm"});

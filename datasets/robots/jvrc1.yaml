@@ -7,12 +7,18 @@ legs:
   # +-0.10 x +-0.04 m there).
   left: {joints: [L_HIP_P, L_HIP_R, L_HIP_Y, L_KNEE, L_ANKLE_R, L_ANKLE_P], sole: L_ANKLE_P_S, sole_offset: [0.03, 0.0, -0.108]}
   right: {joints: [R_HIP_P, R_HIP_R, R_HIP_Y, R_KNEE, R_ANKLE_R, R_ANKLE_P], sole: R_ANKLE_P_S, sole_offset: [0.03, 0.0, -0.108]}
-cameras: {left: lcamera, right: rcamera}
+# The head's stereo pair: the URDF's sensors say 640 x 480 px, 1.0 rad across; the links are
+# optical frames (x right, y down, z forward) looking 30 deg down, 0.06 m apart.
+cameras: {left: lcamera, right: rcamera, width: 640, height: 480, hfov_deg: 57.29578}
 trunk: {pitch: WAIST_P, yaw: WAIST_Y}
 neck: {pitch: NECK_P, yaw: NECK_Y}
 standard_upper: {L_SHOULDER_R: 0.2, R_SHOULDER_R: -0.2, L_ELBOW_P: -0.3, R_ELBOW_P: -0.3}
 folded_arms: {L_SHOULDER_R: 0.0, R_SHOULDER_R: 0.0, L_SHOULDER_P: 0.0, R_SHOULDER_P: 0.0}
-lowest: {waist_drop: 0.24, chest_pitch: 0.85}
+# The lowest posture asked for; the planner takes the mass point down only as far as the knees'
+# 100 N m allow (about 0.04 m). The trunk bends 0.2 rad at most: in physics (gridwalk walk
+# --steps datasets/walks/jvrc1_duck_walk.yaml) JVRC-1 falls bending its waist 0.3 rad or more
+# over a step, even at its standard height (its upper body is half its mass).
+lowest: {waist_drop: 0.24, chest_pitch: 0.2}
 servo: {kp_leg: 10000, kd_leg: 100, kp_body: 600, kd_body: 12}
 # Its feet are meshes: the contact bricks, 0.2 x 0.08 m, their bottom at the sole frames.
 soles: {half_size: [0.10, 0.04, 0.01]}

@@ -3,9 +3,23 @@
 #include "gridwalk/core/error.hpp"
 
 namespace gridwalk::estimate {
+namespace {
+
+loco::LegGeometry leg_of(loco::RobotModel& model, const loco::LegJoints& leg,
+                         const std::string& what) {
+  std::string sole = leg.sole_link;
+  if (sole.empty()) sole = model.joints()[model.require_joint(leg.joints[5])].child_link;
+  return loco::read_leg(model, leg.joints, sole, leg.X_LinkSole, what);
+}
+
+}  // namespace
 
 LegKinematics::LegKinematics(loco::RobotModel& model)
     : model_(model), legs_{loco::read_leg(model, "LLEG_"), loco::read_leg(model, "RLEG_")} {}
+
+LegKinematics::LegKinematics(loco::RobotModel& model, const loco::LegJoints& left,
+                             const loco::LegJoints& right)
+    : model_(model), legs_{leg_of(model, left, "left leg"), leg_of(model, right, "right leg")} {}
 
 SolesInBase LegKinematics::soles(const Eigen::VectorXd& q) const {
   if (q.size() != model_.num_joints())
@@ -15,7 +29,8 @@ SolesInBase LegKinematics::soles(const Eigen::VectorXd& q) const {
   p.X_WB = Eigen::Isometry3d::Identity();
   p.q = q;
   model_.set_posture(p);  // the root at the origin: link poses are in its frame
-  return {model_.link_pose(legs_[0].sole_link), model_.link_pose(legs_[1].sole_link)};
+  return {model_.link_pose(legs_[0].sole_link) * legs_[0].X_LinkSole,
+          model_.link_pose(legs_[1].sole_link) * legs_[1].X_LinkSole};
 }
 
 }  // namespace gridwalk::estimate

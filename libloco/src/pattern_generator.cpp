@@ -120,10 +120,16 @@ PatternGenerator::PatternGenerator(RobotModel& model, const PatternOptions& opti
   for (const auto& [name, v] : options_.standard_upper) {
     if (model_.joint_index(name) >= 0) standard_upper_[name] = v;
   }
-  // The root's height over the sole with the legs straight (the zero posture).
+  // The root's height over the sole with the legs straight (the zero posture), and the camera's
+  // mounting pitch there, to a micro-radian (URDF angles have six digits).
   {
     Posture z = model_.zero_posture();
     model_.set_posture(z);
+    if (view_camera_ >= 0) {
+      const Eigen::Vector3d axis = model_.link_pose(view_camera_).linear().col(2);
+      view_mount_pitch_ =
+          std::round(std::atan2(-axis.z(), std::hypot(axis.x(), axis.y())) * 1e6) / 1e6;
+    }
     const Eigen::Isometry3d X_WS = model_.link_pose(left_.sole_link) * left_.X_LinkSole;
     straight_waist_z_ =
         -(model_.link_pose(model_.link_index(model_.root_link())).inverse() * X_WS.translation())
@@ -199,7 +205,8 @@ void PatternGenerator::apply_view_control(Eigen::VectorXd* q, double camera_heig
         view_direction(options_.standard_height_m, Hc, options_.camera_vfov_rad);
     const double chest = chest_p >= 0 ? (*q)[chest_p] : 0.0;
     const JointInfo& nj = model_.joints()[neck];
-    (*q)[neck] = std::clamp(v.neck_pitch - chest + nod * options_.view_nod_rad, nj.lower, nj.upper);
+    (*q)[neck] = std::clamp(v.neck_pitch - chest - view_mount_pitch_ + nod * options_.view_nod_rad,
+                            nj.lower, nj.upper);
   }
   if (neck_y >= 0 && chest_y >= 0) {
     const JointInfo& yj = model_.joints()[neck_y];

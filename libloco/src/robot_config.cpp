@@ -1,5 +1,6 @@
 #include "gridwalk/loco/robot_config.hpp"
 
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -106,7 +107,45 @@ RobotConfig RobotConfig::parse(const std::string& text, const std::string& sourc
       *va = word(t, a, *va);
       *vb = word(t, b, *vb);
     };
-    names("cameras", "left", "right", &c.camera_left_link, &c.camera_right_link);
+    if (n.has("cameras")) {
+      const Node t(root["cameras"], where + ": cameras",
+                   {"left", "right", "width", "height", "vfov_deg", "hfov_deg"});
+      c.camera_left_link = word(t, "left", c.camera_left_link);
+      c.camera_right_link = word(t, "right", c.camera_right_link);
+      const bool w = t.has("width"), h = t.has("height");
+      if (w != h) throw InputError(t.where() + ": width and height go together (the images' [px])");
+      auto pixels = [&](const char* key) {
+        const double v = t.number(key);
+        if (!(v >= 16 && v <= 8192 && v == std::floor(v)))
+          throw InputError(t.where() + "." + key + " = " + format_number(v) +
+                           " (expected a whole number of pixels, 16 to 8192)");
+        return static_cast<int>(v);
+      };
+      if (w) {
+        c.camera_width_px = pixels("width");
+        c.camera_height_px = pixels("height");
+      }
+      if (t.has("vfov_deg") && t.has("hfov_deg"))
+        throw InputError(t.where() + ": vfov_deg or hfov_deg, not both");
+      for (const char* key : {"vfov_deg", "hfov_deg"}) {
+        if (!t.has(key)) continue;
+        const double v = t.number(key);
+        if (!(v > 1 && v < 170))
+          throw InputError(t.where() + "." + key + " = " + format_number(v) +
+                           " (expected 1 to 170 deg)");
+        if (std::string(key) == "vfov_deg") {
+          c.camera_vfov_deg = v;
+        } else {
+          if (!w)
+            throw InputError(t.where() +
+                             ".hfov_deg needs the images' width and height (the "
+                             "vertical field of view is found from them)");
+          c.camera_vfov_deg =
+              2 * std::atan(std::tan(v * M_PI / 360) * c.camera_height_px / c.camera_width_px) *
+              180 / M_PI;
+        }
+      }
+    }
     names("trunk", "pitch", "yaw", &c.chest_pitch_joint, &c.chest_yaw_joint);
     names("neck", "pitch", "yaw", &c.neck_pitch_joint, &c.neck_yaw_joint);
     if (n.has("standard_upper")) c.standard_upper = n.joints("standard_upper");
@@ -181,6 +220,7 @@ void RobotConfig::apply(PatternOptions* p) const {
   p->right_leg = right_leg;
   p->standard_upper = standard_upper;
   p->camera_link = camera_left_link;
+  if (camera_vfov_deg > 0) p->camera_vfov_rad = camera_vfov_deg * M_PI / 180;
   p->chest_pitch_joint = chest_pitch_joint;
   p->chest_yaw_joint = chest_yaw_joint;
   p->neck_pitch_joint = neck_pitch_joint;

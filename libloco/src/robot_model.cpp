@@ -56,6 +56,9 @@ const std::string& RobotModel::root_link() const { return impl_->d.root; }
 const std::vector<JointInfo>& RobotModel::joints() const { return impl_->d.joints; }
 const std::vector<std::string>& RobotModel::links() const { return impl_->d.links; }
 const std::vector<LinkBox>& RobotModel::collision_boxes() const { return impl_->d.boxes; }
+const std::vector<std::string>& RobotModel::missing_collision_geometry() const {
+  return impl_->d.missing_geometry;
+}
 double RobotModel::link_mass(int link) const {
   return impl_->d.link_mass.at(static_cast<std::size_t>(link));
 }

@@ -12,6 +12,7 @@
 
 #include "gridwalk/core/atomic_file.hpp"
 #include "gridwalk/core/error.hpp"
+#include "mesh_bounds.hpp"
 
 namespace gridwalk::loco {
 namespace {
@@ -203,8 +204,29 @@ SimbodyRobot add_urdf_robot(const std::string& xml, const std::string& source,
           b.size = Eigen::Vector3d::Constant(2 * g.radius);
           break;
         }
+        case urdf::Geometry::MESH: {
+          // The mesh's bounds, a box in the link frame.
+          const auto& g = static_cast<const urdf::Mesh&>(*c->geometry);
+          std::string looked;
+          const std::string path = detail::resolve_mesh_path(g.filename, source, &looked);
+          if (path.empty()) {
+            m.missing_geometry.push_back("link " + l->name + ": " + g.filename +
+                                         " (not found: " + looked + ")");
+            continue;
+          }
+          try {
+            const detail::MeshBounds mb =
+                detail::mesh_bounds(path, Eigen::Vector3d(g.scale.x, g.scale.y, g.scale.z));
+            b.size = mb.max - mb.min;
+            b.X_LG = b.X_LG * Eigen::Translation3d(0.5 * (mb.min + mb.max));
+          } catch (const InputError& e) {
+            m.missing_geometry.push_back("link " + l->name + ": " + e.what());
+            continue;
+          }
+          break;
+        }
         default:
-          continue;  // meshes: not used for the silhouette
+          continue;
       }
       m.boxes.push_back(b);
     }

@@ -31,6 +31,8 @@ void PlannerOptions::validate() const {
   positive("single-support", single_support_s);
   non_negative("double-support", double_support_s);
   non_negative("lowest-waist-drop", lowest_waist_drop_m);
+  if (!(knee_effort_share > 0 && knee_effort_share <= 1))
+    e.add("knee-effort-share", format_number(knee_effort_share), "in (0, 1]");
   non_negative("max-step-out", max_step_out_m);
   non_negative("min-foot-gap", min_foot_gap_m);
   if (!(lateral_reach_fraction > 0 && lateral_reach_fraction <= 1))
@@ -70,10 +72,22 @@ StepPlanner::StepPlanner(PatternGenerator& generator, const PlannerOptions& opti
     : options_(options) {
   options_.validate();
   RobotModel& model = generator.model();
+  // The silhouettes are the collision geometry's: all of it, or the robot is not planned for.
+  if (!model.missing_collision_geometry().empty()) {
+    std::string list;
+    for (const std::string& m : model.missing_collision_geometry())
+      list += (list.empty() ? "" : "; ") + m;
+    throw InputError("robot " + model.source() +
+                     ": collision geometry the planner needs cannot be read: " + list);
+  }
+  if (model.collision_boxes().empty())
+    throw InputError("robot " + model.source() +
+                     ": no collision geometry (the planner fits its silhouette to the free space)");
   model.require_joint(options_.chest_pitch_joint);
   model.require_joint(options_.chest_yaw_joint);
   for (const auto& kv : options_.folded_arms) model.require_joint(kv.first);
   const double z_std = generator.standard_waist_height();
+  limit_waist_drop(generator, z_std);
   const int L = options_.levels;
   table_.resize(static_cast<std::size_t>((L + 1) * (L + 1)));
   front_ = -std::numeric_limits<double>::infinity();
@@ -85,7 +99,7 @@ StepPlanner::StepPlanner(PatternGenerator& generator, const PlannerOptions& opti
       PostureLevel& p = table_[static_cast<std::size_t>(d * (L + 1) + n)];
       p.duck = d;
       p.narrow = n;
-      p.waist_height = z_std - a * options_.lowest_waist_drop_m;
+      p.waist_height = z_std - a * waist_drop_;
       p.upper[options_.chest_pitch_joint] = a * options_.lowest_chest_pitch_rad;
       p.upper[options_.chest_yaw_joint] = b * options_.narrow_twist_rad;
       for (const auto& [name, folded] : options_.folded_arms) {
@@ -135,8 +149,8 @@ StepPlanner::StepPlanner(PatternGenerator& generator, const PlannerOptions& opti
     core_front_ = std::min(core_front_, p.front);
     core_back_ = std::max(core_back_, p.back);
   }
-  lateral_reach_ = std::min(generator.lateral_reach(z_std),
-                            generator.lateral_reach(z_std - options_.lowest_waist_drop_m));
+  lateral_reach_ =
+      std::min(generator.lateral_reach(z_std), generator.lateral_reach(z_std - waist_drop_));
   const SoleShape& sole = generator.sole();
   min_spacing_ = sole.y_max - sole.y_min + options_.min_foot_gap_m;
   max_spacing_ =
@@ -150,6 +164,56 @@ StepPlanner::StepPlanner(PatternGenerator& generator, const PlannerOptions& opti
   min_margin_ = std::numeric_limits<double>::infinity();
   for (const PostureLevel& p : table_)
     min_margin_ = std::min(min_margin_, lateral_margin(p, 0.5 * min_spacing_));
+}
+
+void StepPlanner::limit_waist_drop(PatternGenerator& generator, double z_std) {
+  RobotModel& model = generator.model();
+  const PlannerOptions& o = options_;
+  // The larger share of its effort limit a knee needs standing still on its leg, the mass point
+  // `drop` below the standard one and the trunk bent as the lowest posture has it: the ground's
+  // push, the robot's weight straight below its CoM, about the knee's axis (the shank's and
+  // foot's own weight, a few per cent, left out); and that knee.
+  const auto knee_load = [&](double drop, std::string* knee) {
+    std::map<std::string, double> upper = {{o.chest_pitch_joint, o.lowest_chest_pitch_rad}};
+    model.set_posture(generator.balanced_posture(z_std - drop, upper));
+    const Eigen::Vector3d c = model.com();
+    double worst = 0;
+    for (const LegGeometry* leg : {&generator.left_leg(), &generator.right_leg()}) {
+      const JointInfo& j = model.joints()[static_cast<std::size_t>(leg->joints[3])];
+      if (!(j.effort > 0)) continue;
+      const Eigen::Isometry3d X = model.link_pose(model.require_link(j.child_link));
+      const Eigen::Vector3d k = X.translation();
+      const Eigen::Vector3d F(0, 0, model.mass() * 9.81);
+      const double tau = (Eigen::Vector3d(c.x(), k.y(), 0) - k).cross(F).dot(X.linear() * j.axis);
+      const double share = std::abs(tau) / j.effort;
+      if (share > worst) {
+        worst = share;
+        if (knee) *knee = j.name + " " + format_number(j.effort) + " N m";
+      }
+    }
+    return worst;
+  };
+  waist_drop_ = o.lowest_waist_drop_m;
+  std::string knee;
+  if (knee_load(waist_drop_, &knee) <= o.knee_effort_share) {
+    lowest_limit_ = "the configured lowest: the mass point " + mm(o.lowest_waist_drop_m) +
+                    " m down, the trunk " + mm(o.lowest_chest_pitch_rad) + " rad forward";
+    return;
+  }
+  double lo = 0, hi = waist_drop_;  // the load grows as the waist goes down
+  if (knee_load(lo, nullptr) > o.knee_effort_share) {
+    hi = 0;
+  } else {
+    while (hi - lo > 1e-3) {
+      const double mid = 0.5 * (lo + hi);
+      (knee_load(mid, nullptr) <= o.knee_effort_share ? lo : hi) = mid;
+    }
+  }
+  waist_drop_ = lo;
+  lowest_limit_ = "the knees' effort limit (" + knee + ", at most " +
+                  mm(o.knee_effort_share * 100) + " % of it standing on one leg) keeps the mass " +
+                  "point at " + mm(z_std - lo) + " m or higher: the lowest posture drops it " +
+                  mm(lo) + " m, not the configured " + mm(o.lowest_waist_drop_m) + " m";
 }
 
 double StepPlanner::lateral_margin(const PostureLevel& p, double support_offset) const {
@@ -435,9 +499,9 @@ std::string StepPlanner::blocked_reason(const LateralPath& path) const {
           : " m: free height ";
   return "no posture passes at x = " + mm(path.block_x) + why + mm(path.block_free_height) +
          " m, free width " + mm(path.block_free_width) +
-         " m at the lowest posture's height; the lowest posture is " + mm(h_min_) +
-         " m high, the narrowest " + mm(w_min_) + " m wide, with clearance " + mm(o.clearance_m) +
-         " m and sway " + mm(lateral_margin(level(0, 0)) - o.clearance_m) +
+         " m at the lowest posture's height; the lowest posture is " + mm(h_min_) + " m high (" +
+         lowest_limit_ + "), the narrowest " + mm(w_min_) + " m wide, with clearance " +
+         mm(o.clearance_m) + " m and sway " + mm(lateral_margin(level(0, 0)) - o.clearance_m) +
          " m a side (standing straight; more when ducked)";
 }
 

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -114,6 +115,26 @@ TEST(RobotConfigTest, BadFilesAreNamed) {
   e = error_of("folded_arms: {LARM_SHOULDER_R: 9}\n", &model);
   EXPECT_NE(e.find("folded_arms.LARM_SHOULDER_R = 9"), std::string::npos) << e;
   EXPECT_NE(e.find("within its limits"), std::string::npos) << e;
+  // The cameras' images and field of view.
+  const RobotConfig cams = RobotConfig::parse(
+      "cameras: {left: CAMERA_L_OPTICAL, right: CAMERA_R_OPTICAL, width: 640, height: 480, "
+      "hfov_deg: 90}\n",
+      "test.yaml");
+  EXPECT_EQ(cams.camera_width_px, 640);
+  EXPECT_EQ(cams.camera_height_px, 480);
+  EXPECT_NEAR(cams.camera_vfov_deg, 2 * std::atan(0.75) * 180 / M_PI, 1e-9);  // tan 45 deg x 3/4
+  EXPECT_EQ(RobotConfig::parse("cameras: {vfov_deg: 30}\n", "t").camera_vfov_deg, 30.0);
+  e = error_of("cameras: {width: 640}\n", nullptr);
+  EXPECT_NE(e.find("cameras: width and height go together"), std::string::npos) << e;
+  e = error_of("cameras: {width: 640.5, height: 480}\n", nullptr);
+  EXPECT_NE(e.find("cameras.width = 640.5 (expected a whole number of pixels"), std::string::npos)
+      << e;
+  e = error_of("cameras: {hfov_deg: 60}\n", nullptr);
+  EXPECT_NE(e.find("cameras.hfov_deg needs the images' width and height"), std::string::npos) << e;
+  e = error_of("cameras: {vfov_deg: 30, hfov_deg: 40, width: 64, height: 48}\n", nullptr);
+  EXPECT_NE(e.find("vfov_deg or hfov_deg, not both"), std::string::npos) << e;
+  e = error_of("cameras: {vfov_deg: 180}\n", nullptr);
+  EXPECT_NE(e.find("cameras.vfov_deg = 180 (expected 1 to 170 deg)"), std::string::npos) << e;
   e = error_of("arms: {}\n", nullptr);
   EXPECT_NE(e.find("arms: unknown key"), std::string::npos) << e;
   e = error_of("servo: {kp_leg: -1}\n", nullptr);

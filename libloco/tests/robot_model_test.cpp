@@ -4,6 +4,7 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <random>
 
@@ -98,6 +99,77 @@ TEST(RobotModelTest, Jvrc1MassAndHalfSittingCom) {
   EXPECT_NEAR(r.mass(), mass, 1e-9);
   EXPECT_NEAR((r.com() - com).norm(), 0.0, 1e-9);
   EXPECT_NEAR(com.z(), 0.86, 0.03);  // about 0.86 m above the soles (REFERENCES.md)
+}
+
+// JVRC-1's collision geometry is COLLADA meshes: each becomes the box of its vertices in the
+// link frame (assimp, package:// resolved to the dataset's folder). Checked against the convex
+// hulls that come with the robot (convex/jvrc1/LINK-ch.txt, mc_rtc's point sets in the mesh's
+// frame, made independently of the meshes' file format) placed by the URDF's collision origin
+// (read here by urdfdom): each box's faces within 2 mm of the hull's bounds.
+TEST(RobotModelTest, Jvrc1sMeshesAreBoundedAsTheirConvexHulls) {
+  const std::string dir = std::string(GRIDWALK_SHARED_DIR) + "/datasets/jvrc1";
+  const std::string path = dir + "/urdf/jvrc1.urdf";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not found (../shared is absent)";
+  const RobotModel r = RobotModel::load(path);
+  EXPECT_TRUE(r.missing_collision_geometry().empty());
+  EXPECT_EQ(r.collision_boxes().size(), 35u);  // the URDF's 35 <collision> meshes
+  const urdf::ModelInterfaceSharedPtr u = urdf::parseURDFFile(path);
+  ASSERT_TRUE(u);
+  int compared = 0;
+  double worst = 0;
+  std::string worst_link;
+  for (const LinkBox& b : r.collision_boxes()) {
+    const std::string link = r.links()[b.link];
+    const urdf::LinkConstSharedPtr ul = u->getLink(link);
+    ASSERT_TRUE(ul && ul->collision) << link;
+    const Eigen::Isometry3d X_LM = pose_of(ul->collision->origin);
+    std::ifstream in(dir + "/convex/jvrc1/" + link + "-ch.txt");
+    if (!in) continue;
+    int dim = 0;
+    std::size_t n = 0, facets = 0, ridges = 0;
+    in >> dim >> n >> facets >> ridges;
+    ASSERT_EQ(dim, 3) << link;
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e9), hi = -lo;
+    for (std::size_t i = 0; i < n; ++i) {
+      Eigen::Vector3d p;
+      in >> p.x() >> p.y() >> p.z();
+      p = X_LM * p;
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    ASSERT_TRUE(in) << link;
+    // The box's corners in the link frame.
+    Eigen::Vector3d blo = Eigen::Vector3d::Constant(1e9), bhi = -blo;
+    for (int c = 0; c < 8; ++c) {
+      const Eigen::Vector3d p = b.X_LG * Eigen::Vector3d(((c & 1) ? 0.5 : -0.5) * b.size.x(),
+                                                         ((c & 2) ? 0.5 : -0.5) * b.size.y(),
+                                                         ((c & 4) ? 0.5 : -0.5) * b.size.z());
+      blo = blo.cwiseMin(p);
+      bhi = bhi.cwiseMax(p);
+    }
+    const double d = std::max((blo - lo).cwiseAbs().maxCoeff(), (bhi - hi).cwiseAbs().maxCoeff());
+    if (d > worst) worst = d, worst_link = link;
+    ++compared;
+  }
+  std::printf("  jvrc1: %d meshes' boxes against their convex hulls, worst face %.2e m (%s)\n",
+              compared, worst, worst_link.c_str());
+  EXPECT_EQ(compared, 35);
+  EXPECT_LT(worst, 2e-3) << worst_link;
+}
+
+// A mesh the URDF names but nobody can find: the model loads (a pattern needs no geometry) and
+// says which; the planner refuses it (PlannerOptionsTest.ARobotWithAMissingMeshIsRefused).
+TEST(RobotModelTest, AMissingMeshIsNamed) {
+  const std::string urdf =
+      "<robot name='m'><link name='base'><inertial><mass value='1'/><inertia ixx='1' ixy='0' "
+      "ixz='0' iyy='1' iyz='0' izz='1'/></inertial><collision><geometry><mesh "
+      "filename='package://nowhere_pkg/meshes/base.dae'/></geometry></collision></link></robot>";
+  const RobotModel r = RobotModel::from_string(urdf, "/tmp/m.urdf");
+  ASSERT_EQ(r.missing_collision_geometry().size(), 1u);
+  const std::string& m = r.missing_collision_geometry()[0];
+  EXPECT_NE(m.find("link base: package://nowhere_pkg/meshes/base.dae"), std::string::npos) << m;
+  EXPECT_NE(m.find("no folder named nowhere_pkg"), std::string::npos) << m;
+  EXPECT_TRUE(r.collision_boxes().empty());
 }
 
 TEST(RobotModelTest, StaticZmpIsTheComProjectionAndTranslationFollowsTheCartTable) {

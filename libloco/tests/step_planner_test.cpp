@@ -4,8 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "gridwalk/core/error.hpp"
+#include "gridwalk/loco/robot_config.hpp"
 
 namespace gridwalk::loco {
 namespace {
@@ -127,6 +131,49 @@ TEST_F(PlannerTest, PostureFamilySpansTheGates) {
     EXPECT_LT(p.level(0, k).width, p.level(0, k - 1).width) << k;
     EXPECT_LE(p.level(k, 0).step_length, p.level(k - 1, 0).step_length) << k;
   }
+}
+
+// The knees' effort limits bound the lowest posture: JVRC-1's 100 N m knees (62 kg) let the mass
+// point go down only a few centimetres, where a knee holding the whole weight on one leg needs
+// 85 % of its limit; the project's robot's 300 N m knees leave the configured lowest as it is.
+// The bound is checked against the statics a second way: at the bound, the knee's torque from
+// the model's weight and CoM equals the share (1 %), and 2 cm lower it is over it.
+TEST_F(PlannerTest, TheKneesEffortLimitsBoundTheLowestPosture) {
+  EXPECT_DOUBLE_EQ(planner_->waist_drop(), planner_->options().lowest_waist_drop_m);
+  EXPECT_NE(planner_->lowest_limit().find("the configured lowest"), std::string::npos)
+      << planner_->lowest_limit();
+  const std::string urdf = std::string(GRIDWALK_SHARED_DIR) + "/datasets/jvrc1/urdf/jvrc1.urdf";
+  if (!std::filesystem::exists(urdf)) GTEST_SKIP() << urdf << " not found (../shared is absent)";
+  RobotModel model = RobotModel::load(urdf);
+  const RobotConfig c =
+      RobotConfig::load(std::string(GRIDWALK_SOURCE_DIR) + "/datasets/robots/jvrc1.yaml");
+  PatternOptions po;
+  c.apply(&po);
+  PlannerOptions q;
+  c.apply(&q);
+  PatternGenerator g(model, po);
+  const StepPlanner p(g, q);
+  const double z_std = g.standard_waist_height();
+  std::printf(
+      "  jvrc1: lowest waist drop %.3f m of %.3f m (mass point at %.3f m), lowest %.3f m "
+      "high: %s\n",
+      p.waist_drop(), q.lowest_waist_drop_m, z_std - p.waist_drop(), p.level(p.levels(), 0).height,
+      p.lowest_limit().c_str());
+  EXPECT_GT(p.waist_drop(), 0.01);
+  EXPECT_LT(p.waist_drop(), 0.5 * q.lowest_waist_drop_m);
+  EXPECT_NE(p.lowest_limit().find("L_KNEE 100 N m"), std::string::npos) << p.lowest_limit();
+  EXPECT_NEAR(p.level(p.levels(), 0).waist_height, z_std - p.waist_drop(), 1e-12);
+  // The knee's static torque in single support, from the whole weight at the CoM's x.
+  const auto share = [&](double drop) {
+    model.set_posture(
+        g.balanced_posture(z_std - drop, {{q.chest_pitch_joint, q.lowest_chest_pitch_rad}}));
+    const int knee = model.require_joint("L_KNEE");
+    const Eigen::Vector3d k =
+        model.link_pose(model.require_link(model.joints()[knee].child_link)).translation();
+    return model.mass() * 9.81 * std::abs(model.com().x() - k.x()) / model.joints()[knee].effort;
+  };
+  EXPECT_NEAR(share(p.waist_drop()), q.knee_effort_share, 0.01);
+  EXPECT_GT(share(p.waist_drop() + 0.02), q.knee_effort_share);
 }
 
 // The sway the planner keeps room for (the linear inverted pendulum's periodic solution for a
@@ -284,6 +331,34 @@ TEST_F(PlannerTest, SteersToAnOffsetOpening) {
       EXPECT_GE(s.y + p.right - margin, -0.14 - 1e-9) << "x " << s.x;
       EXPECT_LE(s.y + p.left + margin, 0.84 + 1e-9) << "x " << s.x;
     }
+  }
+}
+
+// A robot whose collision mesh cannot be found: its silhouettes would miss a part, so the planner
+// refuses it, naming the link and the file.
+TEST(PlannerOptionsTest, ARobotWithAMissingMeshIsRefused) {
+  std::ifstream in(default_robot_path());
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string urdf = ss.str();
+  // The chest's collision box (its visual one comes first).
+  const std::string box = "<geometry><box size=\"0.2400 0.3600 0.3600\"/></geometry></collision>";
+  const auto at = urdf.find(box);
+  ASSERT_NE(at, std::string::npos);
+  urdf.replace(at, box.size(),
+               "<geometry><mesh filename=\"meshes/chest.stl\"/></geometry></collision>");
+  RobotModel model = RobotModel::from_string(urdf, "/tmp/gridwalk_no_such_dir/robot.urdf");
+  PatternGenerator g(model);
+  try {
+    const StepPlanner p(g);
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    const std::string w = e.what();
+    EXPECT_NE(w.find("collision geometry the planner needs cannot be read"), std::string::npos)
+        << w;
+    EXPECT_NE(w.find("meshes/chest.stl (not found: /tmp/gridwalk_no_such_dir/meshes/chest.stl)"),
+              std::string::npos)
+        << w;
   }
 }
 

@@ -12,6 +12,7 @@
 #include "gridwalk/core/error.hpp"
 #include "gridwalk/estimate/leg_kinematics.hpp"
 #include "gridwalk/loco/robot_model.hpp"
+#include "gridwalk/loco/silhouette.hpp"
 #include "gridwalk/map/map_builder.hpp"
 
 namespace gridwalk::sim {
@@ -174,6 +175,50 @@ void GateSimOptions::validate() const {
   physics.validate();
 }
 
+void apply_robot_config(const loco::RobotConfig& c, loco::RobotModel& model, GateSimOptions* o) {
+  c.check(model);
+  c.apply(&o->pattern);
+  c.apply(&o->planner);
+  apply_robot_config(c, model, &o->physics);
+  o->camera_link = c.camera_left_link;
+  if (c.camera_width_px > 0) {
+    o->camera.width = c.camera_width_px;
+    o->camera.height = c.camera_height_px;
+  }
+  if (c.camera_vfov_deg > 0) o->camera.vfov_deg = c.camera_vfov_deg;
+  o->pattern.camera_vfov_rad = o->camera.vfov_deg * M_PI / 180;
+  // The stereo head: the right camera's frame in the left's, with every joint at 0.
+  model.set_posture(model.zero_posture());
+  const Eigen::Isometry3d X_LR = model.link_pose(model.require_link(c.camera_left_link)).inverse() *
+                                 model.link_pose(model.require_link(c.camera_right_link));
+  const Eigen::Vector3d p = X_LR.translation();
+  const double turn = Eigen::AngleAxisd(X_LR.linear()).angle();
+  FieldErrors e;
+  if (!(p.x() > 0.01) || std::hypot(p.y(), p.z()) > 1e-3 * p.x() + 1e-6)
+    e.add("cameras.right", c.camera_right_link,
+          "beside " + c.camera_left_link +
+              " along its x axis (to its right, optical frames: x "
+              "right, y down, z forward); it is at [" +
+              format_number(p.x()) + ", " + format_number(p.y()) + ", " + format_number(p.z()) +
+              "] m in it");
+  if (turn > 1e-3)
+    e.add("cameras.right", c.camera_right_link,
+          "looking the way " + c.camera_left_link + " does (a rectified pair); it is turned " +
+              format_number(turn) + " rad from it");
+  e.throw_if_any("robot configuration " + c.source + ": cameras");
+  o->camera.baseline_m = std::round(p.x() * 1e6) / 1e6;
+  // H of the view control: the standard posture's top, 0.15 m over.
+  loco::PatternGenerator generator(model, o->pattern);
+  const loco::Silhouette s = loco::silhouette(model, generator.standard_posture(), 0.0);
+  if (!(s.height > 0))
+    throw InputError("robot " + model.source() +
+                     ": no collision geometry the planner can use (boxes, cylinders, spheres or "
+                     "meshes it can read)");
+  o->pattern.standard_height_m = std::round((s.height + 0.15) * 100) / 100;
+  // The map as high as that, so that its top is no ceiling the standard posture does not fit.
+  o->map_max.z() = std::max(o->map_max.z(), o->pattern.standard_height_m);
+}
+
 struct GateSimulation::Impl {
   Scene scene;
   GateSimOptions o;
@@ -264,7 +309,7 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
   // The robot's own estimate: legs + IMU, with vision (ekf) and without (ekf_odometry), fed with
   // the sensors as the physics goes on; a model of its own for the kinematics.
   loco::RobotModel kin_model = loco::RobotModel::load(m.urdf);
-  const estimate::LegKinematics kin(kin_model);
+  const estimate::LegKinematics kin(kin_model, o.pattern.left_leg, o.pattern.right_leg);
   const int camera_link = kin_model.require_link(o.camera_link);
   estimate::EkfOptions eo = o.estimator;
   eo.gyro_noise_density = po.sensors.gyro_noise_density;

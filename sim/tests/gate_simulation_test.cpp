@@ -5,10 +5,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <limits>
 
 #include "gridwalk/core/error.hpp"
 #include "gridwalk/loco/movable_space.hpp"
+#include "gridwalk/loco/robot_config.hpp"
+#include "gridwalk/loco/silhouette.hpp"
+#include "gridwalk/loco/view_control.hpp"
 
 namespace gridwalk::sim {
 namespace {
@@ -700,6 +704,102 @@ TEST(EstimatedPoseTest, PoseSourcesAreNamed) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("pose source = gps"), std::string::npos) << e.what();
   }
+}
+
+}  // namespace
+}  // namespace gridwalk::sim
+
+namespace gridwalk::sim {
+namespace {
+
+const std::string kJvrcUrdf = std::string(GRIDWALK_SHARED_DIR) + "/datasets/jvrc1/urdf/jvrc1.urdf";
+const std::string kJvrcConfig = std::string(GRIDWALK_SOURCE_DIR) + "/datasets/robots/jvrc1.yaml";
+
+// JVRC-1's configuration into the gate simulation: its cameras from the URDF (lcamera and
+// rcamera, 0.03 m either side in NECK_P_S, rpy -2.0944 about x: looking 30 deg down), the images
+// and the field of view from the file (640 x 480 px, 1.0 rad across, the URDF's sensors), and
+// view control aiming the mounted camera as eq. 10 says (checked against the kinematics).
+TEST(OtherRobotTest, Jvrc1sConfigurationGivesItsCamerasAndViewControl) {
+  if (!std::filesystem::exists(kJvrcUrdf))
+    GTEST_SKIP() << kJvrcUrdf << " not found (../shared is absent)";
+  loco::RobotModel model = loco::RobotModel::load(kJvrcUrdf);
+  const loco::RobotConfig c = loco::RobotConfig::load(kJvrcConfig);
+  GateSimOptions o;
+  apply_robot_config(c, model, &o);
+  EXPECT_EQ(o.camera_link, "lcamera");
+  EXPECT_EQ(o.pattern.camera_link, "lcamera");
+  EXPECT_NEAR(o.camera.baseline_m, 0.06, 1e-6);
+  EXPECT_EQ(o.camera.width, 640);
+  EXPECT_EQ(o.camera.height, 480);
+  const double f = 320 / std::tan(0.5);  // 1.0 rad across 640 px
+  EXPECT_NEAR(o.camera.focal_px(), f, 1e-3);
+  EXPECT_NEAR(o.pattern.camera_vfov_rad, 2 * std::atan(240 / f), 1e-6);
+  EXPECT_GE(o.map_max.z(), o.pattern.standard_height_m);
+  EXPECT_NO_THROW(o.validate());
+  loco::PatternGenerator g(model, o.pattern);
+  EXPECT_NEAR(g.camera_mount_pitch(), M_PI / 6, 1e-4);
+  // H: the standard posture's top, 0.15 m over.
+  const loco::Silhouette sil = loco::silhouette(model, g.standard_posture(), 0.0);
+  EXPECT_NEAR(o.pattern.standard_height_m, sil.height + 0.15, 0.005 + 1e-9);
+  loco::Posture p = g.standard_posture();
+  model.set_posture(p);
+  const int camera = model.require_link("lcamera");
+  const double Hc = model.link_pose(camera).translation().z();
+  g.apply_view_control(&p, 0.0);
+  model.set_posture(p);
+  const Eigen::Vector3d axis = model.link_pose(camera).linear().col(2);
+  const double pitch = std::atan2(-axis.z(), std::hypot(axis.x(), axis.y()));
+  const loco::ViewDirection v =
+      loco::view_direction(o.pattern.standard_height_m, Hc, o.pattern.camera_vfov_rad);
+  std::printf(
+      "  jvrc1: cameras %.3f m apart, %.1f deg high, H %.2f m, camera at %.3f m looks "
+      "%.4f rad down (eq. 10: %.4f), neck %.4f rad\n",
+      o.camera.baseline_m, o.camera.vfov_deg, o.pattern.standard_height_m, Hc, pitch, v.neck_pitch,
+      p.q[model.require_joint("NECK_P")]);
+  EXPECT_NEAR(pitch, v.neck_pitch, 1e-6);
+  // A pair that is not rectified is named.
+  loco::RobotConfig bad = c;
+  bad.camera_right_link = "NECK_P_S";
+  GateSimOptions ob;
+  try {
+    apply_robot_config(bad, model, &ob);
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    const std::string w = e.what();
+    EXPECT_NE(w.find("cameras.right = NECK_P_S"), std::string::npos) << w;
+    EXPECT_NE(w.find("beside lcamera along its x axis"), std::string::npos) << w;
+  }
+}
+
+// JVRC-1 in the closed loop on the paper's gates: its own cameras, map, plans and estimate. Its
+// lowest posture (1.63 m high: the knees' 100 N m keep the mass point at 0.807 m or higher, the
+// trunk bends 0.2 rad) does not pass the first board's 1.2 m opening: it stops before it,
+// untouched, and says which limit.
+TEST(OtherRobotTest, Jvrc1StopsUntouchedBeforeTheFirstBoardNamingItsKneesLimit) {
+  if (!std::filesystem::exists(kJvrcUrdf))
+    GTEST_SKIP() << kJvrcUrdf << " not found (../shared is absent)";
+  loco::RobotModel model = loco::RobotModel::load(kJvrcUrdf);
+  GateSimOptions o;
+  o.robot_urdf = kJvrcUrdf;
+  apply_robot_config(loco::RobotConfig::load(kJvrcConfig), model, &o);
+  o.max_time_s = 40;
+  GateSimulation sim(paper_gate_room(), o);
+  const GateSimResult r = sim.run();
+  std::printf(
+      "  jvrc1: stopped %d at x %.3f m, clearance %.3f m, %d frames, camera rmse %.4f m, "
+      "%.1f s simulated in %.1f s: %s\n",
+      r.stopped, r.final_x_m, r.min_clearance_m, r.frames, r.camera_position_rmse_m, r.sim_time_s,
+      r.wall_time_s, r.stop_reason.c_str());
+  EXPECT_TRUE(r.stopped);
+  EXPECT_NE(r.stop_reason.find("no posture passes at x = 3.9"), std::string::npos) << r.stop_reason;
+  EXPECT_NE(r.stop_reason.find("L_KNEE 100 N m"), std::string::npos) << r.stop_reason;
+  EXPECT_FALSE(r.fell) << r.fall_reason;
+  EXPECT_EQ(r.scene_contacts, 0);
+  EXPECT_EQ(r.gates_passed, 0);
+  EXPECT_GT(r.final_x_m, 3.0);
+  EXPECT_LT(r.final_x_m, 4.0);
+  EXPECT_GT(r.min_clearance_m, 0.1);
+  EXPECT_LT(r.camera_position_rmse_m, 0.05);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 
 #include "gridwalk/core/error.hpp"
 #include "gridwalk/loco/silhouette.hpp"
+#include "gridwalk/loco/step_planner.hpp"
 
 namespace gridwalk::sim {
 namespace {
@@ -408,7 +409,20 @@ TEST(PhysicsTest, Jvrc1WalksThroughItsConfiguration) {
   apply_robot_config(c, model, &o);
   EXPECT_EQ(o.left_foot, "L_ANKLE_P_S");
   const std::string walks = std::string(GRIDWALK_SOURCE_DIR) + "/datasets/walks/";
-  for (const char* file : {"jvrc1_flat_walk.yaml", "flat_walk.yaml"}) {
+  // Ducking: the duck walk goes as low as the step planner's lowest posture for JVRC-1 (its
+  // knees' effort limit bounds it).
+  {
+    loco::PatternGenerator g(model, po);
+    loco::PlannerOptions q;
+    c.apply(&q);
+    const loco::StepPlanner planner(g, q);
+    const loco::WalkPlan duck = loco::load_walk_plan(walks + "jvrc1_duck_walk.yaml");
+    double lowest = 1e9;
+    for (const loco::StepSpec& st : duck.steps)
+      if (st.waist_height > 0) lowest = std::min(lowest, st.waist_height);
+    EXPECT_NEAR(lowest, g.standard_waist_height() - planner.waist_drop(), 0.005);
+  }
+  for (const char* file : {"jvrc1_flat_walk.yaml", "jvrc1_duck_walk.yaml", "flat_walk.yaml"}) {
     loco::PatternGenerator g(model, po);
     const loco::Pattern pattern = g.generate(loco::load_walk_plan(walks + file));
     WalkSimulator sim(model, Scene(), o);
@@ -423,6 +437,13 @@ TEST(PhysicsTest, Jvrc1WalksThroughItsConfiguration) {
       EXPECT_LT(r.max_trunk_tilt_deg, 4.0);  // 2.2 deg
       EXPECT_LT(r.max_slip_m, 0.01);         // 1.9 mm
       EXPECT_GT(r.trace.back().base.x(), 1.8);
+      EXPECT_LT(knee, 0.005);
+    } else if (std::string(file) == "jvrc1_duck_walk.yaml") {
+      EXPECT_FALSE(r.fell) << r.fall_reason;
+      EXPECT_LT(r.max_trunk_tilt_deg, 4.0);  // 2.1 deg
+      EXPECT_LT(r.max_slip_m, 0.01);         // 2.4 mm
+      EXPECT_GT(r.min_cop_margin_m, 0.004);  // 12.7 mm
+      EXPECT_GT(r.trace.back().base.x(), 1.1);
       EXPECT_LT(knee, 0.005);
     } else {
       EXPECT_TRUE(r.fell);

@@ -25,7 +25,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct SimulateArgs {
-  std::string scene, out, robot;
+  std::string scene, out, robot, robot_config;
   double max_time = 300;
   double noise = 1.0;
   int seed = 1;
@@ -75,6 +75,11 @@ int run_simulate(const SimulateArgs& a) {
   if (!a.goal.empty()) {  // CLI11 takes one or two numbers
     o.planner.goal_x_m = a.goal[0];
     if (a.goal.size() == 2) o.planner.goal_y_m = a.goal[1];
+  }
+  if (!a.robot_config.empty()) {
+    loco::RobotModel model =
+        loco::RobotModel::load(a.robot.empty() ? loco::default_robot_path() : a.robot);
+    sim::apply_robot_config(loco::RobotConfig::load(a.robot_config), model, &o);
   }
   sim::GateSimulation simulation(scene, o);  // checks everything before anything is written
   std::error_code ec;
@@ -139,7 +144,7 @@ int run_report(const std::string& dir) {
 }
 
 struct SpaceArgs {
-  std::string map;
+  std::string map, robot, robot_config;
   double from = std::nan(""), to = std::nan(""), y = 0, width = 0.45, height = 1.2, plan_from = -1;
   int plan_duck = 0, plan_narrow = 0;
   std::vector<double> plan_feet;  // xl, yl, xr, yr
@@ -170,9 +175,14 @@ int run_space(const SpaceArgs& a) {
   }
   std::cout << csv.str();
   if (a.plan_from >= 0) {
-    loco::RobotModel model = loco::RobotModel::load(loco::default_robot_path());
-    loco::PatternGenerator generator(model);
-    const loco::StepPlanner planner(generator);
+    loco::RobotModel model =
+        loco::RobotModel::load(a.robot.empty() ? loco::default_robot_path() : a.robot);
+    // The gate simulation's pattern and planner options, for this robot.
+    sim::GateSimOptions o;
+    if (!a.robot_config.empty())
+      sim::apply_robot_config(loco::RobotConfig::load(a.robot_config), model, &o);
+    loco::PatternGenerator generator(model, o.pattern);
+    const loco::StepPlanner planner(generator, o.planner);
     loco::PlannerState s;
     s.left.x() = s.right.x() = a.plan_from;
     s.left.y() += a.y;
@@ -240,6 +250,11 @@ void add_sim_commands(CLI::App& app) {
         ->expected(4);
     sub->add_option("--plan-next", a->plan_next, "the foot that steps first: left or right")
         ->capture_default_str();
+    sub->add_option("--robot", a->robot,
+                    "robot URDF the steps are planned for (default: the project's gridwalker)");
+    sub->add_option("--robot-config", a->robot_config,
+                    "its configuration (YAML: legs, cameras, trunk, neck, postures; see "
+                    "datasets/robots/)");
     set_command(sub, [a] { return run_space(*a); });
   }
   auto a = std::make_shared<SimulateArgs>();
@@ -254,6 +269,9 @@ void add_sim_commands(CLI::App& app) {
                   "estimate.tum, report/index.html")
       ->required();
   sub->add_option("--robot", a->robot, "robot URDF (default: the project's gridwalker)");
+  sub->add_option("--robot-config", a->robot_config,
+                  "its configuration (YAML: legs, soles, cameras, trunk, neck, postures, servos; "
+                  "see datasets/robots/)");
   sub->add_option("--max-time", a->max_time, "simulated time limit [s]")->capture_default_str();
   sub->add_option("--noise", a->noise, "image noise [grey levels]")->capture_default_str();
   sub->add_option("--seed", a->seed, "image noise seed")->capture_default_str();

@@ -6,6 +6,7 @@
 
 #include "gridwalk/estimate/leg_imu_ekf.hpp"
 #include "gridwalk/loco/leg_ik.hpp"
+#include "gridwalk/loco/pattern_generator.hpp"
 #include "gridwalk/loco/robot_model.hpp"
 
 namespace gridwalk::estimate {
@@ -15,6 +16,8 @@ class LegKinematics {
   /// The legs as the pattern generator reads them (LLEG_ and RLEG_ joints, their SOLE frames).
   /// @throws InputError naming what the model lacks.
   explicit LegKinematics(loco::RobotModel& model);
+  /// Any robot's legs (loco::RobotConfig's): six joints each and the sole frame.
+  LegKinematics(loco::RobotModel& model, const loco::LegJoints& left, const loco::LegJoints& right);
   /// Both soles in the root frame for the joint angles q (the model's joint order).
   /// @throws InputError when q has the wrong size.
   SolesInBase soles(const Eigen::VectorXd& q) const;

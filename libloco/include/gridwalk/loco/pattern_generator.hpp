@@ -138,15 +138,21 @@ class PatternGenerator {
   /// out of reach). Bisection to 1 mm.
   double lateral_reach(double waist_height);
   /// The neck as view control sets it while walking (eq. 8 - 10): its pitch from the camera's
-  /// height `camera_height_m` and the chest's pitch in `q`, nodded down by `nod` (0 to 1) of
-  /// view_nod_rad, and its yaw undoing the chest's twist; within the joints' limits. Nothing
-  /// changes where the robot has no such neck or camera, or the camera is not below H.
+  /// height `camera_height_m`, the chest's pitch in `q` and the camera's mounting pitch, nodded
+  /// down by `nod` (0 to 1) of view_nod_rad, and its yaw undoing the chest's twist; within the
+  /// joints' limits. Nothing changes where the robot has no such neck or camera, or the camera is
+  /// not below H.
   void apply_view_control(Eigen::VectorXd* q, double camera_height_m, double nod) const;
   /// The same for a whole posture, the camera's height from its kinematics.
   void apply_view_control(Posture* posture, double nod);
   /// The upper-body joints of the standard walking posture.
   const std::map<std::string, double>& standard_upper() const { return standard_upper_; }
   const SoleShape& sole() const { return sole_; }
+  /// The legs as read (joint indices, lengths, sole frames).
+  const LegGeometry& left_leg() const { return left_; }
+  const LegGeometry& right_leg() const { return right_; }
+  /// How far the camera's optical axis (z) looks down with every joint at 0 [rad].
+  double camera_mount_pitch() const { return view_mount_pitch_; }
   RobotModel& model() { return model_; }
 
  private:
@@ -160,6 +166,9 @@ class PatternGenerator {
   double straight_waist_z_ = 0;
   // View control's camera link and neck and chest joints (-1: the robot has none), found once.
   int view_camera_ = -1, view_neck_ = -1, view_chest_p_ = -1, view_neck_y_ = -1, view_chest_y_ = -1;
+  /// How far the camera's optical axis looks down with the trunk and neck straight [rad] (its
+  /// mounting: 0 for the project's robot, 30 deg for JVRC-1's).
+  double view_mount_pitch_ = 0;
 };
 
 /// The ZMP computed back from the multibody model (Simbody inverse dynamics along the joint

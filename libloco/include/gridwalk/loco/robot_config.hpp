@@ -10,7 +10,8 @@
 ///   left:  {joints: [HIP_Y, HIP_R, HIP_P, KNEE, ANKLE_P, ANKLE_R], sole: LLEG_SOLE,
 ///           sole_offset: [0, 0, -0.1]}   # the sole frame in the sole link [m] (optional)
 ///   right: {...}
-/// cameras: {left: CAMERA_L_OPTICAL, right: CAMERA_R_OPTICAL}
+/// cameras: {left: CAMERA_L_OPTICAL, right: CAMERA_R_OPTICAL,  # optical frames: x right,
+///           width: 616, height: 472, vfov_deg: 25.4}           # y down, z forward; or hfov_deg
 /// trunk: {pitch: CHEST_P, yaw: CHEST_Y}
 /// neck: {pitch: HEAD_P, yaw: HEAD_Y}
 /// standard_upper: {LARM_SHOULDER_R: 0.2, ...}   # joint: angle [rad]
@@ -34,6 +35,10 @@ struct RobotConfig {
   std::string source;  //!< the file it was read from ("(defaults)" for the built-in one)
   LegJoints left_leg, right_leg;
   std::string camera_left_link, camera_right_link;
+  /// The stereo images [px] and their vertical field of view [deg]; 0: the simulation's camera
+  /// (sim::CameraModel, 616 x 472, 25.4 deg).
+  int camera_width_px = 0, camera_height_px = 0;
+  double camera_vfov_deg = 0;
   std::string chest_pitch_joint, chest_yaw_joint;  //!< empty: none
   std::string neck_pitch_joint, neck_yaw_joint;    //!< empty: none
   std::map<std::string, double> standard_upper, folded_arms;

@@ -72,7 +72,13 @@ class RobotModel {
   double link_mass(int link) const;
   /// Total mass of the links [kg].
   double mass() const;
+  /// The links' collision geometry as boxes: boxes, cylinders and spheres bounded, meshes by
+  /// their vertices' bounds in the link frame (read by assimp; `package://` URIs resolved as
+  /// detail::resolve_mesh_path says).
   const std::vector<LinkBox>& collision_boxes() const;
+  /// Collision meshes that could not be found or read ("link L: URI (why)"): the planner and the
+  /// gate simulation refuse a robot with any.
+  const std::vector<std::string>& missing_collision_geometry() const;
 
   /// A posture with every joint at 0 (clamped into its limits) and the root at the origin.
   Posture zero_posture() const;

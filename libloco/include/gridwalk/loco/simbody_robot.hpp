@@ -22,7 +22,9 @@ struct RobotDescription {
   std::vector<std::string> links;
   std::map<std::string, int> link_of, joint_of;
   std::vector<double> link_mass;
-  std::vector<LinkBox> boxes;
+  std::vector<LinkBox> boxes;  //!< boxes, cylinders, spheres and meshes' bounds
+  /// Collision meshes that could not be found or read: "link L: URI (why)".
+  std::vector<std::string> missing_geometry;
 };
 
 /// The mobilized bodies of a robot, by link and by movable joint (RobotDescription order). A

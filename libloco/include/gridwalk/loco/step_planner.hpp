@@ -33,6 +33,12 @@ struct PlannerOptions {
   /// by the chest pitch (lower levels interpolate).
   double lowest_waist_drop_m = 0.24;
   double lowest_chest_pitch_rad = 0.85;
+  /// ... but no lower than where a knee holding the robot's whole weight, standing still on one
+  /// leg in that posture, needs more than this share of its effort limit (the URDF's <limit
+  /// effort>; none: no bound). The rest is the walk's: the ZMP's swing, the height's change.
+  /// JVRC-1 (100 N m knees, 62 kg) walks with its mass point at 0.82 m (the knees at 0.82 of it
+  /// standing still) and falls at 0.73 m (1.28).
+  double knee_effort_share = 0.85;
   std::string chest_pitch_joint = "CHEST_P", chest_yaw_joint = "CHEST_Y";
   /// The narrowest posture: the trunk twisted, the arms folded to these joints.
   double narrow_twist_rad = 1.0;
@@ -241,6 +247,10 @@ class StepPlanner {
   double max_spacing() const { return max_spacing_; }
   /// The legs' sideways reach at the lowest waist [m].
   double lateral_reach() const { return lateral_reach_; }
+  /// How far the lowest posture drops the mass point [m]: lowest_waist_drop_m, or less where the
+  /// knees' effort limits bound it; and what bounds the lowest posture, in words.
+  double waist_drop() const { return waist_drop_; }
+  const std::string& lowest_limit() const { return lowest_limit_; }
 
  private:
   // The slices a posture covers with its mid-soles point anywhere from x0 to x1 (x0 <= x1), the
@@ -254,11 +264,15 @@ class StepPlanner {
   // across (x_to's if none), with the free height and width there.
   void find_block(const SliceProfile& profile, double x_from, double x_to, LateralPath* path) const;
   std::string blocked_reason(const LateralPath& path) const;
+  // waist_drop_ and lowest_limit_ (see PlannerOptions::knee_effort_share).
+  void limit_waist_drop(PatternGenerator& generator, double z_std);
   PlannerOptions options_;
   std::vector<PostureLevel> table_;  // (levels + 1)^2, duck major
   double front_ = 0, back_ = 0;
   double h_min_ = 0, w_min_ = 0;  // the lowest and narrowest silhouettes of the family
-  double min_margin_ = 0;         // the smallest lateral margin of any level and step
+  double waist_drop_ = 0;
+  std::string lowest_limit_;
+  double min_margin_ = 0;  // the smallest lateral margin of any level and step
   // The band across and the extent along that every silhouette covers.
   double core_left_ = 0, core_right_ = 0, core_front_ = 0, core_back_ = 0;
   double lateral_reach_ = 0, max_lateral_step_ = 0, min_spacing_ = 0, max_spacing_ = 0;

@@ -166,6 +166,16 @@ struct GateSimResult {
   loco::Pattern pattern;  //!< the whole pattern walked
 };
 
+/// A robot's configuration into the gate simulation's options (its URDF in `model`): the
+/// pattern's and the planner's joints, the physics' feet and servos, the left camera's link and
+/// the stereo head from the two camera links (the baseline their distance, the images and field
+/// of view the configuration's where it gives them), and H of the view control the standard
+/// posture's height plus 0.15 m, to a centimetre (1.65 m for the project's robot).
+/// @throws InputError naming the field when the cameras are not a rectified pair (the right
+/// one beside the left along its x axis, both looking the same way).
+void apply_robot_config(const loco::RobotConfig& config, loco::RobotModel& model,
+                        GateSimOptions* options);
+
 /// The map's cells that count as free for the movable space: observed at least
 /// `min_observations` times with p below p_thd; space before the map's near end is free a priori.
 /// With `fill_gaps`, a cell without a range (Unknown, or observed free too rarely; not Hidden)
