@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "gridwalk/core/error.hpp"
+#include "gridwalk/loco/silhouette.hpp"
 #include "gridwalk/loco/view_control.hpp"
 
 namespace gridwalk::loco {
@@ -168,6 +169,11 @@ double PatternGenerator::standard_waist_height() {
   return model_.com().z();
 }
 
+double PatternGenerator::standard_posture_height() {
+  if (model_.collision_boxes().empty()) return 0.0;
+  return silhouette(model_, standard_posture(), 0.0).height;
+}
+
 Posture PatternGenerator::balanced_posture(double waist_height,
                                            const std::map<std::string, double>& upper) {
   std::map<std::string, double> all = standard_upper_;
@@ -199,10 +205,12 @@ void PatternGenerator::apply_view_control(Eigen::VectorXd* q, double camera_heig
   const int neck = view_neck_, chest_p = view_chest_p_, neck_y = view_neck_y_,
             chest_y = view_chest_y_;
   if (neck < 0 || view_camera_ < 0) return;
-  const double Hc = camera_height_m;
-  if (Hc > 0 && Hc < options_.standard_height_m) {
-    const ViewDirection v =
-        view_direction(options_.standard_height_m, Hc, options_.camera_vfov_rad);
+  // Eq. 9 needs the camera below H; one at or above it looks as it would 1 cm below (with the
+  // trunk bending it then turns smoothly, instead of switching on as the camera goes below H).
+  const double H = options_.standard_height_m;
+  const double Hc = std::min(camera_height_m, H - 0.01);
+  if (Hc > 0) {
+    const ViewDirection v = view_direction(H, Hc, options_.camera_vfov_rad);
     const double chest = chest_p >= 0 ? (*q)[chest_p] : 0.0;
     const JointInfo& nj = model_.joints()[neck];
     (*q)[neck] = std::clamp(v.neck_pitch - chest - view_mount_pitch_ + nod * options_.view_nod_rad,

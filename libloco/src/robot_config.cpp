@@ -227,6 +227,12 @@ void RobotConfig::apply(PatternOptions* p) const {
   p->neck_yaw_joint = neck_yaw_joint;
 }
 
+void RobotConfig::apply(PatternOptions* p, RobotModel& model) const {
+  apply(p);
+  const double h = PatternGenerator(model, *p).standard_posture_height();
+  if (h > 0) p->standard_height_m = std::round(h * 100) / 100;
+}
+
 void RobotConfig::apply(PlannerOptions* q) const {
   q->chest_pitch_joint = chest_pitch_joint;
   q->chest_yaw_joint = chest_yaw_joint;

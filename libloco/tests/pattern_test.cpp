@@ -27,6 +27,31 @@ TEST(ViewControlTest, ThePapersExampleNeedsAbout3Point3Metres) {
   EXPECT_THROW(view_direction(1.5, 1.6, theta), InputError);
 }
 
+// The neck turns smoothly as the camera goes below H (a trunk bending forward takes it there):
+// a camera at or above H aims as it would 1 cm below. Before, view control switched on there and
+// JVRC-1's neck jumped 0.33 rad in one 5 ms sample (its multibody ZMP 9.5 m off for a sample).
+TEST(ViewControlTest, TheNeckIsContinuousAsTheCameraGoesBelowH) {
+  RobotModel model = RobotModel::load(default_robot_path());
+  PatternOptions o;
+  o.standard_height_m = 1.5;
+  const PatternGenerator g(model, o);
+  const int neck = model.require_joint(o.neck_pitch_joint);
+  auto neck_at = [&](double hc) {
+    Eigen::VectorXd q = model.zero_posture().q;
+    g.apply_view_control(&q, hc, 0.0);
+    return q[neck];
+  };
+  const double below = neck_at(1.5 - 0.01 - 1e-4), at = neck_at(1.5), above = neck_at(1.7);
+  const ViewDirection v = view_direction(1.5, 1.49, o.camera_vfov_rad);
+  EXPECT_NEAR(at, v.neck_pitch, 1e-12);
+  EXPECT_EQ(above, at);
+  EXPECT_NEAR(below, at, 1e-3);
+  // At H the camera looks down by half its field of view: the view's upper edge level.
+  EXPECT_NEAR(at, 0.5 * o.camera_vfov_rad, 0.005);
+  // Below the clamp the paper's view direction.
+  EXPECT_NEAR(neck_at(1.2), view_direction(1.5, 1.2, o.camera_vfov_rad).neck_pitch, 1e-12);
+}
+
 TEST(PatternTest, TheStandardPostureMeasuresLikeHrp2) {
   RobotModel r = RobotModel::load(GRIDWALK_ROBOT_URDF);
   PatternGenerator g(r);

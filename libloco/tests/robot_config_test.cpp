@@ -35,6 +35,9 @@ TEST(RobotConfigTest, TheProjectsFileIsTheDefaults) {
   EXPECT_EQ(f.kp_leg, d.kp_leg);
   RobotModel model = RobotModel::load(default_robot_path());
   EXPECT_NO_THROW(f.check(model));
+  PatternOptions with_height;
+  f.apply(&with_height, model);  // the robot's height is the paper's H
+  EXPECT_EQ(with_height.standard_height_m, PatternOptions().standard_height_m);
   // The same pattern from the file's options as from the defaults, sample for sample.
   PatternOptions from_file;
   f.apply(&from_file);

@@ -209,12 +209,12 @@ void apply_robot_config(const loco::RobotConfig& c, loco::RobotModel& model, Gat
   o->camera.baseline_m = std::round(p.x() * 1e6) / 1e6;
   // H of the view control: the standard posture's top, 0.15 m over.
   loco::PatternGenerator generator(model, o->pattern);
-  const loco::Silhouette s = loco::silhouette(model, generator.standard_posture(), 0.0);
-  if (!(s.height > 0))
+  const double height = generator.standard_posture_height();
+  if (!(height > 0))
     throw InputError("robot " + model.source() +
                      ": no collision geometry the planner can use (boxes, cylinders, spheres or "
                      "meshes it can read)");
-  o->pattern.standard_height_m = std::round((s.height + 0.15) * 100) / 100;
+  o->pattern.standard_height_m = std::round((height + 0.15) * 100) / 100;
   // The map as high as that, so that its top is no ceiling the standard posture does not fit.
   o->map_max.z() = std::max(o->map_max.z(), o->pattern.standard_height_m);
 }

@@ -39,6 +39,13 @@ RobotConfig robot_config_for(const std::string& path, const RobotModel& model) {
   return c;
 }
 
+// The configuration into the generator's options; for a robot given by one, H of the view
+// control is its standard posture's height (the project's robot keeps the paper's 1.5 m).
+void apply_config(const std::string& path, RobotModel& model, PatternOptions* o) {
+  if (path.empty()) return robot_config_for(path, model).apply(o);
+  robot_config_for(path, model).apply(o, model);
+}
+
 PreviewModel parse_model(const std::string& text) {
   if (text == "time-varying") return PreviewModel::kTimeVarying;
   if (text == "fixed") return PreviewModel::kFixedGains;
@@ -52,7 +59,7 @@ int run_pattern(const PatternArgs& a) {
     throw InputError("--out = " + a.out + " (expected a .csv file)");
   RobotModel model = RobotModel::load(a.robot.empty() ? default_robot_path() : a.robot);
   PatternOptions o;
-  robot_config_for(a.robot_config, model).apply(&o);
+  apply_config(a.robot_config, model, &o);
   o.preview.model = parse_model(a.model);
   o.com_compensation = !a.no_compensation;
   PatternGenerator generator(model, o);
@@ -126,7 +133,11 @@ nlohmann::json walk_once(const WalkArgs& a, const std::string& dir, bool compens
   const RobotConfig config = robot_config_for(a.robot_config, model);
   if (!a.robot_config.empty()) sim::apply_robot_config(config, model, &po);
   PatternOptions o;
-  config.apply(&o);
+  if (a.robot_config.empty()) {
+    config.apply(&o);
+  } else {
+    config.apply(&o, model);  // H of the view control: the robot's height
+  }
   o.com_compensation = compensation;
   PatternGenerator generator(model, o);
   const Pattern pattern = generator.generate(plan);

@@ -127,6 +127,10 @@ class PatternGenerator {
   Posture standard_posture();
   /// z_c (the mass point's height) of the standard posture [m].
   double standard_waist_height();
+  /// The top of the collision geometry in the standard posture, the neck straight [m] (0 where
+  /// the robot has none): the robot's height, H of the view control (eq. 8 - 10) for a robot
+  /// given by its configuration.
+  double standard_posture_height();
   /// Standing at the origin with the soles under the hips: the standard upper body with `upper`
   /// over it, the waist placed so that the CoM is at `waist_height` right above the mid-soles
   /// point (as CoM compensation keeps it). @throws InputError naming the leg and joint when the
@@ -140,8 +144,8 @@ class PatternGenerator {
   /// The neck as view control sets it while walking (eq. 8 - 10): its pitch from the camera's
   /// height `camera_height_m`, the chest's pitch in `q` and the camera's mounting pitch, nodded
   /// down by `nod` (0 to 1) of view_nod_rad, and its yaw undoing the chest's twist; within the
-  /// joints' limits. Nothing changes where the robot has no such neck or camera, or the camera is
-  /// not below H.
+  /// joints' limits; a camera at or above H aims as it would 1 cm below it (eq. 9 needs it below).
+  /// Nothing changes where the robot has no such neck or camera.
   void apply_view_control(Eigen::VectorXd* q, double camera_height_m, double nod) const;
   /// The same for a whole posture, the camera's height from its kinematics.
   void apply_view_control(Posture* posture, double nod);
