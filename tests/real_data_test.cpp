@@ -77,8 +77,8 @@ TEST(RealDataTest, KittiMapAgreesWithOpenCvSgbmPointsOfTheSameFrames) {
         if (raw <= (d_min - 1) * 16) continue;  // invalid
         const double z = g.depth_of(raw / 16.0);
         if (!(z >= def.band_near_m && z <= def.band_far_m)) continue;
-        const Eigen::Vector3d p_C((u - g.cx_px) * z / g.focal_px, (v - g.cy_px) * z / g.focal_px,
-                                  z);
+        const Eigen::Vector3d p_C((u - g.left.cx_px) * z / g.left.fx_px,
+                                  (v - g.left.cy_px) * z / g.left.fx_px, z);
         ++sgbm_points[pack(m.lattice_key_of(X * p_C))];
       }
     }

@@ -64,13 +64,14 @@ namespace detail {
 void check_depth_frame(const DepthFrame& f) {
   FieldErrors e;
   if (f.depth_m.empty()) e.add("depth", "empty", "an image");
-  if (f.camera.width != f.depth_m.cols || f.camera.height != f.depth_m.rows) {
-    e.add("camera size", std::to_string(f.camera.width) + "x" + std::to_string(f.camera.height),
+  if (f.camera.width_px != f.depth_m.cols || f.camera.height_px != f.depth_m.rows) {
+    e.add("camera size",
+          std::to_string(f.camera.width_px) + "x" + std::to_string(f.camera.height_px),
           "the depth image's " + std::to_string(f.depth_m.cols) + "x" +
               std::to_string(f.depth_m.rows));
   }
-  if (!(f.camera.fx > 0) || !(f.camera.fy > 0))
-    e.add("focal length", format_number(f.camera.fx), "> 0");
+  if (!(f.camera.fx_px > 0) || !(f.camera.fy_px > 0))
+    e.add("focal length", format_number(f.camera.fx_px), "> 0");
   if (!f.X_WC.matrix().allFinite()) e.add("pose", "non-finite", "finite");
   e.throw_if_any("bad depth frame");
 }

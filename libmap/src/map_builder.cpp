@@ -80,7 +80,7 @@ DatasetDefaults dataset_defaults(const stereo::StereoDataset& d, double resoluti
     return r;
   }
   const stereo::StereoGeometry g = stereo::Rectifier(d.calibration).geometry();
-  r.band_far_m = std::sqrt(r.resolution_m * g.focal_px * g.baseline_m / kDisparityNoisePx);
+  r.band_far_m = std::sqrt(r.resolution_m * g.left.fx_px * g.baseline_m / kDisparityNoisePx);
   r.band_near_m = 0.5 * r.band_far_m;
   r.depth_near_m = 0.5 * r.band_near_m;
   r.depth_far_m = 2.5 * r.band_far_m;
@@ -97,7 +97,7 @@ DatasetMapResult map_dataset(const stereo::StereoDataset& dataset, MapBuilder* b
   std::unique_ptr<StereoDepth> stereo;
   PinholeCamera true_camera;
   if (o.true_depth) {
-    true_camera = pinhole_of(stereo::Rectifier(dataset.calibration).geometry());
+    true_camera = stereo::Rectifier(dataset.calibration).geometry().left;
   } else {
     stereo = std::make_unique<StereoDepth>(dataset.calibration, o.stereo);
   }
@@ -121,11 +121,12 @@ DatasetMapResult map_dataset(const stereo::StereoDataset& dataset, MapBuilder* b
         frame.depth_m = stereo::read_pfm(df.depth_path);
         frame.camera = true_camera;
         frame.X_WC = df.X_WL;
-        if (frame.depth_m.cols != true_camera.width || frame.depth_m.rows != true_camera.height) {
+        if (frame.depth_m.cols != true_camera.width_px ||
+            frame.depth_m.rows != true_camera.height_px) {
           throw InputError(df.depth_path + " is " + std::to_string(frame.depth_m.cols) + "x" +
                            std::to_string(frame.depth_m.rows) + "; the calibration is for " +
-                           std::to_string(true_camera.width) + "x" +
-                           std::to_string(true_camera.height));
+                           std::to_string(true_camera.width_px) + "x" +
+                           std::to_string(true_camera.height_px));
         }
       } else {
         const cv::Mat1b left = stereo::read_grey_image(df.left_path);

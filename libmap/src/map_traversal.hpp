@@ -26,8 +26,8 @@ class FrameTraversal {
                  double z_min, double z_max, double tolerance, bool simd)
       : X_CW_(f.X_WC.inverse()) {
     const PinholeCamera& c = f.camera;
-    fx_ = c.fx, fy_ = c.fy, cx_ = c.cx, cy_ = c.cy;
-    W_ = c.width, H_ = c.height;
+    fx_ = c.fx_px, fy_ = c.fy_px, cx_ = c.cx_px, cy_ = c.cy_px;
+    W_ = c.width_px, H_ = c.height_px;
     z_min_ = z_min, z_max_ = z_max;
     // The reference: the cell nearest the camera's centre.
     const Eigen::Vector3d g = (f.X_WC.translation() - lattice0) / resolution;

@@ -25,7 +25,7 @@ OctoMapLayer& OctoMapLayer::operator=(OctoMapLayer&&) noexcept = default;
 void OctoMapLayer::insert(const DepthFrame& f, double min_depth_m) {
   const PinholeCamera& c = f.camera;
   octomap::Pointcloud cloud;
-  cloud.reserve(static_cast<std::size_t>(c.width) * c.height);
+  cloud.reserve(static_cast<std::size_t>(c.width_px) * c.height_px);
   const Eigen::Matrix3f R = f.X_WC.linear().cast<float>();
   const Eigen::Vector3f t = f.X_WC.translation().cast<float>();
   for (int v = 0; v < f.depth_m.rows; ++v) {
@@ -33,8 +33,8 @@ void OctoMapLayer::insert(const DepthFrame& f, double min_depth_m) {
     for (int u = 0; u < f.depth_m.cols; ++u) {
       const float z = row[u];
       if (!std::isfinite(z) || z < min_depth_m) continue;
-      const Eigen::Vector3f p_C(static_cast<float>((u - c.cx) / c.fx) * z,
-                                static_cast<float>((v - c.cy) / c.fy) * z, z);
+      const Eigen::Vector3f p_C(static_cast<float>((u - c.cx_px) / c.fx_px) * z,
+                                static_cast<float>((v - c.cy_px) / c.fy_px) * z, z);
       const Eigen::Vector3f p_W = R * p_C + t;
       cloud.push_back(p_W.x(), p_W.y(), p_W.z());
     }

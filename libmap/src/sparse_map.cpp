@@ -105,10 +105,10 @@ void SparseGridMap::integrate(const DepthFrame& frame) {
   const PinholeCamera& c = frame.camera;
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
   for (const double z : {z_min, z_max}) {
-    for (const double u : {-1.0, c.width + 0.0}) {
-      for (const double v : {-1.0, c.height + 0.0}) {
-        const Eigen::Vector3d p =
-            frame.X_WC * Eigen::Vector3d((u - c.cx) / c.fx * z, (v - c.cy) / c.fy * z, z);
+    for (const double u : {-1.0, c.width_px + 0.0}) {
+      for (const double v : {-1.0, c.height_px + 0.0}) {
+        const Eigen::Vector3d p = frame.X_WC * Eigen::Vector3d((u - c.cx_px) / c.fx_px * z,
+                                                               (v - c.cy_px) / c.fy_px * z, z);
         lo = lo.cwiseMin(p);
         hi = hi.cwiseMax(p);
       }

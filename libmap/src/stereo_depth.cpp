@@ -35,17 +35,12 @@ stereo::MatcherOptions StereoDepthOptions::paper_matcher() {
   return m;
 }
 
-PinholeCamera pinhole_of(const stereo::StereoGeometry& g) {
-  return PinholeCamera{g.focal_px, g.focal_px,         g.cx_px,
-                       g.cy_px,    g.image_size.width, g.image_size.height};
-}
-
 StereoDepth::StereoDepth(const stereo::StereoCalibration& calibration,
                          const StereoDepthOptions& options)
     : rectifier_(calibration),
       matcher_(with_range(calibration, options)),
       options_(options),
-      camera_(pinhole_of(rectifier_.geometry())) {}
+      camera_(rectifier_.geometry().left) {}
 
 Status StereoDepth::compute(const cv::Mat& left, const cv::Mat& right,
                             const Eigen::Isometry3d& X_WL, DepthFrame* out,
@@ -55,7 +50,8 @@ Status StereoDepth::compute(const cv::Mat& left, const cv::Mat& right,
     return Status::error("images are " + std::to_string(left.cols) + "x" +
                          std::to_string(left.rows) + " and " + std::to_string(right.cols) + "x" +
                          std::to_string(right.rows) + "; the calibration is for " +
-                         std::to_string(camera_.width) + "x" + std::to_string(camera_.height));
+                         std::to_string(camera_.width_px) + "x" +
+                         std::to_string(camera_.height_px));
   }
   stereo::DisparityImage& d = disparity ? *disparity : disparity_;
   if (Status s = matcher_.compute(l, r, &d); !s) return s;

@@ -41,10 +41,10 @@ DepthFrame wall_frame(double z_wall, const Eigen::Isometry3d& X_WC, cv::Rect hol
 FrameLabel reference_label(const GridSpec& g, const DepthFrame& f, std::int64_t index) {
   const Eigen::Vector3d p = f.X_WC.inverse() * g.center(index);
   if (p.z() <= 0) return FrameLabel::kOutOfView;
-  const double u = f.camera.fx * p.x() / p.z() + f.camera.cx,
-               v = f.camera.fy * p.y() / p.z() + f.camera.cy;
+  const double u = f.camera.fx_px * p.x() / p.z() + f.camera.cx_px,
+               v = f.camera.fy_px * p.y() / p.z() + f.camera.cy_px;
   const int iu = static_cast<int>(std::floor(u + 0.5)), iv = static_cast<int>(std::floor(v + 0.5));
-  if (iu < 0 || iv < 0 || iu >= f.camera.width || iv >= f.camera.height)
+  if (iu < 0 || iv < 0 || iu >= f.camera.width_px || iv >= f.camera.height_px)
     return FrameLabel::kOutOfView;
   const double Z = f.depth_m(iv, iu);
   if (!std::isfinite(Z)) return FrameLabel::kUnknown;

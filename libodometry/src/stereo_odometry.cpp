@@ -146,10 +146,13 @@ struct StereoOdometry::Impl {
   double offset = 0;
   int frames = 0;
 
-  cv::Matx33d K() const { return cv::Matx33d(g.focal_px, 0, g.cx_px, 0, g.focal_px, g.cy_px, 0, 0, 1); }
+  cv::Matx33d K() const {
+    return cv::Matx33d(g.left.fx_px, 0, g.left.cx_px, 0, g.left.fx_px, g.left.cy_px, 0, 0, 1);
+  }
 
   // Corners to add where the tracked ones leave room, strongest first in each bucket.
-  std::vector<cv::Point2f> detect(const cv::Mat& image, const std::vector<cv::Point2f>& have) const {
+  std::vector<cv::Point2f> detect(const cv::Mat& image,
+                                  const std::vector<cv::Point2f>& have) const {
     const int want = o.max_features - static_cast<int>(have.size());
     if (want <= 0) return {};
     std::vector<cv::KeyPoint> kp;
@@ -218,7 +221,7 @@ struct StereoOdometry::Impl {
     std::vector<cv::Point2f> back = from;
     cv::calcOpticalFlowPyrLK(b, a, *to, back, st2, err, win, o.klt_levels, term,
                              cv::OPTFLOW_USE_INITIAL_FLOW);
-    const float W = static_cast<float>(g.image_size.width), H = static_cast<float>(g.image_size.height);
+    const float W = static_cast<float>(g.left.width_px), H = static_cast<float>(g.left.height_px);
     for (std::size_t i = 0; i < from.size(); ++i) {
       const cv::Point2f& p = (*to)[i];
       (*valid)[i] = st1[i] && st2[i] && cv::norm(back[i] - from[i]) <= o.max_track_error_px &&
@@ -230,7 +233,7 @@ struct StereoOdometry::Impl {
   double depth_of(double disparity) const {
     const double d = disparity - offset + g.doffs_px;
     if (!(d > 0)) return 0;
-    const double z = g.focal_px * g.baseline_m / d;
+    const double z = g.left.fx_px * g.baseline_m / d;
     return z >= o.min_depth_m && z <= o.max_depth_m ? z : 0;
   }
 
@@ -255,18 +258,19 @@ struct StereoOdometry::Impl {
     double b = offset;
     ceres::Problem problem;
     ceres::LossFunction* loss = new ceres::HuberLoss(o.huber_px);
-    const double fB = g.focal_px * g.baseline_m;
+    const double fB = g.left.fx_px * g.baseline_m;
     for (std::size_t fi = 0; fi < window.size(); ++fi) {
       for (const Observation& ob : window[fi].obs) {
         auto it = points.find(ob.landmark);
         if (it == points.end()) continue;
         if (std::isfinite(ob.ur)) {
-          auto* cost = new ceres::AutoDiffCostFunction<StereoResidual, 3, 6, 3, 1>(new StereoResidual{
-              ob.u, ob.v, ob.ur, g.focal_px, g.cx_px, g.cy_px, fB, g.doffs_px});
+          auto* cost =
+              new ceres::AutoDiffCostFunction<StereoResidual, 3, 6, 3, 1>(new StereoResidual{
+                  ob.u, ob.v, ob.ur, g.left.fx_px, g.left.cx_px, g.left.cy_px, fB, g.doffs_px});
           problem.AddResidualBlock(cost, loss, poses[fi].q, it->second.data(), &b);
         } else {
           auto* cost = new ceres::AutoDiffCostFunction<MonoResidual, 2, 6, 3>(
-              new MonoResidual{ob.u, ob.v, g.focal_px, g.cx_px, g.cy_px});
+              new MonoResidual{ob.u, ob.v, g.left.fx_px, g.left.cx_px, g.left.cy_px});
           problem.AddResidualBlock(cost, loss, poses[fi].q, it->second.data());
         }
       }
@@ -275,8 +279,8 @@ struct StereoOdometry::Impl {
     problem.SetParameterBlockConstant(poses[0].q);
     if (problem.HasParameterBlock(&b)) {
       if (o.estimate_disparity_offset) {
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<OffsetPrior, 1, 1>(
-                                     new OffsetPrior{o.initial_disparity_offset_px, o.disparity_offset_prior_px}),
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<OffsetPrior, 1, 1>(new OffsetPrior{
+                                     o.initial_disparity_offset_px, o.disparity_offset_prior_px}),
                                  nullptr, &b);
       } else {
         problem.SetParameterBlockConstant(&b);
@@ -301,7 +305,7 @@ struct StereoOdometry::Impl {
     for (const Observation& ob : f.obs) {
       const Eigen::Vector3d p = f.X_C0 * landmarks[static_cast<std::size_t>(ob.landmark)].p_0;
       if (p.z() < 1e-3) continue;
-      const double iz = 1 / p.z(), fz = g.focal_px * iz;
+      const double iz = 1 / p.z(), fz = g.left.fx_px * iz;
       Eigen::Matrix<double, 2, 3> du;
       du << fz, 0, -fz * p.x() * iz, 0, fz, -fz * p.y() * iz;
       Eigen::Matrix<double, 3, 6> dp;  // a perturbation (rotation, translation) of the camera
@@ -321,12 +325,12 @@ StereoOdometry::StereoOdometry(const stereo::StereoGeometry& rectified,
     : impl_(std::make_unique<Impl>()) {
   options.validate();
   FieldErrors e;
-  if (!(rectified.focal_px > 0)) e.add("focal length", format_number(rectified.focal_px), "> 0 px");
+  if (!(rectified.left.fx_px > 0))
+    e.add("focal length", format_number(rectified.left.fx_px), "> 0 px");
   if (!(rectified.baseline_m > 0)) e.add("baseline", format_number(rectified.baseline_m), "> 0 m");
-  if (rectified.image_size.width < 32 || rectified.image_size.height < 32)
+  if (rectified.left.width_px < 32 || rectified.left.height_px < 32)
     e.add("image size",
-          std::to_string(rectified.image_size.width) + "x" +
-              std::to_string(rectified.image_size.height),
+          std::to_string(rectified.left.width_px) + "x" + std::to_string(rectified.left.height_px),
           "at least 32x32");
   e.throw_if_any("bad stereo geometry for odometry");
   impl_->g = rectified;
@@ -360,11 +364,11 @@ OdometryFrame StereoOdometry::track(const cv::Mat& left_in, const cv::Mat& right
     out.ms = now_ms() - t0;
     return out;
   };
-  if (left_in.size() != m.g.image_size || right_in.size() != m.g.image_size) {
+  if (left_in.size() != stereo::image_size(m.g) || right_in.size() != stereo::image_size(m.g)) {
     return lost("the pair is " + std::to_string(left_in.cols) + "x" + std::to_string(left_in.rows) +
                 " and " + std::to_string(right_in.cols) + "x" + std::to_string(right_in.rows) +
-                "; the geometry is for " + std::to_string(m.g.image_size.width) + "x" +
-                std::to_string(m.g.image_size.height));
+                "; the geometry is for " + std::to_string(m.g.left.width_px) + "x" +
+                std::to_string(m.g.left.height_px));
   }
   cv::Mat left = left_in, right = right_in;
   if (left.channels() == 3) cv::cvtColor(left_in, left, cv::COLOR_BGR2GRAY);
@@ -385,10 +389,11 @@ OdometryFrame StereoOdometry::track(const cv::Mat& left_in, const cv::Mat& right
   if (!m.track_pts.empty() && !m.prev_pyramid.empty()) {
     std::vector<cv::Point2f> guess = m.track_pts;
     for (std::size_t i = 0; i < guess.size(); ++i) {
-      const Eigen::Vector3d p = predicted * m.landmarks[static_cast<std::size_t>(m.track_ids[i])].p_0;
+      const Eigen::Vector3d p =
+          predicted * m.landmarks[static_cast<std::size_t>(m.track_ids[i])].p_0;
       if (p.z() > 0.1) {
-        const cv::Point2f q(static_cast<float>(m.g.focal_px * p.x() / p.z() + m.g.cx_px),
-                            static_cast<float>(m.g.focal_px * p.y() / p.z() + m.g.cy_px));
+        const cv::Point2f q(static_cast<float>(m.g.left.fx_px * p.x() / p.z() + m.g.left.cx_px),
+                            static_cast<float>(m.g.left.fx_px * p.y() / p.z() + m.g.left.cy_px));
         if (q.x >= 0 && q.y >= 0 && q.x < left.cols && q.y < left.rows) guess[i] = q;
       }
     }
@@ -417,17 +422,18 @@ OdometryFrame StereoOdometry::track(const cv::Mat& left_in, const cv::Mat& right
                 predicted.translation().z());
       }
       std::vector<int> inliers;
-      const bool solved =
-          cv::solvePnPRansac(object, image, m.K(), cv::noArray(), rvec, tvec, true,
-                             o.ransac_iterations, static_cast<float>(o.ransac_threshold_px), 0.999,
-                             inliers, cv::SOLVEPNP_ITERATIVE);
+      const bool solved = cv::solvePnPRansac(
+          object, image, m.K(), cv::noArray(), rvec, tvec, true, o.ransac_iterations,
+          static_cast<float>(o.ransac_threshold_px), 0.999, inliers, cv::SOLVEPNP_ITERATIVE);
       out.inliers = static_cast<int>(inliers.size());
       if (solved && out.inliers >= o.min_inliers) {
         tracked = true;
         const Eigen::Vector3d v(rvec.at<double>(0), rvec.at<double>(1), rvec.at<double>(2));
         X_C0 = Eigen::Isometry3d::Identity();
-        if (v.norm() > 1e-15) X_C0.linear() = Eigen::AngleAxisd(v.norm(), v / v.norm()).toRotationMatrix();
-        X_C0.translation() = Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
+        if (v.norm() > 1e-15)
+          X_C0.linear() = Eigen::AngleAxisd(v.norm(), v / v.norm()).toRotationMatrix();
+        X_C0.translation() =
+            Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2));
         for (const int i : inliers) {
           ids.push_back(cand_ids[static_cast<std::size_t>(i)]);
           pts.push_back(cand_pts[static_cast<std::size_t>(i)]);
@@ -456,7 +462,7 @@ OdometryFrame StereoOdometry::track(const cv::Mat& left_in, const cv::Mat& right
     for (std::size_t i = 0; i < pts.size(); ++i) {
       const Eigen::Vector3d p = X_C0 * m.landmarks[static_cast<std::size_t>(ids[i])].p_0;
       if (p.z() > 0.1) {
-        const double disp = m.g.focal_px * m.g.baseline_m / p.z() - m.g.doffs_px + m.offset;
+        const double disp = m.g.left.fx_px * m.g.baseline_m / p.z() - m.g.doffs_px + m.offset;
         right_pts[i].x = static_cast<float>(pts[i].x - disp);
         d.push_back(disp);
       }
@@ -487,8 +493,8 @@ OdometryFrame StereoOdometry::track(const cv::Mat& left_in, const cv::Mat& right
       id = ids[i];
     } else {
       if (z <= 0) continue;  // a new corner needs its depth
-      const Eigen::Vector3d p_C((all[i].x - m.g.cx_px) * z / m.g.focal_px,
-                                (all[i].y - m.g.cy_px) * z / m.g.focal_px, z);
+      const Eigen::Vector3d p_C((all[i].x - m.g.left.cx_px) * z / m.g.left.fx_px,
+                                (all[i].y - m.g.left.cy_px) * z / m.g.left.fx_px, z);
       id = static_cast<int>(m.landmarks.size());
       m.landmarks.push_back(Impl::Landmark{X_0C * p_C, 0});
     }
@@ -511,8 +517,8 @@ OdometryFrame StereoOdometry::track(const cv::Mat& left_in, const cv::Mat& right
     for (std::size_t i = 0; i < next_ids.size(); ++i) {
       const Eigen::Vector3d p = X_C0 * m.landmarks[static_cast<std::size_t>(next_ids[i])].p_0;
       if (p.z() < 0.1) continue;
-      const double u = m.g.focal_px * p.x() / p.z() + m.g.cx_px,
-                   v = m.g.focal_px * p.y() / p.z() + m.g.cy_px;
+      const double u = m.g.left.fx_px * p.x() / p.z() + m.g.left.cx_px,
+                   v = m.g.left.fx_px * p.y() / p.z() + m.g.left.cy_px;
       if (std::hypot(u - next_pts[i].x, v - next_pts[i].y) > 3.0) continue;
       keep_ids.push_back(next_ids[i]);
       keep_pts.push_back(next_pts[i]);

@@ -53,15 +53,13 @@ TEST(OdometryTest, KittiExcerptAgainstItsGroundTruth) {
   cv::setNumThreads(-1);
   ASSERT_EQ(r.frames.size(), d.size());
   const std::vector<Eigen::Isometry3d> gt = truth_of(d);
-  const TrajectoryErrors e =
-      trajectory_errors(estimate_of(r), gt, segment_lengths(58.0));
+  const TrajectoryErrors e = trajectory_errors(estimate_of(r), gt, segment_lengths(58.0));
   std::printf(
       "KITTI 06 0-50: %.3f %% translational, %.4f deg/m rotational over %d segments of %s m; ATE "
       "%.3f m, final %.3f m over %.1f m; %d lost; %.1f ms a frame (median); disparity offset "
       "%.3f px\n",
-      e.translational_error_pct, e.rotational_error_deg_per_m, e.segments, "10-40",
-      e.ate_rmse_m, e.final_position_error_m, e.path_length_m, r.lost, median(r.ms),
-      r.disparity_offset_px);
+      e.translational_error_pct, e.rotational_error_deg_per_m, e.segments, "10-40", e.ate_rmse_m,
+      e.final_position_error_m, e.path_length_m, r.lost, median(r.ms), r.disparity_offset_px);
   // Measured: 0.65 %, 0.0119 deg/m, ATE 0.033 m (the anchor of the issue: 1.12 %, 0.014 deg/m,
   // 0.14 m), 25-35 ms a frame.
   EXPECT_EQ(r.lost, 0);
@@ -178,11 +176,12 @@ TEST(OdometryTest, ABlackAndANoiseFrameAreReportedAndTrackingRecovers) {
 
 TEST(OdometryTest, BadInputIsNamed) {
   stereo::StereoGeometry g;
-  g.focal_px = 500;
-  g.cx_px = 160;
-  g.cy_px = 120;
+  g.left.fx_px = 500;
+  g.left.cx_px = 160;
+  g.left.cy_px = 120;
   g.baseline_m = 0;
-  g.image_size = cv::Size(320, 240);
+  g.left.width_px = 320;
+  g.left.height_px = 240;
   try {
     StereoOdometry vo(g, OdometryOptions());
     FAIL();

@@ -114,8 +114,8 @@ Figure plot_map_cells(const map::GridMap& m, const std::string& dir, const std::
   const double reach = size.norm();
   const Eigen::Vector3d eye = target + reach * Eigen::Vector3d(-0.55, -0.6, 0.45);
   sim::CameraModel camera;
-  camera.width = 1200;
-  camera.height = 640;
+  camera.width_px = 1200;
+  camera.height_px = 640;
   camera.vfov_deg = 34;
   const cv::Mat3b image = render_map_view(m, look_at(eye, target), camera, options);
   const std::string data = data_dir(dir);
@@ -560,8 +560,8 @@ Figure plot_snapshots(const std::string& run, const std::string& dir, int count)
   std::vector<Eigen::Vector3d> half;
   for (const auto& l : links) half.emplace_back(l["half"][0], l["half"][1], l["half"][2]);
   sim::CameraModel camera;
-  camera.width = 480;
-  camera.height = 360;
+  camera.width_px = 480;
+  camera.height_px = 360;
   camera.vfov_deg = 45;
   sim::RenderOptions ro;
   ro.threads = 2;

@@ -22,8 +22,8 @@ cv::Mat3b render_map_view(const map::GridMap& m, const Eigen::Isometry3d& X_WC,
   if (o.threads < 1 || o.threads > 64)
     throw InputError("map view: threads = " + std::to_string(o.threads) + " (1 to 64)");
   const map::GridSpec g = m.bounds();
-  const int W = camera.width, H = camera.height;
-  const double f = camera.focal_px(), cx = camera.cx_px(), cy = camera.cy_px();
+  const int W = camera.width_px, H = camera.height_px;
+  const double f = camera.pinhole().fx_px, cx = camera.pinhole().cx_px, cy = camera.pinhole().cy_px;
   const Eigen::Vector3d lo = g.min_corner(), hi = g.max_corner();
   const Eigen::Vector3d o_W = X_WC.translation();
   const Eigen::Matrix3d R = X_WC.linear();

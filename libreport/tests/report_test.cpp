@@ -132,8 +132,8 @@ TEST(MapViewTest, OccupiedCellsCoverThePixelsWhereTheBoxWasSeen) {
   scene.floor = false;
   scene.boxes.push_back(sim::Box{Eigen::Vector3d(3.0, -0.3, 0.0), Eigen::Vector3d(3.4, 0.3, 1.0)});
   sim::CameraModel cam;
-  cam.width = 320;
-  cam.height = 240;
+  cam.width_px = 320;
+  cam.height_px = 240;
   const sim::Renderer renderer(scene, cam);
   const Eigen::Isometry3d X_WC = sim::camera_pose(Eigen::Vector3d(0, 0, 0.5), 0, 0);
   cv::Mat1b image;
@@ -147,16 +147,15 @@ TEST(MapViewTest, OccupiedCellsCoverThePixelsWhereTheBoxWasSeen) {
                       mo);
   map::DepthFrame f;
   f.depth_m = depth;
-  f.camera = map::PinholeCamera{cam.focal_px(), cam.focal_px(), cam.cx_px(),
-                                cam.cy_px(),    cam.width,      cam.height};
+  f.camera = cam.pinhole();
   f.X_WC = X_WC;
   m.integrate(f);
   MapViewOptions o;
   o.hidden = false;
   const cv::Mat3b view = render_map_view(m, X_WC, cam, o);
   long both = 0, seen = 0, drawn = 0;
-  for (int y = 0; y < cam.height; ++y)
-    for (int x = 0; x < cam.width; ++x) {
+  for (int y = 0; y < cam.height_px; ++y)
+    for (int x = 0; x < cam.width_px; ++x) {
       const cv::Vec3b p = view(y, x);
       const bool red = p[2] > 120 && p[1] < 90 && p[0] < 90;
       const bool box = std::isfinite(depth(y, x));
@@ -175,8 +174,8 @@ TEST(SnapshotTest, ABoxCoversItsProjectedOutline) {
   sim::Scene scene;
   scene.floor = false;
   sim::CameraModel cam;
-  cam.width = 320;
-  cam.height = 240;
+  cam.width_px = 320;
+  cam.height_px = 240;
   cam.vfov_deg = 45;
   const sim::Renderer renderer(scene, cam);
   sim::OrientedBox b;
@@ -197,8 +196,9 @@ TEST(SnapshotTest, ABoxCoversItsProjectedOutline) {
         X_CW * (b.X_WB * Eigen::Vector3d((c & 1 ? 1 : -1) * 0.2, (c & 2 ? 1 : -1) * 0.1,
                                          (c & 4 ? 1 : -1) * 0.3));
     // Pixel centres at integer coordinates: the pixel (u, v) covers u - 0.5 to u + 0.5.
-    corners.emplace_back(static_cast<float>(cam.cx_px() + cam.focal_px() * p.x() / p.z() + 0.5),
-                         static_cast<float>(cam.cy_px() + cam.focal_px() * p.y() / p.z() + 0.5));
+    corners.emplace_back(
+        static_cast<float>(cam.pinhole().cx_px + cam.pinhole().fx_px * p.x() / p.z() + 0.5),
+        static_cast<float>(cam.pinhole().cy_px + cam.pinhole().fx_px * p.y() / p.z() + 0.5));
   }
   std::vector<cv::Point2f> hull;
   cv::convexHull(corners, hull);

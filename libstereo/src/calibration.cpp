@@ -348,15 +348,6 @@ StereoCalibration calibration_from(const CalibrationFields& f, const std::string
 
 }  // namespace
 
-double StereoGeometry::depth_of(double disparity_px) const {
-  const double d = disparity_px + doffs_px;
-  return d > 0 ? focal_px * baseline_m / d : std::numeric_limits<double>::infinity();
-}
-
-double StereoGeometry::disparity_of(double depth_m) const {
-  return focal_px * baseline_m / depth_m - doffs_px;
-}
-
 StereoGeometry StereoCalibration::rectified_geometry() const { return Rectifier(*this).geometry(); }
 
 DisparityRange disparity_range_for_depths(const StereoGeometry& g, double z_near_m,
@@ -365,7 +356,7 @@ DisparityRange disparity_range_for_depths(const StereoGeometry& g, double z_near
     throw InputError("depth range " + format_number(z_near_m) + ":" + format_number(z_far_m) +
                      " (expected 0 < near < far)");
   }
-  if (!(g.focal_px > 0) || !(g.baseline_m > 0))
+  if (!(g.left.fx_px > 0) || !(g.baseline_m > 0))
     throw InputError("calibration has no focal length or baseline");
   const int d_lo = static_cast<int>(std::floor(g.disparity_of(z_far_m)));
   const int d_hi = static_cast<int>(std::ceil(g.disparity_of(z_near_m)));
@@ -448,6 +439,17 @@ bool is_identity_rig(const StereoCalibration& c) {
   return same_k && horizontal && zero(c.D_left) && zero(c.D_right) &&
          cv::norm(cv::Mat(c.R), cv::Mat(cv::Matx33d::eye())) == 0;
 }
+
+// A rectified camera: square pixels of focal f, principal point (cx, cy).
+PinholeCamera pinhole(double f, double cx, double cy, const cv::Size& size) {
+  PinholeCamera p;
+  p.fx_px = p.fy_px = f;
+  p.cx_px = cx;
+  p.cy_px = cy;
+  p.width_px = size.width;
+  p.height_px = size.height;
+  return p;
+}
 }  // namespace
 
 Rectifier::Rectifier(const StereoCalibration& calibration) {
@@ -461,10 +463,8 @@ Rectifier::Rectifier(const StereoCalibration& calibration) {
   }
   identity_ = is_identity_rig(calibration);
   if (identity_) {
-    geometry_.image_size = calibration.image_size;
-    geometry_.focal_px = calibration.K_left(0, 0);
-    geometry_.cx_px = calibration.K_left(0, 2);
-    geometry_.cy_px = calibration.K_left(1, 2);
+    geometry_.left = pinhole(calibration.K_left(0, 0), calibration.K_left(0, 2),
+                             calibration.K_left(1, 2), calibration.image_size);
     geometry_.baseline_m = cv::norm(calibration.T);
     geometry_.doffs_px = calibration.K_right(0, 2) - calibration.K_left(0, 2);
     return;
@@ -484,17 +484,15 @@ Rectifier::Rectifier(const StereoCalibration& calibration) {
                               map_left_x_, map_left_y_);
   cv::initUndistortRectifyMap(cv::Mat(c.K_right), cv::Mat(c.D_right), R2, P2, c.image_size,
                               CV_32FC1, map_right_x_, map_right_y_);
-  geometry_.image_size = c.image_size;
-  geometry_.focal_px = P1.at<double>(0, 0);
-  geometry_.cx_px = P1.at<double>(0, 2);
-  geometry_.cy_px = P1.at<double>(1, 2);
+  geometry_.left =
+      pinhole(P1.at<double>(0, 0), P1.at<double>(0, 2), P1.at<double>(1, 2), c.image_size);
   geometry_.baseline_m = cv::norm(c.T);
   geometry_.doffs_px = P2.at<double>(0, 2) - P1.at<double>(0, 2);
 }
 
 bool Rectifier::rectify(const cv::Mat& left, const cv::Mat& right, cv::Mat* left_out,
                         cv::Mat* right_out) const {
-  if (left.size() != geometry_.image_size || right.size() != geometry_.image_size) return false;
+  if (left.size() != image_size(geometry_) || right.size() != image_size(geometry_)) return false;
   if (identity_) {
     *left_out = left;
     *right_out = right;

@@ -339,7 +339,7 @@ Eigen::Isometry3d place_first_camera(const StereoCalibration& calibration,
     // Depths from where the disparity is an eighth of the image's width (at least 0.5 m).
     GroundPlaneOptions go;
     const StereoGeometry g = Rectifier(calibration).geometry();
-    go.depth_near_m = std::max(0.5, g.focal_px * g.baseline_m / (0.125 * g.image_size.width));
+    go.depth_near_m = std::max(0.5, g.left.fx_px * g.baseline_m / (0.125 * g.left.width_px));
     s = fit_ground_plane(calibration, read_grey_image(left_path), read_grey_image(right_path), go,
                          &gp);
   } catch (const InputError& e) {

@@ -49,7 +49,7 @@ Status fit_ground_plane(const StereoCalibration& calibration, const cv::Mat& lef
   const RangeImage points = disparity_to_range(disparity, g, o.depth_near_m, o.depth_far_m);
   // The lower half's middle half: the floor ahead (the sides hold kerbs, verges, walls).
   std::vector<Eigen::Vector3d> p;
-  for (int y = static_cast<int>(g.cy_px) + 1; y < points.p_C.rows; ++y) {
+  for (int y = static_cast<int>(g.left.cy_px) + 1; y < points.p_C.rows; ++y) {
     for (int x = points.p_C.cols / 4; x < 3 * points.p_C.cols / 4; x += 2) {
       const cv::Vec3f& q = points.p_C(y, x);
       if (std::isfinite(q[2])) p.emplace_back(q[0], q[1], q[2]);

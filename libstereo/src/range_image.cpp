@@ -18,9 +18,9 @@ int RangeImage::valid_count() const {
 RangeImage disparity_to_range(const cv::Mat1f& disparity_px, const StereoGeometry& g,
                               double z_min_m, double z_max_m) {
   // OpenCV's reprojection matrix for a rectified pair (stereoRectify's Q).
-  cv::Matx44d Q(1, 0, 0, -g.cx_px,    //
-                0, 1, 0, -g.cy_px,    //
-                0, 0, 0, g.focal_px,  //
+  cv::Matx44d Q(1, 0, 0, -g.left.cx_px,  //
+                0, 1, 0, -g.left.cy_px,  //
+                0, 0, 0, g.left.fx_px,   //
                 0, 0, 1.0 / g.baseline_m, g.doffs_px / g.baseline_m);
   cv::Mat1f finite_disparity = disparity_px.clone();
   finite_disparity.setTo(0, ~(disparity_px == disparity_px) |
@@ -44,7 +44,7 @@ RangeImage disparity_to_range(const cv::Mat1f& disparity_px, const StereoGeometr
 cv::Mat1f disparity_to_depth(const cv::Mat1f& disparity_px, const StereoGeometry& g, double z_min_m,
                              double z_max_m) {
   // As cv::reprojectImageTo3D computes Z with the Q above: Z = Q23 / (Q32 d + Q33).
-  const double q23 = g.focal_px, q32 = 1.0 / g.baseline_m, q33 = g.doffs_px / g.baseline_m;
+  const double q23 = g.left.fx_px, q32 = 1.0 / g.baseline_m, q33 = g.doffs_px / g.baseline_m;
   const float inf = std::numeric_limits<float>::infinity();
   cv::Mat1f z(disparity_px.size());
   for (int y = 0; y < disparity_px.rows; ++y) {

@@ -52,7 +52,7 @@ TEST_F(CalibrationTest, ReadsMiddleburyCalibTxt) {
   EXPECT_TRUE(c.rectified);
   EXPECT_EQ(c.image_size, cv::Size(2964, 1988));
   const StereoGeometry g = c.rectified_geometry();
-  EXPECT_DOUBLE_EQ(g.focal_px, 3979.911);
+  EXPECT_DOUBLE_EQ(g.left.fx_px, 3979.911);
   EXPECT_NEAR(g.baseline_m, 0.193001, 1e-12);
   EXPECT_NEAR(g.doffs_px, 124.343, 1e-9);
   // Middlebury: Z = baseline * f / (d + doffs).
@@ -148,12 +148,12 @@ TEST_F(CalibrationTest, IdentityRigNeedsNoRemap) {
   const Rectifier rect(scene.calibration);
   EXPECT_TRUE(rect.is_identity());
   EXPECT_NEAR(rect.geometry().baseline_m, 0.144, 1e-12);
-  EXPECT_NEAR(2 * std::atan(0.5 * 472 / rect.geometry().focal_px) * 180 / M_PI, 25.4, 1e-9);
+  EXPECT_NEAR(2 * std::atan(0.5 * 472 / rect.geometry().left.fx_px) * 180 / M_PI, 25.4, 1e-9);
 }
 
 TEST_F(CalibrationTest, DisparityRangeOfTheDepthRange) {
   StereoGeometry g;
-  g.focal_px = 1000;
+  g.left.fx_px = 1000;
   g.baseline_m = 0.15;
   const DisparityRange r = disparity_range_for_depths(g, 1.0, 10.0);  // 150 px .. 15 px
   EXPECT_EQ(r.min_disparity, 15);

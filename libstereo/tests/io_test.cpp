@@ -65,9 +65,9 @@ TEST_F(IoTest, BadPfmFilesGiveErrorsNamingTheFile) {
 
 TEST_F(IoTest, RangeImageMatchesThePinholeModel) {
   StereoGeometry g;
-  g.focal_px = 500;
-  g.cx_px = 40;
-  g.cy_px = 30;
+  g.left.fx_px = 500;
+  g.left.cx_px = 40;
+  g.left.cy_px = 30;
   g.baseline_m = 0.1;
   g.doffs_px = 2;
   cv::Mat1f d(60, 80, 23.0f);  // Z = 500 * 0.1 / (23 + 2) = 2 m
@@ -107,9 +107,9 @@ TEST_F(IoTest, RangeImageMatchesThePinholeModel) {
 
 TEST_F(IoTest, PcdIsOrganizedBinaryWithNaNForInvalid) {
   StereoGeometry g;
-  g.focal_px = 400;
-  g.cx_px = 10;
-  g.cy_px = 5;
+  g.left.fx_px = 400;
+  g.left.cx_px = 10;
+  g.left.cy_px = 5;
   g.baseline_m = 0.2;
   cv::Mat1f d(10, 20, 40.0f);  // Z = 2 m
   d(3, 4) = kInf;

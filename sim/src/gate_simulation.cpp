@@ -182,8 +182,8 @@ void apply_robot_config(const loco::RobotConfig& c, loco::RobotModel& model, Gat
   apply_robot_config(c, model, &o->physics);
   o->camera_link = c.camera_left_link;
   if (c.camera_width_px > 0) {
-    o->camera.width = c.camera_width_px;
-    o->camera.height = c.camera_height_px;
+    o->camera.width_px = c.camera_width_px;
+    o->camera.height_px = c.camera_height_px;
   }
   if (c.camera_vfov_deg > 0) o->camera.vfov_deg = c.camera_vfov_deg;
   o->pattern.camera_vfov_rad = o->camera.vfov_deg * M_PI / 180;

@@ -44,15 +44,22 @@ inline bool ray_box(const Eigen::Vector3d& o, const Eigen::Vector3d& inv_d, cons
 
 }  // namespace
 
-double CameraModel::focal_px() const {
-  return 0.5 * height / std::tan(0.5 * vfov_deg * M_PI / 180.0);
+PinholeCamera CameraModel::pinhole() const {
+  return PinholeCamera::from_vfov(width_px, height_px, vfov_deg);
+}
+
+StereoCamera CameraModel::stereo() const {
+  StereoCamera s;
+  s.left = pinhole();
+  s.baseline_m = baseline_m;
+  return s;
 }
 
 stereo::StereoCalibration CameraModel::calibration() const {
   stereo::StereoCalibration c;
-  c.image_size = cv::Size(width, height);
-  const double f = focal_px();
-  c.K_left = cv::Matx33d(f, 0, cx_px(), 0, f, cy_px(), 0, 0, 1);
+  c.image_size = cv::Size(width_px, height_px);
+  const PinholeCamera p = pinhole();
+  c.K_left = cv::Matx33d(p.fx_px, 0, p.cx_px, 0, p.fy_px, p.cy_px, 0, 0, 1);
   c.K_right = c.K_left;
   c.T = cv::Vec3d(-baseline_m, 0, 0);
   return c;
@@ -60,8 +67,9 @@ stereo::StereoCalibration CameraModel::calibration() const {
 
 void CameraModel::validate() const {
   FieldErrors e;
-  if (width < 16 || width > 16384) e.add("width", std::to_string(width), "16 to 16384");
-  if (height < 16 || height > 16384) e.add("height", std::to_string(height), "16 to 16384");
+  if (width_px < 16 || width_px > 16384) e.add("width", std::to_string(width_px), "16 to 16384 px");
+  if (height_px < 16 || height_px > 16384)
+    e.add("height", std::to_string(height_px), "16 to 16384 px");
   if (!(vfov_deg > 1 && vfov_deg < 170)) e.add("vfov_deg", format_number(vfov_deg), "1 to 170");
   if (!(baseline_m > 0 && baseline_m < 10))
     e.add("baseline_m", format_number(baseline_m), "0 to 10");
@@ -98,8 +106,9 @@ Renderer::Renderer(const Scene& scene, const CameraModel& camera, const RenderOp
 
 void Renderer::render_view(const Eigen::Isometry3d& X_WC, cv::Mat1b* image,
                            cv::Mat1f* depth_m) const {
-  const int W = camera_.width, H = camera_.height;
-  const double f = camera_.focal_px(), cx = camera_.cx_px(), cy = camera_.cy_px();
+  const int W = camera_.width_px, H = camera_.height_px;
+  const PinholeCamera pin = camera_.pinhole();
+  const double f = pin.fx_px, cx = pin.cx_px, cy = pin.cy_px;
   image->create(H, W);
   depth_m->create(H, W);
   const Eigen::Matrix3d R = X_WC.linear();
@@ -220,8 +229,9 @@ cv::Mat3b Renderer::render_snapshot(const Eigen::Isometry3d& X_WC,
                                     double scene_alpha) const {
   if (!(scene_alpha >= 0 && scene_alpha <= 1))
     throw InputError("snapshot: scene_alpha = " + format_number(scene_alpha) + " (0 to 1)");
-  const int W = camera_.width, H = camera_.height;
-  const double f = camera_.focal_px(), cx = camera_.cx_px(), cy = camera_.cy_px();
+  const int W = camera_.width_px, H = camera_.height_px;
+  const PinholeCamera pin = camera_.pinhole();
+  const double f = pin.fx_px, cx = pin.cx_px, cy = pin.cy_px;
   cv::Mat3b image(H, W);
   const Eigen::Matrix3d R = X_WC.linear();
   const Eigen::Vector3d o = X_WC.translation();

@@ -729,10 +729,10 @@ TEST(OtherRobotTest, Jvrc1sConfigurationGivesItsCamerasAndViewControl) {
   EXPECT_EQ(o.camera_link, "lcamera");
   EXPECT_EQ(o.pattern.camera_link, "lcamera");
   EXPECT_NEAR(o.camera.baseline_m, 0.06, 1e-6);
-  EXPECT_EQ(o.camera.width, 640);
-  EXPECT_EQ(o.camera.height, 480);
+  EXPECT_EQ(o.camera.width_px, 640);
+  EXPECT_EQ(o.camera.height_px, 480);
   const double f = 320 / std::tan(0.5);  // 1.0 rad across 640 px
-  EXPECT_NEAR(o.camera.focal_px(), f, 1e-3);
+  EXPECT_NEAR(o.camera.pinhole().fx_px, f, 1e-3);
   EXPECT_NEAR(o.pattern.camera_vfov_rad, 2 * std::atan(240 / f), 1e-6);
   EXPECT_GE(o.map_max.z(), o.pattern.standard_height_m);
   EXPECT_NO_THROW(o.validate());

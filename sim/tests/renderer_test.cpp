@@ -5,12 +5,37 @@
 #include <algorithm>
 #include <cmath>
 
+#include "gridwalk/map/stereo_depth.hpp"
 #include "gridwalk/stereo/matcher.hpp"
 #include "gridwalk/stereo/range_image.hpp"
 #include "gridwalk/stereo/synthetic.hpp"
 
 namespace gridwalk::sim {
 namespace {
+
+// One camera model: the simulated head's pair, its calibration rectified by libstereo, and the
+// camera libmap's frames take (map::StereoDepth) are the same camera, field for field.
+TEST(CameraModelTest, TheHeadTheRectifiedGeometryAndTheMapsCameraAgree) {
+  CameraModel head;
+  head.width_px = 640;
+  head.height_px = 480;
+  head.vfov_deg = 44.6;
+  head.baseline_m = 0.06;
+  const StereoCamera s = head.stereo();
+  const stereo::StereoGeometry g = head.calibration().rectified_geometry();
+  const PinholeCamera m = map::StereoDepth(head.calibration(), map::StereoDepthOptions()).camera();
+  for (const PinholeCamera* c : {&g.left, &m}) {
+    EXPECT_EQ(c->fx_px, s.left.fx_px);
+    EXPECT_EQ(c->fy_px, s.left.fy_px);
+    EXPECT_EQ(c->cx_px, s.left.cx_px);
+    EXPECT_EQ(c->cy_px, s.left.cy_px);
+    EXPECT_EQ(c->width_px, 640);
+    EXPECT_EQ(c->height_px, 480);
+  }
+  EXPECT_EQ(g.baseline_m, s.baseline_m);
+  EXPECT_EQ(g.doffs_px, 0.0);
+  EXPECT_NEAR(s.left.vfov_deg(), 44.6, 1e-12);
+}
 
 TEST(RendererTest, DepthMatchesTheSceneGeometryPixelByPixel) {
   // A camera 1.2 m up looking along +x at the paper's first board (front face at x = 4): every
@@ -23,12 +48,12 @@ TEST(RendererTest, DepthMatchesTheSceneGeometryPixelByPixel) {
   cv::Mat1b image;
   cv::Mat1f depth;
   r.render_view(X_WC, &image, &depth);
-  const double f = cam.focal_px();
+  const double f = cam.pinhole().fx_px;
   int board = 0, floor = 0, sky = 0;
-  for (int v = 0; v < cam.height; v += 3) {
-    for (int u = 0; u < cam.width; u += 3) {
+  for (int v = 0; v < cam.height_px; v += 3) {
+    for (int u = 0; u < cam.width_px; u += 3) {
       // Ray in the world: x forward = camera z, y left = -camera x, z up = -camera y.
-      const double dy = -(u - cam.cx_px()) / f, dz = -(v - cam.cy_px()) / f;
+      const double dy = -(u - cam.pinhole().cx_px) / f, dz = -(v - cam.pinhole().cy_px) / f;
       const double y4 = 4.0 * dy, z4 = 1.2 + 4.0 * dz;  // where the ray crosses x = 4
       const bool in_board = std::abs(y4) <= 1.0 && z4 >= 0 && z4 <= 2.0;
       const bool in_opening = std::abs(y4) < 0.5 && z4 < 1.2;
@@ -73,8 +98,8 @@ TEST(RendererTest, CameraPoseFollowsTheConventions) {
   EXPECT_LT(y_axis.z(), 0.0);           // camera down points down
   Scene floor_only;
   CameraModel cam;
-  cam.width = 64;
-  cam.height = 48;
+  cam.width_px = 64;
+  cam.height_px = 48;
   cv::Mat1b image;
   cv::Mat1f depth;
   Renderer(floor_only, cam).render_view(X, &image, &depth);
@@ -100,8 +125,8 @@ TEST(RendererTest, StereoOnTheRenderedPairRecoversTheTrueDepth) {
   const stereo::RangeImage points = stereo::disparity_to_range(d.disparity_px, g);
   std::vector<double> rel;
   long valid = 0, finite_truth = 0;
-  for (int v = 0; v < cam.height; ++v) {
-    for (int u = 0; u < cam.width; ++u) {
+  for (int v = 0; v < cam.height_px; ++v) {
+    for (int u = 0; u < cam.width_px; ++u) {
       const float truth = f.depth_m(v, u);
       if (!std::isfinite(truth)) continue;
       ++finite_truth;
@@ -120,8 +145,8 @@ TEST(RendererTest, StereoOnTheRenderedPairRecoversTheTrueDepth) {
 TEST(RendererTest, DeterministicForASeedAndNoisyFromFrameToFrame) {
   const Scene scene = paper_gate_scene();
   CameraModel cam;
-  cam.width = 160;
-  cam.height = 120;
+  cam.width_px = 160;
+  cam.height_px = 120;
   const Renderer r(scene, cam);
   const Eigen::Isometry3d X = camera_pose(Eigen::Vector3d(0, 0, 1.2), 0, 0.1);
   const RenderedFrame a = r.render_stereo(X, 1), b = r.render_stereo(X, 1),

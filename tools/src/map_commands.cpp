@@ -85,8 +85,8 @@ int run_render(const RenderArgs& a) {
   write_bytes_atomically((fs::path(a.out) / "scene.yaml").string(), sim::format_scene(scene));
   print_json({{"frames", poses.size()},
               {"out", a.out},
-              {"width", a.camera.width},
-              {"height", a.camera.height},
+              {"width", a.camera.width_px},
+              {"height", a.camera.height_px},
               {"render_ms_median", median(ms)}});
   return 0;
 }
@@ -708,14 +708,14 @@ int run_bench_map(const BenchMapArgs& a) {
   // The paper's Fig. 6 setting: the gate scene, one 616 x 472 frame, map space 2.5-7.5 m deep,
   // 2 m wide, 2 m high from 0.5 m under the floor, 2 cm cells; the range from 1 m to 10 m.
   sim::CameraModel cam;
-  cam.width = a.width;
-  cam.height = a.height;
+  cam.width_px = a.width;
+  cam.height_px = a.height;
   const sim::Renderer renderer(sim::paper_gate_scene(), cam);
   const sim::RenderedFrame f =
       renderer.render_stereo(sim::camera_pose(Eigen::Vector3d(0, 0, 1.3), 0.0, 0.05), 0);
   map::DepthFrame frame;
   frame.depth_m = f.depth_m;
-  frame.camera = map::pinhole_of(cam.calibration().rectified_geometry());
+  frame.camera = cam.calibration().rectified_geometry().left;
   frame.X_WC = sim::camera_pose(Eigen::Vector3d(0, 0, 1.3), 0.0, 0.05);
   const GridSpec g = GridSpec::from_bounds(Eigen::Vector3d(2.5, -1.0, -0.5),
                                            Eigen::Vector3d(7.5, 1.0, 1.5), a.resolution);
@@ -783,7 +783,7 @@ int run_bench_map(const BenchMapArgs& a) {
   print_json(
       {{"cells", g.cell_count()},
        {"grid", grid_json(g)},
-       {"image", {cam.width, cam.height}},
+       {"image", {cam.width_px, cam.height_px}},
        {"threads", threads},
        {"runs", runs},
        {"octomap_runs", octomap_runs},
@@ -810,8 +810,8 @@ void add_map_commands(CLI::App& app, CLI::App* bench) {
                     "TUM poses of the left camera (x right, y down, z forward)")
         ->required();
     sub->add_option("--out", a->out, "dataset folder to write")->required();
-    sub->add_option("--width", a->camera.width, "image width [px]")->capture_default_str();
-    sub->add_option("--height", a->camera.height, "image height [px]")->capture_default_str();
+    sub->add_option("--width", a->camera.width_px, "image width [px]")->capture_default_str();
+    sub->add_option("--height", a->camera.height_px, "image height [px]")->capture_default_str();
     sub->add_option("--vfov", a->camera.vfov_deg, "vertical field of view [deg]")
         ->capture_default_str();
     sub->add_option("--baseline", a->camera.baseline_m, "stereo baseline [m]")

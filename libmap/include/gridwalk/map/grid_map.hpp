@@ -16,6 +16,7 @@
 #include <opencv2/core.hpp>
 #include <string>
 
+#include "gridwalk/core/camera.hpp"
 #include "gridwalk/map/grid_spec.hpp"
 
 namespace gridwalk::map {
@@ -43,12 +44,8 @@ enum class Occupancy : std::uint8_t { kUnknown = 0, kFree, kOccupied };
 const char* frame_label_name(FrameLabel l);
 const char* cell_state_name(CellState s);
 
-/// The pinhole camera of a depth image: u = fx x / z + cx, v = fy y / z + cy (camera frame x
-/// right, y down, z forward); pixel (u, v) has its centre at integer coordinates.
-struct PinholeCamera {
-  double fx = 0, fy = 0, cx = 0, cy = 0;
-  int width = 0, height = 0;
-};
+/// The pinhole camera of a depth image (the project's one camera model).
+using PinholeCamera = gridwalk::PinholeCamera;
 
 /// A depth image with its camera and pose.
 struct DepthFrame {

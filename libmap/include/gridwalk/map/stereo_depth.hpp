@@ -60,7 +60,4 @@ class StereoDepth {
   stereo::DisparityImage disparity_;
 };
 
-/// The camera of a rectified geometry.
-PinholeCamera pinhole_of(const stereo::StereoGeometry& g);
-
 }  // namespace gridwalk::map

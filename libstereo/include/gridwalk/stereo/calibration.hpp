@@ -4,26 +4,21 @@
 /// is OpenCV's per-pixel remap maps).
 
 #include <opencv2/core.hpp>
+
 #include <string>
 #include <vector>
+#include "gridwalk/core/camera.hpp"
 
 namespace gridwalk::stereo {
 
-/// The geometry of a rectified stereo pair, seen from the rectified left camera.
-/// A point at depth Z [m] has disparity d = focal_px * baseline_m / Z - doffs_px [px].
-struct StereoGeometry {
-  double focal_px = 0;    //!< Focal length of the rectified cameras [px]
-  double cx_px = 0;       //!< Principal point of the rectified left camera, column [px]
-  double cy_px = 0;       //!< Principal point of the rectified left camera, row [px]
-  double baseline_m = 0;  //!< Distance between the optical centres [m]
-  double doffs_px = 0;    //!< cx_right - cx_left of the rectified pair [px] (Middlebury "doffs")
-  cv::Size image_size;    //!< Size of the rectified images [px]
-
-  /// Depth [m] of a disparity [px]; infinity when d + doffs <= 0.
-  double depth_of(double disparity_px) const;
-  /// Disparity [px] of a depth [m].
-  double disparity_of(double depth_m) const;
-};
+/// The geometry of a rectified stereo pair, seen from the rectified left camera (the project's
+/// one camera model, gridwalk::StereoCamera): a point at depth Z [m] has disparity
+/// d = left.fx_px * baseline_m / Z - doffs_px [px].
+using StereoGeometry = gridwalk::StereoCamera;
+/// Its images' size.
+inline cv::Size image_size(const StereoGeometry& g) {
+  return cv::Size(g.left.width_px, g.left.height_px);
+}
 
 /// A disparity search range: [min_disparity, min_disparity + num_disparities - 1] [px].
 struct DisparityRange {

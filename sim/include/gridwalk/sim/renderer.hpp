@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <opencv2/core.hpp>
 
+#include "gridwalk/core/camera.hpp"
 #include "gridwalk/sim/scene.hpp"
 #include "gridwalk/stereo/calibration.hpp"
 
@@ -14,15 +15,19 @@ namespace gridwalk::sim {
 
 /// A rectified pinhole stereo head; the right camera sits baseline_m along the left camera's +x.
 /// Defaults: the paper's HRP-2 head.
+/// The simulated head's stereo pair, by its images and field of view: square pixels, the
+/// principal point in the middle, the right camera baseline_m to the left one's right (identity
+/// rectification). The cameras themselves are the project's one model: pinhole(), stereo().
 struct CameraModel {
-  int width = 616;
-  int height = 472;
+  int width_px = 616;
+  int height_px = 472;
   double vfov_deg = 25.4;  //!< vertical field of view [deg]
   double baseline_m = 0.144;
 
-  double focal_px() const;
-  double cx_px() const { return 0.5 * (width - 1); }
-  double cy_px() const { return 0.5 * (height - 1); }
+  /// The left camera.
+  PinholeCamera pinhole() const;
+  /// The rectified pair (doffs 0).
+  StereoCamera stereo() const;
   /// The calibration of this head (identity rectification).
   stereo::StereoCalibration calibration() const;
   /// @throws InputError naming every bad field.
