@@ -154,6 +154,8 @@ void GateSimOptions::validate() const {
   if (fill_gaps < 0 || fill_gaps > 10)
     e.add("fill-gaps", std::to_string(fill_gaps), "0 to 10 cells");
   if (max_stalled_steps < 1) e.add("max-stalled-steps", std::to_string(max_stalled_steps), ">= 1");
+  if (!(min_progress_m > 0 && min_progress_m < 1))
+    e.add("min-progress", format_number(min_progress_m), "0 to 1 m");
   if (frames_per_step < 1 || frames_per_step > 10)
     e.add("frames-per-step", std::to_string(frames_per_step), "1 to 10");
   if (!(vision_gate > 0)) e.add("vision-gate", format_number(vision_gate), "> 0");
@@ -508,14 +510,17 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
       const double off_goal = std::abs(s.y - m.o.planner.goal_y_m);
       const bool closer = s.x >= m.o.planner.goal_x_m - m.o.planner.goal_tolerance_m &&
                           off_goal < nearest_goal_y - 1e-3;
-      stalled = s.x > furthest_x + 1e-3 || closer ? 0 : stalled + 1;
-      furthest_x = std::max(furthest_x, s.x);
+      const bool further = s.x > furthest_x + o.min_progress_m;
+      stalled = further || closer ? 0 : stalled + 1;
+      if (further || closer) furthest_x = std::max(furthest_x, s.x);
       if (s.x >= m.o.planner.goal_x_m - m.o.planner.goal_tolerance_m)
         nearest_goal_y = std::min(nearest_goal_y, off_goal);
       if (stalled >= o.max_stalled_steps) {
         stalled_out = true;
-        r.stop_reason = "no progress for " + std::to_string(stalled) +
-                        " steps at x = " + format_number(std::round(s.x * 1000) / 1000) +
+        r.stop_reason = "no progress for " + std::to_string(stalled) + " steps (none " +
+                        format_number(o.min_progress_m) +
+                        " m past x = " + format_number(std::round(furthest_x * 1000) / 1000) +
+                        " m) at x = " + format_number(std::round(s.x * 1000) / 1000) +
                         " m: the movable space ahead has no room for any posture to advance into "
                         "(there: free height " +
                         format_number(std::round(s.free_height * 1000) / 1000) + " m, free width " +

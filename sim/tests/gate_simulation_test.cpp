@@ -183,6 +183,7 @@ TEST(GateSimOptionsTest, BadOptionsAreNamed) {
   o.frames_per_step = 0;
   o.max_time_s = -1;
   o.map.band_near_m = 1.2;  // nearer than the stereo searches (1.7 m)
+  o.min_progress_m = 0;
   try {
     o.validate();
     FAIL();
@@ -192,6 +193,7 @@ TEST(GateSimOptionsTest, BadOptionsAreNamed) {
     EXPECT_NE(w.find("resolution"), std::string::npos) << w;
     EXPECT_NE(w.find("frames-per-step"), std::string::npos) << w;
     EXPECT_NE(w.find("max-time"), std::string::npos) << w;
+    EXPECT_NE(w.find("min-progress = 0"), std::string::npos) << w;
   }
 }
 
@@ -552,6 +554,40 @@ TEST(SceneRunTest, ABlockWithRoomOnItsLeftIsWalkedAround) {
       EXPECT_GT(st.y - 0.5 * st.robot_width_m, 0.2 + 0.04) << "x " << st.x;
     }
   }
+}
+
+// A beam, a corridor, then a block across the path with room on its left that the map does not
+// show (the space beside and behind it is seen only from afar): the robot steps in place in
+// front of it, its soles creeping a few millimetres a step, and stops untouched when eight plans
+// in a row get no 0.03 m further (GateSimOptions::min_progress_m). With the old threshold (1 mm
+// a plan) it crept from 7.63 m to 7.77 m over 30 s and touched the block with a shin and the
+// head.
+TEST(SceneRunTest, CreepingInFrontOfABlockAfterABeamAndACorridorStopsUntouched) {
+  Scene s;
+  s.boxes.push_back(box(13.5, -3.0, 0.0, 13.7, 3.0, 3.0));  // the back wall (first: textures
+                                                            // follow the boxes' order)
+  s.boxes.push_back(box(3.5, -1.5, 1.22, 3.65, 1.5, 1.6));  // a beam 1.22 m up
+  s.boxes.push_back(box(5.5, -1.5, 0.0, 6.3, -0.5, 1.65));  // a corridor 1.0 m wide
+  s.boxes.push_back(box(5.5, 0.5, 0.0, 6.3, 1.5, 1.65));
+  s.boxes.push_back(box(8.0, -0.9, 0.0, 8.3, 0.2, 1.65));  // the block
+  GateSimOptions o;
+  o.map_min.y() = -1.5;
+  o.map_max.y() = 1.5;
+  o.map_max.x() = 11.0;
+  o.max_time_s = 90;
+  GateSimulation sim(s, o);
+  const GateSimResult r = sim.run();
+  std::printf("  stopped %d '%s', contacts %d, clearance %.3f m (%s), final x %.3f\n", r.stopped,
+              r.stop_reason.c_str(), r.scene_contacts, r.min_clearance_m,
+              r.physics.min_clearance_link.c_str(), r.final_x_m);
+  EXPECT_TRUE(r.stopped);
+  EXPECT_FALSE(r.goal_reached);
+  EXPECT_FALSE(r.fell) << r.fall_reason;
+  EXPECT_EQ(r.scene_contacts, 0);
+  EXPECT_GT(r.min_clearance_m, 0.02);  // 0.035 m (the head at the beam)
+  EXPECT_LT(r.final_x_m, 7.8);         // 7.62 m
+  EXPECT_NE(r.stop_reason.find("no progress for 8 steps (none 0.03 m past x = "), std::string::npos)
+      << r.stop_reason;
 }
 
 TEST(SceneRunTest, ImpassableVariantsStopUntouchedBeforeTheObstacleSayingWhere) {

@@ -106,6 +106,10 @@ struct GateSimOptions {
   double max_time_s = 300;      //!< simulated time limit
   /// Plans in a row whose first step gets no further before the robot stops and says why.
   int max_stalled_steps = 8;
+  /// ... where a first step counts as getting further only when it ends at least this much
+  /// beyond the furthest one before the count began (a robot stepping in place that creeps a
+  /// few millimetres a step, its soles slipping, stalls too) [m].
+  double min_progress_m = 0.03;
   /// @throws InputError naming every bad field.
   void validate() const;
 };
