@@ -117,6 +117,10 @@ PatternGenerator::PatternGenerator(RobotModel& model, const PatternOptions& opti
     found = true;
   }
   if (found) sole_ = s;
+  // Contact bricks given (a robot whose feet are meshes): the sole is the brick's face.
+  if (options_.sole_half_size.minCoeff() > 0)
+    sole_ = SoleShape{-options_.sole_half_size.x(), options_.sole_half_size.x(),
+                      -options_.sole_half_size.y(), options_.sole_half_size.y()};
   // The standard walking posture's upper body.
   for (const auto& [name, v] : options_.standard_upper) {
     if (model_.joint_index(name) >= 0) standard_upper_[name] = v;

@@ -221,6 +221,7 @@ void RobotConfig::apply(PatternOptions* p) const {
   p->standard_upper = standard_upper;
   p->camera_link = camera_left_link;
   if (camera_vfov_deg > 0) p->camera_vfov_rad = camera_vfov_deg * M_PI / 180;
+  if (sole_half_size.minCoeff() > 0) p->sole_half_size = sole_half_size.head<2>();
   p->chest_pitch_joint = chest_pitch_joint;
   p->chest_yaw_joint = chest_yaw_joint;
   p->neck_pitch_joint = neck_pitch_joint;

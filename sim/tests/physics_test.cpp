@@ -433,6 +433,11 @@ TEST(PhysicsTest, Jvrc1WalksThroughItsConfiguration) {
     for (const auto& [name, share] : r.saturated_joints)
       if (name.find("KNEE") != std::string::npos) knee = std::max(knee, share);
     std::printf("  knees at their effort limit %.2f %% of the time\n", 100 * knee);
+    // The pattern's support polygon is the physics' contact brick.
+    EXPECT_EQ(g.sole().x_min, r.sole.x_min);
+    EXPECT_EQ(g.sole().x_max, r.sole.x_max);
+    EXPECT_EQ(g.sole().y_min, r.sole.y_min);
+    EXPECT_EQ(g.sole().y_max, r.sole.y_max);
     if (std::string(file) == "jvrc1_flat_walk.yaml") {
       EXPECT_FALSE(r.fell) << r.fall_reason;
       EXPECT_LT(r.max_trunk_tilt_deg, 4.0);  // 2.2 deg

@@ -59,6 +59,10 @@ struct PatternOptions {
   /// along the path (empty names: off).
   std::string neck_yaw_joint = "HEAD_Y";
   std::string chest_yaw_joint = "CHEST_Y";
+  /// The soles' contact rectangle, half its length and width about the sole frame [m] (as the
+  /// physics' contact bricks, RobotConfig's soles.half_size); zero: the footprint of the foot's
+  /// collision boxes.
+  Eigen::Vector2d sole_half_size = Eigen::Vector2d::Zero();
 };
 
 enum class Support : std::uint8_t { kDouble = 0, kLeft, kRight };
