@@ -39,11 +39,14 @@ RobotConfig robot_config_for(const std::string& path, const RobotModel& model) {
   return c;
 }
 
-// The configuration into the generator's options; for a robot given by one, H of the view
-// control is its standard posture's height (the project's robot keeps the paper's 1.5 m).
-void apply_config(const std::string& path, RobotModel& model, PatternOptions* o) {
-  if (path.empty()) return robot_config_for(path, model).apply(o);
-  robot_config_for(path, model).apply(o, model);
+// The configuration into the generator's options; for a robot given by one (`given`), H of the
+// view control is its standard posture's height (the project's robot keeps the paper's 1.5 m).
+void apply_config(const RobotConfig& c, bool given, RobotModel& model, PatternOptions* o) {
+  if (given) {
+    c.apply(o, model);
+  } else {
+    c.apply(o);
+  }
 }
 
 PreviewModel parse_model(const std::string& text) {
@@ -59,7 +62,7 @@ int run_pattern(const PatternArgs& a) {
     throw InputError("--out = " + a.out + " (expected a .csv file)");
   RobotModel model = RobotModel::load(a.robot.empty() ? default_robot_path() : a.robot);
   PatternOptions o;
-  apply_config(a.robot_config, model, &o);
+  apply_config(robot_config_for(a.robot_config, model), !a.robot_config.empty(), model, &o);
   o.preview.model = parse_model(a.model);
   o.com_compensation = !a.no_compensation;
   PatternGenerator generator(model, o);
@@ -133,11 +136,7 @@ nlohmann::json walk_once(const WalkArgs& a, const std::string& dir, bool compens
   const RobotConfig config = robot_config_for(a.robot_config, model);
   if (!a.robot_config.empty()) sim::apply_robot_config(config, model, &po);
   PatternOptions o;
-  if (a.robot_config.empty()) {
-    config.apply(&o);
-  } else {
-    config.apply(&o, model);  // H of the view control: the robot's height
-  }
+  apply_config(config, !a.robot_config.empty(), model, &o);
   o.com_compensation = compensation;
   PatternGenerator generator(model, o);
   const Pattern pattern = generator.generate(plan);
