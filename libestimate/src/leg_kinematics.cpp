@@ -5,7 +5,7 @@
 namespace gridwalk::estimate {
 namespace {
 
-loco::LegGeometry leg_of(loco::RobotModel& model, const loco::LegJoints& leg,
+loco::LegGeometry leg_of(const loco::RobotModel& model, const loco::LegJoints& leg,
                          const std::string& what) {
   std::string sole = leg.sole_link;
   if (sole.empty()) sole = model.joints()[model.require_joint(leg.joints[5])].child_link;
@@ -14,12 +14,16 @@ loco::LegGeometry leg_of(loco::RobotModel& model, const loco::LegJoints& leg,
 
 }  // namespace
 
-LegKinematics::LegKinematics(loco::RobotModel& model)
-    : model_(model), legs_{loco::read_leg(model, "LLEG_"), loco::read_leg(model, "RLEG_")} {}
+LegKinematics::LegKinematics(const loco::RobotModel& model)
+    : model_(model),
+      state_(model),
+      legs_{loco::read_leg(model, "LLEG_"), loco::read_leg(model, "RLEG_")} {}
 
-LegKinematics::LegKinematics(loco::RobotModel& model, const loco::LegJoints& left,
+LegKinematics::LegKinematics(const loco::RobotModel& model, const loco::LegJoints& left,
                              const loco::LegJoints& right)
-    : model_(model), legs_{leg_of(model, left, "left leg"), leg_of(model, right, "right leg")} {}
+    : model_(model),
+      state_(model),
+      legs_{leg_of(model, left, "left leg"), leg_of(model, right, "right leg")} {}
 
 SolesInBase LegKinematics::soles(const Eigen::VectorXd& q) const {
   if (q.size() != model_.num_joints())
@@ -28,9 +32,9 @@ SolesInBase LegKinematics::soles(const Eigen::VectorXd& q) const {
   loco::Posture p = model_.zero_posture();
   p.X_WB = Eigen::Isometry3d::Identity();
   p.q = q;
-  model_.set_posture(p);  // the root at the origin: link poses are in its frame
-  return {model_.link_pose(legs_[0].sole_link) * legs_[0].X_LinkSole,
-          model_.link_pose(legs_[1].sole_link) * legs_[1].X_LinkSole};
+  state_.set_posture(p);  // the root at the origin: link poses are in its frame
+  return {state_.link_pose(legs_[0].sole_link) * legs_[0].X_LinkSole,
+          state_.link_pose(legs_[1].sole_link) * legs_[1].X_LinkSole};
 }
 
 }  // namespace gridwalk::estimate

@@ -18,7 +18,7 @@ Eigen::Matrix3d rot_y(double a) {
 
 }  // namespace
 
-LegGeometry read_leg(RobotModel& model, const std::string& prefix) {
+LegGeometry read_leg(const RobotModel& model, const std::string& prefix) {
   static const char* kNames[6] = {"HIP_Y", "HIP_R", "HIP_P", "KNEE", "ANKLE_P", "ANKLE_R"};
   std::array<std::string, 6> names;
   for (int i = 0; i < 6; ++i) names[static_cast<std::size_t>(i)] = prefix + kNames[i];
@@ -32,7 +32,7 @@ LegGeometry read_leg(RobotModel& model, const std::string& prefix) {
   return leg;
 }
 
-LegGeometry read_leg(RobotModel& model, const std::array<std::string, 6>& joints,
+LegGeometry read_leg(const RobotModel& model, const std::array<std::string, 6>& joints,
                      const std::string& sole_link, const Eigen::Isometry3d& X_LinkSole,
                      const std::string& what) {
   static const Eigen::Vector3d kAxes[6] = {Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitX(),
@@ -56,25 +56,25 @@ LegGeometry read_leg(RobotModel& model, const std::array<std::string, 6>& joints
   // Measure the geometry at the zero posture with Simbody's kinematics.
   Posture p = model.zero_posture();
   for (int j : leg.joints) p.q[j] = 0;
-  model.set_posture(p);
+  RobotState state(model, p);
   const int root = model.link_index(model.root_link());
-  const Eigen::Isometry3d X_WR = model.link_pose(root);
+  const Eigen::Isometry3d X_WR = state.link_pose(root);
   Eigen::Vector3d origin[6];
   int child[7];
   for (int i = 0; i < 6; ++i) {
     child[i] = model.link_index(model.joints()[leg.joints[static_cast<std::size_t>(i)]].child_link);
-    origin[i] = model.link_pose(child[i]).translation();
+    origin[i] = state.link_pose(child[i]).translation();
   }
   child[6] = leg.sole_link;
   // One chain from the root to the sole, in this order: each joint moves the next one's link and
   // the sole, and not the link of the one before.
   auto moves = [&](int joint, int link) {
-    const Eigen::Isometry3d X0 = model.link_pose(link);
+    const Eigen::Isometry3d X0 = state.link_pose(link);
     Posture q = p;
     q.q[joint] = 1e-3;
-    model.set_posture(q);
-    const Eigen::Isometry3d X1 = model.link_pose(link);
-    model.set_posture(p);
+    state.set_posture(q);
+    const Eigen::Isometry3d X1 = state.link_pose(link);
+    state.set_posture(p);
     return (X1.translation() - X0.translation()).norm() + (X1.linear() - X0.linear()).norm() > 1e-9;
   };
   for (int i = 0; i < 6; ++i) {
@@ -104,10 +104,10 @@ LegGeometry read_leg(RobotModel& model, const std::array<std::string, 6>& joints
   for (int i = 0; i < 6; ++i) {
     Posture q = p;
     q.q[leg.joints[static_cast<std::size_t>(i)]] = 1e-3;
-    model.set_posture(q);
-    const Eigen::Isometry3d X1 = model.link_pose(child[i]);
-    model.set_posture(p);
-    const Eigen::Isometry3d X0 = model.link_pose(child[i]);
+    state.set_posture(q);
+    const Eigen::Isometry3d X1 = state.link_pose(child[i]);
+    state.set_posture(p);
+    const Eigen::Isometry3d X0 = state.link_pose(child[i]);
     const Eigen::AngleAxisd d(X0.linear().transpose() * X1.linear());
     const Eigen::Vector3d axis = X0.linear() * d.axis() * (d.angle() > 0 ? 1.0 : -1.0);
     if ((axis - kAxes[i]).norm() > 1e-6) {
@@ -130,8 +130,8 @@ LegGeometry read_leg(RobotModel& model, const std::array<std::string, 6>& joints
     return not_analytic("the ankle is not straight below the knee");
   leg.thigh = -thigh.z();
   leg.shank = -shank.z();
-  const Eigen::Isometry3d X_WFoot = model.link_pose(foot);
-  const Eigen::Isometry3d X_WSole = model.link_pose(leg.sole_link) * X_LinkSole;
+  const Eigen::Isometry3d X_WFoot = state.link_pose(foot);
+  const Eigen::Isometry3d X_WSole = state.link_pose(leg.sole_link) * X_LinkSole;
   if ((X_WFoot.linear() - X_WR.linear()).norm() > 1e-9 ||
       (X_WSole.linear() - X_WR.linear()).norm() > 1e-9) {
     return not_analytic(
@@ -141,10 +141,10 @@ LegGeometry read_leg(RobotModel& model, const std::array<std::string, 6>& joints
   return leg;
 }
 
-bool solve_leg(const LegGeometry& leg, RobotModel& model, const Eigen::Isometry3d& X_WRoot,
+bool solve_leg(const LegGeometry& leg, RobotState& work, const Eigen::Isometry3d& X_WRoot,
                const Eigen::Isometry3d& X_WSole, std::array<double, 6>* q, std::string* why) {
-  return leg.analytic ? solve_leg_analytic(leg, model, X_WRoot, X_WSole, q, why)
-                      : solve_leg_numerical(leg, model, X_WRoot, X_WSole, q, why);
+  return leg.analytic ? solve_leg_analytic(leg, work.model(), X_WRoot, X_WSole, q, why)
+                      : solve_leg_numerical(leg, work, X_WRoot, X_WSole, q, why);
 }
 
 namespace {
@@ -176,18 +176,18 @@ Eigen::Vector3d log_rotation(const Eigen::Matrix3d& R) {
 
 }  // namespace
 
-bool solve_leg_numerical(const LegGeometry& leg, RobotModel& model,
-                         const Eigen::Isometry3d& X_WRoot, const Eigen::Isometry3d& X_WSole,
-                         std::array<double, 6>* out, std::string* why,
-                         const NumericalIkOptions& o) {
+bool solve_leg_numerical(const LegGeometry& leg, RobotState& work, const Eigen::Isometry3d& X_WRoot,
+                         const Eigen::Isometry3d& X_WSole, std::array<double, 6>* out,
+                         std::string* why, const NumericalIkOptions& o) {
   using Vector6 = Eigen::Matrix<double, 6, 1>;
+  const RobotModel& model = work.model();
   Posture P = model.zero_posture();
   P.X_WB = X_WRoot;
   auto pose_at = [&](const std::array<double, 6>& v) {
     for (int i = 0; i < 6; ++i)
       P.q[leg.joints[static_cast<std::size_t>(i)]] = v[static_cast<std::size_t>(i)];
-    model.set_posture(P);
-    return Eigen::Isometry3d(model.link_pose(leg.sole_link) * leg.X_LinkSole);
+    work.set_posture(P);
+    return Eigen::Isometry3d(work.link_pose(leg.sole_link) * leg.X_LinkSole);
   };
   auto error_of = [&](const Eigen::Isometry3d& X) {
     Vector6 e;
@@ -199,12 +199,12 @@ bool solve_leg_numerical(const LegGeometry& leg, RobotModel& model,
   // station Jacobians: at the sole's origin, and at points one metre along its x and y (their
   // differences are w x u and w x v, which give w).
   auto jacobian = [&]() {
-    const Eigen::Isometry3d X_WL = model.link_pose(leg.sole_link);
+    const Eigen::Isometry3d X_WL = work.link_pose(leg.sole_link);
     const Eigen::Vector3d p0 = leg.X_LinkSole.translation();
     const Eigen::Vector3d ex = leg.X_LinkSole.linear().col(0), ey = leg.X_LinkSole.linear().col(1);
-    const Eigen::MatrixXd J0 = model.point_jacobian(leg.sole_link, p0);
-    const Eigen::MatrixXd Jx = model.point_jacobian(leg.sole_link, p0 + ex) - J0;
-    const Eigen::MatrixXd Jy = model.point_jacobian(leg.sole_link, p0 + ey) - J0;
+    const Eigen::MatrixXd J0 = work.point_jacobian(leg.sole_link, p0);
+    const Eigen::MatrixXd Jx = work.point_jacobian(leg.sole_link, p0 + ex) - J0;
+    const Eigen::MatrixXd Jy = work.point_jacobian(leg.sole_link, p0 + ey) - J0;
     const Eigen::Vector3d u = X_WL.linear() * ex, v = X_WL.linear() * ey, n = u.cross(v);
     Eigen::Matrix<double, 6, 6> J;
     for (int i = 0; i < 6; ++i) {

@@ -65,7 +65,7 @@ std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> p) {
   return h;  // counter-clockwise
 }
 
-LegGeometry read_leg_of(RobotModel& model, const LegJoints& leg, const std::string& what) {
+LegGeometry read_leg_of(const RobotModel& model, const LegJoints& leg, const std::string& what) {
   std::string sole = leg.sole_link;
   if (sole.empty()) {
     const int j = model.joint_index(leg.joints[5]);
@@ -79,8 +79,9 @@ LegGeometry read_leg_of(RobotModel& model, const LegJoints& leg, const std::stri
 
 }  // namespace
 
-PatternGenerator::PatternGenerator(RobotModel& model, const PatternOptions& options)
+PatternGenerator::PatternGenerator(const RobotModel& model, const PatternOptions& options)
     : model_(model),
+      state_(model),
       options_(options),
       left_(read_leg_of(model, options.left_leg, "left leg")),
       right_(read_leg_of(model, options.right_leg, "right leg")) {
@@ -99,14 +100,14 @@ PatternGenerator::PatternGenerator(RobotModel& model, const PatternOptions& opti
     e.throw_if_any("bad pattern options");
   }
   // The sole's contact rectangle: the footprint of the foot's collision boxes in the sole frame.
-  model_.set_posture(model_.zero_posture());
+  state_.set_posture(model_.zero_posture());
   const int foot = model_.link_index(model_.joints()[left_.joints[5]].child_link);
-  const Eigen::Isometry3d X_SW = model_.link_pose(left_.sole_link).inverse();
+  const Eigen::Isometry3d X_SW = state_.link_pose(left_.sole_link).inverse();
   bool found = false;
   SoleShape s{1e9, -1e9, 1e9, -1e9};
   for (const LinkBox& b : model_.collision_boxes()) {
     if (b.link != foot) continue;
-    const Eigen::Isometry3d X = X_SW * model_.link_pose(foot) * b.X_LG;
+    const Eigen::Isometry3d X = X_SW * state_.link_pose(foot) * b.X_LG;
     for (int c = 0; c < 8; ++c) {
       const Eigen::Vector3d p = X * Eigen::Vector3d(((c & 1) ? 0.5 : -0.5) * b.size.x(),
                                                     ((c & 2) ? 0.5 : -0.5) * b.size.y(),
@@ -129,22 +130,23 @@ PatternGenerator::PatternGenerator(RobotModel& model, const PatternOptions& opti
   // mounting pitch there, to a micro-radian (URDF angles have six digits).
   {
     Posture z = model_.zero_posture();
-    model_.set_posture(z);
+    state_.set_posture(z);
     if (view_camera_ >= 0) {
-      const Eigen::Vector3d axis = model_.link_pose(view_camera_).linear().col(2);
+      const Eigen::Vector3d axis = state_.link_pose(view_camera_).linear().col(2);
       view_mount_pitch_ =
           std::round(std::atan2(-axis.z(), std::hypot(axis.x(), axis.y())) * 1e6) / 1e6;
     }
-    const Eigen::Isometry3d X_WS = model_.link_pose(left_.sole_link) * left_.X_LinkSole;
+    const Eigen::Isometry3d X_WS = state_.link_pose(left_.sole_link) * left_.X_LinkSole;
     straight_waist_z_ =
-        -(model_.link_pose(model_.link_index(model_.root_link())).inverse() * X_WS.translation())
+        -(state_.link_pose(model_.link_index(model_.root_link())).inverse() * X_WS.translation())
              .z();
   }
 }
 
 Posture PatternGenerator::posture_at(double waist_z, const Eigen::Vector3d& left,
                                      const Eigen::Vector3d& right,
-                                     const std::map<std::string, double>& upper, std::string* why) {
+                                     const std::map<std::string, double>& upper,
+                                     std::string* why) const {
   Posture p = model_.zero_posture();
   for (const auto& [name, v] : upper) p.q[model_.require_joint(name)] = v;
   const double yaw = 0.5 * (left.z() + right.z());
@@ -152,34 +154,35 @@ Posture PatternGenerator::posture_at(double waist_z, const Eigen::Vector3d& left
       Eigen::Vector3d(0.5 * (left.x() + right.x()), 0.5 * (left.y() + right.y()), yaw), waist_z);
   std::array<double, 6> q;
   std::string w;
-  const bool ok_l = solve_leg(left_, model_, p.X_WB, sole_pose(left), &q, &w);
+  const bool ok_l = solve_leg(left_, state_, p.X_WB, sole_pose(left), &q, &w);
   for (int i = 0; i < 6; ++i) p.q[left_.joints[i]] = q[i];
   if (!ok_l && why) *why = w;
-  const bool ok_r = solve_leg(right_, model_, p.X_WB, sole_pose(right), &q, &w);
+  const bool ok_r = solve_leg(right_, state_, p.X_WB, sole_pose(right), &q, &w);
   for (int i = 0; i < 6; ++i) p.q[right_.joints[i]] = q[i];
   if (!ok_r && why) *why = w;
   return p;
 }
 
-Posture PatternGenerator::standard_posture() {
+Posture PatternGenerator::standard_posture() const {
   const Eigen::Vector3d l(0, left_.hip_in_root.y(), 0), r(0, right_.hip_in_root.y(), 0);
   std::string why;
   // Knees bent so that the waist is 0.06 m below its straight-leg height.
   return posture_at(straight_waist_z_ - 0.06, l, r, standard_upper_, &why);
 }
 
-double PatternGenerator::standard_waist_height() {
-  model_.set_posture(standard_posture());
-  return model_.com().z();
+double PatternGenerator::standard_waist_height() const {
+  state_.set_posture(standard_posture());
+  return state_.com().z();
 }
 
-double PatternGenerator::standard_posture_height() {
+double PatternGenerator::standard_posture_height() const {
   if (model_.collision_boxes().empty()) return 0.0;
-  return silhouette(model_, standard_posture(), 0.0).height;
+  state_.set_posture(standard_posture());
+  return silhouette(state_, 0.0).height;
 }
 
 Posture PatternGenerator::balanced_posture(double waist_height,
-                                           const std::map<std::string, double>& upper) {
+                                           const std::map<std::string, double>& upper) const {
   std::map<std::string, double> all = standard_upper_;
   for (const auto& [name, v] : upper) all[name] = v;
   const Eigen::Vector3d l(0, left_.hip_in_root.y(), 0), r(0, right_.hip_in_root.y(), 0);
@@ -192,14 +195,14 @@ Posture PatternGenerator::balanced_posture(double waist_height,
     std::array<double, 6> q;
     for (const auto* leg : {&left_, &right_}) {
       const Eigen::Vector3d& foot = leg == &left_ ? l : r;
-      if (!solve_leg(*leg, model_, p.X_WB, sole_pose(foot), &q, &why)) {
+      if (!solve_leg(*leg, state_, p.X_WB, sole_pose(foot), &q, &why)) {
         throw InputError("standing with the mass point at " + format_number(waist_height) +
                          " m: " + (leg == &left_ ? "left" : "right") + " leg: " + why);
       }
       for (int i = 0; i < 6; ++i) p.q[leg->joints[i]] = q[i];
     }
-    model_.set_posture(p);
-    shift -= model_.com() - Eigen::Vector3d(0, 0, waist_height);
+    state_.set_posture(p);
+    shift -= state_.com() - Eigen::Vector3d(0, 0, waist_height);
   }
   return p;
 }
@@ -226,13 +229,13 @@ void PatternGenerator::apply_view_control(Eigen::VectorXd* q, double camera_heig
   }
 }
 
-void PatternGenerator::apply_view_control(Posture* posture, double nod) {
+void PatternGenerator::apply_view_control(Posture* posture, double nod) const {
   if (view_camera_ < 0) return;
-  model_.set_posture(*posture);
-  apply_view_control(&posture->q, model_.link_pose(view_camera_).translation().z(), nod);
+  state_.set_posture(*posture);
+  apply_view_control(&posture->q, state_.link_pose(view_camera_).translation().z(), nod);
 }
 
-double PatternGenerator::lateral_reach(double waist_height) {
+double PatternGenerator::lateral_reach(double waist_height) const {
   const Posture p = balanced_posture(waist_height, {});
   double reach = std::numeric_limits<double>::infinity();
   for (int side = 0; side < 2; ++side) {  // the left sole stepping out, then the right
@@ -248,8 +251,8 @@ double PatternGenerator::lateral_reach(double waist_height) {
       Eigen::Isometry3d X_WB = p.X_WB;
       X_WB.translation().x() = 0;
       X_WB.translation().y() = 0.5 * (hip_y + out * d);
-      return solve_leg(support, model_, X_WB, sole_pose(Eigen::Vector3d::Zero()), &q, &why) &&
-             solve_leg(swing, model_, X_WB, sole_pose(Eigen::Vector3d(0, hip_y + out * d, 0)), &q,
+      return solve_leg(support, state_, X_WB, sole_pose(Eigen::Vector3d::Zero()), &q, &why) &&
+             solve_leg(swing, state_, X_WB, sole_pose(Eigen::Vector3d(0, hip_y + out * d, 0)), &q,
                        &why);
     };
     double lo = 0, hi = 1.0;
@@ -263,7 +266,7 @@ double PatternGenerator::lateral_reach(double waist_height) {
   return reach;
 }
 
-Pattern PatternGenerator::generate(const WalkPlan& plan, const Continuation* from) {
+Pattern PatternGenerator::generate(const WalkPlan& plan, const Continuation* from) const {
   const double dt = options_.preview.dt;
   const PatternSample* s0 = nullptr;  // the sample a continuation starts from
   std::size_t k0 = 0;                 // the index of the first sample (t = k0 dt)
@@ -398,9 +401,9 @@ Pattern PatternGenerator::generate(const WalkPlan& plan, const Continuation* fro
     for (int it = 0; it < 3;
          ++it) {  // the legs' bend moves the CoM a little: settle the waist height
       pattern.initial = posture_at(waist_guess, plan.left_start, plan.right_start, upper, &why);
-      model_.set_posture(pattern.initial);
+      state_.set_posture(pattern.initial);
       offset_i = pattern.initial.X_WB.linear().transpose() *
-                 (model_.com() - pattern.initial.X_WB.translation());
+                 (state_.com() - pattern.initial.X_WB.translation());
       waist_guess = z_start - offset_i.z();
     }
     pattern.c_i_local = offset_i;
@@ -471,13 +474,13 @@ Pattern PatternGenerator::generate(const WalkPlan& plan, const Continuation* fro
         for (int j = 0; j < model_.num_joints(); ++j) {
           if (!is_leg[j]) with_upper.q[j] = q_upper[j];
         }
-        model_.set_posture(with_upper);
+        state_.set_posture(with_upper);
         c_err_local =
-            initial.X_WB.linear().transpose() * (model_.com() - initial.X_WB.translation()) -
+            initial.X_WB.linear().transpose() * (state_.com() - initial.X_WB.translation()) -
             c_i_local;
         if (camera >= 0)
           camera_above_waist =
-              model_.link_pose(camera).translation().z() - initial.X_WB.translation().z();
+              state_.link_pose(camera).translation().z() - initial.X_WB.translation().z();
         last_upper = q_upper;
       }
       const double yaw_l = Eigen::AngleAxisd(s.X_WLsole.linear()).angle() *
@@ -507,7 +510,7 @@ Pattern PatternGenerator::generate(const WalkPlan& plan, const Continuation* fro
       std::string w;
       for (const auto* leg : {&left_, &right_}) {
         const Eigen::Isometry3d& target = leg == &left_ ? s.X_WLsole : s.X_WRsole;
-        if (!solve_leg(*leg, model_, P.X_WB, target, &q, &w)) {
+        if (!solve_leg(*leg, state_, P.X_WB, target, &q, &w)) {
           const std::string what =
               s.step >= 0 ? "step " + std::to_string(s.step) : std::string("standing");
           throw InputError("walk plan: " + what +
@@ -579,7 +582,8 @@ double support_margin(const PatternSample& s, const SoleShape& sole, const Eigen
   return support_margin(soles, sole, p);
 }
 
-MultibodyZmp multibody_zmp(RobotModel& model, const Pattern& pattern, const SoleShape& sole) {
+MultibodyZmp multibody_zmp(const RobotModel& model, const Pattern& pattern, const SoleShape& sole) {
+  RobotState state(model);
   const std::vector<PatternSample>& s = pattern.samples;
   const double dt = pattern.dt;
   MultibodyZmp out;
@@ -608,7 +612,7 @@ MultibodyZmp multibody_zmp(RobotModel& model, const Pattern& pattern, const Sole
       r.wd_WB = (w_plus - w_minus) / dt;
     }
     Eigen::Vector3d moment, force;
-    model.required_wrench(p1, r, &moment, &force);
+    state.required_wrench(p1, r, &moment, &force);
     out.zmp[k] = zmp_of_wrench(moment, force);
     out.margin[k] = support_margin(s[k], sole, out.zmp[k]);
     out.error_max_m = std::max(out.error_max_m, (out.zmp[k] - s[k].zmp_ref).norm());

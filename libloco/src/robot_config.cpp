@@ -228,7 +228,7 @@ void RobotConfig::apply(PatternOptions* p) const {
   p->neck_yaw_joint = neck_yaw_joint;
 }
 
-void RobotConfig::apply(PatternOptions* p, RobotModel& model) const {
+void RobotConfig::apply(PatternOptions* p, const RobotModel& model) const {
   apply(p);
   const double h = PatternGenerator(model, *p).standard_posture_height();
   if (h > 0) p->standard_height_m = std::round(h * 100) / 100;

@@ -5,13 +5,17 @@
 
 namespace gridwalk::loco {
 
-Silhouette silhouette(RobotModel& model, const Posture& posture, double yaw) {
-  model.set_posture(posture);
-  const Eigen::Vector3d o = posture.X_WB.translation();
+Silhouette silhouette(const RobotModel& model, const Posture& posture, double yaw) {
+  return silhouette(RobotState(model, posture), yaw);
+}
+
+Silhouette silhouette(const RobotState& state, double yaw) {
+  const RobotModel& model = state.model();
+  const Eigen::Vector3d o = state.posture().X_WB.translation();
   const Eigen::Vector2d fwd(std::cos(yaw), std::sin(yaw)), left(-std::sin(yaw), std::cos(yaw));
   double lo = std::numeric_limits<double>::infinity(), hi = -lo, top = -lo, front = -lo, back = lo;
   for (const LinkBox& b : model.collision_boxes()) {
-    const Eigen::Isometry3d X = model.link_pose(b.link) * b.X_LG;
+    const Eigen::Isometry3d X = state.link_pose(b.link) * b.X_LG;
     for (int c = 0; c < 8; ++c) {
       const Eigen::Vector3d corner(((c & 1) ? 0.5 : -0.5) * b.size.x(),
                                    ((c & 2) ? 0.5 : -0.5) * b.size.y(),

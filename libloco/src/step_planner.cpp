@@ -68,10 +68,11 @@ void PlannerOptions::validate() const {
   e.throw_if_any("bad step planner options");
 }
 
-StepPlanner::StepPlanner(PatternGenerator& generator, const PlannerOptions& options)
+StepPlanner::StepPlanner(const PatternGenerator& generator, const PlannerOptions& options)
     : options_(options) {
   options_.validate();
-  RobotModel& model = generator.model();
+  const RobotModel& model = generator.model();
+  RobotState state(model);
   // The silhouettes are the collision geometry's: all of it, or the robot is not planned for.
   if (!model.missing_collision_geometry().empty()) {
     std::string list;
@@ -124,7 +125,8 @@ StepPlanner::StepPlanner(PatternGenerator& generator, const PlannerOptions& opti
       for (const double nod : {-1.0, 0.0, 1.0}) {
         Posture posture = balanced;
         if (nod >= 0) generator.apply_view_control(&posture, nod);
-        const Silhouette s = silhouette(model, posture, 0.0);
+        state.set_posture(posture);
+        const Silhouette s = silhouette(state, 0.0);
         const Eigen::Vector3d& at = posture.X_WB.translation();
         p.height = std::max(p.height, s.height);
         p.left = std::max(p.left, s.left + at.y());
@@ -166,8 +168,9 @@ StepPlanner::StepPlanner(PatternGenerator& generator, const PlannerOptions& opti
     min_margin_ = std::min(min_margin_, lateral_margin(p, 0.5 * min_spacing_));
 }
 
-void StepPlanner::limit_waist_drop(PatternGenerator& generator, double z_std) {
-  RobotModel& model = generator.model();
+void StepPlanner::limit_waist_drop(const PatternGenerator& generator, double z_std) {
+  const RobotModel& model = generator.model();
+  RobotState state(model);
   const PlannerOptions& o = options_;
   // The larger share of its effort limit a knee needs standing still on its leg, the mass point
   // `drop` below the standard one and the trunk bent as the lowest posture has it: the ground's
@@ -175,13 +178,13 @@ void StepPlanner::limit_waist_drop(PatternGenerator& generator, double z_std) {
   // foot's own weight, a few per cent, left out); and that knee.
   const auto knee_load = [&](double drop, std::string* knee) {
     std::map<std::string, double> upper = {{o.chest_pitch_joint, o.lowest_chest_pitch_rad}};
-    model.set_posture(generator.balanced_posture(z_std - drop, upper));
-    const Eigen::Vector3d c = model.com();
+    state.set_posture(generator.balanced_posture(z_std - drop, upper));
+    const Eigen::Vector3d c = state.com();
     double worst = 0;
     for (const LegGeometry* leg : {&generator.left_leg(), &generator.right_leg()}) {
       const JointInfo& j = model.joints()[static_cast<std::size_t>(leg->joints[3])];
       if (!(j.effort > 0)) continue;
-      const Eigen::Isometry3d X = model.link_pose(model.require_link(j.child_link));
+      const Eigen::Isometry3d X = state.link_pose(model.require_link(j.child_link));
       const Eigen::Vector3d k = X.translation();
       const Eigen::Vector3d F(0, 0, model.mass() * 9.81);
       const double tau = (Eigen::Vector3d(c.x(), k.y(), 0) - k).cross(F).dot(X.linear() * j.axis);

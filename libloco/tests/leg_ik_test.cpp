@@ -28,6 +28,7 @@ TEST(LegIkTest, ReadsTheLegFromTheModel) {
 // of that pose must reproduce it (through Simbody's forward kinematics) to 0.1 mm and 0.01 deg.
 TEST(LegIkTest, SolutionsReproduceTheTargetAcrossTheWorkspace) {
   RobotModel r = RobotModel::load(GRIDWALK_ROBOT_URDF);
+  RobotState fk(r), work(r);  // forward kinematics, and the numerical IK's own
   std::mt19937 rng(42);
   for (const char* prefix : {"LLEG_", "RLEG_"}) {
     const LegGeometry leg = read_leg(r, prefix);
@@ -44,15 +45,15 @@ TEST(LegIkTest, SolutionsReproduceTheTargetAcrossTheWorkspace) {
       std::uniform_real_distribution<double> b(-1, 1);
       p.X_WB = Eigen::Translation3d(b(rng), b(rng), 0.8 + 0.1 * b(rng)) *
                Eigen::AngleAxisd(b(rng), Eigen::Vector3d(b(rng), b(rng), 1).normalized());
-      r.set_posture(p);
-      const Eigen::Isometry3d target = r.link_pose(leg.sole_link);
+      fk.set_posture(p);
+      const Eigen::Isometry3d target = fk.link_pose(leg.sole_link);
       std::array<double, 6> q;
       std::string why;
-      ASSERT_TRUE(solve_leg(leg, r, p.X_WB, target, &q, &why)) << why;
+      ASSERT_TRUE(solve_leg(leg, work, p.X_WB, target, &q, &why)) << why;
       Posture s = p;
       for (int i = 0; i < 6; ++i) s.q[leg.joints[i]] = q[i];
-      r.set_posture(s);
-      const Eigen::Isometry3d got = r.link_pose(leg.sole_link);
+      fk.set_posture(s);
+      const Eigen::Isometry3d got = fk.link_pose(leg.sole_link);
       EXPECT_LT((got.translation() - target.translation()).norm(), 1e-4);
       const double angle = Eigen::AngleAxisd(got.linear().transpose() * target.linear()).angle();
       EXPECT_LT(angle * 180 / M_PI, 0.01);
@@ -64,21 +65,22 @@ TEST(LegIkTest, SolutionsReproduceTheTargetAcrossTheWorkspace) {
 
 TEST(LegIkTest, UnreachableTargetsAndLimitsAreNamed) {
   RobotModel r = RobotModel::load(GRIDWALK_ROBOT_URDF);
+  RobotState work(r);  // the numerical IK's kinematics
   const LegGeometry leg = read_leg(r, "LLEG_");
   const Eigen::Isometry3d waist(Eigen::Translation3d(0, 0, 0.8));
   std::array<double, 6> q;
   std::string why;
   // The hip is 0.72 m above the floor; a sole 0.05 m below the floor is out of reach.
-  EXPECT_FALSE(
-      solve_leg(leg, r, waist, Eigen::Isometry3d(Eigen::Translation3d(0, 0.095, -0.05)), &q, &why));
+  EXPECT_FALSE(solve_leg(leg, work, waist, Eigen::Isometry3d(Eigen::Translation3d(0, 0.095, -0.05)),
+                         &q, &why));
   EXPECT_NE(why.find("out of reach by"), std::string::npos) << why;
   // A sole far to the side needs more hip roll than the joint allows.
   EXPECT_FALSE(
-      solve_leg(leg, r, waist, Eigen::Isometry3d(Eigen::Translation3d(0, 0.45, 0.3)), &q, &why));
+      solve_leg(leg, work, waist, Eigen::Isometry3d(Eigen::Translation3d(0, 0.45, 0.3)), &q, &why));
   EXPECT_NE(why.find("LLEG_"), std::string::npos) << why;
   EXPECT_NE(why.find("limit"), std::string::npos) << why;
   // A squat with the waist 0.35 m lower is within the limits (the robot must duck).
-  EXPECT_TRUE(solve_leg(leg, r, Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.43)),
+  EXPECT_TRUE(solve_leg(leg, work, Eigen::Isometry3d(Eigen::Translation3d(0, 0, 0.43)),
                         Eigen::Isometry3d(Eigen::Translation3d(0, 0.095, 0)), &q, &why))
       << why;
 }
@@ -89,6 +91,7 @@ TEST(LegIkTest, UnreachableTargetsAndLimitsAreNamed) {
 // largest below 1e-3 rad where the knee is nearly straight and the joints ill-conditioned).
 TEST(LegIkTest, NumericalAgreesWithTheClosedForm) {
   RobotModel r = RobotModel::load(GRIDWALK_ROBOT_URDF);
+  RobotState fk(r), work(r);  // forward kinematics, and the numerical IK's own
   std::mt19937 rng(7);
   for (const char* prefix : {"LLEG_", "RLEG_"}) {
     const LegGeometry leg = read_leg(r, prefix);
@@ -104,14 +107,14 @@ TEST(LegIkTest, NumericalAgreesWithTheClosedForm) {
         p.q[leg.joints[static_cast<std::size_t>(i)]] = u(rng);
       }
       if (p.q[leg.joints[3]] < 0.05) continue;
-      r.set_posture(p);
-      const Eigen::Isometry3d target = r.link_pose(leg.sole_link);
+      fk.set_posture(p);
+      const Eigen::Isometry3d target = fk.link_pose(leg.sole_link);
       std::array<double, 6> qa, qn;
       std::string why_a, why_n;
       const auto t0 = std::chrono::steady_clock::now();
       const bool a = solve_leg_analytic(leg, r, p.X_WB, target, &qa, &why_a);
       const auto t1 = std::chrono::steady_clock::now();
-      const bool n = solve_leg_numerical(leg, r, p.X_WB, target, &qn, &why_n);
+      const bool n = solve_leg_numerical(leg, work, p.X_WB, target, &qn, &why_n);
       const auto t2 = std::chrono::steady_clock::now();
       ms_analytic += std::chrono::duration<double, std::milli>(t1 - t0).count();
       ms_numerical += std::chrono::duration<double, std::milli>(t2 - t1).count();
@@ -148,6 +151,7 @@ TEST(LegIkTest, NumericalRoundTripsOnJvrc1) {
   const std::string path = std::string(GRIDWALK_SHARED_DIR) + "/datasets/jvrc1/urdf/jvrc1.urdf";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not found (../shared is absent)";
   RobotModel r = RobotModel::load(path);
+  RobotState fk(r), work(r);  // forward kinematics, and the numerical IK's own
   std::mt19937 rng(11);
   const Eigen::Isometry3d X_LinkSole(Eigen::Translation3d(0.03, 0.0, -0.1));
   for (const std::string side : {"L_", "R_"}) {
@@ -170,20 +174,20 @@ TEST(LegIkTest, NumericalRoundTripsOnJvrc1) {
       }
       std::uniform_real_distribution<double> knee(0.2, 1.8);
       p.q[leg.joints[3]] = knee(rng);
-      r.set_posture(p);
-      const Eigen::Isometry3d target = r.link_pose(leg.sole_link) * X_LinkSole;
+      fk.set_posture(p);
+      const Eigen::Isometry3d target = fk.link_pose(leg.sole_link) * X_LinkSole;
       std::array<double, 6> q;
       std::string why;
       ++tried;
-      if (!solve_leg(leg, r, p.X_WB, target, &q, &why)) {
+      if (!solve_leg(leg, work, p.X_WB, target, &q, &why)) {
         std::printf("  %s trial %d: %s\n", side.c_str(), trial, why.c_str());
         continue;
       }
       Posture s = p;
       for (int i = 0; i < 6; ++i)
         s.q[leg.joints[static_cast<std::size_t>(i)]] = q[static_cast<std::size_t>(i)];
-      r.set_posture(s);
-      const Eigen::Isometry3d got = r.link_pose(leg.sole_link) * X_LinkSole;
+      fk.set_posture(s);
+      const Eigen::Isometry3d got = fk.link_pose(leg.sole_link) * X_LinkSole;
       worst_m = std::max(worst_m, (got.translation() - target.translation()).norm());
       worst_rad = std::max(worst_rad,
                            Eigen::AngleAxisd(got.linear().transpose() * target.linear()).angle());

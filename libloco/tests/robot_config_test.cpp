@@ -67,12 +67,12 @@ TEST(RobotConfigTest, Jvrc1sFileFitsItsUrdfAndStandsTheRobot) {
   c.apply(&o);
   PatternGenerator g(model, o);
   const Posture p = g.standard_posture();
-  model.set_posture(p);
+  const RobotState at(model, p);
   const Eigen::Isometry3d X_LinkSole(Eigen::Translation3d(0.03, 0.0, -0.108));
   const Eigen::Vector3d l =
-      (model.link_pose(model.require_link("L_ANKLE_P_S")) * X_LinkSole).translation();
+      (at.link_pose(model.require_link("L_ANKLE_P_S")) * X_LinkSole).translation();
   const Eigen::Vector3d r =
-      (model.link_pose(model.require_link("R_ANKLE_P_S")) * X_LinkSole).translation();
+      (at.link_pose(model.require_link("R_ANKLE_P_S")) * X_LinkSole).translation();
   std::printf(
       "  jvrc1 standard posture: root at %.3f m, soles at z %.2e / %.2e m, %.3f m apart, "
       "standard waist height %.3f m\n",

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <functional>
 #include <random>
+#include <thread>
 
 #include "gridwalk/core/atomic_file.hpp"
 #include "gridwalk/core/error.hpp"
@@ -64,19 +65,19 @@ TEST(RobotModelTest, TheProjectsRobotHasHrp2Figures) {
     EXPECT_GE(r.joint_index(j), 0) << j;
   }
   // The stereo cameras are 0.144 m apart.
-  r.set_posture(r.zero_posture());
-  const Eigen::Vector3d cl = r.link_pose(r.require_link("CAMERA_L_OPTICAL")).translation();
-  const Eigen::Vector3d cr = r.link_pose(r.require_link("CAMERA_R_OPTICAL")).translation();
+  const RobotState s(r);  // at the zero posture
+  const Eigen::Vector3d cl = s.link_pose(r.require_link("CAMERA_L_OPTICAL")).translation();
+  const Eigen::Vector3d cr = s.link_pose(r.require_link("CAMERA_R_OPTICAL")).translation();
   EXPECT_NEAR((cl - cr).norm(), 0.144, 1e-12);
   // The optical frame looks forward (+x) with x right and y down.
-  const Eigen::Matrix3d R = r.link_pose(r.require_link("CAMERA_L_OPTICAL")).linear();
+  const Eigen::Matrix3d R = s.link_pose(r.require_link("CAMERA_L_OPTICAL")).linear();
   EXPECT_NEAR(R.col(2).x(), 1.0, 1e-9);
   EXPECT_NEAR(R.col(0).y(), -1.0, 1e-9);
   EXPECT_NEAR(R.col(1).z(), -1.0, 1e-9);
   double mass;
   Eigen::Vector3d com;
   urdf_mass_and_com(kRobot, Eigen::Isometry3d::Identity(), {}, &mass, &com);
-  EXPECT_NEAR((r.com() - com).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((s.com() - com).norm(), 0.0, 1e-12);
 }
 
 TEST(RobotModelTest, Jvrc1MassAndHalfSittingCom) {
@@ -91,13 +92,13 @@ TEST(RobotModelTest, Jvrc1MassAndHalfSittingCom) {
   Posture p = r.zero_posture();
   for (const auto& [name, v] : half_sitting) p.q[r.require_joint(name)] = v;
   p.X_WB.translation() = Eigen::Vector3d(0, 0, 0.8275);
-  r.set_posture(p);
+  const RobotState s(r, p);
   double mass;
   Eigen::Vector3d com;
   urdf_mass_and_com(path, p.X_WB, half_sitting, &mass, &com);
   EXPECT_NEAR(mass, 62.4, 0.05);
   EXPECT_NEAR(r.mass(), mass, 1e-9);
-  EXPECT_NEAR((r.com() - com).norm(), 0.0, 1e-9);
+  EXPECT_NEAR((s.com() - com).norm(), 0.0, 1e-9);
   EXPECT_NEAR(com.z(), 0.86, 0.03);  // about 0.86 m above the soles (REFERENCES.md)
 }
 
@@ -183,8 +184,9 @@ TEST(RobotModelTest, StaticZmpIsTheComProjectionAndTranslationFollowsTheCartTabl
   PostureRates rates;
   rates.qd = rates.qdd = Eigen::VectorXd::Zero(r.num_joints());
   Eigen::Vector3d moment, force;
-  r.required_wrench(p, rates, &moment, &force);
-  const Eigen::Vector3d com = r.com();
+  RobotState s(r);
+  s.required_wrench(p, rates, &moment, &force);
+  const Eigen::Vector3d com = s.com();
   EXPECT_NEAR(force.z(), 58.0 * 9.81, 1e-9);
   EXPECT_NEAR(std::hypot(force.x(), force.y()), 0.0, 1e-9);
   const Eigen::Vector2d zmp = zmp_of_wrench(moment, force);
@@ -192,7 +194,7 @@ TEST(RobotModelTest, StaticZmpIsTheComProjectionAndTranslationFollowsTheCartTabl
   EXPECT_NEAR(zmp.y(), com.y(), 1e-9);
   // The whole body accelerating as one rigid body: x_zmp = x - z a_x / (g + a_z), the cart-table.
   rates.vd_WB = Eigen::Vector3d(1.5, -0.7, 0.8);
-  r.required_wrench(p, rates, &moment, &force);
+  s.required_wrench(p, rates, &moment, &force);
   const Eigen::Vector2d moving = zmp_of_wrench(moment, force);
   EXPECT_NEAR(moving.x(), com.x() - com.z() * 1.5 / (9.81 + 0.8), 1e-9);
   EXPECT_NEAR(moving.y(), com.y() - com.z() * -0.7 / (9.81 + 0.8), 1e-9);
@@ -208,19 +210,111 @@ TEST(RobotModelTest, PointJacobianMatchesFiniteDifferences) {
     p.q[i] = std::clamp(u(rng), r.joints()[i].lower, r.joints()[i].upper);
   const int hand = r.require_link("RARM_LINK6");
   const Eigen::Vector3d station(0.01, 0.02, -0.05);
-  r.set_posture(p);
-  const Eigen::MatrixXd J = r.point_jacobian(hand, station);
-  const Eigen::Vector3d p0 = r.link_pose(hand) * station;
+  RobotState s(r, p);
+  const Eigen::MatrixXd J = s.point_jacobian(hand, station);
+  const Eigen::Vector3d p0 = s.link_pose(hand) * station;
   const double h = 1e-6;
   for (int j = 0; j < r.num_joints(); ++j) {
     Posture q = p;
     q.q[j] += h;
-    r.set_posture(q);
-    const Eigen::Vector3d d = (r.link_pose(hand) * station - p0) / h;
+    s.set_posture(q);
+    const Eigen::Vector3d d = (s.link_pose(hand) * station - p0) / h;
     EXPECT_LT((d - J.col(6 + j)).norm(), 1e-5) << r.joints()[j].name;
   }
   // Base linear velocity moves every point one for one.
   EXPECT_LT((J.block<3, 3>(0, 3) - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+}
+
+// Random postures of the project's robot within its joint limits, the root moved and turned.
+std::vector<Posture> random_postures(const RobotModel& r, int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-0.5, 0.5);
+  std::vector<Posture> out;
+  for (int k = 0; k < n; ++k) {
+    Posture p = r.zero_posture();
+    for (int i = 0; i < r.num_joints(); ++i)
+      p.q[i] = std::clamp(u(rng), r.joints()[i].lower, r.joints()[i].upper);
+    p.X_WB = Eigen::Translation3d(u(rng), u(rng), 0.7 + u(rng)) *
+             Eigen::AngleAxisd(2 * u(rng), Eigen::Vector3d::UnitZ());
+    out.push_back(p);
+  }
+  return out;
+}
+
+std::map<std::string, double> joint_values(const RobotModel& r, const Posture& p) {
+  std::map<std::string, double> q;
+  for (int i = 0; i < r.num_joints(); ++i) q[r.joints()[i].name] = p.q[i];
+  return q;
+}
+
+// The model is immutable and shared (copies are one description); a posture is a state's. Two
+// states of one model hold two postures at once: each gives its own posture's CoM, checked
+// against urdfdom's kinematics without Simbody (1e-9 m), unchanged by what the other (or a copy
+// of it) does.
+TEST(RobotStateTest, StatesOfOneModelHoldTheirOwnPostures) {
+  const RobotModel r = RobotModel::load(kRobot);
+  const RobotModel shared = r;
+  EXPECT_TRUE(shared.same_as(r));
+  EXPECT_FALSE(RobotModel::load(kRobot).same_as(r));
+  const std::vector<Posture> p = random_postures(r, 3, 21);
+  RobotState a(r, p[0]);
+  RobotState b(shared, p[1]);
+  double mass;
+  Eigen::Vector3d com0, com1;
+  urdf_mass_and_com(kRobot, p[0].X_WB, joint_values(r, p[0]), &mass, &com0);
+  urdf_mass_and_com(kRobot, p[1].X_WB, joint_values(r, p[1]), &mass, &com1);
+  EXPECT_NEAR((a.com() - com0).norm(), 0.0, 1e-9);
+  EXPECT_NEAR((b.com() - com1).norm(), 0.0, 1e-9);
+  EXPECT_GT((com0 - com1).norm(), 0.05);  // the two postures are apart
+  const Eigen::Vector3d a_before = a.com();
+  const int hand = r.require_link("LARM_LINK6");
+  const Eigen::Isometry3d hand_before = a.link_pose(hand);
+  RobotState c = a;  // a copy is a state of its own
+  c.set_posture(p[2]);
+  b.set_posture(p[2]);
+  EXPECT_EQ(a.com(), a_before);
+  EXPECT_TRUE(a.link_pose(hand).isApprox(hand_before, 0.0));
+  EXPECT_EQ(c.com(), b.com());
+  EXPECT_GT((c.com() - a.com()).norm(), 0.05);
+  // A posture of the wrong size is named, and the state keeps its posture.
+  Posture wrong = p[2];
+  wrong.q.resize(3);
+  EXPECT_THROW(a.set_posture(wrong), InputError);
+  EXPECT_EQ(a.com(), a_before);
+}
+
+// Two threads, each with its own state of one shared model, compute the CoM and a hand's pose
+// of 200 postures each: the same to the bit as one state computing them in turn.
+TEST(RobotStateTest, ThreadsShareOneModel) {
+  const RobotModel r = RobotModel::load(kRobot);
+  const int hand = r.require_link("RARM_LINK6");
+  const std::vector<Posture> p = random_postures(r, 400, 22);
+  std::vector<Eigen::Vector3d> com_seq(p.size()), hand_seq(p.size());
+  {
+    RobotState s(r);
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      s.set_posture(p[k]);
+      com_seq[k] = s.com();
+      hand_seq[k] = s.link_pose(hand).translation();
+    }
+  }
+  std::vector<Eigen::Vector3d> com_par(p.size()), hand_par(p.size());
+  auto work = [&](std::size_t from, std::size_t to) {
+    RobotState s(r);
+    for (std::size_t k = from; k < to; ++k) {
+      s.set_posture(p[k]);
+      com_par[k] = s.com();
+      hand_par[k] = s.link_pose(hand).translation();
+    }
+  };
+  std::thread t1(work, 0, p.size() / 2), t2(work, p.size() / 2, p.size());
+  t1.join();
+  t2.join();
+  int differ = 0;
+  for (std::size_t k = 0; k < p.size(); ++k)
+    differ += (com_par[k] != com_seq[k]) + (hand_par[k] != hand_seq[k]);
+  EXPECT_EQ(differ, 0);
+  EXPECT_GT((com_seq[0] - com_seq[1]).norm(), 1e-3);
 }
 
 TEST(RobotModelTest, BadUrdfsAreNamed) {

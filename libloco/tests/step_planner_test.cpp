@@ -165,12 +165,12 @@ TEST_F(PlannerTest, TheKneesEffortLimitsBoundTheLowestPosture) {
   EXPECT_NEAR(p.level(p.levels(), 0).waist_height, z_std - p.waist_drop(), 1e-12);
   // The knee's static torque in single support, from the whole weight at the CoM's x.
   const auto share = [&](double drop) {
-    model.set_posture(
-        g.balanced_posture(z_std - drop, {{q.chest_pitch_joint, q.lowest_chest_pitch_rad}}));
+    const RobotState at(
+        model, g.balanced_posture(z_std - drop, {{q.chest_pitch_joint, q.lowest_chest_pitch_rad}}));
     const int knee = model.require_joint("L_KNEE");
     const Eigen::Vector3d k =
-        model.link_pose(model.require_link(model.joints()[knee].child_link)).translation();
-    return model.mass() * 9.81 * std::abs(model.com().x() - k.x()) / model.joints()[knee].effort;
+        at.link_pose(model.require_link(model.joints()[knee].child_link)).translation();
+    return model.mass() * 9.81 * std::abs(at.com().x() - k.x()) / model.joints()[knee].effort;
   };
   EXPECT_NEAR(share(p.waist_drop()), q.knee_effort_share, 0.01);
   EXPECT_GT(share(p.waist_drop() + 0.02), q.knee_effort_share);

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -71,6 +72,8 @@ void write_pattern_csv(const std::string& path, const loco::Pattern& pattern, in
   if (detail.multibody && detail.multibody->zmp.size() != pattern.samples.size())
     throw std::logic_error("pattern.csv: the multibody ZMP is not the pattern's");
   CsvWriter csv(pattern_columns(detail.model, detail.multibody != nullptr), detail.model ? 9 : 7);
+  std::optional<loco::RobotState> state;
+  if (detail.model) state.emplace(*detail.model);
   for (std::size_t i = 0; i < pattern.samples.size(); ++i) {
     if (i % static_cast<std::size_t>(every) != 0 && i + 1 != pattern.samples.size()) continue;
     const loco::PatternSample& s = pattern.samples[i];
@@ -90,13 +93,13 @@ void write_pattern_csv(const std::string& path, const loco::Pattern& pattern, in
                                s.com_error.x(),
                                s.com_error.y()};
     if (detail.model) {
-      loco::RobotModel& model = *detail.model;
+      const loco::RobotModel& model = *detail.model;
       const Eigen::Quaterniond q(s.posture.X_WB.linear());
       const Eigen::Vector3d b = s.posture.X_WB.translation();
       for (const double v : {b.x(), b.y(), b.z(), q.x(), q.y(), q.z(), q.w()}) row.push_back(v);
       for (int j = 0; j < model.num_joints(); ++j) row.push_back(s.posture.q[j]);
-      model.set_posture(s.posture);
-      const Eigen::Vector3d c = model.com();
+      state->set_posture(s.posture);
+      const Eigen::Vector3d c = state->com();
       const double g = detail.gravity;
       for (const double v : {c.x(), c.y(), c.z(),
                              loco::cart_table_zmp(s.com_plan.x[0], s.com_plan.x[2], s.z, s.zdd, g),

@@ -177,7 +177,8 @@ void GateSimOptions::validate() const {
   physics.validate();
 }
 
-void apply_robot_config(const loco::RobotConfig& c, loco::RobotModel& model, GateSimOptions* o) {
+void apply_robot_config(const loco::RobotConfig& c, const loco::RobotModel& model,
+                        GateSimOptions* o) {
   c.check(model);
   c.apply(&o->pattern);
   c.apply(&o->planner);
@@ -190,9 +191,9 @@ void apply_robot_config(const loco::RobotConfig& c, loco::RobotModel& model, Gat
   if (c.camera_vfov_deg > 0) o->camera.vfov_deg = c.camera_vfov_deg;
   o->pattern.camera_vfov_rad = o->camera.vfov_deg * M_PI / 180;
   // The stereo head: the right camera's frame in the left's, with every joint at 0.
-  model.set_posture(model.zero_posture());
-  const Eigen::Isometry3d X_LR = model.link_pose(model.require_link(c.camera_left_link)).inverse() *
-                                 model.link_pose(model.require_link(c.camera_right_link));
+  const loco::RobotState zero(model);
+  const Eigen::Isometry3d X_LR = zero.link_pose(model.require_link(c.camera_left_link)).inverse() *
+                                 zero.link_pose(model.require_link(c.camera_right_link));
   const Eigen::Vector3d p = X_LR.translation();
   const double turn = Eigen::AngleAxisd(X_LR.linear()).angle();
   FieldErrors e;
@@ -309,10 +310,10 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
   };
 
   // The robot's own estimate: legs + IMU, with vision (ekf) and without (ekf_odometry), fed with
-  // the sensors as the physics goes on; a model of its own for the kinematics.
-  loco::RobotModel kin_model = loco::RobotModel::load(m.urdf);
-  const estimate::LegKinematics kin(kin_model, o.pattern.left_leg, o.pattern.right_leg);
-  const int camera_link = kin_model.require_link(o.camera_link);
+  // the sensors as the physics goes on; a state of its own for the kinematics.
+  const estimate::LegKinematics kin(*m.model, o.pattern.left_leg, o.pattern.right_leg);
+  loco::RobotState kin_state(*m.model);
+  const int camera_link = m.model->require_link(o.camera_link);
   estimate::EkfOptions eo = o.estimator;
   eo.gyro_noise_density = po.sensors.gyro_noise_density;
   eo.gyro_random_walk = po.sensors.gyro_random_walk;
@@ -345,11 +346,11 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
       }
     }
     if (!S.empty()) {
-      loco::Posture p = kin_model.zero_posture();
+      loco::Posture p = m.model->zero_posture();
       p.X_WB = Eigen::Isometry3d::Identity();
       p.q = S.back().joints;
-      kin_model.set_posture(p);
-      X_BC = kin_model.link_pose(camera_link);
+      kin_state.set_posture(p);
+      X_BC = kin_state.link_pose(camera_link);
     }
   };
   const bool on_estimate = o.pose_source != PoseSource::kTruth;

@@ -778,12 +778,12 @@ TEST(OtherRobotTest, Jvrc1sConfigurationGivesItsCamerasAndViewControl) {
   const loco::Silhouette sil = loco::silhouette(model, g.standard_posture(), 0.0);
   EXPECT_NEAR(o.pattern.standard_height_m, sil.height + 0.15, 0.005 + 1e-9);
   loco::Posture p = g.standard_posture();
-  model.set_posture(p);
+  loco::RobotState at(model, p);
   const int camera = model.require_link("lcamera");
-  const double Hc = model.link_pose(camera).translation().z();
+  const double Hc = at.link_pose(camera).translation().z();
   g.apply_view_control(&p, 0.0);
-  model.set_posture(p);
-  const Eigen::Vector3d axis = model.link_pose(camera).linear().col(2);
+  at.set_posture(p);
+  const Eigen::Vector3d axis = at.link_pose(camera).linear().col(2);
   const double pitch = std::atan2(-axis.z(), std::hypot(axis.x(), axis.y()));
   const loco::ViewDirection v =
       loco::view_direction(o.pattern.standard_height_m, Hc, o.pattern.camera_vfov_rad);

@@ -349,9 +349,9 @@ TEST(PhysicsTest, Jvrc1StandsInHalfSitting) {
                                                              {"WAIST_P", 0.13}}) {
     p.q[model.require_joint(name)] = v;
   }
-  model.set_posture(p);
+  const loco::RobotState at(model, p);
   const double sole_z =
-      (model.link_pose(model.require_link("R_ANKLE_P_S")) * Eigen::Vector3d(0.030, -0.001, -0.108))
+      (at.link_pose(model.require_link("R_ANKLE_P_S")) * Eigen::Vector3d(0.030, -0.001, -0.108))
           .z();
   p.X_WB.translation().z() -= sole_z;
   loco::Pattern standing;

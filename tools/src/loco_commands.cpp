@@ -41,7 +41,7 @@ RobotConfig robot_config_for(const std::string& path, const RobotModel& model) {
 
 // The configuration into the generator's options; for a robot given by one (`given`), H of the
 // view control is its standard posture's height (the project's robot keeps the paper's 1.5 m).
-void apply_config(const RobotConfig& c, bool given, RobotModel& model, PatternOptions* o) {
+void apply_config(const RobotConfig& c, bool given, const RobotModel& model, PatternOptions* o) {
   if (given) {
     c.apply(o, model);
   } else {

@@ -15,15 +15,17 @@ class LegKinematics {
  public:
   /// The legs as the pattern generator reads them (LLEG_ and RLEG_ joints, their SOLE frames).
   /// @throws InputError naming what the model lacks.
-  explicit LegKinematics(loco::RobotModel& model);
+  explicit LegKinematics(const loco::RobotModel& model);
   /// Any robot's legs (loco::RobotConfig's): six joints each and the sole frame.
-  LegKinematics(loco::RobotModel& model, const loco::LegJoints& left, const loco::LegJoints& right);
+  LegKinematics(const loco::RobotModel& model, const loco::LegJoints& left,
+                const loco::LegJoints& right);
   /// Both soles in the root frame for the joint angles q (the model's joint order).
-  /// @throws InputError when q has the wrong size.
+  /// @throws InputError when q has the wrong size. Not for two threads at once (copies are).
   SolesInBase soles(const Eigen::VectorXd& q) const;
 
  private:
-  loco::RobotModel& model_;
+  loco::RobotModel model_;
+  mutable loco::RobotState state_;  //!< scratch: the posture of the last soles()
   loco::LegGeometry legs_[2];
 };
 

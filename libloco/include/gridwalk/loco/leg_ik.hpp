@@ -43,12 +43,12 @@ struct NumericalIkOptions {
 /// Reads a leg whose joints are named <prefix>HIP_Y, HIP_R, HIP_P, KNEE, ANKLE_P, ANKLE_R and
 /// whose sole frame is <prefix>SOLE (e.g. prefix "LLEG_"), built as the analytic IK needs.
 /// @throws InputError naming the missing joint or the part of the structure that does not fit.
-LegGeometry read_leg(RobotModel& model, const std::string& prefix);
+LegGeometry read_leg(const RobotModel& model, const std::string& prefix);
 
 /// Reads any leg: six joints from the root to the foot, in that order (the fourth the knee),
 /// and the sole frame: X_LinkSole in sole_link. Analytic where the structure allows it.
 /// @throws InputError naming `what` and the joint or link that is missing or not on one chain.
-LegGeometry read_leg(RobotModel& model, const std::array<std::string, 6>& joints,
+LegGeometry read_leg(const RobotModel& model, const std::array<std::string, 6>& joints,
                      const std::string& sole_link, const Eigen::Isometry3d& X_LinkSole,
                      const std::string& what);
 
@@ -56,17 +56,19 @@ LegGeometry read_leg(RobotModel& model, const std::array<std::string, 6>& joints
 /// Returns false, with `why` naming the problem (out of reach by how much, or which joint leaves
 /// its limits and by how much), when there is no solution within the limits; q is then the
 /// unclamped solution (or the nearest stretched one when out of reach). Numerical where the leg
-/// is not analytic (which sets the model's posture).
-bool solve_leg(const LegGeometry& leg, RobotModel& model, const Eigen::Isometry3d& X_WRoot,
+/// is not analytic, in `work` (its posture is changed; the analytic solution only reads its
+/// model).
+bool solve_leg(const LegGeometry& leg, RobotState& work, const Eigen::Isometry3d& X_WRoot,
                const Eigen::Isometry3d& X_WSole, std::array<double, 6>* q, std::string* why);
 /// The closed form (the leg must be analytic).
 bool solve_leg_analytic(const LegGeometry& leg, const RobotModel& model,
                         const Eigen::Isometry3d& X_WRoot, const Eigen::Isometry3d& X_WSole,
                         std::array<double, 6>* q, std::string* why);
-/// Damped least squares from leg.seed, limits checked at the end as the closed form does.
-bool solve_leg_numerical(const LegGeometry& leg, RobotModel& model,
-                         const Eigen::Isometry3d& X_WRoot, const Eigen::Isometry3d& X_WSole,
-                         std::array<double, 6>* q, std::string* why,
+/// Damped least squares from leg.seed, limits checked at the end as the closed form does; the
+/// kinematics computed in `work` (its posture is changed).
+bool solve_leg_numerical(const LegGeometry& leg, RobotState& work, const Eigen::Isometry3d& X_WRoot,
+                         const Eigen::Isometry3d& X_WSole, std::array<double, 6>* q,
+                         std::string* why,
                          const NumericalIkOptions& options = NumericalIkOptions());
 
 }  // namespace gridwalk::loco

@@ -117,34 +117,34 @@ class PatternGenerator {
   /// Reads the legs (options.left_leg, right_leg, see read_leg) and the standard walking
   /// posture.
   /// @throws InputError when the model lacks what the generator needs.
-  PatternGenerator(RobotModel& model, const PatternOptions& options = PatternOptions());
+  PatternGenerator(const RobotModel& model, const PatternOptions& options = PatternOptions());
 
   /// @throws InputError naming the step (and the time) when a foot pose is out of reach or needs
   /// a joint beyond its limits, or when the plan names a joint the robot does not have.
   /// With `from`, the plan continues that pattern at that sample: its start soles, height and
   /// posture are the sample's (the plan's are ignored), its times are absolute, and its steps are
   /// those after the sample; multibody passes are not run.
-  Pattern generate(const WalkPlan& plan, const Continuation* from = nullptr);
+  Pattern generate(const WalkPlan& plan, const Continuation* from = nullptr) const;
 
   /// The standard walking posture: arms a little out, knees bent so that the robot is about
   /// 1.5 m high (HRP-2's 0.75 m x 1.5 m), feet under the hips, standing at the origin.
-  Posture standard_posture();
+  Posture standard_posture() const;
   /// z_c (the mass point's height) of the standard posture [m].
-  double standard_waist_height();
+  double standard_waist_height() const;
   /// The top of the collision geometry in the standard posture, the neck straight [m] (0 where
   /// the robot has none): the robot's height, H of the view control (eq. 8 - 10) for a robot
   /// given by its configuration.
-  double standard_posture_height();
+  double standard_posture_height() const;
   /// Standing at the origin with the soles under the hips: the standard upper body with `upper`
   /// over it, the waist placed so that the CoM is at `waist_height` right above the mid-soles
   /// point (as CoM compensation keeps it). @throws InputError naming the leg and joint when the
   /// height is out of reach.
-  Posture balanced_posture(double waist_height, const std::map<std::string, double>& upper);
+  Posture balanced_posture(double waist_height, const std::map<std::string, double>& upper) const;
   /// How far sideways past its hip's standard place a swing sole can land, with the waist (of
   /// the balanced posture at `waist_height`) halfway between the soles, within the legs' reach
   /// and joint limits [m] (the smaller over the two legs; 0 when the soles' standard places are
   /// out of reach). Bisection to 1 mm.
-  double lateral_reach(double waist_height);
+  double lateral_reach(double waist_height) const;
   /// The neck as view control sets it while walking (eq. 8 - 10): its pitch from the camera's
   /// height `camera_height_m`, the chest's pitch in `q` and the camera's mounting pitch, nodded
   /// down by `nod` (0 to 1) of view_nod_rad, and its yaw undoing the chest's twist; within the
@@ -152,7 +152,7 @@ class PatternGenerator {
   /// Nothing changes where the robot has no such neck or camera.
   void apply_view_control(Eigen::VectorXd* q, double camera_height_m, double nod) const;
   /// The same for a whole posture, the camera's height from its kinematics.
-  void apply_view_control(Posture* posture, double nod);
+  void apply_view_control(Posture* posture, double nod) const;
   /// The upper-body joints of the standard walking posture.
   const std::map<std::string, double>& standard_upper() const { return standard_upper_; }
   const SoleShape& sole() const { return sole_; }
@@ -161,12 +161,15 @@ class PatternGenerator {
   const LegGeometry& right_leg() const { return right_; }
   /// How far the camera's optical axis (z) looks down with every joint at 0 [rad].
   double camera_mount_pitch() const { return view_mount_pitch_; }
-  RobotModel& model() { return model_; }
+  const RobotModel& model() const { return model_; }
 
  private:
   Posture posture_at(double waist_z, const Eigen::Vector3d& left, const Eigen::Vector3d& right,
-                     const std::map<std::string, double>& upper, std::string* why);
-  RobotModel& model_;
+                     const std::map<std::string, double>& upper, std::string* why) const;
+  RobotModel model_;
+  /// The generator's own kinematics (its legs' numerical IK, the CoM of its postures): scratch,
+  /// so one generator is not for two threads at once (copies are).
+  mutable RobotState state_;
   PatternOptions options_;
   LegGeometry left_, right_;
   SoleShape sole_;
@@ -188,7 +191,7 @@ struct MultibodyZmp {
   double error_max_m = 0;  //!< against the planned ZMP
   double min_margin_m = 0;
 };
-MultibodyZmp multibody_zmp(RobotModel& model, const Pattern& pattern, const SoleShape& sole);
+MultibodyZmp multibody_zmp(const RobotModel& model, const Pattern& pattern, const SoleShape& sole);
 
 /// Signed distance from p to the edges of the convex support polygon of the sample [m].
 double support_margin(const PatternSample& s, const SoleShape& sole, const Eigen::Vector2d& p);

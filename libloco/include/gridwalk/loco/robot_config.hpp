@@ -61,7 +61,7 @@ struct RobotConfig {
   /// ... and H of the view control (eq. 8 - 10, the robot's height) the standard posture's top
   /// for `model`, to a centimetre (1.50 m for the project's robot, the default; 1.65 m for
   /// JVRC-1).
-  void apply(PatternOptions* pattern, RobotModel& model) const;
+  void apply(PatternOptions* pattern, const RobotModel& model) const;
   void apply(PlannerOptions* planner) const;
 };
 

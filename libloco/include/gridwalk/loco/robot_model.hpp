@@ -43,7 +43,14 @@ struct PostureRates {
   Eigen::VectorXd qdd;
 };
 
-/// One model serves the planner and the simulator. Not thread-safe: it keeps one Simbody state.
+class RobotState;
+
+/// A humanoid as its URDF describes it: joints, links, masses, collision geometry, and the
+/// Simbody multibody system that computes its kinematics and dynamics. Immutable once loaded;
+/// copies share one description, so one model serves the planner, the generator, the estimator
+/// and the simulator, from any number of threads. A posture and what follows from it (link poses,
+/// the CoM, Jacobians) live in a RobotState, one per user (as Pinocchio's Model and Data, or
+/// Drake's System and Context).
 class RobotModel {
  public:
   /// @throws InputError naming the file and what is wrong (unreadable, not URDF, unsupported
@@ -51,8 +58,10 @@ class RobotModel {
   static RobotModel load(const std::string& urdf_path);
   static RobotModel from_string(const std::string& urdf_xml, const std::string& source);
 
-  RobotModel(RobotModel&&) noexcept;
-  RobotModel& operator=(RobotModel&&) noexcept;
+  RobotModel(const RobotModel&) = default;
+  RobotModel& operator=(const RobotModel&) = default;
+  RobotModel(RobotModel&&) noexcept = default;
+  RobotModel& operator=(RobotModel&&) noexcept = default;
   ~RobotModel();
 
   const std::string& name() const;
@@ -82,10 +91,35 @@ class RobotModel {
 
   /// A posture with every joint at 0 (clamped into its limits) and the root at the origin.
   Posture zero_posture() const;
+  /// Whether two models share one description (copies of one loaded model).
+  bool same_as(const RobotModel& other) const { return impl_ == other.impl_; }
 
-  // --- kinematics (Simbody) --------------------------------------------------------------
-  /// Sets the posture; the queries below refer to it.
+ private:
+  friend class RobotState;
+  struct Impl;
+  explicit RobotModel(std::shared_ptr<const Impl> impl);
+  std::shared_ptr<const Impl> impl_;
+};
+
+/// A posture of one robot and its kinematics (a Simbody state realized to positions): what a
+/// user of the model changes. Copyable; each copy is independent. Not for two threads at once
+/// (give each its own).
+class RobotState {
+ public:
+  /// At the model's zero posture.
+  explicit RobotState(const RobotModel& model);
+  RobotState(const RobotModel& model, const Posture& posture);
+  RobotState(const RobotState& other);
+  RobotState& operator=(const RobotState& other);
+  RobotState(RobotState&&) noexcept;
+  RobotState& operator=(RobotState&&) noexcept;
+  ~RobotState();
+
+  const RobotModel& model() const { return model_; }
+  /// @throws InputError when the posture's joint count is not the model's.
   void set_posture(const Posture& posture);
+  const Posture& posture() const { return posture_; }
+  /// The link's frame in the world at the posture.
   Eigen::Isometry3d link_pose(int link) const;
   /// Centre of mass in the world frame [m].
   Eigen::Vector3d com() const;
@@ -93,16 +127,17 @@ class RobotModel {
   /// n).
   Eigen::MatrixXd point_jacobian(int link, const Eigen::Vector3d& p_L) const;
 
-  // --- inverse dynamics (Simbody) --------------------------------------------------------
-  /// The wrench the environment must apply to the robot (about the world origin, in the world
-  /// frame: moment, force) to produce these accelerations under gravity g along -z.
+  /// Inverse dynamics: sets the posture and its rates, and gives the wrench the environment must
+  /// apply to the robot (about the world origin, in the world frame: moment, force) to produce
+  /// these accelerations under gravity g along -z.
   void required_wrench(const Posture& posture, const PostureRates& rates, Eigen::Vector3d* moment_W,
                        Eigen::Vector3d* force_W, double gravity = 9.81);
 
  private:
-  struct Impl;
-  explicit RobotModel(std::unique_ptr<Impl> impl);
-  std::unique_ptr<Impl> impl_;
+  struct Data;
+  RobotModel model_;
+  Posture posture_;
+  std::unique_ptr<Data> data_;
 };
 
 /// The project's own robot (datasets/robot/gridwalker.urdf): $GRIDWALK_ROBOT_URDF if set, else the

@@ -17,6 +17,8 @@ struct Silhouette {
 
 /// The bounding extents of every collision box of the model at `posture`, in the frame of the
 /// heading `yaw` (rotation about the world z axis) through the root link's origin.
-Silhouette silhouette(RobotModel& model, const Posture& posture, double yaw);
+Silhouette silhouette(const RobotModel& model, const Posture& posture, double yaw);
+/// The same at the state's posture (no kinematics computed again).
+Silhouette silhouette(const RobotState& state, double yaw);
 
 }  // namespace gridwalk::loco

@@ -198,7 +198,7 @@ class StepPlanner {
  public:
   /// Builds the posture family from the robot (silhouettes of every level).
   /// @throws InputError on bad options or a level the robot cannot stand in.
-  StepPlanner(PatternGenerator& generator, const PlannerOptions& options = PlannerOptions());
+  StepPlanner(const PatternGenerator& generator, const PlannerOptions& options = PlannerOptions());
 
   /// The steps from `state` on, through the planning space of `space`.
   StepPlan plan(const PlannerState& state, const FreeSpaceGrid& space) const;
@@ -265,7 +265,7 @@ class StepPlanner {
   void find_block(const SliceProfile& profile, double x_from, double x_to, LateralPath* path) const;
   std::string blocked_reason(const LateralPath& path) const;
   // waist_drop_ and lowest_limit_ (see PlannerOptions::knee_effort_share).
-  void limit_waist_drop(PatternGenerator& generator, double z_std);
+  void limit_waist_drop(const PatternGenerator& generator, double z_std);
   PlannerOptions options_;
   std::vector<PostureLevel> table_;  // (levels + 1)^2, duck major
   double front_ = 0, back_ = 0;

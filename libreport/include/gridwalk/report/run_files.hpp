@@ -73,7 +73,7 @@ std::vector<std::string> pattern_columns(const loco::RobotModel* model = nullptr
 
 /// What gridwalk pattern adds to pattern.csv (see pattern_columns).
 struct PatternDetail {
-  loco::RobotModel* model = nullptr;  //!< the whole body's columns (its posture is changed)
+  const loco::RobotModel* model = nullptr;  //!< the whole body's columns
   const loco::MultibodyZmp* multibody = nullptr;
   double gravity = 9.81;
 };

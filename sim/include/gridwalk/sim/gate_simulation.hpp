@@ -177,7 +177,7 @@ struct GateSimResult {
 /// posture's height plus 0.15 m, to a centimetre (1.65 m for the project's robot).
 /// @throws InputError naming the field when the cameras are not a rectified pair (the right
 /// one beside the left along its x axis, both looking the same way).
-void apply_robot_config(const loco::RobotConfig& config, loco::RobotModel& model,
+void apply_robot_config(const loco::RobotConfig& config, const loco::RobotModel& model,
                         GateSimOptions* options);
 
 /// The map's cells that count as free for the movable space: observed at least
