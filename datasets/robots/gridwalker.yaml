@@ -17,3 +17,6 @@ folded_arms: {LARM_SHOULDER_R: 0.0, RARM_SHOULDER_R: 0.0, LARM_SHOULDER_P: 0.0, 
 lowest: {waist_drop: 0.24, chest_pitch: 0.85}
 # Joint servo gains: legs, and trunk, neck and arms [N m/rad, N m s/rad].
 servo: {kp_leg: 10000, kd_leg: 100, kp_body: 600, kd_body: 12}
+# The physics' ankle stabilizer: the trunk's tilt [rad/rad] and its rate [rad s/rad] fed back to
+# the stance ankles.
+stabilizer: {gain: 0.5, damping: 0.05}

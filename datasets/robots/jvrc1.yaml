@@ -16,9 +16,14 @@ standard_upper: {L_SHOULDER_R: 0.2, R_SHOULDER_R: -0.2, L_ELBOW_P: -0.3, R_ELBOW
 folded_arms: {L_SHOULDER_R: 0.0, R_SHOULDER_R: 0.0, L_SHOULDER_P: 0.0, R_SHOULDER_P: 0.0}
 # The lowest posture asked for; the planner takes the mass point down only as far as the knees'
 # 100 N m allow (about 0.04 m). The trunk bends 0.2 rad at most: in physics (gridwalk walk
-# --steps datasets/walks/jvrc1_duck_walk.yaml) JVRC-1 falls bending its waist 0.3 rad or more
-# over a step, even at its standard height (its upper body is half its mass).
+# --steps datasets/walks/jvrc1_duck_walk.yaml) JVRC-1 bending its waist 0.3 or 0.5 rad over a
+# step walks with the CoP at its soles' edges (its upper body is half its mass).
 lowest: {waist_drop: 0.24, chest_pitch: 0.2}
 servo: {kp_leg: 10000, kd_leg: 100, kp_body: 600, kd_body: 12}
+# The ankle stabilizer damps the trunk's tilt three times as much as the project's robot's: at
+# 0.05 rad s/rad JVRC-1's roll grows step by step (to 4.8 deg in its duck walk, then it rolls out
+# over the outer edge of a sole); at 0.15 its flat walk keeps the CoP 25 mm inside the sole
+# brick (gridwalk walk --steps datasets/walks/jvrc1_flat_walk.yaml, README "Other robots").
+stabilizer: {gain: 0.5, damping: 0.15}
 # Its feet are meshes: the contact bricks, 0.2 x 0.08 m, their bottom at the sole frames.
 soles: {half_size: [0.10, 0.04, 0.01]}

@@ -67,6 +67,8 @@ RobotConfig RobotConfig::defaults() {
   c.kd_leg = 100;
   c.kp_body = 600;
   c.kd_body = 12;
+  c.stabilizer_gain = 0.5;
+  c.stabilizer_damping = 0.05;
   return c;
 }
 
@@ -93,7 +95,7 @@ RobotConfig RobotConfig::parse(const std::string& text, const std::string& sourc
     const std::string where = "robot configuration " + source;
     const Node n(root, where,
                  {"robot", "legs", "cameras", "trunk", "neck", "standard_upper", "folded_arms",
-                  "lowest", "servo", "soles"});
+                  "lowest", "servo", "stabilizer", "soles"});
     if (n.has("legs")) {
       const Node legs(root["legs"], where + ": legs", {"left", "right"});
       c.left_leg = leg_of(legs, "left", c.left_leg);
@@ -167,6 +169,11 @@ RobotConfig RobotConfig::parse(const std::string& text, const std::string& sourc
       c.kd_leg = s.positive("kd_leg", c.kd_leg);
       c.kp_body = s.positive("kp_body", c.kp_body);
       c.kd_body = s.positive("kd_body", c.kd_body);
+    }
+    if (n.has("stabilizer")) {
+      const Node s(root["stabilizer"], where + ": stabilizer", {"gain", "damping"});
+      c.stabilizer_gain = s.positive("gain", c.stabilizer_gain);
+      c.stabilizer_damping = s.positive("damping", c.stabilizer_damping);
     }
   } catch (const YAML::Exception& e) {
     throw InputError("robot configuration " + source + ": line " + std::to_string(e.mark.line + 1) +

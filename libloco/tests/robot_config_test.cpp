@@ -33,6 +33,8 @@ TEST(RobotConfigTest, TheProjectsFileIsTheDefaults) {
   EXPECT_EQ(f.folded_arms, d.folded_arms);
   EXPECT_EQ(f.lowest_waist_drop_m, d.lowest_waist_drop_m);
   EXPECT_EQ(f.kp_leg, d.kp_leg);
+  EXPECT_EQ(f.stabilizer_gain, d.stabilizer_gain);
+  EXPECT_EQ(f.stabilizer_damping, d.stabilizer_damping);
   RobotModel model = RobotModel::load(default_robot_path());
   EXPECT_NO_THROW(f.check(model));
   PatternOptions with_height;
@@ -142,6 +144,8 @@ TEST(RobotConfigTest, BadFilesAreNamed) {
   EXPECT_NE(e.find("arms: unknown key"), std::string::npos) << e;
   e = error_of("servo: {kp_leg: -1}\n", nullptr);
   EXPECT_NE(e.find("servo.kp_leg = -1"), std::string::npos) << e;
+  e = error_of("stabilizer: {damping: 0}\n", nullptr);
+  EXPECT_NE(e.find("stabilizer.damping = 0"), std::string::npos) << e;
   e = error_of("legs: [", nullptr);
   EXPECT_NE(e.find("test.yaml: not YAML"), std::string::npos) << e;
   try {

@@ -3,6 +3,8 @@
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/distance.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -209,6 +211,56 @@ struct WalkSimulator::Impl {
     *support = s[k].support;
   }
 };
+
+namespace detail {
+namespace {
+
+Eigen::MatrixXd servo_step_matrix(const Eigen::MatrixXd& Minv, double h,
+                                  const std::vector<double>& kp, const std::vector<double>& kd) {
+  const Eigen::Index n = Minv.rows();
+  Eigen::MatrixXd A(n, n), B(n, n);  // h M^-1 Kp, h M^-1 Kd
+  for (Eigen::Index c = 0; c < n; ++c) {
+    A.col(c) = h * kp[static_cast<std::size_t>(c)] * Minv.col(c);
+    B.col(c) = h * kd[static_cast<std::size_t>(c)] * Minv.col(c);
+  }
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
+  Eigen::MatrixXd T(2 * n, 2 * n);  // (x, u) -> (x+, u+)
+  T.topLeftCorner(n, n) = I - h * A;
+  T.topRightCorner(n, n) = h * (I - B);
+  T.bottomLeftCorner(n, n) = -A;
+  T.bottomRightCorner(n, n) = I - B;
+  return T;
+}
+
+}  // namespace
+
+double servo_step_radius(const Eigen::MatrixXd& Minv, double h, const std::vector<double>& kp,
+                         const std::vector<double>& kd) {
+  const Eigen::EigenSolver<Eigen::MatrixXd> es(servo_step_matrix(Minv, h, kp, kd), false);
+  return es.eigenvalues().cwiseAbs().maxCoeff();
+}
+
+int stabilize_servo_gains(const Eigen::MatrixXd& Minv, double h, std::vector<double>* kp,
+                          std::vector<double>* kd) {
+  const Eigen::Index n = Minv.rows();
+  for (int round = 0; round < 50; ++round) {
+    const Eigen::EigenSolver<Eigen::MatrixXd> es(servo_step_matrix(Minv, h, *kp, *kd), true);
+    Eigen::Index worst;
+    const double radius = es.eigenvalues().cwiseAbs().maxCoeff(&worst);
+    if (radius <= 1 + 1e-9) return round;
+    // The mode's joint rates: the joints it moves by at least a third of the most.
+    const Eigen::VectorXd moved = es.eigenvectors().col(worst).tail(n).cwiseAbs();
+    const double most = moved.maxCoeff();
+    for (Eigen::Index j = 0; j < n; ++j) {
+      if (moved[j] < most / 3) continue;
+      (*kp)[static_cast<std::size_t>(j)] *= 0.8;
+      (*kd)[static_cast<std::size_t>(j)] *= 0.8;
+    }
+  }
+  return 50;
+}
+
+}  // namespace detail
 
 namespace {
 
@@ -832,8 +884,8 @@ void WalkSimulator::start(const loco::Pattern& pattern) {
     Eigen::MatrixXd Me(M.nrow(), M.ncol());
     for (int r = 0; r < M.nrow(); ++r)
       for (int c = 0; c < M.ncol(); ++c) Me(r, c) = M(r, c);
-    const Eigen::VectorXd M_inv_diag =
-        Me.ldlt().solve(Eigen::MatrixXd::Identity(Me.rows(), Me.cols())).diagonal();
+    const Eigen::MatrixXd M_inv = Me.ldlt().solve(Eigen::MatrixXd::Identity(Me.rows(), Me.cols()));
+    const Eigen::VectorXd M_inv_diag = M_inv.diagonal();
     const double tau_min = m.o.servo_time_constant_min_s, omega_max = m.o.servo_bandwidth_max;
     m.kp.resize(m.robot.joint.size());
     m.kd.resize(m.robot.joint.size());
@@ -844,6 +896,16 @@ void WalkSimulator::start(const loco::Pattern& pattern) {
       m.kp[j] = std::min(leg ? m.o.kp_leg : m.o.kp_body, inertia * omega_max * omega_max);
       m.kd[j] = std::min(leg ? m.o.kd_leg : m.o.kd_body, inertia / tau_min);
     }
+    // Stable together too, at the fixed step: light joints in a chain (JVRC-1's wrists and
+    // fingers) coupled through the mass matrix chattered, every other step at the effort limit.
+    const std::size_t n = m.robot.joint.size();
+    Eigen::MatrixXd M_inv_joints(n, n);
+    for (std::size_t a = 0; a < n; ++a)
+      for (std::size_t b = 0; b < n; ++b)
+        M_inv_joints(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) =
+            M_inv(static_cast<int>(m.robot.joint[a].getFirstUIndex(state)),
+                  static_cast<int>(m.robot.joint[b].getFirstUIndex(state)));
+    detail::stabilize_servo_gains(M_inv_joints, m.o.fixed_step_s, &m.kp, &m.kd);
   }
   m.base_q_index = m.robot.base.getFirstQIndex(state);
   m.joint_q.resize(m.robot.joint.size());
@@ -1021,6 +1083,8 @@ void apply_robot_config(const loco::RobotConfig& c, const loco::RobotModel& mode
   po->kd_leg = c.kd_leg;
   po->kp_body = c.kp_body;
   po->kd_body = c.kd_body;
+  po->stabilizer_gain = c.stabilizer_gain;
+  po->stabilizer_damping = c.stabilizer_damping;
   if (c.sole_half_size.minCoeff() > 0) {
     // In the feet's links: the sole links here (the configuration's sole offsets).
     const Eigen::Vector3d up(0, 0, c.sole_half_size.z());

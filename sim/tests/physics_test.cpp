@@ -389,6 +389,47 @@ TEST(PhysicsTest, Jvrc1StandsInHalfSitting) {
 // legs, the physics' feet, gains and sole bricks from it. Its flat walk (the mass point at
 // 0.82 m) walks 2 m without falling; at the project robot's 0.73 m the knees pass the URDF's
 // 100 N m and it falls in the second step.
+// The fixed step's servo iteration (semi-explicit Euler of m x'' = -kp x - kd x'): for one joint
+// the roots of z^2 - (2 - a - b) z + (1 - a) = 0, a = h kd / m, b = h^2 kp / m, in closed form
+// against the eigenvalues. Three light joints, each stable alone at the caps (h kd / m = 0.83),
+// are unstable coupled as a hand's fingers are; their gains are lowered until the step is
+// stable, and uncoupled joints are left as they are.
+TEST(ServoGainsTest, CoupledLightJointsAreLoweredUntilTheFixedStepIsStable) {
+  const double h = 1.0 / 2400, m = 4e-4;
+  const double kd = 0.83 * m / h, kp = m * 1000.0 * 1000.0;
+  const double a = h * kd / m, b = h * h * kp / m;
+  const double p = 2 - a - b, q = 1 - a, disc = p * p - 4 * q;
+  const double closed = disc >= 0 ? std::max(std::abs(0.5 * (p + std::sqrt(disc))),
+                                             std::abs(0.5 * (p - std::sqrt(disc))))
+                                  : std::sqrt(q);
+  const Eigen::MatrixXd one = Eigen::MatrixXd::Constant(1, 1, 1 / m);
+  EXPECT_NEAR(detail::servo_step_radius(one, h, {kp}, {kd}), closed, 1e-12);
+  EXPECT_LT(closed, 1.0);
+  // Coupled: M^-1 with the same diagonal and off-diagonal terms 0.9 of it.
+  Eigen::MatrixXd Minv = Eigen::MatrixXd::Constant(3, 3, 0.9 / m);
+  Minv.diagonal().setConstant(1 / m);
+  std::vector<double> kps = {kp, kp, kp}, kds = {kd, kd, kd};
+  const double before = detail::servo_step_radius(Minv, h, kps, kds);
+  EXPECT_GT(before, 1.1);
+  const int rounds = detail::stabilize_servo_gains(Minv, h, &kps, &kds);
+  const double after = detail::servo_step_radius(Minv, h, kps, kds);
+  std::printf("  coupled: radius %.3f -> %.6f in %d rounds, kd %.3f -> %.3f\n", before, after,
+              rounds, kd, kds[0]);
+  EXPECT_GT(rounds, 0);
+  EXPECT_LE(after, 1 + 1e-9);
+  for (int j = 0; j < 3; ++j) {  // lowered by 0.8 a round
+    EXPECT_NEAR(kds[static_cast<std::size_t>(j)], kd * std::pow(0.8, rounds), 1e-9 * kd);
+    EXPECT_NEAR(kps[static_cast<std::size_t>(j)], kp * std::pow(0.8, rounds), 1e-9 * kp);
+  }
+  // Uncoupled: stable, unchanged.
+  Eigen::MatrixXd diag = Eigen::MatrixXd::Zero(2, 2);
+  diag.diagonal().setConstant(1 / m);
+  std::vector<double> kp2 = {kp, kp}, kd2 = {kd, kd};
+  EXPECT_EQ(detail::stabilize_servo_gains(diag, h, &kp2, &kd2), 0);
+  EXPECT_EQ(kd2[0], kd);
+  EXPECT_EQ(kp2[1], kp);
+}
+
 TEST(PhysicsTest, Jvrc1WalksThroughItsConfiguration) {
   // The configuration's built-in servo gains are the physics' defaults.
   const loco::RobotConfig d = loco::RobotConfig::defaults();
@@ -397,6 +438,8 @@ TEST(PhysicsTest, Jvrc1WalksThroughItsConfiguration) {
   EXPECT_EQ(d.kd_leg, p0.kd_leg);
   EXPECT_EQ(d.kp_body, p0.kp_body);
   EXPECT_EQ(d.kd_body, p0.kd_body);
+  EXPECT_EQ(d.stabilizer_gain, p0.stabilizer_gain);
+  EXPECT_EQ(d.stabilizer_damping, p0.stabilizer_damping);
   const std::string path = std::string(GRIDWALK_SHARED_DIR) + "/datasets/jvrc1/urdf/jvrc1.urdf";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not found (../shared is absent)";
   loco::RobotModel model = loco::RobotModel::load(path);
@@ -438,17 +481,29 @@ TEST(PhysicsTest, Jvrc1WalksThroughItsConfiguration) {
     EXPECT_EQ(g.sole().x_max, r.sole.x_max);
     EXPECT_EQ(g.sole().y_min, r.sole.y_min);
     EXPECT_EQ(g.sole().y_max, r.sole.y_max);
+    // Every joint holds its pattern: the wrists (a chain of light joints with the fingers) once
+    // chattered at the fixed step, their servos at the effort limit every other step, and swung
+    // 0.45 rad each way as if unservoed.
+    double wrist = 0;
+    for (const char* j : {"L_WRIST_R", "R_WRIST_R", "L_WRIST_Y", "R_WRIST_Y", "L_ELBOW_Y"}) {
+      const int k = model.require_joint(j);
+      for (std::size_t i = 0; i < r.sensors.size(); ++i)
+        wrist = std::max(wrist,
+                         std::abs(r.sensors[i].joints[k] - pattern.samples.front().posture.q[k]));
+    }
+    std::printf("  the wrists %.4f rad from their posture at most\n", wrist);
+    EXPECT_LT(wrist, 0.01);
     if (std::string(file) == "jvrc1_flat_walk.yaml") {
       EXPECT_FALSE(r.fell) << r.fall_reason;
-      EXPECT_LT(r.max_trunk_tilt_deg, 4.0);  // 2.2 deg
-      EXPECT_LT(r.max_slip_m, 0.01);         // 1.9 mm
+      EXPECT_LT(r.max_trunk_tilt_deg, 4.0);  // 1.2 deg
+      EXPECT_LT(r.max_slip_m, 0.01);         // 1.6 mm
+      EXPECT_GT(r.min_cop_margin_m, 0.01);   // 25 mm
       EXPECT_GT(r.trace.back().base.x(), 1.8);
       EXPECT_LT(knee, 0.005);
     } else if (std::string(file) == "jvrc1_duck_walk.yaml") {
       EXPECT_FALSE(r.fell) << r.fall_reason;
-      // Tilt 3.9 deg, slip 2.6 mm; the CoP reaches the sole brick's edge (margin 0.0 mm) in the
-      // low steps: JVRC-1 ducks at the edge of what it can (with view control off, a
-      // different head, the margin was 12.7 mm once and -0.6 mm another time).
+      // Tilt 2.6 deg, slip 2.5 mm, CoP margin 5.2 mm (before the servos were stable together and
+      // the stabilizer damped JVRC-1's roll more, the margin was 0.0 mm: at the brick's edge).
       EXPECT_LT(r.max_trunk_tilt_deg, 6.0);
       EXPECT_LT(r.max_slip_m, 0.01);
       EXPECT_GT(r.min_cop_margin_m, -0.005);

@@ -20,6 +20,8 @@
 /// soles: {half_size: [0.10, 0.04, 0.01]}  # the contact bricks, their bottom face at each sole
 ///                                          # frame (optional: the feet's collision boxes) [m]
 /// servo: {kp_leg: 10000, kd_leg: 100, kp_body: 600, kd_body: 12}
+/// stabilizer: {gain: 0.5, damping: 0.05}  # the ankles' feedback of the trunk's tilt
+///                                         # [rad/rad] and its rate [rad s/rad]
 /// ```
 
 #include <map>
@@ -44,6 +46,8 @@ struct RobotConfig {
   std::map<std::string, double> standard_upper, folded_arms;
   double lowest_waist_drop_m = 0, lowest_chest_pitch_rad = 0;
   double kp_leg = 0, kd_leg = 0, kp_body = 0, kd_body = 0;  //!< [N m/rad], [N m s/rad]
+  /// The physics' ankle stabilizer (sim::PhysicsOptions): [rad/rad], [rad s/rad].
+  double stabilizer_gain = 0, stabilizer_damping = 0;
   /// The soles' contact bricks' half sizes [m] (zero: the feet's collision boxes).
   Eigen::Vector3d sole_half_size = Eigen::Vector3d::Zero();
 

@@ -193,6 +193,20 @@ struct WalkResult {
 void apply_robot_config(const loco::RobotConfig& config, const loco::RobotModel& model,
                         PhysicsOptions* options);
 
+namespace detail {
+/// The spectral radius of the fixed step's servo iteration, linearized: the servoed joints'
+/// semi-explicit Euler step u+ = u + h M^-1 (-Kp x - Kd u), x+ = x + h u+ (M^-1 the joints'
+/// block of the inverse mass matrix, Kp and Kd the gains): above 1 the servos chatter.
+double servo_step_radius(const Eigen::MatrixXd& Minv_joints, double h,
+                         const std::vector<double>& kp, const std::vector<double>& kd);
+/// Lowers the gains (both by 0.8 a round) of the joints the worst unstable mode moves most, until
+/// the radius is at most 1 (50 rounds at most). Each joint's own caps keep it stable alone;
+/// light joints in a chain (a wrist and its fingers) coupled through the mass matrix can still
+/// be unstable together. Returns the rounds taken (0: the gains were stable as given).
+int stabilize_servo_gains(const Eigen::MatrixXd& Minv_joints, double h, std::vector<double>* kp,
+                          std::vector<double>* kd);
+}  // namespace detail
+
 class WalkSimulator {
  public:
   /// @throws InputError when the robot, scene or options are bad.
