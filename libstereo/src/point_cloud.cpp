@@ -205,14 +205,17 @@ pcl::PointCloud<pcl::PointXYZ> read_pcd(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw InputError("file not found: " + path);
   check_pcd(read_file(path), path);
-  pcl::PointCloud<pcl::PointXYZ> cloud;
+  pcl::PCLPointCloud2 blob;
+  Eigen::Vector4f origin;
+  Eigen::Quaternionf orientation;
+  int version = 0;
   pcl::PCDReader reader;
   int status = 0;
   std::string said;
   {
     const StderrCapture capture;  // PCL prints its complaints on stderr
     try {
-      status = reader.read(path, cloud);
+      status = reader.read(path, blob, origin, orientation, version);
     } catch (const std::exception& e) {  // PCL throws on some malformed headers
       status = -1;
       said = e.what();
@@ -222,6 +225,27 @@ pcl::PointCloud<pcl::PointXYZ> read_pcd(const std::string& path) {
   if (status != 0)
     throw InputError("cannot read PCD " + path +
                      (said.empty() ? std::string() : " (" + said + ")"));
+  // PCL's conversion trusts the blob's sizes; a header PCL read differently from check_pcd can
+  // leave fewer bytes than they say (a heap overflow once, found by fuzzing).
+  const std::uint64_t rows = blob.height, row_step = blob.row_step;
+  const std::uint64_t need = rows * row_step;
+  if (row_step < static_cast<std::uint64_t>(blob.width) * blob.point_step ||
+      blob.data.size() < need)
+    throw InputError("cannot read PCD " + path + ": PCL reads its header as " +
+                     std::to_string(blob.width) + " x " + std::to_string(blob.height) +
+                     " points of " + std::to_string(blob.point_step) + " bytes, and " +
+                     std::to_string(blob.data.size()) + " bytes of data");
+  for (const pcl::PCLPointField& f : blob.fields) {
+    const std::uint64_t size = pcl::getFieldSize(f.datatype);
+    if (static_cast<std::uint64_t>(f.offset) + size * std::max<std::uint32_t>(1, f.count) >
+        blob.point_step)
+      throw InputError("cannot read PCD " + path + ": field " + f.name + " lies outside its " +
+                       std::to_string(blob.point_step) + "-byte point");
+  }
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  pcl::fromPCLPointCloud2(blob, cloud);
+  cloud.sensor_origin_ = origin;
+  cloud.sensor_orientation_ = orientation;
   return cloud;
 }
 

@@ -133,6 +133,21 @@ TEST_F(IoTest, PcdIsOrganizedBinaryWithNaNForInvalid) {
   EXPECT_FALSE(fs::exists(path("nofolder")));
 }
 
+// A binary PCD whose header PCL reads differently from ours left PCL's conversion fewer bytes
+// than its sizes say (a heap overflow under ASan, found by fuzzing): now a named error.
+TEST_F(IoTest, APcdWithLessDataThanPclReadsIsNamed) {
+  const std::string file = std::string(GRIDWALK_SOURCE_DIR) +
+                           "/fuzz/regressions/pcd/binary_data_shorter_than_pcl_reads.pcd";
+  try {
+    read_pcd(file);
+    ADD_FAILURE() << "read";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    std::printf("  %s\n", m.c_str());
+    EXPECT_NE(m.find("binary_data_shorter_than_pcl_reads.pcd"), std::string::npos) << m;
+  }
+}
+
 TEST_F(IoTest, ImageReaderRejectsNonImages) {
   write_bytes_atomically(path("fake.png"), "this is not a png");
   EXPECT_THROW(read_grey_image(path("fake.png")), InputError);
