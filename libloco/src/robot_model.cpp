@@ -8,6 +8,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <mutex>
 
 #include "gridwalk/core/atomic_file.hpp"
 #include "gridwalk/core/error.hpp"
@@ -21,6 +22,9 @@ struct RobotModel::Impl {
   SimTK::SimbodyMatterSubsystem matter{system};
   SimbodyRobot robot;
   SimTK::State state;  //!< realized to Position at the zero posture: what each RobotState copies
+  /// Simbody's System counts its realizations in mutable members: realizations of states of one
+  /// shared model take turns (the rest of the kinematics reads only each state's own cache).
+  mutable std::mutex realize_mutex;
 };
 
 RobotModel::RobotModel(std::shared_ptr<const Impl> impl) : impl_(std::move(impl)) {}
@@ -147,7 +151,10 @@ void RobotState::set_posture(const Posture& posture) {
   }
   m.robot.base.setQToFitTransform(state, to_simtk(posture.X_WB));
   for (int i = 0; i < model_.num_joints(); ++i) m.robot.joint[i].setOneQ(state, 0, posture.q[i]);
-  m.system.realize(state, SimTK::Stage::Position);
+  {
+    const std::lock_guard<std::mutex> lock(m.realize_mutex);
+    m.system.realize(state, SimTK::Stage::Position);
+  }
   posture_ = posture;
 }
 
@@ -196,7 +203,10 @@ void RobotState::required_wrench(const Posture& posture, const PostureRates& rat
   m.robot.base.setUToFitLinearVelocity(state,
                                        SimTK::Vec3(rates.v_WB.x(), rates.v_WB.y(), rates.v_WB.z()));
   for (int i = 0; i < n; ++i) m.robot.joint[i].setOneU(state, 0, rates.qd[i]);
-  m.system.realize(state, SimTK::Stage::Velocity);
+  {
+    const std::lock_guard<std::mutex> lock(m.realize_mutex);
+    m.system.realize(state, SimTK::Stage::Velocity);
+  }
   SimTK::Vector udot(state.getNU(), 0.0);
   const SimTK::UIndex base_u = m.robot.base.getFirstUIndex(state);
   for (int k = 0; k < 3; ++k) {

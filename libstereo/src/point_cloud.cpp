@@ -197,6 +197,25 @@ void check_pcd(const std::string& bytes, const std::string& path) {
   } else {
     bad("DATA = " + data + " (expected ascii, binary or binary_compressed)");
   }
+  // PCL's header reader goes on past DATA: a line of the data that starts with a header key
+  // (FIELDS, SIZE, ... as a prefix of its first word) replaces the header's (the fuzzer's
+  // heap overflows: the data read as 28-byte points, or as none).
+  if (data != "ascii") {
+    static const char* kKeys[] = {"VERSION", "FIELDS", "COLUMNS",   "SIZE",   "TYPE", "COUNT",
+                                  "WIDTH",   "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
+    for (std::size_t p = at; p < bytes.size();) {
+      std::size_t end = bytes.find('\n', p);
+      if (end == std::string::npos) end = bytes.size();
+      const std::size_t word = bytes.find_first_of("\t\r ", p);
+      const std::size_t word_end = std::min(end, word == std::string::npos ? end : word);
+      const std::string first = bytes.substr(p, std::min<std::size_t>(word_end - p, 16));
+      for (const char* k : kKeys)
+        if (first.rfind(k, 0) == 0)
+          bad("the " + data + " data holds a line starting '" + first +
+              "', which PCL reads as a header line");
+      p = end + 1;
+    }
+  }
 }
 
 }  // namespace

@@ -133,18 +133,22 @@ TEST_F(IoTest, PcdIsOrganizedBinaryWithNaNForInvalid) {
   EXPECT_FALSE(fs::exists(path("nofolder")));
 }
 
-// A binary PCD whose header PCL reads differently from ours left PCL's conversion fewer bytes
-// than its sizes say (a heap overflow under ASan, found by fuzzing): now a named error.
-TEST_F(IoTest, APcdWithLessDataThanPclReadsIsNamed) {
-  const std::string file = std::string(GRIDWALK_SOURCE_DIR) +
-                           "/fuzz/regressions/pcd/binary_data_shorter_than_pcl_reads.pcd";
-  try {
-    read_pcd(file);
-    ADD_FAILURE() << "read";
-  } catch (const InputError& e) {
-    const std::string m = e.what();
-    std::printf("  %s\n", m.c_str());
-    EXPECT_NE(m.find("binary_data_shorter_than_pcl_reads.pcd"), std::string::npos) << m;
+// PCL's header reader goes on past DATA: header lines in the binary data replaced the header's
+// (a heap overflow in PCL's conversion, a crash in its reader, under ASan; found by fuzzing):
+// now named errors before PCL reads.
+TEST_F(IoTest, APcdWhoseDataPclReadsAsHeaderIsNamed) {
+  for (const std::string name : {"fields_after_data_pcl_reads_as_header.pcd",
+                                 "count_zero_after_data_pcl_reads_as_header.pcd"}) {
+    const std::string file = std::string(GRIDWALK_SOURCE_DIR) + "/fuzz/regressions/pcd/" + name;
+    try {
+      read_pcd(file);
+      ADD_FAILURE() << name << " read";
+    } catch (const InputError& e) {
+      const std::string m = e.what();
+      std::printf("  %s\n", m.c_str());
+      EXPECT_NE(m.find(name), std::string::npos) << m;
+      EXPECT_NE(m.find("which PCL reads as a header line"), std::string::npos) << m;
+    }
   }
 }
 

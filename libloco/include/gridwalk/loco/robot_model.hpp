@@ -48,9 +48,10 @@ class RobotState;
 /// A humanoid as its URDF describes it: joints, links, masses, collision geometry, and the
 /// Simbody multibody system that computes its kinematics and dynamics. Immutable once loaded;
 /// copies share one description, so one model serves the planner, the generator, the estimator
-/// and the simulator, from any number of threads. A posture and what follows from it (link poses,
-/// the CoM, Jacobians) live in a RobotState, one per user (as Pinocchio's Model and Data, or
-/// Drake's System and Context).
+/// and the simulator, from any number of threads (Simbody's realizations of their states take
+/// turns: its System counts them). A posture and what follows from it (link poses, the CoM,
+/// Jacobians) live in a RobotState, one per user (as Pinocchio's Model and Data, or Drake's
+/// System and Context).
 class RobotModel {
  public:
   /// @throws InputError naming the file and what is wrong (unreadable, not URDF, unsupported
