@@ -15,21 +15,17 @@ loco::LegGeometry leg_of(const loco::RobotModel& model, const loco::LegJoints& l
 }  // namespace
 
 LegKinematics::LegKinematics(const loco::RobotModel& model)
-    : model_(model),
-      state_(model),
-      legs_{loco::read_leg(model, "LLEG_"), loco::read_leg(model, "RLEG_")} {}
+    : state_(model), legs_{loco::read_leg(model, "LLEG_"), loco::read_leg(model, "RLEG_")} {}
 
 LegKinematics::LegKinematics(const loco::RobotModel& model, const loco::LegJoints& left,
                              const loco::LegJoints& right)
-    : model_(model),
-      state_(model),
-      legs_{leg_of(model, left, "left leg"), leg_of(model, right, "right leg")} {}
+    : state_(model), legs_{leg_of(model, left, "left leg"), leg_of(model, right, "right leg")} {}
 
 SolesInBase LegKinematics::soles(const Eigen::VectorXd& q) const {
-  if (q.size() != model_.num_joints())
+  if (q.size() != state_.model().num_joints())
     throw InputError("leg kinematics: " + std::to_string(q.size()) + " joint angles for a " +
-                     std::to_string(model_.num_joints()) + "-joint model");
-  loco::Posture p = model_.zero_posture();
+                     std::to_string(state_.model().num_joints()) + "-joint model");
+  loco::Posture p = state_.model().zero_posture();
   p.X_WB = Eigen::Isometry3d::Identity();
   p.q = q;
   state_.set_posture(p);  // the root at the origin: link poses are in its frame

@@ -118,8 +118,9 @@ RobotState::RobotState(const RobotModel& model)
   set_posture(model.zero_posture());
 }
 
-RobotState::RobotState(const RobotModel& model, const Posture& posture) : RobotState(model) {
-  set_posture(posture);
+RobotState::RobotState(const RobotModel& model, const Posture& posture)
+    : model_(model), data_(std::make_unique<Data>(Data{model.impl_->state})) {
+  set_posture(posture);  // one realization, not the zero posture's first
 }
 
 RobotState::RobotState(const RobotState& other)

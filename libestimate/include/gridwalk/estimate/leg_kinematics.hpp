@@ -24,7 +24,6 @@ class LegKinematics {
   SolesInBase soles(const Eigen::VectorXd& q) const;
 
  private:
-  loco::RobotModel model_;
   mutable loco::RobotState state_;  //!< scratch: the posture of the last soles()
   loco::LegGeometry legs_[2];
 };
