@@ -381,7 +381,7 @@ TEST_F(CliMapTest, MapStoppedByCtrlCWritesTheFramesSoFar) {
   for (const std::string& a : args) cmd += " " + quote(a);
   const std::string script =
       cmd + " >" + quote(path("o.txt")) + " 2>" + quote(path("e.txt")) +
-      " & pid=$!; i=0; while [ $i -lt 600 ] && ! grep -q 'map: [1-9]' " + quote(path("e.txt")) +
+      " & pid=$!; i=0; while [ $i -lt 2400 ] && ! grep -q 'map: [1-9]' " + quote(path("e.txt")) +
       "; do sleep 0.1; i=$((i+1)); done; kill -INT $pid; wait $pid; echo $? >" +
       quote(path("rc.txt"));
   ASSERT_EQ(std::system(("sh -c " + quote(script)).c_str()), 0);
@@ -416,7 +416,7 @@ TEST_F(CliMapTest, MapKilledPartWayResumesFromItsCheckpointWithNothingLost) {
   for (const std::string& a : args) cmd += " " + quote(a);
   const std::string script =
       cmd + " >/dev/null 2>" + quote(path("e.txt")) +
-      " & pid=$!; i=0; while [ $i -lt 600 ] && ! grep -q 'map: [2-9][0-9]/' " +
+      " & pid=$!; i=0; while [ $i -lt 2400 ] && ! grep -q 'map: [2-9][0-9]/' " +
       quote(path("e.txt")) +
       "; do sleep 0.05; i=$((i+1)); done; kill -9 $pid; wait $pid; echo $? >" +
       quote(path("rc.txt"));

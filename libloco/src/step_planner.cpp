@@ -12,6 +12,8 @@ namespace {
 
 std::string mm(double v) { return format_number(std::round(v * 1000) / 1000); }
 
+constexpr int kMaxPathSlopeColumns = 20;  // PlannerOptions::path_slope_columns at most
+
 }  // namespace
 
 void PlannerOptions::validate() const {
@@ -52,7 +54,7 @@ void PlannerOptions::validate() const {
   non_negative("margin-weight", margin_weight);
   positive("preferred-slack", preferred_slack_m);
   non_negative("sidestep-weight", sidestep_weight);
-  if (!(path_slope_columns >= 1 && path_slope_columns <= 20))
+  if (!(path_slope_columns >= 1 && path_slope_columns <= kMaxPathSlopeColumns))
     e.add("path-slope-columns", std::to_string(path_slope_columns), "1 to 20");
   if (lateral_fractions.empty()) e.add("lateral-fractions", "[]", "at least one fraction");
   for (double f : lateral_fractions)
@@ -389,15 +391,23 @@ LateralPath StepPlanner::lateral_path(const SliceProfile& profile, double x, dou
       const PostureFit f = fit(profile, X, yj);
       if (!f.fits) continue;
       open[static_cast<std::size_t>(j)] = 1;
-      double best = inf;
-      int arg = -1;
+      // From the cheapest place before whose way here the posture stands over (the robot
+      // sweeps the box between the two places as a step does).
+      std::pair<double, int> ways[2 * kMaxPathSlopeColumns + 1];
+      int n_ways = 0;
       for (int jp = std::max(0, j - reach); jp <= std::min(J - 1, j + reach); ++jp) {
         const double c = at(cost, jp);
         if (!std::isfinite(c)) continue;
         const double slope = (j - jp) * res / dx;
-        const double total = c + o.turn_weight * slope * slope * dx;
-        if (total < best) {
-          best = total;
+        ways[n_ways++] = {c + o.turn_weight * slope * slope * dx, jp};
+      }
+      std::sort(ways, ways + n_ways);
+      double best = inf;
+      int arg = -1;
+      for (int w = 0; w < n_ways && arg < 0; ++w) {
+        const int jp = ways[w].second;
+        if (jp == j || fits(profile, X, yj, f.duck, f.narrow, Eigen::Vector2d(X - dx, y_of(jp)))) {
+          best = ways[w].first;
           arg = jp;
         }
       }
@@ -578,31 +588,49 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
     feet[moving] = s.spec.to;
     moving = 1 - moving;
   };
-  // The mid-soles y nearest to `target` that the moving sole can land for (its spacing from the
-  // support sole between the closest and the widest); where the target is where the robot
-  // stands, the sole goes back to the usual spacing about it.
-  auto reachable = [&](double target) {
-    const double support_y = feet[1 - moving].y();
-    const double out_sign = moving == 0 ? 1.0 : -1.0;  // the left sole lands to the left
+  // The mid-soles y nearest to `target` that sole `mover` can land for (its spacing from the
+  // other, the support sole, between the closest and the widest); where the target is where the
+  // robot stands, the sole goes back to the usual spacing about it.
+  auto reachable_by = [&](int mover, double target) {
+    const double support_y = feet[1 - mover].y();
+    const double out_sign = mover == 0 ? 1.0 : -1.0;  // the left sole lands to the left
     const double aim = std::abs(target - y) < o.straight_tolerance_m
                            ? target + 0.5 * out_sign * o.foot_spacing_m
                            : 2 * target - support_y;
     const double spacing = std::clamp(out_sign * (aim - support_y), min_spacing_, max_spacing_);
     return support_y + 0.5 * out_sign * spacing;
   };
-  // The moving sole beside the support one, the mid-soles point kept where it is if the spacing
-  // allows.
-  auto feet_together = [&]() {
-    // A moving sole ahead of the support one stays where it is (a step in place), and the
-    // other comes beside it: the robot does not step back.
-    if (feet[moving].x() > feet[1 - moving].x() + 1e-6)
-      add_step(feet[moving].x(), feet[moving].y(), level(d, n), X, y);
-    const Eigen::Vector3d support = feet[1 - moving];
-    const double y_end = reachable(y);
+  auto reachable = [&](double target) { return reachable_by(moving, target); };
+  // Standing: the sole behind comes beside the one ahead (the robot does not step back: a
+  // moving sole ahead of the other steps in place first), at the usual spacing about where the
+  // robot stands if the spacing allows. `check`: only if each of those steps fits, with the
+  // upper body swaying toward its support sole (returns whether they do; nothing is added
+  // otherwise).
+  auto feet_together = [&](bool check) {
+    const PostureLevel& p = level(d, n);
+    const Eigen::Vector2d here(X, y);
+    const bool in_place = feet[moving].x() > feet[1 - moving].x() + 1e-6;
+    const int mover = in_place ? 1 - moving : moving;
+    const Eigen::Vector3d support = feet[1 - mover];
+    const double y_end = reachable_by(mover, y);
     const double foot_y = 2 * y_end - support.y();
-    if (std::abs(feet[moving].x() - support.x()) > 1e-6 ||
-        std::abs(feet[moving].y() - foot_y) > 1e-6)
-      add_step(support.x(), foot_y, level(d, n), support.x(), y_end);
+    const bool moves =
+        std::abs(feet[mover].x() - support.x()) > 1e-6 || std::abs(feet[mover].y() - foot_y) > 1e-6;
+    if (check) {
+      if (in_place && !fits(profile, X, y, p.duck, p.narrow, here, std::abs(feet[mover].y() - y)))
+        return false;
+      if (moves &&
+          !fits(profile, support.x(), y_end, p.duck, p.narrow, here, std::abs(support.y() - y_end)))
+        return false;
+    }
+    if (in_place) add_step(feet[moving].x(), feet[moving].y(), p, X, y);
+    if (moves) add_step(support.x(), foot_y, p, support.x(), y_end);
+    return true;
+  };
+  // Where the robot stands once its soles are side by side.
+  auto together_y = [&]() {
+    const int mover = feet[moving].x() > feet[1 - moving].x() + 1e-6 ? 1 - moving : moving;
+    return reachable_by(mover, y);
   };
   // Whether a posture stands at (Xp, yp), from (X, y) on: with change 0 (dd, nn) itself; 1, it
   // or a lower or narrower one; 2, any width up to relax_levels higher (the one found is put in
@@ -671,16 +699,18 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
       static_cast<int>(std::ceil(o.planning_length_m / (0.5 * o.low_step_length_m))) + 4;
   int in_place = 0;
   for (int guard = 0; guard < max_steps && in_place < o.max_in_place_steps; ++guard) {
+    // At the goal: where the robot will stand with its soles side by side is within the
+    // tolerance of the goal's line, and the steps there fit (else it sidesteps toward the line
+    // in place).
     if (X >= o.goal_x_m - o.goal_tolerance_m &&
-        std::abs(y - o.goal_y_m) <= o.goal_lateral_tolerance_m) {
+        std::abs(together_y() - o.goal_y_m) <= o.goal_lateral_tolerance_m && feet_together(true)) {
       out.goal_reached = true;
-      feet_together();
       break;
     }
     if (stops && X >= X_limit - o.goal_tolerance_m) {
       out.stop = true;
       out.stop_reason = blocked_reason(path);
-      feet_together();
+      feet_together(false);
       break;
     }
     if (X >= x_plan_end - 1e-9) break;
@@ -801,7 +831,7 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
         if (!path.blocked)
           find_block(profile, X + core_front_ + 0.5 * res, X_look + front_, &out.path);
         out.stop_reason = blocked_reason(out.path);
-        feet_together();
+        feet_together(false);
         break;
       }
     }

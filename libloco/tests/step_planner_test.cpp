@@ -81,11 +81,12 @@ class PlannerTest : public ::testing::Test {
   }
   // Walks the planner alone: each plan's first step is taken, then it plans again.
   static std::vector<PlannedStep> walk(const FreeSpaceGrid& g, StepPlan* last, double goal,
-                                       bool check_transitions = false) {
+                                       bool check_transitions = false,
+                                       const PlannerState& start = PlannerState()) {
     PlannerOptions o = planner_->options();
     o.check_transitions = check_transitions;
     std::vector<PlannedStep> taken;
-    PlannerState s;
+    PlannerState s = start;
     const StepPlanner planner(*generator_, [&] {
       o.goal_x_m = goal;
       return o;
@@ -332,6 +333,61 @@ TEST_F(PlannerTest, SteersToAnOffsetOpening) {
       EXPECT_LE(s.y + p.left + margin, 0.84 + 1e-9) << "x " << s.x;
     }
   }
+}
+
+// Standing 0.45 m before a board whose opening's middle is 0.35 m to the right: every place on
+// the lateral path fits, and so must the way between them (a step sweeps the box between where
+// it starts and ends). The path used to turn toward the opening from where the robot stood, its
+// stations each inside the free space but the way to the first one through the board's edge:
+// the robot stepped in place, and the closed loop stalled in front of the second board of a
+// zigzag. Now it sidesteps first and walks straight through.
+TEST_F(PlannerTest, SidestepsFirstWhereTheWayIntoAnOpeningRightAheadCutsItsEdge) {
+  const Board board{5.0, 0.05, 1.0, 1.6, -0.35};
+  const FreeSpaceGrid g = grid_with({board});
+  PlannerState start;
+  start.left = Eigen::Vector3d(4.55, 0.095, 0);
+  start.right = Eigen::Vector3d(4.55, -0.095, 0);
+  StepPlan last;
+  const std::vector<PlannedStep> steps = walk(g, &last, 6.5, false, start);
+  EXPECT_TRUE(last.goal_reached) << last.stop_reason;
+  // The first plan's path: where it goes across between consecutive stations, the posture of
+  // the second stands over the box they span (its columns checked on the grid itself, not
+  // through the planner's profile; straight on, each station's posture over its own slices).
+  const StepPlan first = planner_->plan(start, g);
+  const std::vector<PathStation>& st = first.path.stations;
+  ASSERT_GE(st.size(), 4u);
+  const SpaceQuery q;
+  const double clearance = planner_->options().clearance_m;
+  int across = 0;
+  for (std::size_t k = 1; k < st.size(); ++k) {
+    if (std::abs(st[k].y - st[k - 1].y) < 1e-9) continue;
+    ++across;
+    const PostureLevel& p = planner_->level(st[k].fit.duck, st[k].fit.narrow);
+    const double margin = planner_->lateral_margin(p, 0.5 * planner_->options().foot_spacing_m);
+    const double y_lo = std::min(st[k - 1].y, st[k].y) + p.right - margin;
+    const double y_hi = std::max(st[k - 1].y, st[k].y) + p.left + margin;
+    const double x_lo = std::min(st[k - 1].x, st[k].x) + p.back - clearance;
+    const double x_hi = std::max(st[k - 1].x, st[k].x) + p.front + clearance;
+    for (double x = x_lo; x <= x_hi; x += 0.02)
+      EXPECT_GE(free_height(g, q, x, 0.5 * (y_lo + y_hi), y_hi - y_lo - 0.04),
+                p.height + clearance - 0.02)
+          << "stations " << k - 1 << " - " << k << " at x " << x;
+  }
+  EXPECT_GE(across, 3);
+  // It sidesteps where it stands before it advances (the second station at the first's x)...
+  EXPECT_NEAR(st[1].x, st[0].x, 1e-9);
+  EXPECT_LT(st[1].y, -0.15);
+  // ... and every step walked through the board is inside the opening (-0.85 to 0.15 m; its
+  // free cells' edges at -0.84 and 0.14 m on the grid) with its margins.
+  int through = 0;
+  for (const PlannedStep& s : steps) {
+    const PostureLevel& p = planner_->level(s.duck, s.narrow);
+    if (s.x + p.front < board.x || s.x + p.back > board.x + board.thickness) continue;
+    ++through;
+    EXPECT_GE(s.y + p.right - planner_->options().clearance_m, -0.84 - 1e-9) << "x " << s.x;
+    EXPECT_LE(s.y + p.left + planner_->options().clearance_m, 0.14 + 1e-9) << "x " << s.x;
+  }
+  EXPECT_GE(through, 2);
 }
 
 // A robot whose collision mesh cannot be found: its silhouettes would miss a part, so the planner

@@ -407,6 +407,8 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
   std::uint64_t frame_index = 0;
   int stalled = 0;  // plans in a row whose first step does not get further
   double furthest_x = -std::numeric_limits<double>::infinity();
+  // Sideways progress in place: across from where the robot last got further along.
+  double y_last_further = 0.5 * (start.left_start.y() + start.right_start.y()), widest_aside = 0;
   double nearest_goal_y = std::numeric_limits<double>::infinity();
   // See: the head cameras' pair rendered at the camera's pose, stereo, the map. The views during
   // a step run on a worker while the physics goes on to the next one (one view at a time, in
@@ -512,22 +514,32 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
       const bool closer = s.x >= m.o.planner.goal_x_m - m.o.planner.goal_tolerance_m &&
                           off_goal < nearest_goal_y - 1e-3;
       const bool further = s.x > furthest_x + o.min_progress_m;
-      stalled = further || closer ? 0 : stalled + 1;
+      // Sideways from where the robot last got further: further across than ever since.
+      const double across = std::abs(s.y - y_last_further);
+      const bool aside = !further && across > widest_aside + o.min_progress_m;
+      stalled = further || closer || aside ? 0 : stalled + 1;
       if (further || closer) furthest_x = std::max(furthest_x, s.x);
+      if (further) {
+        y_last_further = s.y;
+        widest_aside = 0;
+      } else if (aside) {
+        widest_aside = across;
+      }
       if (s.x >= m.o.planner.goal_x_m - m.o.planner.goal_tolerance_m)
         nearest_goal_y = std::min(nearest_goal_y, off_goal);
       if (stalled >= o.max_stalled_steps) {
         stalled_out = true;
-        r.stop_reason = "no progress for " + std::to_string(stalled) + " steps (none " +
-                        format_number(o.min_progress_m) +
-                        " m past x = " + format_number(std::round(furthest_x * 1000) / 1000) +
-                        " m) at x = " + format_number(std::round(s.x * 1000) / 1000) +
-                        " m: the movable space ahead has no room for any posture to advance into "
-                        "(there: free height " +
-                        format_number(std::round(s.free_height * 1000) / 1000) + " m, free width " +
-                        format_number(std::round(s.free_width * 1000) / 1000) + " m; the robot " +
-                        format_number(std::round(s.robot_height * 1000) / 1000) + " x " +
-                        format_number(std::round(s.robot_width * 1000) / 1000) + " m)";
+        r.stop_reason =
+            "no progress for " + std::to_string(stalled) + " steps (none " +
+            format_number(o.min_progress_m) +
+            " m past x = " + format_number(std::round(furthest_x * 1000) / 1000) +
+            " m, nor further across) at x = " + format_number(std::round(s.x * 1000) / 1000) +
+            " m: the movable space ahead has no room for any posture to advance into "
+            "(there: free height " +
+            format_number(std::round(s.free_height * 1000) / 1000) + " m, free width " +
+            format_number(std::round(s.free_width * 1000) / 1000) + " m; the robot " +
+            format_number(std::round(s.robot_height * 1000) / 1000) + " x " +
+            format_number(std::round(s.robot_width * 1000) / 1000) + " m)";
       }
     }
     loco::WalkPlan rest;

@@ -371,8 +371,11 @@ TEST(GateSimulationTest, ThePapersGatesAllPassedSeeingThemOnlyThroughStereo) {
   EXPECT_GT(lowest_x, 3.5);
   EXPECT_LT(lowest_x, 5.5);
   for (const StepRecord& s : r.steps) {
-    if (s.x > 6.6 && s.x < 7.3) {  // up again at the second board (1.44 m at 6.73 m)
-      EXPECT_GT(s.robot_height_m, 1.43) << "x " << s.x;
+    // Up again at the second board: 1.38 - 1.46 m over seeds 1 to 3 (the space seen above
+    // the first opening's 1.2 m behind it depends on where across the robot looked through it),
+    // well above the 1.11 m under the first.
+    if (s.x > 6.6 && s.x < 7.3) {
+      EXPECT_GT(s.robot_height_m, 1.33) << "x " << s.x;
     }
   }
   EXPECT_LE(narrowest_at_7, 0.8 - 2 * 0.08 + 1e-9);
@@ -500,6 +503,21 @@ TEST(SceneRunTest, OpeningsOffThePathEitherSideAndBackToTheGoalLine) {
     EXPECT_NEAR(y_at_x(r, 4.05), cy, 0.2) << cy;       // inside the opening's middle part
     EXPECT_LT(std::abs(r.steps.back().y), 0.1) << cy;  // back on the goal's line
   }
+}
+
+// Three boards 3.5 m apart, their openings 0.3 m left, right and left of the path: the robot
+// turns into each and back (its path into the second needs a sidestep in front of it, the way
+// diagonally into it cutting the opening's edge: PlannerTest.SidestepsFirst...).
+TEST(SceneRunTest, AZigzagOfThreeBoards) {
+  Scene s;
+  const double ys[3] = {0.3, -0.3, 0.3};
+  for (int k = 0; k < 3; ++k)
+    s.gates.push_back(board(4.0 + 3.5 * k, {Opening{1.0, 1.6, ys[k], 0.0}}));
+  const GateSimResult r = run_wide(s, 14.0);
+  expect_through(r, 3);
+  for (int k = 0; k < 3; ++k)  // inside each opening's middle part (0.307, -0.259, 0.204 m)
+    EXPECT_NEAR(y_at_x(r, 4.05 + 3.5 * k), ys[k], 0.15) << "board " << k;
+  EXPECT_LT(std::abs(r.steps.back().y), 0.1);  // back on the goal's line
 }
 
 TEST(SceneRunTest, ALowOpeningOffThePathDucksAndSteers) {

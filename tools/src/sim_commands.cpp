@@ -149,6 +149,7 @@ struct SpaceArgs {
   int plan_duck = 0, plan_narrow = 0;
   std::vector<double> plan_feet;  // xl, yl, xr, yr
   std::string plan_next = "right";
+  std::vector<double> plan_goal;  // x[, y]
   int min_observations = 1;
   int fill_gaps = 3;
   double p_thd = -1;
@@ -181,6 +182,10 @@ int run_space(const SpaceArgs& a) {
     sim::GateSimOptions o;
     if (!a.robot_config.empty())
       sim::apply_robot_config(loco::RobotConfig::load(a.robot_config), model, &o);
+    if (!a.plan_goal.empty()) {
+      o.planner.goal_x_m = a.plan_goal[0];
+      if (a.plan_goal.size() == 2) o.planner.goal_y_m = a.plan_goal[1];
+    }
     loco::PatternGenerator generator(model, o.pattern);
     const loco::StepPlanner planner(generator, o.planner);
     loco::PlannerState s;
@@ -205,12 +210,23 @@ int run_space(const SpaceArgs& a) {
       throw InputError("--plan-next = " + a.plan_next + " (left or right)");
     s.next_foot = a.plan_next == "left" ? loco::Foot::kLeft : loco::Foot::kRight;
     const loco::StepPlan p = planner.plan(s, g);
+    for (const loco::PathStation& st : p.path.stations)
+      std::cerr << "path at x " << st.x << " y " << st.y << ": "
+                << (st.fit.fits ? "levels " + std::to_string(st.fit.duck) + "/" +
+                                      std::to_string(st.fit.narrow) + ", slack " +
+                                      format_number(st.fit.slack) + " m"
+                                : std::string("no posture fits"))
+                << std::endl;
+    if (p.path.blocked) std::cerr << "path blocked at x " << p.path.block_x << std::endl;
     for (const loco::PlannedStep& st : p.steps) {
       std::cerr << "step to x " << st.x << " y " << st.y << ": robot " << st.robot_width << " x "
                 << st.robot_height << " m in " << st.free_width << " x " << st.free_height
-                << " m, levels " << st.duck << "/" << st.narrow << std::endl;
+                << " m, levels " << st.duck << "/" << st.narrow << ", "
+                << (st.spec.foot == loco::Foot::kLeft ? "left" : "right") << " sole to "
+                << st.spec.to.x() << ", " << st.spec.to.y() << std::endl;
     }
     if (p.stop) std::cerr << "stop: " << p.stop_reason << std::endl;
+    if (p.goal_reached) std::cerr << "goal reached" << std::endl;
   }
   return 0;
 }
@@ -250,6 +266,10 @@ void add_sim_commands(CLI::App& app) {
         ->expected(4);
     sub->add_option("--plan-next", a->plan_next, "the foot that steps first: left or right")
         ->capture_default_str();
+    sub->add_option("--plan-goal", a->plan_goal,
+                    "where the planned walk ends: X or X,Y [m] (default: none, it goes on)")
+        ->delimiter(',')
+        ->expected(1, 2);
     sub->add_option("--robot", a->robot,
                     "robot URDF the steps are planned for (default: the project's gridwalker)");
     sub->add_option("--robot-config", a->robot_config,

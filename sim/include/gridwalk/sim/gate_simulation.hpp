@@ -108,7 +108,10 @@ struct GateSimOptions {
   int max_stalled_steps = 8;
   /// ... where a first step counts as getting further only when it ends at least this much
   /// beyond the furthest one before the count began (a robot stepping in place that creeps a
-  /// few millimetres a step, its soles slipping, stalls too) [m].
+  /// few millimetres a step, its soles slipping, stalls too) [m]. Sidestepping in place counts
+  /// too while each step ends this much further across from where the robot last got further
+  /// along than any before (a sidestep toward an opening off the path: stepping back and forth
+  /// across does not count).
   double min_progress_m = 0.03;
   /// @throws InputError naming every bad field.
   void validate() const;
