@@ -349,6 +349,8 @@ LateralPath StepPlanner::lateral_path(const SliceProfile& profile, double x, dou
   auto at = [](std::vector<double>& v, int j) -> double& { return v[static_cast<std::size_t>(j)]; };
   const int j_start = std::clamp(-m_lo, 0, J - 1);
   std::vector<double> cost(static_cast<std::size_t>(J), inf), next(cost);
+  // The postures at each place of the station before and of this one.
+  std::vector<PostureFit> before(static_cast<std::size_t>(J)), here(before);
   // The way into each place: from a place of the station before (walking), or from a place
   // beside it at the same station (sidestepping in place; side >= 0).
   std::vector<std::vector<int>> from(static_cast<std::size_t>(K)), side(from);
@@ -372,7 +374,10 @@ LateralPath StepPlanner::lateral_path(const SliceProfile& profile, double x, dou
   };
   {  // where the robot stands, it may sidestep first
     std::vector<char> open(static_cast<std::size_t>(J), 0);
-    for (int j = 0; j < J; ++j) open[static_cast<std::size_t>(j)] = fit(profile, x, y_of(j)).fits;
+    for (int j = 0; j < J; ++j) {
+      before[static_cast<std::size_t>(j)] = fit(profile, x, y_of(j));
+      open[static_cast<std::size_t>(j)] = before[static_cast<std::size_t>(j)].fits;
+    }
     open[static_cast<std::size_t>(j_start)] = 1;
     side[0].assign(static_cast<std::size_t>(J), -1);
     sidesteps(cost, open, side[0]);
@@ -389,10 +394,12 @@ LateralPath StepPlanner::lateral_path(const SliceProfile& profile, double x, dou
     for (int j = 0; j < J; ++j) {
       const double yj = y_of(j);
       const PostureFit f = fit(profile, X, yj);
+      here[static_cast<std::size_t>(j)] = f;
       if (!f.fits) continue;
       open[static_cast<std::size_t>(j)] = 1;
-      // From the cheapest place before whose way here the posture stands over (the robot
-      // sweeps the box between the two places as a step does).
+      // From the cheapest place before whose way here the robot stands over: going across, the
+      // posture there over the box it sweeps to half way, and the posture here over the box
+      // from half way on (as the steps, 0.15 - 0.25 m long, sweep the box each covers).
       std::pair<double, int> ways[2 * kMaxPathSlopeColumns + 1];
       int n_ways = 0;
       for (int jp = std::max(0, j - reach); jp <= std::min(J - 1, j + reach); ++jp) {
@@ -406,7 +413,11 @@ LateralPath StepPlanner::lateral_path(const SliceProfile& profile, double x, dou
       int arg = -1;
       for (int w = 0; w < n_ways && arg < 0; ++w) {
         const int jp = ways[w].second;
-        if (jp == j || fits(profile, X, yj, f.duck, f.narrow, Eigen::Vector2d(X - dx, y_of(jp)))) {
+        const PostureFit& fp = before[static_cast<std::size_t>(jp)];
+        const Eigen::Vector2d half(X - 0.5 * dx, 0.5 * (y_of(jp) + yj));
+        if (jp == j || (fits(profile, half.x(), half.y(), fp.fits ? fp.duck : f.duck,
+                             fp.fits ? fp.narrow : f.narrow, Eigen::Vector2d(X - dx, y_of(jp))) &&
+                        fits(profile, X, yj, f.duck, f.narrow, half))) {
           best = ways[w].first;
           arg = jp;
         }
@@ -423,6 +434,7 @@ LateralPath StepPlanner::lateral_path(const SliceProfile& profile, double x, dou
     if (!any) break;
     sidesteps(next, open, beside);
     cost.swap(next);
+    before.swap(here);
     k_reach = k;
   }
   // The cheapest end at the furthest station reached, with what coming back to the goal's line
