@@ -575,11 +575,13 @@ TEST(SceneRunTest, ABlockWithRoomOnItsLeftIsWalkedAround) {
 }
 
 // A beam, a corridor, then a block across the path with room on its left that the map does not
-// show (the space beside and behind it is seen only from afar): the robot steps in place in
-// front of it, its soles creeping a few millimetres a step, and stops untouched when eight plans
-// in a row get no 0.03 m further (GateSimOptions::min_progress_m). With the old threshold (1 mm
-// a plan) it crept from 7.63 m to 7.77 m over 30 s and touched the block with a shin and the
-// head.
+// show (the space beside and behind it is seen only from afar). The robot steps in place, its
+// soles creeping a few millimetres a step, and stops untouched when eight plans in a row get no
+// 0.03 m further (GateSimOptions::min_progress_m). It did so in front of the block (7.62 m);
+// since the lateral path checks the way between its stations it does so behind the beam
+// (4.94 m), between the beam's shadow behind it and the corridor's entrance ahead (README: the
+// planner's box silhouettes). With the old threshold (1 mm a plan) it crept from 7.63 m to
+// 7.77 m over 30 s and touched the block with a shin and the head.
 TEST(SceneRunTest, CreepingInFrontOfABlockAfterABeamAndACorridorStopsUntouched) {
   Scene s;
   s.boxes.push_back(box(13.5, -3.0, 0.0, 13.7, 3.0, 3.0));  // the back wall (first: textures
