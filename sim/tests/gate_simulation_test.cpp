@@ -546,11 +546,10 @@ TEST(SceneRunTest, ABeamThenACorridor) {
   s.boxes.push_back(box(3.5, -1.5, 1.22, 3.65, 1.5, 1.6));  // a beam 1.22 m up
   s.boxes.push_back(box(5.5, -1.5, 0.0, 6.3, -0.5, 1.65));  // a corridor 1.0 m wide
   s.boxes.push_back(box(5.5, 0.5, 0.0, 6.3, 1.5, 1.65));
-  // On the truth: on its estimate the robot stalls behind the beam (x 5.1 m), where the map shows
-  // only the beam's shadow (1.16 m) above it for a metre, and comes 0.017 m from the beam (the
-  // perception limit of issue 17's note: the space right behind an obstacle is seen only from
-  // afar).
-  const GateSimResult r = run_wide(s, 8.5, PoseSource::kTruth);
+  // On the robot's estimate (0.038 m, the head). It used to stall behind the beam there (x
+  // 5.1 m), where the map shows only the beam's shadow (1.16 m) above it for a metre; it still
+  // does with a block after the corridor (CreepingInFrontOfABlock... below).
+  const GateSimResult r = run_wide(s, 8.5);
   expect_passed(r, 0);
   double lowest_at_beam = 9, widest_in_corridor = 0;
   for (const StepRecord& st : r.steps) {
