@@ -530,10 +530,74 @@ std::string StepPlanner::blocked_reason(const LateralPath& path) const {
          " m a side (standing straight; more when ducked)";
 }
 
+StepLevels StepPlanner::step_levels(const std::vector<PathStation>& st, double X, int d, int n,
+                                    double support_x, double X_max, double X_reach) const {
+  // st: the path's places ahead, each with the posture that fits there.
+  const PlannerOptions& o = options_;
+  const int L = o.levels;
+  const PostureLevel& now = level(d, n);
+  double s = now.step_length;
+  double X_next = X;
+  int d_next = d;
+  for (int pass = 0; pass < 2; ++pass) {
+    X_next = std::clamp(support_x + 0.5 * s, X, std::max(X, X_max));
+    const double dx = X_next - X;
+    // The smallest rate of height change that fits everything ahead in the planning space.
+    double rate = 0;
+    for (const PathStation& p : st) {
+      if (p.x <= X + 1e-9 || p.x > X_reach) continue;
+      rate = std::max(rate, (now.height - (p.fit.free_height - o.clearance_m)) / (p.x - X));
+    }
+    double h_target;
+    if (rate > 0) {
+      h_target = now.height - rate * dx;
+    } else {  // up again, no faster than rise_rate, and never above what the space ahead allows
+      h_target = std::min(level(0, n).height, now.height + o.rise_rate * dx);
+      for (const PathStation& p : st) {
+        if (p.x < X_next || p.x > X_reach) continue;
+        h_target = std::min(h_target, p.fit.free_height - o.clearance_m);
+      }
+    }
+    d_next = L;
+    for (int k = 0; k <= L; ++k) {
+      if (level(k, n).height <= h_target + 1e-9) {
+        d_next = k;
+        break;
+      }
+    }
+    const double s_new = level(d_next, n).step_length;
+    if (s_new >= s - 1e-12) break;
+    s = s_new;  // the step length follows the waist height
+  }
+  // The widest width ahead at the path's places, as the height: the smallest rate that fits.
+  const double dx = X_next - X;
+  double rate_w = 0;
+  for (const PathStation& p : st) {
+    if (p.x <= X + 1e-9 || p.x > X_reach) continue;
+    rate_w = std::max(rate_w, (now.width - level(p.fit.duck, p.fit.narrow).width) / (p.x - X));
+  }
+  double w_target = rate_w > 0 ? now.width - rate_w * dx
+                               : std::min(level(d_next, 0).width, now.width + o.rise_rate * dx);
+  if (rate_w <= 0) {
+    for (const PathStation& p : st) {
+      if (p.x < X_next || p.x > X_reach) continue;
+      w_target = std::min(w_target, level(p.fit.duck, p.fit.narrow).width);
+    }
+  }
+  // The least narrowed level that is as narrow as that; the narrowest if none is (twisting a
+  // bent trunk widens it again: the widths are not monotonic at the lowest levels).
+  int n_next = -1, n_narrowest = 0;
+  for (int k = 0; k <= L; ++k) {
+    if (level(d_next, k).width < level(d_next, n_narrowest).width) n_narrowest = k;
+    if (n_next < 0 && level(d_next, k).width <= w_target + 1e-9) n_next = k;
+  }
+  if (n_next < 0) n_next = n_narrowest;
+  return {X_next, d_next, n_next};
+}
+
 StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space) const {
   space.validate();
   const PlannerOptions& o = options_;
-  const int L = o.levels;
   const double res = space.resolution;
   const double x_start = 0.5 * (state.left.x() + state.right.x());
   const double y_start = 0.5 * (state.left.y() + state.right.y());
@@ -726,66 +790,12 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
       break;
     }
     if (X >= x_plan_end - 1e-9) break;
-    const PostureLevel& now = level(d, n);
     const double support_x = feet[1 - moving].x();
     // The steps end at the goal's x or short of a stop.
     const double X_max = stops ? 0.5 * (X_limit + support_x) : o.goal_x_m;
-    double s = now.step_length;
-    double X_next = X;
-    int d_next = d;
-    for (int pass = 0; pass < 2; ++pass) {
-      X_next = std::clamp(support_x + 0.5 * s, X, std::max(X, X_max));
-      const double dx = X_next - X;
-      // The smallest rate of height change that fits everything ahead in the planning space.
-      double rate = 0;
-      for (const PathStation& p : st) {
-        if (p.x <= X + 1e-9 || p.x > X_reach) continue;
-        rate = std::max(rate, (now.height - (p.fit.free_height - o.clearance_m)) / (p.x - X));
-      }
-      double h_target;
-      if (rate > 0) {
-        h_target = now.height - rate * dx;
-      } else {  // up again, no faster than rise_rate, and never above what the space ahead allows
-        h_target = std::min(level(0, n).height, now.height + o.rise_rate * dx);
-        for (const PathStation& p : st) {
-          if (p.x < X_next || p.x > X_reach) continue;
-          h_target = std::min(h_target, p.fit.free_height - o.clearance_m);
-        }
-      }
-      d_next = L;
-      for (int k = 0; k <= L; ++k) {
-        if (level(k, n).height <= h_target + 1e-9) {
-          d_next = k;
-          break;
-        }
-      }
-      const double s_new = level(d_next, n).step_length;
-      if (s_new >= s - 1e-12) break;
-      s = s_new;  // the step length follows the waist height
-    }
-    // The widest width ahead at the path's places, as the height: the smallest rate that fits.
-    const double dx = X_next - X;
-    double rate_w = 0;
-    for (const PathStation& p : st) {
-      if (p.x <= X + 1e-9 || p.x > X_reach) continue;
-      rate_w = std::max(rate_w, (now.width - level(p.fit.duck, p.fit.narrow).width) / (p.x - X));
-    }
-    double w_target = rate_w > 0 ? now.width - rate_w * dx
-                                 : std::min(level(d_next, 0).width, now.width + o.rise_rate * dx);
-    if (rate_w <= 0) {
-      for (const PathStation& p : st) {
-        if (p.x < X_next || p.x > X_reach) continue;
-        w_target = std::min(w_target, level(p.fit.duck, p.fit.narrow).width);
-      }
-    }
-    // The least narrowed level that is as narrow as that; the narrowest if none is (twisting a
-    // bent trunk widens it again: the widths are not monotonic at the lowest levels).
-    int n_next = -1, n_narrowest = 0;
-    for (int k = 0; k <= L; ++k) {
-      if (level(d_next, k).width < level(d_next, n_narrowest).width) n_narrowest = k;
-      if (n_next < 0 && level(d_next, k).width <= w_target + 1e-9) n_next = k;
-    }
-    if (n_next < 0) n_next = n_narrowest;
+    const StepLevels next = step_levels(st, X, d, n, support_x, X_max, X_reach);
+    double X_next = next.x_next;
+    int d_next = next.duck, n_next = next.narrow;
     // Along the path, as far as a step may move sideways; where the posture does not fit there,
     // part of the way, then lower or narrower postures.
     const double y_path = reachable(path.y_at(X_next));

@@ -390,6 +390,94 @@ TEST_F(PlannerTest, SidestepsFirstWhereTheWayIntoAnOpeningRightAheadCutsItsEdge)
   EXPECT_GE(through, 2);
 }
 
+// The choice of the next step's levels (paper IV-B: the smallest rate of waist height change
+// that fits the space ahead, then the width the same way), checked against the rates worked out
+// here from the places ahead.
+TEST_F(PlannerTest, StepLevelsTakeTheSmallestRateOfChangeThatFitsAhead) {
+  const StepPlanner& P = *planner_;
+  const PlannerOptions& o = P.options();
+  const int L = P.levels();
+  // Places every 2 cm from 5.02 to 6.0 m, free height `h(x)`, the posture fitting there (d, n).
+  auto places = [&](auto h, int d, int n) {
+    std::vector<PathStation> st;
+    for (int i = 1; i <= 49; ++i) {
+      PathStation p;
+      p.x = 5.0 + 0.02 * i;
+      p.fit.fits = true;
+      p.fit.duck = d;
+      p.fit.narrow = n;
+      p.fit.free_height = h(p.x);
+      st.push_back(p);
+    }
+    return st;
+  };
+  const double X = 5.0, support_x = 5.0, x_reach = 6.0;
+  // Down: a board's 1.2 m from 5.8 m on. The rate: the largest (h_now - (free - clearance)) /
+  // distance over the places.
+  {
+    const std::vector<PathStation> st = places([](double x) { return x >= 5.8 ? 1.2 : 1.7; }, 0, 0);
+    const StepLevels s = P.step_levels(st, X, 0, 0, support_x, 1e9, x_reach);
+    const double h0 = P.level(0, 0).height;
+    double rate = 0;
+    for (const PathStation& p : st)
+      rate = std::max(rate, (h0 - (p.fit.free_height - o.clearance_m)) / (p.x - X));
+    const double h_max = h0 - rate * (s.x_next - X);
+    std::printf("down: rate %.4f, step to %.4f m, level %d (%.4f m <= %.4f m)\n", rate, s.x_next,
+                s.duck, P.level(s.duck, 0).height, h_max);
+    EXPECT_NEAR(rate, (h0 - 1.16) / 0.8, 1e-9);  // the board's first place decides
+    EXPECT_LE(P.level(s.duck, s.narrow).height, h_max + 1e-9);
+    ASSERT_GT(s.duck, 0);
+    EXPECT_GT(P.level(s.duck - 1, s.narrow).height, h_max);  // the highest that does
+    EXPECT_GE(s.x_next, support_x + 0.5 * o.low_step_length_m - 1e-9);
+    EXPECT_LE(s.x_next, support_x + 0.5 * o.step_length_m + 1e-9);
+    EXPECT_EQ(s.narrow, 0);  // nothing narrower needed ahead
+  }
+  // Up, ducked at level 15 with everything free ahead: no faster than rise_rate a metre.
+  {
+    const std::vector<PathStation> st = places([](double) { return 1.7; }, 0, 0);
+    const StepLevels s = P.step_levels(st, X, 15, 0, support_x, 1e9, x_reach);
+    const double h_max = P.level(15, 0).height + o.rise_rate * (s.x_next - X);
+    EXPECT_LT(s.duck, 15);
+    EXPECT_LE(P.level(s.duck, 0).height, h_max + 1e-9);
+    if (s.duck > 0) {
+      EXPECT_GT(P.level(s.duck - 1, 0).height, h_max);
+    }
+  }
+  // Up, but the space ahead holds it under 1.4 m less the clearance.
+  {
+    const std::vector<PathStation> st = places([](double) { return 1.4; }, 10, 0);
+    const StepLevels s = P.step_levels(st, X, 15, 0, support_x, 1e9, x_reach);
+    const double h_max =
+        std::min(P.level(15, 0).height + o.rise_rate * (s.x_next - X), 1.4 - o.clearance_m);
+    EXPECT_LE(P.level(s.duck, 0).height, h_max + 1e-9);
+    if (s.duck > 0) {
+      EXPECT_GT(P.level(s.duck - 1, 0).height, h_max);
+    }
+  }
+  // Narrower: the posture fitting 0.6 m on is the narrowest; the width goes down at the
+  // smallest rate that reaches it there.
+  {
+    const std::vector<PathStation> st = places([](double) { return 1.7; }, 0, 0);
+    std::vector<PathStation> narrow = st;
+    for (PathStation& p : narrow)
+      if (p.x >= 5.6) p.fit.narrow = L;
+    const StepLevels s = P.step_levels(narrow, X, 0, 0, support_x, 1e9, x_reach);
+    const double w0 = P.level(0, 0).width, wn = P.level(0, L).width;
+    const double w_max = w0 - (w0 - wn) / 0.6 * (s.x_next - X);
+    std::printf("narrower: step to %.4f m, width level %d (%.4f m <= %.4f m)\n", s.x_next, s.narrow,
+                P.level(s.duck, s.narrow).width, w_max);
+    EXPECT_EQ(s.duck, 0);
+    EXPECT_GT(s.narrow, 0);
+    EXPECT_LE(P.level(0, s.narrow).width, w_max + 1e-9);
+    EXPECT_GT(P.level(0, s.narrow - 1).width, w_max);  // the least narrowed that is
+  }
+  // A step never goes past x_max (the goal's x, or short of a stop).
+  {
+    const std::vector<PathStation> st = places([](double) { return 1.7; }, 0, 0);
+    EXPECT_NEAR(P.step_levels(st, X, 0, 0, support_x, 5.05, x_reach).x_next, 5.05, 1e-12);
+  }
+}
+
 // A robot whose collision mesh cannot be found: its silhouettes would miss a part, so the planner
 // refuses it, naming the link and the file.
 TEST(PlannerOptionsTest, ARobotWithAMissingMeshIsRefused) {

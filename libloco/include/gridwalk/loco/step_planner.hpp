@@ -185,6 +185,12 @@ struct LateralPath {
   double y_at(double x) const;
 };
 
+/// A step's end along the path and the posture levels it ends in (StepPlanner::step_levels).
+struct StepLevels {
+  double x_next = 0;
+  int duck = 0, narrow = 0;
+};
+
 struct StepPlan {
   std::vector<PlannedStep> steps;  //!< ahead, within the planning space
   bool stop = false;               //!< no step can go on: the robot stops standing
@@ -231,6 +237,15 @@ class StepPlanner {
   /// The lateral path from (x, y) to x_end (dynamic programming over stations and places
   /// across the profile's width).
   LateralPath lateral_path(const SliceProfile& profile, double x, double y, double x_end) const;
+  /// The next step's end along the path and the posture levels it takes on (paper IV-B), from
+  /// the mid-soles point at x in posture (duck, narrow), the support sole at support_x, the step
+  /// ending no further than x_max: the height level with the smallest rate of height change that
+  /// keeps the posture, with its clearance, under every place of `ahead` beyond x up to x_reach
+  /// (up again no faster than rise_rate a metre, and never above a place ahead allows), the
+  /// step length from that height (x_next = support_x + length / 2); then the width level the
+  /// same way from the widths of the postures fitting at those places.
+  StepLevels step_levels(const std::vector<PathStation>& ahead, double x, int duck, int narrow,
+                         double support_x, double x_max, double x_reach) const;
 
   const PostureLevel& level(int duck, int narrow) const;
   int levels() const { return options_.levels; }
