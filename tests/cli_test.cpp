@@ -911,6 +911,24 @@ TEST_F(CliTest, SimulateWritesTheRunItsMapAndTheFigureData) {
   EXPECT_EQ(header, "x_m,free_height_m,left_y_m,right_y_m,free_width_m");
   const double free_height = std::stod(row.substr(row.find(',') + 1));
   EXPECT_LE(free_height, 0.9 + 0.02) << row;
+  // ... and plans on it: from feet side by side at 3.0 m to a goal at 3.3 m, the lateral path
+  // first (its first station where the robot stands), a step ending at the goal (within its
+  // 0.02 m), then the sole behind coming beside the one ahead (half a step further at most).
+  const Outcome pl = run({"space", "--map", path("sim/map.gwm"), "--from", "3.0", "--to", "3.0",
+                          "--plan-from", "3.0", "--plan-goal", "3.3"});
+  ASSERT_EQ(pl.code, 0) << pl.err;
+  EXPECT_EQ(pl.err.rfind("path at x 3 y 0: levels 0/0", 0), 0u) << pl.err;
+  EXPECT_NE(pl.err.find("goal reached"), std::string::npos) << pl.err;
+  std::vector<double> ends;
+  for (std::size_t at = pl.err.find("step to x "); at != std::string::npos;
+       at = pl.err.find("step to x ", at + 1))
+    ends.push_back(std::stod(pl.err.substr(at + 10)));
+  ASSERT_GE(ends.size(), 2u) << pl.err;
+  const double at_goal = ends[ends.size() - 2];
+  EXPECT_GE(at_goal, 3.3 - 0.02) << pl.err;  // 3.3
+  EXPECT_LE(at_goal, 3.3 + 1e-9) << pl.err;
+  EXPECT_GT(ends.back(), at_goal) << pl.err;  // 3.35
+  EXPECT_LE(ends.back(), 3.3 + 0.5 * 0.25 + 1e-9) << pl.err;
 }
 
 // The gate simulation's report: figures as PNG and SVG, and index.html opened in headless
