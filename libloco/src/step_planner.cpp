@@ -55,7 +55,8 @@ void PlannerOptions::validate() const {
   positive("preferred-slack", preferred_slack_m);
   non_negative("sidestep-weight", sidestep_weight);
   if (!(path_slope_columns >= 1 && path_slope_columns <= kMaxPathSlopeColumns))
-    e.add("path-slope-columns", std::to_string(path_slope_columns), "1 to 20");
+    e.add("path-slope-columns", std::to_string(path_slope_columns),
+          "1 to " + std::to_string(kMaxPathSlopeColumns));
   if (lateral_fractions.empty()) e.add("lateral-fractions", "[]", "at least one fraction");
   for (double f : lateral_fractions)
     if (!(f >= 0 && f <= 1)) e.add("lateral-fractions", format_number(f), "fractions in [0, 1]");
@@ -682,11 +683,15 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
   // robot stands if the spacing allows. `check`: only if each of those steps fits, with the
   // upper body swaying toward its support sole (returns whether they do; nothing is added
   // otherwise).
+  // The sole that comes beside the other: the one behind.
+  auto behind = [&]() {
+    return feet[moving].x() > feet[1 - moving].x() + 1e-6 ? 1 - moving : moving;
+  };
   auto feet_together = [&](bool check) {
     const PostureLevel& p = level(d, n);
     const Eigen::Vector2d here(X, y);
-    const bool in_place = feet[moving].x() > feet[1 - moving].x() + 1e-6;
-    const int mover = in_place ? 1 - moving : moving;
+    const int mover = behind();
+    const bool in_place = mover != moving;
     const Eigen::Vector3d support = feet[1 - mover];
     const double y_end = reachable_by(mover, y);
     const double foot_y = 2 * y_end - support.y();
@@ -704,10 +709,7 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
     return true;
   };
   // Where the robot stands once its soles are side by side.
-  auto together_y = [&]() {
-    const int mover = feet[moving].x() > feet[1 - moving].x() + 1e-6 ? 1 - moving : moving;
-    return reachable_by(mover, y);
-  };
+  auto together_y = [&]() { return reachable_by(behind(), y); };
   // Whether a posture stands at (Xp, yp), from (X, y) on: with change 0 (dd, nn) itself; 1, it
   // or a lower or narrower one; 2, any width up to relax_levels higher (the one found is put in
   // dd, nn).
