@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <tuple>
 
 #include "gridwalk/core/error.hpp"
 #include "gridwalk/loco/silhouette.hpp"
@@ -46,6 +47,8 @@ void PlannerOptions::validate() const {
   positive("goal-tolerance", goal_tolerance_m);
   positive("goal-lateral-tolerance", goal_lateral_tolerance_m);
   positive("path-station", path_station_m);
+  non_negative("profile-bin", profile_bin_m);
+  non_negative("profile-merge", profile_merge_m);
   positive("lookahead", lookahead_m);
   positive("max-path-slope", max_path_slope);
   non_negative("deviation-weight", deviation_weight);
@@ -97,6 +100,8 @@ StepPlanner::StepPlanner(const PatternGenerator& generator, const PlannerOptions
   front_ = -std::numeric_limits<double>::infinity();
   back_ = std::numeric_limits<double>::infinity();
   const std::map<std::string, double>& standard = generator.standard_upper();
+  const double bin = options_.profile_bin_m;
+  std::vector<std::map<int, double>> bins(table_.size());  // per posture, over the nods
   for (int d = 0; d <= L; ++d) {
     for (int n = 0; n <= L; ++n) {
       const double a = static_cast<double>(d) / L, b = static_cast<double>(n) / L;
@@ -136,8 +141,28 @@ StepPlanner::StepPlanner(const PatternGenerator& generator, const PlannerOptions
         p.right = std::min(p.right, s.right + at.y());
         p.front = std::max(p.front, s.front + at.x());
         p.back = std::min(p.back, s.back + at.x());
+        if (bin > 0) {
+          std::map<int, double>& bb = bins[static_cast<std::size_t>(d * (L + 1) + n)];
+          for (const auto& [k, top] : height_bins(state, 0.0, bin)) {
+            auto [it, added] = bb.emplace(k, top);
+            if (!added) it->second = std::max(it->second, top);
+          }
+        }
       }
       p.width = p.left - p.right;
+      // The profile: the bins within the box along the path, neighbours within the merge
+      // tolerance as one.
+      for (const auto& [k, top] : bins[static_cast<std::size_t>(d * (L + 1) + n)]) {
+        const double b0 = std::max(k * bin, p.back), b1 = std::min((k + 1) * bin, p.front);
+        if (!(b1 > b0)) continue;
+        if (!p.profile.empty() && std::abs(p.profile.back().front - b0) < 1e-12 &&
+            std::abs(p.profile.back().height - top) <= options_.profile_merge_m) {
+          p.profile.back().front = b1;
+          p.profile.back().height = std::max(p.profile.back().height, top);
+        } else {
+          p.profile.push_back({b0, b1, top});
+        }
+      }
       front_ = std::max(front_, p.front);
       back_ = std::min(back_, p.back);
     }
@@ -153,6 +178,23 @@ StepPlanner::StepPlanner(const PatternGenerator& generator, const PlannerOptions
     core_right_ = std::max(core_right_, p.right);
     core_front_ = std::min(core_front_, p.front);
     core_back_ = std::max(core_back_, p.back);
+  }
+  if (bin > 0 && core_back_ < core_front_) {
+    // Each bin over the core: the lowest any posture is there (each covers the core).
+    for (int k = static_cast<int>(std::floor(core_back_ / bin));
+         k <= static_cast<int>(std::floor(core_front_ / bin)); ++k) {
+      double h = std::numeric_limits<double>::infinity();
+      for (const std::map<int, double>& b : bins) {
+        const auto it = b.find(k);
+        h = std::min(h, it == b.end() ? 0.0 : it->second);
+      }
+      const double b0 = std::max(k * bin, core_back_), b1 = std::min((k + 1) * bin, core_front_);
+      if (h > 0 && b1 > b0) core_profile_.push_back({b0, b1, h});
+    }
+    std::sort(core_profile_.begin(), core_profile_.end(),
+              [](const HeightSegment& a, const HeightSegment& b) { return a.height > b.height; });
+  } else {
+    core_profile_.push_back({core_back_, core_front_, h_min_});
   }
   lateral_reach_ =
       std::min(generator.lateral_reach(z_std), generator.lateral_reach(z_std - waist_drop_));
@@ -259,6 +301,33 @@ std::pair<double, double> StepPlanner::band(const PostureLevel& p, double y0, do
   return {y0 + p.right - margin, y1 + p.left + margin};
 }
 
+StepPlanner::Room StepPlanner::room(const SliceProfile& profile, const PostureLevel& p, double x0,
+                                    double x1, double b_right, double b_left) const {
+  const double c = options_.clearance_m;
+  Room r;
+  {
+    const ColumnEnvelope& e = covered(profile, p, x0, x1);
+    r.free_height = e.lowest(b_right, b_left);
+    if (p.profile.empty() || r.free_height >= p.height + c) {
+      std::tie(r.left, r.right) = e.run(b_right, b_left, p.height + c);
+      return r;
+    }
+  }
+  double headroom = std::numeric_limits<double>::infinity();
+  r.left = std::numeric_limits<double>::infinity();
+  r.right = -r.left;
+  for (const HeightSegment& s : p.profile) {
+    const ColumnEnvelope& e = profile.envelope_over(x0 + s.back - c, x1 + s.front + c);
+    headroom = std::min(headroom, e.lowest(b_right, b_left) - s.height);
+    const auto [left, right] = e.run(b_right, b_left, s.height + c);
+    r.left = std::min(r.left, left);
+    r.right = std::max(r.right, right);
+  }
+  r.free_height = std::max(0.0, p.height + headroom);
+  if (!(r.left > r.right)) r.left = r.right = 0.5 * (b_right + b_left);
+  return r;
+}
+
 bool StepPlanner::fits_under(const ColumnEnvelope& e, double y, int duck, int narrow) const {
   return fits_under(e, y, y, duck, narrow);
 }
@@ -277,9 +346,24 @@ bool StepPlanner::fits(const SliceProfile& profile, double x, double y, int duck
 
 bool StepPlanner::fits(const SliceProfile& profile, double x, double y, int duck, int narrow,
                        const Eigen::Vector2d& from, double support_offset) const {
-  return fits_under(
-      covered(profile, level(duck, narrow), std::min(x, from.x()), std::max(x, from.x())),
-      std::min(y, from.y()), std::max(y, from.y()), duck, narrow, support_offset);
+  return fits_as(profile, x, y, duck, narrow, from, support_offset, true);
+}
+
+bool StepPlanner::fits_as(const SliceProfile& profile, double x, double y, int duck, int narrow,
+                          const Eigen::Vector2d& from, double support_offset,
+                          bool with_profile) const {
+  const PostureLevel& p = level(duck, narrow);
+  const double x0 = std::min(x, from.x()), x1 = std::max(x, from.x());
+  const auto [b_right, b_left] =
+      band(p, std::min(y, from.y()), std::max(y, from.y()), support_offset);
+  const double c = options_.clearance_m;
+  if (covered(profile, p, x0, x1).lowest(b_right, b_left) >= p.height + c) return true;
+  if (!with_profile || p.profile.empty()) return false;
+  for (const HeightSegment& s : p.profile)
+    if (profile.envelope_over(x0 + s.back - c, x1 + s.front + c).lowest(b_right, b_left) <
+        s.height + c)
+      return false;
+  return true;
 }
 
 PostureFit StepPlanner::fit(const SliceProfile& profile, double x, double y, int min_duck,
@@ -298,30 +382,36 @@ PostureFit StepPlanner::fit(const SliceProfile& profile, double x, double y, int
   PostureFit f;
   // Every posture covers the core (its band across, its slices along): none fits where even the
   // lowest is too high there.
-  if (core_right_ - margin <= core_left_ + margin && core_back_ <= core_front_ &&
-      profile.envelope_over(x + core_back_ - o.clearance_m, x + core_front_ + o.clearance_m)
-              .lowest(y + core_right_ - margin, y + core_left_ + margin) < h_min_ + o.clearance_m)
-    return f;
-  // The height first (the highest level at which some width fits), then the widest width there.
-  int d = std::clamp(min_duck, 0, L), n = L + 1;
-  for (; d <= L; ++d) {
-    for (n = std::clamp(min_narrow, 0, L);
-         n <= L && !fits(profile, x, y, d, n, from, support_offset); ++n) {
+  if (core_right_ - margin <= core_left_ + margin && core_back_ <= core_front_) {
+    for (const HeightSegment& s : core_profile_)
+      if (profile.envelope_over(x + s.back - o.clearance_m, x + s.front + o.clearance_m)
+              .lowest(y + core_right_ - margin, y + core_left_ + margin) < s.height + o.clearance_m)
+        return f;
+  }
+  // The height first (the highest level at which some width fits), then the widest width there:
+  // by the boxes; where none fits, by the profiles along the path.
+  int d = L + 1, n = L + 1;
+  for (const bool with_profile : {false, true}) {
+    if (with_profile && o.profile_bin_m <= 0) break;
+    for (d = std::clamp(min_duck, 0, L); d <= L; ++d) {
+      for (n = std::clamp(min_narrow, 0, L);
+           n <= L && !fits_as(profile, x, y, d, n, from, support_offset, with_profile); ++n) {
+      }
+      if (n <= L) break;
     }
-    if (n <= L) break;
+    if (d <= L) break;
   }
   if (d > L) return f;
   const PostureLevel& p = level(d, n);
-  const ColumnEnvelope& e = covered(profile, p, x0, x1);
   const auto [b_right, b_left] = band(p, y0, y1, support_offset);
+  const Room r = room(profile, p, x0, x1, b_right, b_left);
   f.fits = true;
   f.duck = d;
   f.narrow = n;
-  f.free_height = e.lowest(b_right, b_left);
-  const auto [left, right] = e.run(b_right, b_left, p.height + o.clearance_m);
-  f.left = left;
-  f.right = right;
-  f.slack = std::min(left - b_left, b_right - right);
+  f.free_height = r.free_height;
+  f.left = r.left;
+  f.right = r.right;
+  f.slack = std::min(r.left - b_left, b_right - r.right);
   return f;
 }
 
@@ -654,13 +744,12 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
     s.robot_width = p.width;
     s.robot_height = p.height;
     // The band as the step was checked: the sway toward the support sole.
-    const ColumnEnvelope& e = covered(profile, p, X_end, X_end);
     const auto [b_right, b_left] = band(p, y_end, y_end, std::abs(feet[1 - moving].y() - y_end));
-    s.free_height = e.lowest(b_right, b_left);
-    const auto [left, right] = e.run(b_right, b_left, p.height + o.clearance_m);
-    s.free_left = left;
-    s.free_right = right;
-    s.free_width = std::max(0.0, left - right);
+    const Room r = room(profile, p, X_end, X_end, b_right, b_left);
+    s.free_height = r.free_height;
+    s.free_left = r.left;
+    s.free_right = r.right;
+    s.free_width = std::max(0.0, r.left - r.right);
     out.steps.push_back(s);
     feet[moving] = s.spec.to;
     moving = 1 - moving;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 
 #include "gridwalk/core/error.hpp"
 #include "gridwalk/loco/silhouette.hpp"
@@ -62,6 +63,53 @@ TEST(PatternTest, TheStandardPostureMeasuresLikeHrp2) {
   Posture twisted = g.standard_posture();
   twisted.q[r.require_joint("CHEST_Y")] = M_PI / 4;
   EXPECT_LT(silhouette(r, twisted, 0.0).width, s.width - 0.08);
+}
+
+// The height bins against points sampled densely inside every collision box (an independent
+// count): each bin at least as high as any sampled point in it (the pieces' corners bound them),
+// at most 0.08 m higher (a piece a quarter of a box's edge, tilted, over a bin it only touches);
+// the highest bin the silhouette's height, the bins spanning its extent along the path.
+TEST(PatternTest, HeightBinsBoundTheCollisionGeometryAlongThePath) {
+  RobotModel r = RobotModel::load(GRIDWALK_ROBOT_URDF);
+  PatternGenerator g(r);
+  std::map<std::string, double> bent = {{"CHEST_P", 0.85}};
+  for (const Posture& posture : {g.standard_posture(), g.balanced_posture(0.6, bent)}) {
+    const RobotState state(r, posture);
+    const double bin = 0.04;
+    const std::map<int, double> bins = height_bins(state, 0.0, bin);
+    ASSERT_FALSE(bins.empty());
+    std::map<int, double> sampled;
+    constexpr int kSamples = 12;
+    for (const LinkBox& b : r.collision_boxes()) {
+      const Eigen::Isometry3d X = state.link_pose(b.link) * b.X_LG;
+      for (int i = 0; i <= kSamples; ++i)
+        for (int j = 0; j <= kSamples; ++j)
+          for (int k = 0; k <= kSamples; ++k) {
+            const Eigen::Vector3d u = Eigen::Vector3d(i, j, k) / kSamples;
+            const Eigen::Vector3d p =
+                X * ((u - Eigen::Vector3d::Constant(0.5)).cwiseProduct(b.size));
+            const int q = static_cast<int>(std::floor(p.x() / bin));
+            auto [it, added] = sampled.emplace(q, p.z());
+            if (!added) it->second = std::max(it->second, p.z());
+          }
+    }
+    const Silhouette s = silhouette(state, 0.0);
+    const double root_x = posture.X_WB.translation().x();
+    double highest = 0;
+    for (const auto& [q, z] : sampled) {
+      ASSERT_TRUE(bins.count(q)) << "bin " << q;
+      EXPECT_GE(bins.at(q), z - 1e-9) << "bin " << q;
+      EXPECT_LE(bins.at(q), z + 0.08) << "bin " << q;
+    }
+    for (const auto& kv : bins) highest = std::max(highest, kv.second);
+    EXPECT_NEAR(highest, s.height, 1e-9);
+    EXPECT_LE(bins.begin()->first * bin, root_x + s.back + 1e-9);
+    EXPECT_GE((bins.rbegin()->first + 1) * bin, root_x + s.front - 1e-9);
+    EXPECT_GT(bins.begin()->first * bin, root_x + s.back - bin - 1e-9);
+    std::printf("bins %d to %d: highest %.3f m, first %.3f m, last %.3f m\n", bins.begin()->first,
+                bins.rbegin()->first, highest, bins.begin()->second, bins.rbegin()->second);
+  }
+  EXPECT_THROW(height_bins(RobotState(r, g.standard_posture()), 0.0, 0.0), InputError);
 }
 
 struct Walked {

@@ -82,9 +82,11 @@ class PlannerTest : public ::testing::Test {
   // Walks the planner alone: each plan's first step is taken, then it plans again.
   static std::vector<PlannedStep> walk(const FreeSpaceGrid& g, StepPlan* last, double goal,
                                        bool check_transitions = false,
-                                       const PlannerState& start = PlannerState()) {
+                                       const PlannerState& start = PlannerState(),
+                                       double profile_bin_m = -1) {
     PlannerOptions o = planner_->options();
     o.check_transitions = check_transitions;
+    if (profile_bin_m >= 0) o.profile_bin_m = profile_bin_m;
     std::vector<PlannedStep> taken;
     PlannerState s = start;
     const StepPlanner planner(*generator_, [&] {
@@ -114,6 +116,9 @@ StepPlanner* PlannerTest::planner_ = nullptr;
 
 TEST_F(PlannerTest, PostureFamilySpansTheGates) {
   const StepPlanner& p = *planner_;
+  PlannerOptions po = p.options();
+  po.profile_bin_m = 0.04;
+  const StepPlanner profiled(*generator_, po);
   const int L = p.levels();
   const PostureLevel& standard = p.level(0, 0);
   EXPECT_NEAR(standard.width, 0.763, 0.01);
@@ -127,6 +132,32 @@ TEST_F(PlannerTest, PostureFamilySpansTheGates) {
   const PlannerOptions& o = p.options();
   EXPECT_LT(p.level(L, 0).height, 1.2 - o.clearance_m);
   EXPECT_LT(p.level(0, L).width, 0.8 - 2 * p.lateral_margin(p.level(0, L)));
+  // The profiles along the path: back to front without gaps over the box, the highest part
+  // the box's height. Ducked and bent, the back (the hips) is far below the head ahead.
+  for (int d = 0; d <= L; d += 5) {
+    for (int n = 0; n <= L; n += 5) {
+      const PostureLevel& q = profiled.level(d, n);
+      ASSERT_TRUE(p.level(d, n).profile.empty());  // boxes by default
+      EXPECT_EQ(q.height, p.level(d, n).height);
+      ASSERT_FALSE(q.profile.empty());
+      EXPECT_NEAR(q.profile.front().back, q.back, 1e-12);
+      EXPECT_NEAR(q.profile.back().front, q.front, 1e-12);
+      double highest = 0;
+      for (std::size_t i = 0; i < q.profile.size(); ++i) {
+        highest = std::max(highest, q.profile[i].height);
+        EXPECT_GT(q.profile[i].front, q.profile[i].back);
+        if (i > 0) {
+          EXPECT_NEAR(q.profile[i].back, q.profile[i - 1].front, 1e-12);
+        }
+      }
+      EXPECT_NEAR(highest, q.height, 1e-12) << d << " " << n;
+    }
+  }
+  const PostureLevel& low = profiled.level(L, 0);
+  std::printf("lowest: %zu parts from %.3f m (%.3f m high) to %.3f m (%.3f m high)\n",
+              low.profile.size(), low.back, low.profile.front().height, low.front,
+              low.profile.back().height);
+  EXPECT_LT(low.profile.front().height, low.height - 0.4);
   for (int k = 1; k <= L; ++k) {
     EXPECT_LT(p.level(k, 0).height, p.level(k - 1, 0).height) << k;
     EXPECT_LT(p.level(0, k).width, p.level(0, k - 1).width) << k;
@@ -267,10 +298,11 @@ TEST_F(PlannerTest, ThePapersGatesFromTheTrueFreeSpace) {
 }
 
 // How far above the first board's top (1.2 m, at x 4.0 to 4.05) less the clearance the
-// postures on the way through the steps reach, where their extent along the path overlaps it:
+// postures on the way through the steps reach, where their parts along the path overlap it:
 // at each quarter of a step, the height level between the one it starts and the one it ends in
 // (rounded toward the start). From the boards' geometry, not the planner's check.
-double worst_on_the_way(const StepPlanner& planner, const std::vector<PlannedStep>& steps) {
+double worst_on_the_way(const StepPlanner& planner, const std::vector<PlannedStep>& steps,
+                        bool box = false) {
   const double c = planner.options().clearance_m;
   double worst = -1;
   for (std::size_t i = 1; i < steps.size(); ++i) {
@@ -280,27 +312,50 @@ double worst_on_the_way(const StepPlanner& planner, const std::vector<PlannedSte
       const double xu = a.x + u * (b.x - a.x);
       const int du = a.duck + static_cast<int>(std::trunc(u * (b.duck - a.duck)));
       const PostureLevel& p = planner.level(du, b.narrow);
-      if (xu + p.front + c > 4.0 && xu + p.back - c < 4.05)
-        worst = std::max(worst, p.height + c - 1.2);
+      // Each part of the silhouette along the path that overlaps the board (the box without).
+      std::vector<HeightSegment> parts = p.profile;
+      if (parts.empty() || box) parts = {{p.back, p.front, p.height}};
+      for (const HeightSegment& part : parts)
+        if (xu + part.front + c > 4.0 && xu + part.back - c < 4.05)
+          worst = std::max(worst, part.height + c - 1.2);
     }
   }
   return worst;
 }
 
+// The postures on the way through the steps (at each quarter, between the levels a step starts
+// and ends in), against the first board: with box silhouettes over their whole length, the
+// unchecked walk's are up to 0.034 m above its top less the clearance, and the walk with the
+// transitions checked stays under it. Measured by their parts along the path (the profiles,
+// profile_bin_m 0.04), the head is past the board before the posture on the way is too high
+// there: both walks stay under it, and so does the walk planned with the profiles.
 TEST_F(PlannerTest, PosturesOnTheWayDownStayUnderTheBoardWithTransitionsChecked) {
   const double goal = 10.5 - planner_->front() - planner_->options().safe_distance_m - 0.01;
+  const FreeSpaceGrid g = grid_with(paper_boards());
   StepPlan last;
-  const std::vector<PlannedStep> unchecked = walk(grid_with(paper_boards()), &last, goal);
-  const double without = worst_on_the_way(*planner_, unchecked);
-  const std::vector<PlannedStep> checked = walk(grid_with(paper_boards()), &last, goal, true);
+  const PlannerState start;
+  const std::vector<PlannedStep> unchecked = walk(g, &last, goal, false, start);
+  const double without = worst_on_the_way(*planner_, unchecked, true);
+  const std::vector<PlannedStep> checked = walk(g, &last, goal, true, start);
   EXPECT_TRUE(last.goal_reached) << last.stop_reason;
-  const double with = worst_on_the_way(*planner_, checked);
+  const double with = worst_on_the_way(*planner_, checked, true);
+  const std::vector<PlannedStep> profiled = walk(g, &last, goal, false, start, 0.04);
+  EXPECT_TRUE(last.goal_reached) << last.stop_reason;
+  PlannerOptions po = planner_->options();
+  po.profile_bin_m = 0.04;
+  const StepPlanner by_parts(*generator_, po);
+  const double profile = worst_on_the_way(by_parts, profiled);
+  const double unchecked_by_parts = worst_on_the_way(by_parts, unchecked);
   std::printf(
-      "postures on the way above the board's top less the clearance: %.3f m unchecked, "
-      "%.3f m checked (%zu and %zu steps)\n",
-      without, with, unchecked.size(), checked.size());
-  EXPECT_GT(without, 0.0);  // the head mid-step, still higher, under the board (measured 0.034 m)
+      "postures on the way above the board's top less the clearance: boxes %.3f m unchecked "
+      "(%.3f m by their parts), %.3f m checked (%zu and %zu steps); profiles %.3f m unchecked "
+      "(%zu steps)\n",
+      without, unchecked_by_parts, with, unchecked.size(), checked.size(), profile,
+      profiled.size());
+  EXPECT_GT(without, 0.0);  // the box mid-step, still higher, over the board (measured 0.034 m)
   EXPECT_LE(with, 1e-9);
+  EXPECT_LE(unchecked_by_parts, 1e-9);  // -0.015 m
+  EXPECT_LE(profile, 1e-9);
 }
 
 TEST_F(PlannerTest, StopsBeforeAGateTooSmall) {
@@ -388,6 +443,67 @@ TEST_F(PlannerTest, SidestepsFirstWhereTheWayIntoAnOpeningRightAheadCutsItsEdge)
     EXPECT_LE(s.y + p.left + planner_->options().clearance_m, 0.14 + 1e-9) << "x " << s.x;
   }
   EXPECT_GE(through, 2);
+}
+
+// Solid boxes (min x, y, z; max x, y, z) on the paper's map (as grid_with), the floor's row not
+// free.
+struct Solid {
+  double x0, y0, z0, x1, y1, z1;
+};
+FreeSpaceGrid grid_of(const std::vector<Solid>& solids) {
+  FreeSpaceGrid g = grid_with({});
+  for (int k = 0; k < g.size.z(); ++k)
+    for (int j = 0; j < g.size.y(); ++j)
+      for (int i = 0; i < g.size.x(); ++i) {
+        const Eigen::Vector3d p = g.origin + g.resolution * Eigen::Vector3d(i, j, k);
+        for (const Solid& b : solids)
+          if (p.x() > b.x0 && p.x() < b.x1 && p.y() > b.y0 && p.y() < b.y1 && p.z() > b.z0 &&
+              p.z() < b.z1)
+            g.free[static_cast<std::size_t>(i + g.size.x() * (j + g.size.y() * k))] = 0;
+      }
+  return g;
+}
+
+// The profiles along the path (PlannerOptions::profile_bin_m): the lowest posture, bent forward,
+// stands with its low back under a shelf 0.6 m up that ends just behind its higher parts; its
+// box (1.1 m high over its whole length) does not. Checked on the grid itself (free_height over
+// each part's slices, not the planner's envelopes); moved 0.1 m back, a higher part is under the
+// shelf and it does not stand.
+TEST_F(PlannerTest, TheProfileAlongThePathLetsALowBackStandUnderAShelf) {
+  PlannerOptions o = planner_->options();
+  o.profile_bin_m = 0.04;
+  const StepPlanner profiled(*generator_, o);
+  const int L = profiled.levels();
+  const PostureLevel& p = profiled.level(L, 0);
+  const double c = o.clearance_m, x_end = 5.0, shelf = 0.6;
+  const FreeSpaceGrid g = grid_of({{3.5, -2, shelf, x_end, 2, 2}});
+  // The back parts low enough for the shelf, and the first that is not.
+  std::size_t k = 0;
+  while (k < p.profile.size() && p.profile[k].height + c <= shelf - 0.02) ++k;
+  ASSERT_GT(k, 0u);
+  ASSERT_LT(k, p.profile.size());
+  std::printf("parts under the shelf: %zu of %zu, from %.3f to %.3f m (%.3f m high at most)\n", k,
+              p.profile.size(), p.back, p.profile[k - 1].front, p.profile[k - 1].height);
+  const double x = x_end + c - p.profile[k].back + 0.02;  // part k a cell past the shelf
+  const SpaceQuery q;
+  // On the grid: every part under the free height over its slices, with the clearance.
+  auto stands_on_grid = [&](double at) {
+    bool ok = true;
+    for (const HeightSegment& part : p.profile)
+      for (double xs = at + part.back - c; xs <= at + part.front + c + 1e-9; xs += 0.01)
+        ok = ok &&
+             free_height(g, q, xs, 0.5 * (p.left + p.right), p.width + 2 * c) >= part.height + c;
+    return ok;
+  };
+  EXPECT_TRUE(stands_on_grid(x));
+  EXPECT_TRUE(profiled.fits(SliceProfile(g, q, 3.6, 7.0), x, 0.0, L, 0));
+  EXPECT_FALSE(planner_->fits(SliceProfile(g, q, 3.6, 7.0), x, 0.0, L, 0));  // boxes
+  EXPECT_FALSE(stands_on_grid(x - 0.1));
+  EXPECT_FALSE(profiled.fits(SliceProfile(g, q, 3.6, 7.0), x - 0.1, 0.0, L, 0));
+  // The room it reports: the posture's height plus the smallest headroom over its parts.
+  const PostureFit f = profiled.fit(SliceProfile(g, q, 3.6, 7.0), x, 0.0, L, 0);
+  ASSERT_TRUE(f.fits);
+  EXPECT_GE(f.free_height, p.height + c);
 }
 
 // The choice of the next step's levels (paper IV-B: the smallest rate of waist height change

@@ -41,10 +41,21 @@ struct SimulateArgs {
   std::string band;          // near:far (empty: the paper's)
   std::optional<double> friction;
   double view_nod = sim::GateSimOptions().pattern.view_nod_rad;
+  double silhouette_bin = sim::GateSimOptions().planner.profile_bin_m;
+  bool check_transitions = sim::GateSimOptions().planner.check_transitions;
   std::string pose_source = "estimated";
   bool no_stabilizer = false;
   bool no_report = false;
 };
+
+constexpr const char* kSilhouetteBinHelp =
+    "the planner's silhouettes: their height along the path in bins this long [m], each part "
+    "fitted under the space it covers (0: one box as high as the head over the whole length)";
+
+constexpr const char* kCheckTransitionsHelp =
+    "true: a step that goes down as it advances also checks the postures on the way (at each "
+    "quarter), going down in place first where they do not fit; false: only the posture it ends "
+    "in, over the whole step";
 
 double round_to(double v, double unit) { return std::round(v / unit) * unit; }
 
@@ -65,6 +76,8 @@ int run_simulate(const SimulateArgs& a) {
   o.physics.fixed_step_s = a.step;
   if (a.friction) o.physics.set_friction(*a.friction);
   o.pattern.view_nod_rad = a.view_nod;
+  o.planner.profile_bin_m = a.silhouette_bin;
+  o.planner.check_transitions = a.check_transitions;
   o.pose_source = sim::parse_pose_source(a.pose_source);
   o.fill_gaps = a.fill_gaps;
   o.map_max.x() = a.map_end;
@@ -153,6 +166,8 @@ struct SpaceArgs {
   int min_observations = 1;
   int fill_gaps = 3;
   double p_thd = -1;
+  double silhouette_bin = sim::GateSimOptions().planner.profile_bin_m;
+  bool check_transitions = sim::GateSimOptions().planner.check_transitions;
 };
 
 int run_space(const SpaceArgs& a) {
@@ -182,6 +197,8 @@ int run_space(const SpaceArgs& a) {
     sim::GateSimOptions o;
     if (!a.robot_config.empty())
       sim::apply_robot_config(loco::RobotConfig::load(a.robot_config), model, &o);
+    o.planner.profile_bin_m = a.silhouette_bin;
+    o.planner.check_transitions = a.check_transitions;
     if (!a.plan_goal.empty()) {
       o.planner.goal_x_m = a.plan_goal[0];
       if (a.plan_goal.size() == 2) o.planner.goal_y_m = a.plan_goal[1];
@@ -270,6 +287,10 @@ void add_sim_commands(CLI::App& app) {
                     "where the planned walk ends: X or X,Y [m] (default: none, it goes on)")
         ->delimiter(',')
         ->expected(1, 2);
+    sub->add_option("--silhouette-bin", a->silhouette_bin, kSilhouetteBinHelp)
+        ->capture_default_str();
+    sub->add_option("--check-transitions", a->check_transitions, kCheckTransitionsHelp)
+        ->capture_default_str();
     sub->add_option("--robot", a->robot,
                     "robot URDF the steps are planned for (default: the project's gridwalker)");
     sub->add_option("--robot-config", a->robot_config,
@@ -339,6 +360,9 @@ void add_sim_commands(CLI::App& app) {
   sub->add_option("--view-nod", a->view_nod,
                   "the head nods down by up to this much every 1.6 s, so that the views sweep "
                   "the floor nearer than the paper's view direction shows [rad] (0: the paper's)")
+      ->capture_default_str();
+  sub->add_option("--silhouette-bin", a->silhouette_bin, kSilhouetteBinHelp)->capture_default_str();
+  sub->add_option("--check-transitions", a->check_transitions, kCheckTransitionsHelp)
       ->capture_default_str();
   sub->add_flag("--no-stabilizer", a->no_stabilizer, "switch the ankle stabilizer off");
   sub->add_flag("--no-report", a->no_report,

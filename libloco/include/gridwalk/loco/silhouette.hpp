@@ -3,6 +3,8 @@
 /// The robot's silhouette across and above its path: what the step planner fits into the
 /// movable space.
 
+#include <map>
+
 #include "gridwalk/loco/robot_model.hpp"
 
 namespace gridwalk::loco {
@@ -20,5 +22,14 @@ struct Silhouette {
 Silhouette silhouette(const RobotModel& model, const Posture& posture, double yaw);
 /// The same at the state's posture (no kinematics computed again).
 Silhouette silhouette(const RobotState& state, double yaw);
+
+/// The robot's height along the heading `yaw`: bins `bin_m` long, bin k holding what lies from
+/// k * bin_m to (k + 1) * bin_m ahead of the world frame's origin; each the highest point above
+/// the floor of the collision geometry over the bin, every box cut into `pieces` along each of
+/// its axes (a piece counts in every bin its extent along the heading touches). Bins nothing
+/// reaches are absent.
+/// @throws InputError when bin_m is not positive or pieces < 1.
+std::map<int, double> height_bins(const RobotState& state, double yaw, double bin_m,
+                                  int pieces = 4);
 
 }  // namespace gridwalk::loco

@@ -98,17 +98,36 @@ struct PlannerOptions {
   /// each quarter of the step, the height level between the one it starts and the one it ends
   /// in, rounded toward the start), and where they do not stand the robot goes down in place
   /// first. Without it (the default), a step checks only the posture it ends in over the whole
-  /// step, and the head, still higher mid-step, can come up to 0.02 m nearer a board's top than
-  /// the clearance (measured: 0.019 m on the paper's gates at friction 0.4). Off by default: in
-  /// the closed loop the robot then stalls in front of a low opening off its path (the test
-  /// SceneRunTest.ALowOpeningOffThePathDucksAndSteers), not yet understood.
+  /// step. The boxes on the way then overlap the paper's first board up to 0.034 m above its top
+  /// less the clearance, but their parts along the path do not (the head is past it first:
+  /// PlannerTest.PosturesOnTheWayDown...). Off: in the closed loop it stops more runs than it
+  /// helps (README: 24 of 36 gates over the paper's pose sources and seeds against 33, the beam
+  /// and corridor not passed, the odometry runs stopped at 3.56 m by an ankle limit).
   bool check_transitions = false;
   /// A step whose mid-soles target is within this of where the robot stands goes straight: its
   /// sole lands the usual spacing from the target (the spacing widened by steering comes back).
   double straight_tolerance_m = 0.005;
+  /// The silhouettes' height along the path (opt-in): in bins this long (the collision boxes
+  /// cut into pieces), neighbours within profile_merge_m of each other taken as one at the
+  /// higher, each part fitted under the slices it covers. A posture then stands where its box
+  /// (the full height over its whole length) does, or else where each part does: a ducked, bent
+  /// posture's low back (0.39 m high, 0.3 m behind the soles) stands under what its head could
+  /// not. The highest posture at a place is looked for by the boxes first, by the profiles only
+  /// where no box stands. 0 (the default): the boxes only. Measured in the closed loop: behind a
+  /// beam with a corridor after it the robot gets on (to 7.6 m instead of 4.9 m in
+  /// SceneRunTest.CreepingInFrontOfABlock...), but where a board has a small opening straight
+  /// ahead and a passable one beside it, it walks up to the small one and stops (README).
+  double profile_bin_m = 0.0;
+  double profile_merge_m = 0.02;
   SpaceQuery space;
   /// @throws InputError naming every bad field.
   void validate() const;
+};
+
+/// Part of a posture's silhouette along the path: from back to front of the mid-soles point, as
+/// high as height [m].
+struct HeightSegment {
+  double back = 0, front = 0, height = 0;
 };
 
 /// One posture of the family the planner chooses from: a height level (waist down, trunk bent)
@@ -120,6 +139,8 @@ struct PostureLevel {
   double width = 0, height = 0;  //!< silhouette [m]
   double front = 0, back = 0;    //!< extents ahead of and behind the mid-soles point [m]
   double left = 0, right = 0;    //!< extents left (+) and right (-) of the mid-soles point [m]
+  /// The height along the path, back to front (PlannerOptions::profile_bin_m; empty: 0).
+  std::vector<HeightSegment> profile;
   double step_length = 0;
   /// The upper body's sway each side per metre of the support sole's distance across from the
   /// mid-soles point: 1 - 1 / cosh(sqrt(g / z_c) T / 2) (see PlannerOptions::lateral_sway_m).
@@ -275,6 +296,19 @@ class StepPlanner {
                                 double x1) const;
   std::pair<double, double> band(const PostureLevel& p, double y0, double y1,
                                  double support_offset = 0) const;
+  // fits(), by the box alone unless with_profile.
+  bool fits_as(const SliceProfile& profile, double x, double y, int duck, int narrow,
+               const Eigen::Vector2d& from, double support_offset, bool with_profile) const;
+  // The room the posture has with its mid-soles point anywhere from x0 to x1 over the band
+  // [b_right, b_left] (margins included): the free height as the posture's height plus its
+  // smallest headroom over its profile's parts (over its box without one), and the free run
+  // across that holds the band, every part at its own height plus the clearance, as (left,
+  // right) (left == right: none). Where its box fits, the box's.
+  struct Room {
+    double free_height = 0, left = 0, right = 0;
+  };
+  Room room(const SliceProfile& profile, const PostureLevel& p, double x0, double x1,
+            double b_right, double b_left) const;
   // Marks `path` blocked at the first slice in [x_from, x_to] where no posture stands anywhere
   // across (x_to's if none), with the free height and width there.
   void find_block(const SliceProfile& profile, double x_from, double x_to, LateralPath* path) const;
@@ -290,6 +324,9 @@ class StepPlanner {
   double min_margin_ = 0;  // the smallest lateral margin of any level and step
   // The band across and the extent along that every silhouette covers.
   double core_left_ = 0, core_right_ = 0, core_front_ = 0, core_back_ = 0;
+  // Over the core along the path, the parts every posture is at least as high as, highest first
+  // (with the profile; else the core at h_min_).
+  std::vector<HeightSegment> core_profile_;
   double lateral_reach_ = 0, max_lateral_step_ = 0, min_spacing_ = 0, max_spacing_ = 0;
 };
 
