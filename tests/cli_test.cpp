@@ -1102,7 +1102,7 @@ TEST_F(CliTest, SimulateAndSpaceBadInputsAreNamed) {
   expect_bad_input({"simulate", "--out", out, "--goal", "5,1.5"}, {"goal y = 1.5", "-1 to 1"});
   expect_bad_input({"simulate", "--out", out, "--map-width", "0"}, {"map-width = 0"});
   expect_bad_input({"simulate", "--out", out, "--silhouette-bin", "-0.04"},
-                   {"profile-bin = -0.04"});
+                   {"--silhouette-bin) = -0.04"});
   expect_bad_input({"simulate", "--out", out, "--check-transitions", "maybe"},
                    {"--check-transitions"});
   expect_bad_input({"simulate", "--out", out, "--band", "4:2"}, {"band far = 2"});

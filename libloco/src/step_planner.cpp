@@ -47,7 +47,9 @@ void PlannerOptions::validate() const {
   positive("goal-tolerance", goal_tolerance_m);
   positive("goal-lateral-tolerance", goal_lateral_tolerance_m);
   positive("path-station", path_station_m);
-  non_negative("profile-bin", profile_bin_m);
+  if (!(profile_bin_m == 0 || (profile_bin_m >= 0.005 && profile_bin_m <= 1.0)))
+    e.add("profile-bin (--silhouette-bin)", format_number(profile_bin_m),
+          "0 (boxes only) or 0.005 to 1 m");
   non_negative("profile-merge", profile_merge_m);
   positive("lookahead", lookahead_m);
   positive("max-path-slope", max_path_slope);
@@ -150,17 +152,21 @@ StepPlanner::StepPlanner(const PatternGenerator& generator, const PlannerOptions
         }
       }
       p.width = p.left - p.right;
-      // The profile: the bins within the box along the path, neighbours within the merge
-      // tolerance as one.
+      // The profile: the bins within the box along the path, neighbours as one part while the
+      // part's lowest and highest bins are within the merge tolerance (at the highest).
+      double part_low = 0;
       for (const auto& [k, top] : bins[static_cast<std::size_t>(d * (L + 1) + n)]) {
         const double b0 = std::max(k * bin, p.back), b1 = std::min((k + 1) * bin, p.front);
         if (!(b1 > b0)) continue;
         if (!p.profile.empty() && std::abs(p.profile.back().front - b0) < 1e-12 &&
-            std::abs(p.profile.back().height - top) <= options_.profile_merge_m) {
+            std::max(p.profile.back().height, top) - std::min(part_low, top) <=
+                options_.profile_merge_m) {
           p.profile.back().front = b1;
           p.profile.back().height = std::max(p.profile.back().height, top);
+          part_low = std::min(part_low, top);
         } else {
           p.profile.push_back({b0, b1, top});
+          part_low = top;
         }
       }
       front_ = std::max(front_, p.front);
@@ -193,9 +199,9 @@ StepPlanner::StepPlanner(const PatternGenerator& generator, const PlannerOptions
     }
     std::sort(core_profile_.begin(), core_profile_.end(),
               [](const HeightSegment& a, const HeightSegment& b) { return a.height > b.height; });
-  } else {
+  } else if (bin <= 0) {
     core_profile_.push_back({core_back_, core_front_, h_min_});
-  }
+  }  // (with profiles and no core along the path: no quick reject)
   lateral_reach_ =
       std::min(generator.lateral_reach(z_std), generator.lateral_reach(z_std - waist_drop_));
   const SoleShape& sole = generator.sole();

@@ -110,6 +110,7 @@ TEST(PatternTest, HeightBinsBoundTheCollisionGeometryAlongThePath) {
                 bins.rbegin()->first, highest, bins.begin()->second, bins.rbegin()->second);
   }
   EXPECT_THROW(height_bins(RobotState(r, g.standard_posture()), 0.0, 0.0), InputError);
+  EXPECT_THROW(height_bins(RobotState(r, g.standard_posture()), 0.0, 0.04, 0), InputError);
 }
 
 struct Walked {

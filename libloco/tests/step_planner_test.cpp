@@ -484,7 +484,7 @@ TEST_F(PlannerTest, TheProfileAlongThePathLetsALowBackStandUnderAShelf) {
   ASSERT_LT(k, p.profile.size());
   std::printf("parts under the shelf: %zu of %zu, from %.3f to %.3f m (%.3f m high at most)\n", k,
               p.profile.size(), p.back, p.profile[k - 1].front, p.profile[k - 1].height);
-  const double x = x_end + c - p.profile[k].back + 0.02;  // part k a cell past the shelf
+  const double x = x_end + c - p.profile[k].back + 0.03;  // part k 1.5 cells past the shelf
   const SpaceQuery q;
   // On the grid: every part under the free height over its slices, with the clearance.
   auto stands_on_grid = [&](double at) {
@@ -500,10 +500,21 @@ TEST_F(PlannerTest, TheProfileAlongThePathLetsALowBackStandUnderAShelf) {
   EXPECT_FALSE(planner_->fits(SliceProfile(g, q, 3.6, 7.0), x, 0.0, L, 0));  // boxes
   EXPECT_FALSE(stands_on_grid(x - 0.1));
   EXPECT_FALSE(profiled.fits(SliceProfile(g, q, 3.6, 7.0), x - 0.1, 0.0, L, 0));
-  // The room it reports: the posture's height plus the smallest headroom over its parts.
+  // The room it reports: the posture's height plus the smallest headroom over its parts, as
+  // the grid has it (within a cell).
   const PostureFit f = profiled.fit(SliceProfile(g, q, 3.6, 7.0), x, 0.0, L, 0);
   ASSERT_TRUE(f.fits);
-  EXPECT_GE(f.free_height, p.height + c);
+  EXPECT_EQ(f.duck, L);
+  EXPECT_EQ(f.narrow, 0);
+  double headroom = 9;
+  for (const HeightSegment& part : p.profile)
+    for (double xs = x + part.back - c; xs <= x + part.front + c + 1e-9; xs += 0.01)
+      headroom = std::min(
+          headroom, free_height(g, q, xs, 0.5 * (p.left + p.right), p.width + 2 * c) - part.height);
+  std::printf("free height %.3f m, the posture %.3f m, headroom on the grid %.3f m\n",
+              f.free_height, p.height, headroom);
+  EXPECT_NEAR(f.free_height, p.height + headroom, 0.02);
+  EXPECT_LT(f.free_height, 1.7);  // not the open room's top: the back's headroom under the shelf
 }
 
 // The choice of the next step's levels (paper IV-B: the smallest rate of waist height change

@@ -49,8 +49,9 @@ struct SimulateArgs {
 };
 
 constexpr const char* kSilhouetteBinHelp =
-    "the planner's silhouettes: their height along the path in bins this long [m], each part "
-    "fitted under the space it covers (0: one box as high as the head over the whole length)";
+    "the planner's silhouettes: where no box as high as the head over the whole length fits, "
+    "their height along the path in bins this long [m], each part fitted under the space it "
+    "covers (0: the boxes only; else 0.005 to 1)";
 
 constexpr const char* kCheckTransitionsHelp =
     "true: a step that goes down as it advances also checks the postures on the way (at each "

@@ -108,15 +108,17 @@ struct PlannerOptions {
   /// sole lands the usual spacing from the target (the spacing widened by steering comes back).
   double straight_tolerance_m = 0.005;
   /// The silhouettes' height along the path (opt-in): in bins this long (the collision boxes
-  /// cut into pieces), neighbours within profile_merge_m of each other taken as one at the
-  /// higher, each part fitted under the slices it covers. A posture then stands where its box
-  /// (the full height over its whole length) does, or else where each part does: a ducked, bent
-  /// posture's low back (0.39 m high, 0.3 m behind the soles) stands under what its head could
-  /// not. The highest posture at a place is looked for by the boxes first, by the profiles only
-  /// where no box stands. 0 (the default): the boxes only. Measured in the closed loop: behind a
-  /// beam with a corridor after it the robot gets on (to 7.6 m instead of 4.9 m in
-  /// SceneRunTest.CreepingInFrontOfABlock...), but where a board has a small opening straight
-  /// ahead and a passable one beside it, it walks up to the small one and stops (README).
+  /// cut into pieces; 0.005 to 1 m), neighbouring bins one part while its lowest and highest are
+  /// within profile_merge_m (at the highest), each part fitted under the slices it covers. A
+  /// posture then stands where its box (the full height over its whole length) does, or else where
+  /// each part does: a ducked, bent posture's low back (0.39 m high, 0.3 m behind the soles) stands
+  /// under what its head could not. The highest posture at a place is looked for by the boxes
+  /// first, by the profiles only where no box stands; a step there reports as its free height the
+  /// posture's height plus its smallest headroom over its parts. 0 (the default): the boxes only.
+  /// Measured in the closed loop: behind a beam with a corridor after it the robot gets on (to 7.6
+  /// m instead of 4.9 m in SceneRunTest.CreepingInFrontOfABlock...), but where a board has a small
+  /// opening straight ahead and a passable one beside it, it walks up to the small one and stops
+  /// (README).
   double profile_bin_m = 0.0;
   double profile_merge_m = 0.02;
   SpaceQuery space;
