@@ -360,11 +360,11 @@ bool StepPlanner::fits_as(const SliceProfile& profile, double x, double y, int d
                           bool with_profile) const {
   const PostureLevel& p = level(duck, narrow);
   const double x0 = std::min(x, from.x()), x1 = std::max(x, from.x());
-  const auto [b_right, b_left] =
-      band(p, std::min(y, from.y()), std::max(y, from.y()), support_offset);
-  const double c = options_.clearance_m;
-  if (covered(profile, p, x0, x1).lowest(b_right, b_left) >= p.height + c) return true;
+  const double y0 = std::min(y, from.y()), y1 = std::max(y, from.y());
+  if (fits_under(covered(profile, p, x0, x1), y0, y1, duck, narrow, support_offset)) return true;
   if (!with_profile || p.profile.empty()) return false;
+  const auto [b_right, b_left] = band(p, y0, y1, support_offset);
+  const double c = options_.clearance_m;
   for (const HeightSegment& s : p.profile)
     if (profile.envelope_over(x0 + s.back - c, x1 + s.front + c).lowest(b_right, b_left) <
         s.height + c)
