@@ -1105,6 +1105,8 @@ TEST_F(CliTest, SimulateAndSpaceBadInputsAreNamed) {
                    {"--silhouette-bin) = -0.04"});
   expect_bad_input({"simulate", "--out", out, "--check-transitions", "maybe"},
                    {"--check-transitions"});
+  expect_bad_input({"simulate", "--out", out, "--gaze", "-0.1"}, {"gaze (--gaze) = -0.1"});
+  expect_bad_input({"simulate", "--out", out, "--gaze", "1.5"}, {"gaze (--gaze) = 1.5", "1 rad"});
   expect_bad_input({"simulate", "--out", out, "--band", "4:2"}, {"band far = 2"});
   expect_bad_input({"simulate", "--out", out, "--band", "4"}, {"--band = 4"});
   expect_bad_input({"simulate", "--out", out, "--pose-source", "gps"}, {"pose source = gps"});

@@ -97,6 +97,10 @@ PatternGenerator::PatternGenerator(const RobotModel& model, const PatternOptions
       e.add("view nod", format_number(options_.view_nod_rad), "0 to 0.6 rad");
     if (!(options_.view_nod_period_s > 0) || !std::isfinite(options_.view_nod_period_s))
       e.add("view nod period", format_number(options_.view_nod_period_s), "> 0 s");
+    if (!(options_.view_gaze_max_rad >= 0 && options_.view_gaze_max_rad <= 1.0))
+      e.add("view gaze max", format_number(options_.view_gaze_max_rad), "0 to 1 rad");
+    if (!(options_.view_gaze_nod_rad >= 0 && options_.view_gaze_nod_rad <= 0.6))
+      e.add("view gaze nod", format_number(options_.view_gaze_nod_rad), "0 to 0.6 rad");
     e.throw_if_any("bad pattern options");
   }
   // The sole's contact rectangle: the footprint of the foot's collision boxes in the sole frame.
@@ -216,16 +220,25 @@ void PatternGenerator::apply_view_control(Eigen::VectorXd* q, double camera_heig
   // trunk bending it then turns smoothly, instead of switching on as the camera goes below H).
   const double H = options_.standard_height_m;
   const double Hc = std::min(camera_height_m, H - 0.01);
+  const bool turns = neck_y >= 0 && chest_y >= 0;
+  const double gaze =
+      turns ? std::clamp((*q)[neck_y], -options_.view_gaze_max_rad, options_.view_gaze_max_rad)
+            : 0.0;
   if (Hc > 0) {
     const ViewDirection v = view_direction(H, Hc, options_.camera_vfov_rad);
     const double chest = chest_p >= 0 ? (*q)[chest_p] : 0.0;
     const JointInfo& nj = model_.joints()[neck];
-    (*q)[neck] = std::clamp(v.neck_pitch - chest - view_mount_pitch_ + nod * options_.view_nod_rad,
-                            nj.lower, nj.upper);
+    const double depth =
+        options_.view_nod_rad +
+        (options_.view_gaze_max_rad > 0
+             ? options_.view_gaze_nod_rad * std::abs(gaze) / options_.view_gaze_max_rad
+             : 0.0);
+    (*q)[neck] =
+        std::clamp(v.neck_pitch - chest - view_mount_pitch_ + nod * depth, nj.lower, nj.upper);
   }
-  if (neck_y >= 0 && chest_y >= 0) {
+  if (turns) {
     const JointInfo& yj = model_.joints()[neck_y];
-    (*q)[neck_y] = std::clamp(-(*q)[chest_y], yj.lower, yj.upper);
+    (*q)[neck_y] = std::clamp(gaze - (*q)[chest_y], yj.lower, yj.upper);
   }
 }
 

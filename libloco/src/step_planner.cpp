@@ -104,6 +104,15 @@ StepPlanner::StepPlanner(const PatternGenerator& generator, const PlannerOptions
   const std::map<std::string, double>& standard = generator.standard_upper();
   const double bin = options_.profile_bin_m;
   std::vector<std::map<int, double>> bins(table_.size());  // per posture, over the nods
+  // The head as walked: without view control (-1), and with it at the nod's extremes (0, 1),
+  // looking along the path and, where the view control may turn the head, turned either way.
+  const double gaze_max = generator.options().view_gaze_max_rad;
+  const int neck_yaw = model.joint_index(generator.options().neck_yaw_joint);
+  std::vector<std::pair<double, double>> views = {{-1.0, 0.0}, {0.0, 0.0}, {1.0, 0.0}};
+  if (gaze_max > 0 && neck_yaw >= 0) {
+    for (const double nod : {0.0, 1.0})
+      for (const double gaze : {-gaze_max, gaze_max}) views.emplace_back(nod, gaze);
+  }
   for (int d = 0; d <= L; ++d) {
     for (int n = 0; n <= L; ++n) {
       const double a = static_cast<double>(d) / L, b = static_cast<double>(n) / L;
@@ -132,8 +141,9 @@ StepPlanner::StepPlanner(const PatternGenerator& generator, const PlannerOptions
       const Posture balanced = generator.balanced_posture(p.waist_height, p.upper);
       p.height = p.left = p.front = -std::numeric_limits<double>::infinity();
       p.right = p.back = std::numeric_limits<double>::infinity();
-      for (const double nod : {-1.0, 0.0, 1.0}) {
+      for (const auto& [nod, gaze] : views) {
         Posture posture = balanced;
+        if (neck_yaw >= 0 && gaze != 0) posture.q[neck_yaw] = gaze;
         if (nod >= 0) generator.apply_view_control(&posture, nod);
         state.set_posture(posture);
         const Silhouette s = silhouette(state, 0.0);

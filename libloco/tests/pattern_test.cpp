@@ -53,6 +53,68 @@ TEST(ViewControlTest, TheNeckIsContinuousAsTheCameraGoesBelowH) {
   EXPECT_NEAR(neck_at(1.2), view_direction(1.5, 1.2, o.camera_vfov_rad).neck_pitch, 1e-12);
 }
 
+// The gaze: a step's neck yaw target turns the cameras from the path by that much at the step's
+// end (measured on the camera's optical axis through the kinematics), held within
+// view_gaze_max_rad; with no gaze allowed the cameras look along the path whatever the step asks.
+TEST(ViewControlTest, TheGazeTurnsTheCamerasFromThePathWithinItsMaximum) {
+  RobotModel model = RobotModel::load(default_robot_path());
+  const int camera = model.require_link("CAMERA_L_OPTICAL");
+  auto azimuth_at_end_of_steps = [&](double max_rad, double asked) {
+    PatternOptions o;
+    o.view_gaze_max_rad = max_rad;
+    const PatternGenerator g(model, o);
+    WalkPlan plan;
+    plan.stand_before_s = 0.8;
+    plan.stand_after_s = 0.5;
+    for (int i = 1; i <= 2; ++i) {
+      StepSpec s;
+      s.foot = i % 2 ? Foot::kRight : Foot::kLeft;
+      s.to = Eigen::Vector3d(0.1 * i, i % 2 ? -0.095 : 0.095, 0);
+      s.upper_body["HEAD_Y"] = asked;
+      plan.steps.push_back(s);
+    }
+    const Pattern p = g.generate(plan);
+    std::vector<double> out;
+    for (const double t : {0.0, 0.8 + 0.8, p.samples.back().t}) {
+      const PatternSample& s = p.samples[static_cast<std::size_t>(std::lround(t / p.dt))];
+      const RobotState at(model, s.posture);
+      const Eigen::Vector3d axis = at.link_pose(camera).linear().col(2);
+      out.push_back(std::atan2(axis.y(), axis.x()));
+    }
+    return out;
+  };
+  // At the start along the path; at the first step's end (1.6 s) and after, turned 0.25 rad.
+  const std::vector<double> turned = azimuth_at_end_of_steps(0.3, 0.25);
+  EXPECT_NEAR(turned[0], 0.0, 1e-6);
+  EXPECT_NEAR(turned[1], 0.25, 1e-6);
+  EXPECT_NEAR(turned[2], 0.25, 1e-6);
+  // Asked beyond the maximum: held at it.
+  EXPECT_NEAR(azimuth_at_end_of_steps(0.3, -0.5)[2], -0.3, 1e-6);
+  // No gaze allowed (the default): along the path.
+  EXPECT_NEAR(azimuth_at_end_of_steps(0.0, 0.25)[2], 0.0, 1e-6);
+  PatternOptions bad;
+  bad.view_gaze_max_rad = 1.2;
+  EXPECT_THROW(PatternGenerator(model, bad), InputError);
+  // While turned, the nod goes deeper in proportion to the turn: all of view_gaze_nod_rad at the
+  // full turn, half of it at half; not at all where the head does not nod.
+  PatternOptions o;
+  o.view_gaze_max_rad = 0.3;
+  o.view_nod_rad = 0.12;
+  o.view_gaze_nod_rad = 0.1;
+  const PatternGenerator g(model, o);
+  const int head_y = model.require_joint("HEAD_Y"), head_p = model.require_joint("HEAD_P");
+  auto pitch = [&](double gaze, double nod) {
+    Eigen::VectorXd q = model.zero_posture().q;
+    q[head_y] = gaze;
+    g.apply_view_control(&q, 1.2, nod);
+    return q[head_p];
+  };
+  EXPECT_NEAR(pitch(0, 1) - pitch(0, 0), 0.12, 1e-12);
+  EXPECT_NEAR(pitch(0.3, 1) - pitch(0, 1), 0.1, 1e-12);
+  EXPECT_NEAR(pitch(-0.15, 1) - pitch(0, 1), 0.05, 1e-12);
+  EXPECT_NEAR(pitch(0.3, 0) - pitch(0, 0), 0.0, 1e-12);
+}
+
 TEST(PatternTest, TheStandardPostureMeasuresLikeHrp2) {
   RobotModel r = RobotModel::load(GRIDWALK_ROBOT_URDF);
   PatternGenerator g(r);

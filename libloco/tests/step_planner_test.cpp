@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -10,6 +11,7 @@
 
 #include "gridwalk/core/error.hpp"
 #include "gridwalk/loco/robot_config.hpp"
+#include "gridwalk/loco/silhouette.hpp"
 
 namespace gridwalk::loco {
 namespace {
@@ -163,6 +165,57 @@ TEST_F(PlannerTest, PostureFamilySpansTheGates) {
     EXPECT_LT(p.level(0, k).width, p.level(0, k - 1).width) << k;
     EXPECT_LE(p.level(k, 0).step_length, p.level(k - 1, 0).step_length) << k;
   }
+}
+
+// With a gaze the planner's silhouettes hold the head turned either way by its maximum: each is
+// checked against the silhouette of the posture itself with the head turned (the view control's
+// neck, at the nod's extremes), and they hold the untouched ones.
+TEST_F(PlannerTest, TheSilhouettesCoverTheHeadTurnedByTheGaze) {
+  PatternOptions po;
+  po.view_gaze_max_rad = 0.3;
+  po.view_nod_rad = 0.12;
+  const PatternGenerator gazing(*model_, po);
+  PatternOptions plain_options = po;
+  plain_options.view_gaze_max_rad = 0;
+  const PatternGenerator plain(*model_, plain_options);
+  const StepPlanner with_gaze(gazing, planner_->options()), without(plain, planner_->options());
+  const int L = with_gaze.levels();
+  const int head_yaw = model_->require_joint("HEAD_Y"),
+            chest_yaw = model_->require_joint("CHEST_Y");
+  double grown = 0;
+  for (const int d : {0, L}) {
+    for (const int n : {0, L}) {
+      const PostureLevel &a = without.level(d, n), &b = with_gaze.level(d, n);
+      for (const double gaze : {-0.3, 0.3}) {
+        for (const double nod : {0.0, 1.0}) {
+          Posture q = gazing.balanced_posture(b.waist_height, b.upper);
+          q.q[head_yaw] = gaze;
+          gazing.apply_view_control(&q, nod);
+          // The neck: the gaze less the chest's twist, within its limits (folded, the chest is
+          // twisted so far that the neck cannot turn the head 0.3 rad further right).
+          const JointInfo& neck = model_->joints()[static_cast<std::size_t>(head_yaw)];
+          EXPECT_NEAR(q.q[head_yaw], std::clamp(gaze - q.q[chest_yaw], neck.lower, neck.upper),
+                      1e-12);
+          const Silhouette s = silhouette(*model_, q, 0.0);
+          const Eigen::Vector3d& at = q.X_WB.translation();
+          EXPECT_LE(s.height, b.height + 1e-12);
+          EXPECT_LE(s.left + at.y(), b.left + 1e-12);
+          EXPECT_GE(s.right + at.y(), b.right - 1e-12);
+          EXPECT_LE(s.front + at.x(), b.front + 1e-12);
+          EXPECT_GE(s.back + at.x(), b.back - 1e-12);
+        }
+      }
+      EXPECT_GE(b.height, a.height - 1e-12);
+      EXPECT_GE(b.left, a.left - 1e-12);
+      EXPECT_LE(b.right, a.right + 1e-12);
+      EXPECT_GE(b.front, a.front - 1e-12);
+      EXPECT_LE(b.back, a.back + 1e-12);
+      grown = std::max({grown, b.front - a.front, b.left - a.left, a.right - b.right,
+                        a.back - b.back, b.height - a.height});
+    }
+  }
+  std::printf("the head turned 0.3 rad reaches %.1f mm further\n", 1e3 * grown);
+  EXPECT_GT(grown, 0.003);
 }
 
 // The knees' effort limits bound the lowest posture: JVRC-1's 100 N m knees (62 kg) let the mass

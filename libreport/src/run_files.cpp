@@ -183,14 +183,14 @@ void write_fig13(const std::string& dir, const sim::GateSimResult& r, const sim:
   CsvWriter space({"x_m", "y_m", "free_height_m", "free_width_m", "left_y_m", "right_y_m"}, 6);
   for (const sim::SpaceRecord& s : r.space)
     space.add({s.x, s.y, s.free_height_m, s.free_width_m, s.left_y_m, s.right_y_m});
-  CsvWriter steps(
-      {"t_s", "x_m", "y_m", "waist_height_m", "robot_width_m", "robot_height_m", "free_width_m",
-       "free_height_m", "duck_level", "narrow_level", "free_left_y_m", "free_right_y_m"},
-      6);
+  CsvWriter steps({"t_s", "x_m", "y_m", "waist_height_m", "robot_width_m", "robot_height_m",
+                   "free_width_m", "free_height_m", "duck_level", "narrow_level", "free_left_y_m",
+                   "free_right_y_m", "gaze_rad"},
+                  6);
   for (const sim::StepRecord& s : r.steps)
     steps.add({s.t, s.x, s.y, s.waist_height_m, s.robot_width_m, s.robot_height_m, s.free_width_m,
                s.free_height_m, static_cast<double>(s.duck), static_cast<double>(s.narrow),
-               s.free_left_m, s.free_right_m});
+               s.free_left_m, s.free_right_m, s.gaze_rad});
   CsvWriter gates({"x_front_m", "x_back_m", "opening_width_m", "opening_height_m",
                    "opening_center_y_m", "opening_bottom_m"},
                   6);
@@ -353,7 +353,8 @@ void to_json(nlohmann::json& j, const StepRecord& s) {
        {"free_left_m", s.free_left_m},
        {"free_right_m", s.free_right_m},
        {"duck", s.duck},
-       {"narrow", s.narrow}};
+       {"narrow", s.narrow},
+       {"gaze_rad", s.gaze_rad}};
 }
 
 void to_json(nlohmann::json& j, const StageTimes& t) {

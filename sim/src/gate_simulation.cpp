@@ -14,6 +14,7 @@
 #include "gridwalk/loco/robot_model.hpp"
 #include "gridwalk/loco/silhouette.hpp"
 #include "gridwalk/map/map_builder.hpp"
+#include "gridwalk/map/view_gain.hpp"
 
 namespace gridwalk::sim {
 namespace {
@@ -168,7 +169,11 @@ void GateSimOptions::validate() const {
     e.add("band near", format_number(map.band_near_m),
           ">= the stereo's nearest searched depth " + format_number(stereo.depth_near_m) +
               " m (nothing nearer is ranged)");
+  if (gaze_max_duck < 0) e.add("gaze-max-duck", std::to_string(gaze_max_duck), ">= 0");
+  if (!(gaze.max_rad >= 0 && gaze.max_rad <= 1.0))
+    e.add("gaze (--gaze)", format_number(gaze.max_rad), "0 (off) to 1 rad");
   e.throw_if_any("bad gate simulation options");
+  gaze.validate();
   estimator.validate();
   vision.validate();
   map.validate();
@@ -228,7 +233,9 @@ struct GateSimulation::Impl {
   std::string urdf;
   std::optional<loco::RobotModel> model;
   std::optional<loco::PatternGenerator> generator;
+  std::optional<loco::PatternGenerator> ahead_generator;  // the head not turned by a gaze
   std::optional<loco::StepPlanner> planner;
+  std::optional<loco::StepPlanner> gaze_planner;  // the head turned by the gaze either way
   std::optional<map::MapBuilder> map;
   std::optional<Renderer> renderer;
   std::optional<map::StereoDepth> stereo;
@@ -240,18 +247,29 @@ GateSimulation::GateSimulation(const Scene& scene, const GateSimOptions& options
   options.validate();
   m.scene = scene;
   m.o = options;
+  // The head turns by the gaze: the view control lets it, and the planner's silhouettes cover it.
+  m.o.pattern.view_gaze_max_rad = std::max(m.o.pattern.view_gaze_max_rad, options.gaze.max_rad);
   m.urdf = options.robot_urdf.empty() ? loco::default_robot_path() : options.robot_urdf;
   m.model.emplace(loco::RobotModel::load(m.urdf));
-  m.generator.emplace(*m.model, options.pattern);
-  m.planner.emplace(*m.generator, options.planner);
+  m.generator.emplace(*m.model, m.o.pattern);
+  // The planner's silhouettes of the head looking along the path; with a gaze, a second
+  // planner's of the head turned either way, used where the steps planned turn it.
+  loco::PatternOptions ahead = m.o.pattern;
+  ahead.view_gaze_max_rad = 0;
+  m.ahead_generator.emplace(*m.model, ahead);
+  m.planner.emplace(*m.ahead_generator, options.planner);
   // The goal: by default the map's far end less the robot's front and the safe distance; a goal
   // given must be one the robot can stand at inside the map.
-  const double goal_x_max =
-      options.map_max.x() - m.planner->front() - m.o.planner.safe_distance_m - 0.05;
+  // With a gaze, the robot's front is the further of the two planners' (the head turned).
+  if (m.o.gaze.max_rad > 0) m.gaze_planner.emplace(*m.generator, options.planner);
+  const double front =
+      std::max(m.planner->front(), m.gaze_planner ? m.gaze_planner->front() : m.planner->front());
+  const double goal_x_max = options.map_max.x() - front - m.o.planner.safe_distance_m - 0.05;
   FieldErrors goal_errors;
   if (m.o.planner.goal_x_m < 0 || m.o.planner.goal_x_m >= 1e9) {
     m.o.planner.goal_x_m = goal_x_max;
-    m.planner.emplace(*m.generator, m.o.planner);
+    m.planner.emplace(*m.ahead_generator, m.o.planner);
+    if (m.gaze_planner) m.gaze_planner.emplace(*m.generator, m.o.planner);
   } else if (!(m.o.planner.goal_x_m > 0 && m.o.planner.goal_x_m <= goal_x_max + 1e-9)) {
     goal_errors.add("goal x", format_number(m.o.planner.goal_x_m),
                     "in (0, " + format_number(round_down_to_cm(goal_x_max)) +
@@ -410,6 +428,20 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
   // Sideways progress in place: across from where the robot last got further along.
   double y_last_further = 0.5 * (start.left_start.y() + start.right_start.y()), widest_aside = 0;
   double nearest_goal_y = std::numeric_limits<double>::infinity();
+  Eigen::Isometry3d last_X_WC_map = Eigen::Isometry3d::Identity();  // the last view's, as mapped
+  // The gaze's route: over the heights of the lowest posture, half the narrowest one's width
+  // and the clearance from surfaces.
+  map::GazeQuery gaze_query = o.gaze;
+  {
+    const int L = m.planner->levels();
+    gaze_query.band_near_m = o.map.band_near_m;
+    gaze_query.band_far_m = o.map.band_far_m;
+    gaze_query.z_low_m = o.planner.space.floor_clearance_m;
+    gaze_query.z_high_m = m.planner->level(L, 0).height + o.planner.clearance_m;
+    gaze_query.half_width_m = 0.5 * m.planner->level(0, L).width + o.planner.clearance_m;
+  }
+  double gaze = 0;         // this plan's
+  double walked_gaze = 0;  // the last steps walked turn the head so (at their end)
   // See: the head cameras' pair rendered at the camera's pose, stereo, the map. The views during
   // a step run on a worker while the physics goes on to the next one (one view at a time, in
   // order, so the map is the same as run in line); a plan waits for every view before it.
@@ -454,6 +486,7 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
     v.t = physics.time();
     v.X_WC = physics.link_pose(camera);
     v.X_WC_map = on_estimate ? used.pose() * X_BC : v.X_WC;
+    last_X_WC_map = v.X_WC_map;
     v.X_WB_estimate = ekf.pose();
     v.X_WB_odometry = ekf_odometry.pose();
     v.X_WB_truth = physics.result().truth.back().X_WB;
@@ -495,7 +528,21 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
     }
     state.left = apply_2d(to_world, pattern_soles[0]);
     state.right = apply_2d(to_world, pattern_soles[1]);
-    const loco::StepPlan plan = m.planner->plan(state, free);
+    // Look: toward the first place not seen free on the optimistic route to the goal.
+    // The steps planned turn the head from where the last steps left it to this gaze: planned
+    // with the head turned either way where either is not along the path.
+    gaze = 0;
+    if (gaze_query.max_rad > 0 && state.duck <= o.gaze_max_duck) {
+      map::GazeQuery q = gaze_query;
+      q.camera = last_X_WC_map.translation();
+      q.heading_rad = std::atan2(std::sin(state.left.z()) + std::sin(state.right.z()),
+                                 std::cos(state.left.z()) + std::cos(state.right.z()));
+      q.start = 0.5 * (state.left.head<2>() + state.right.head<2>());
+      q.goal = Eigen::Vector2d(m.o.planner.goal_x_m, m.o.planner.goal_y_m);
+      gaze = map::choose_gaze(*m.map->dense(), q).yaw_rad;
+    }
+    const loco::StepPlanner& planner = gaze != 0 || walked_gaze != 0 ? *m.gaze_planner : *m.planner;
+    const loco::StepPlan plan = planner.plan(state, free);
     const Eigen::Vector3d to_pattern = inverse_2d(to_world);
     for (const loco::ProfilePoint& pt : plan.profile) {
       const long key = std::lround(pt.x / free.resolution);
@@ -549,6 +596,7 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
       for (const loco::PlannedStep& s : plan.steps) {
         loco::StepSpec spec = s.spec;
         spec.to = apply_2d(to_pattern, spec.to);
+        if (gaze_query.max_rad > 0) spec.upper_body[o.pattern.neck_yaw_joint] = gaze;
         rest.steps.push_back(spec);
       }
     }
@@ -576,6 +624,7 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
       }
     }
     loco::splice(&pattern, cont);
+    if (!rest.steps.empty() && !unwalkable) walked_gaze = gaze;
     double t5 = now_s();
     r.times.pattern_s += t5 - t4;
     if (!plan.steps.empty() && !unwalkable) {
@@ -593,6 +642,7 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
       rec.free_right_m = s.free_right;
       rec.duck = s.duck;
       rec.narrow = s.narrow;
+      rec.gaze_rad = gaze_query.max_rad > 0 ? gaze : 0.0;
       r.steps.push_back(rec);
       state.next_foot = s.spec.foot == loco::Foot::kLeft ? loco::Foot::kRight : loco::Foot::kLeft;
       state.duck = s.duck;

@@ -184,6 +184,7 @@ TEST(GateSimOptionsTest, BadOptionsAreNamed) {
   o.max_time_s = -1;
   o.map.band_near_m = 1.2;  // nearer than the stereo searches (1.7 m)
   o.min_progress_m = 0;
+  o.gaze.max_rad = 1.5;
   try {
     o.validate();
     FAIL();
@@ -194,6 +195,7 @@ TEST(GateSimOptionsTest, BadOptionsAreNamed) {
     EXPECT_NE(w.find("frames-per-step"), std::string::npos) << w;
     EXPECT_NE(w.find("max-time"), std::string::npos) << w;
     EXPECT_NE(w.find("min-progress = 0"), std::string::npos) << w;
+    EXPECT_NE(w.find("gaze (--gaze) = 1.5 (expected 0 (off) to 1 rad)"), std::string::npos) << w;
   }
 }
 
@@ -438,10 +440,12 @@ Gate board(double x, std::vector<Opening> openings) {
 }
 
 // A 3 m wide map (the boards as wide) to map_end, a wall behind it.
-GateSimResult run_wide(Scene s, double map_end, PoseSource source = PoseSource::kEstimated) {
+GateSimResult run_wide(Scene s, double map_end, PoseSource source = PoseSource::kEstimated,
+                       double gaze_rad = GateSimOptions().gaze.max_rad) {
   s.boxes.push_back(box(map_end + 2.5, -3.0, 0.0, map_end + 2.7, 3.0, 3.0));
   GateSimOptions o;
   o.pose_source = source;
+  o.gaze.max_rad = gaze_rad;
   o.map_min.y() = -1.5;
   o.map_max.y() = 1.5;
   o.map_max.x() = map_end;
@@ -518,6 +522,35 @@ TEST(SceneRunTest, AZigzagOfThreeBoards) {
   for (int k = 0; k < 3; ++k)  // inside each opening's middle part (0.307, -0.259, 0.204 m)
     EXPECT_NEAR(y_at_x(r, 4.05 + 3.5 * k), ys[k], 0.15) << "board " << k;
   EXPECT_LT(std::abs(r.steps.back().y), 0.1);  // back on the goal's line
+}
+
+// Three boards at the paper's spacing, 3 m apart, their openings 0.35 m left, right and left.
+// Behind the second board the way back to the left is seen only from before it, through its
+// opening, and only where the head looks: looking along the path, the map never shows the
+// floor there free (the robot stopped untouched 0.7 m after the second board, "no posture
+// passes at x = 8.388 m ... free width 0.62 m"). With the gaze the head turns toward the first
+// place not seen free on an optimistic route to the goal, and the robot passes all three.
+TEST(SceneRunTest, AZigzagAtThePapersSpacingPassesWithTheGaze) {
+  Scene s;
+  const double ys[3] = {0.35, -0.35, 0.35};
+  for (int k = 0; k < 3; ++k)
+    s.gates.push_back(board(4.0 + 3.0 * k, {Opening{1.0, 1.6, ys[k], 0.0}}));
+  const GateSimResult r = run_wide(s, 13.0, PoseSource::kEstimated, 0.3);
+  expect_through(r, 3);
+  EXPECT_GT(r.min_clearance_m, 0.04);
+  for (int k = 0; k < 3; ++k)  // inside each opening (its middle 0.5 m)
+    EXPECT_NEAR(y_at_x(r, 4.05 + 3.0 * k), ys[k], 0.25) << "board " << k;
+  EXPECT_LT(std::abs(r.steps.back().y), 0.1);
+  // The head turned right before the first board (the way on to the second opening, right) and
+  // left behind the second (the way to the third), by at most 0.3 rad.
+  double most_right = 0, most_left = 0;
+  for (const StepRecord& st : r.steps) {
+    EXPECT_LE(std::abs(st.gaze_rad), 0.3 + 1e-12);
+    if (st.x > 3.0 && st.x < 4.0) most_right = std::min(most_right, st.gaze_rad);
+    if (st.x > 7.0 && st.x < 9.5) most_left = std::max(most_left, st.gaze_rad);
+  }
+  EXPECT_LT(most_right, -0.08);
+  EXPECT_GT(most_left, 0.08);
 }
 
 TEST(SceneRunTest, ALowOpeningOffThePathDucksAndSteers) {

@@ -41,6 +41,8 @@ struct SimulateArgs {
   std::string band;          // near:far (empty: the paper's)
   std::optional<double> friction;
   double view_nod = sim::GateSimOptions().pattern.view_nod_rad;
+  double gaze = sim::GateSimOptions().gaze.max_rad;
+  double gaze_nod = sim::GateSimOptions().pattern.view_gaze_nod_rad;
   double silhouette_bin = sim::GateSimOptions().planner.profile_bin_m;
   bool check_transitions = sim::GateSimOptions().planner.check_transitions;
   std::string pose_source = "estimated";
@@ -77,6 +79,8 @@ int run_simulate(const SimulateArgs& a) {
   o.physics.fixed_step_s = a.step;
   if (a.friction) o.physics.set_friction(*a.friction);
   o.pattern.view_nod_rad = a.view_nod;
+  o.gaze.max_rad = a.gaze;
+  o.pattern.view_gaze_nod_rad = a.gaze_nod;
   o.planner.profile_bin_m = a.silhouette_bin;
   o.planner.check_transitions = a.check_transitions;
   o.pose_source = sim::parse_pose_source(a.pose_source);
@@ -361,6 +365,15 @@ void add_sim_commands(CLI::App& app) {
   sub->add_option("--view-nod", a->view_nod,
                   "the head nods down by up to this much every 1.6 s, so that the views sweep "
                   "the floor nearer than the paper's view direction shows [rad] (0: the paper's)")
+      ->capture_default_str();
+  sub->add_option("--gaze", a->gaze,
+                  "at each step the head turns from the path by up to this much, toward the first "
+                  "place within the depth band not seen free on an optimistic route to the goal "
+                  "(walking upright) [rad] (0: it looks along the path, the paper's)")
+      ->capture_default_str();
+  sub->add_option("--gaze-nod", a->gaze_nod,
+                  "while the head is turned by the gaze, its nod goes this much deeper (in "
+                  "proportion to the turn) [rad]")
       ->capture_default_str();
   sub->add_option("--silhouette-bin", a->silhouette_bin, kSilhouetteBinHelp)->capture_default_str();
   sub->add_option("--check-transitions", a->check_transitions, kCheckTransitionsHelp)

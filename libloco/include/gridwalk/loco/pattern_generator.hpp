@@ -54,6 +54,14 @@ struct PatternOptions {
   /// [rad]; 0: the paper's view direction alone.
   double view_nod_rad = 0.0;
   double view_nod_period_s = 1.6;
+  /// With view control, the head may also turn from the path by up to this much, where the upper
+  /// body's neck yaw (a step's `upper_body`, the gaze a caller picks) asks for it; the planner's
+  /// silhouettes cover the head turned either way by this much [rad]. 0: the neck yaw only undoes
+  /// the trunk's twist.
+  double view_gaze_max_rad = 0.0;
+  /// ... and while turned, the nod goes this much deeper (in proportion to the turn, all of it
+  /// at view_gaze_max_rad): a look aside at space behind a board needs its floor [rad].
+  double view_gaze_nod_rad = 0.0;
   std::string chest_pitch_joint = "CHEST_P";
   /// With view control, the neck yaw undoes the trunk's twist so that the cameras keep looking
   /// along the path (empty names: off).
@@ -147,15 +155,17 @@ class PatternGenerator {
   double lateral_reach(double waist_height) const;
   /// The neck as view control sets it while walking (eq. 8 - 10): its pitch from the camera's
   /// height `camera_height_m`, the chest's pitch in `q` and the camera's mounting pitch, nodded
-  /// down by `nod` (0 to 1) of view_nod_rad, and its yaw undoing the chest's twist; within the
-  /// joints' limits; a camera at or above H aims as it would 1 cm below it (eq. 9 needs it below).
-  /// Nothing changes where the robot has no such neck or camera.
+  /// down by `nod` (0 to 1) of view_nod_rad, and its yaw undoing the chest's twist plus the
+  /// neck yaw in `q` (the gaze, clamped to view_gaze_max_rad either way); within the joints'
+  /// limits; a camera at or above H aims as it would 1 cm below it (eq. 9 needs it below). Nothing
+  /// changes where the robot has no such neck or camera.
   void apply_view_control(Eigen::VectorXd* q, double camera_height_m, double nod) const;
   /// The same for a whole posture, the camera's height from its kinematics.
   void apply_view_control(Posture* posture, double nod) const;
   /// The upper-body joints of the standard walking posture.
   const std::map<std::string, double>& standard_upper() const { return standard_upper_; }
   const SoleShape& sole() const { return sole_; }
+  const PatternOptions& options() const { return options_; }
   /// The legs as read (joint indices, lengths, sole frames).
   const LegGeometry& left_leg() const { return left_; }
   const LegGeometry& right_leg() const { return right_; }

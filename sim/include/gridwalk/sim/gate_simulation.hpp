@@ -17,6 +17,7 @@
 #include "gridwalk/loco/step_planner.hpp"
 #include "gridwalk/map/dense_map.hpp"
 #include "gridwalk/map/stereo_depth.hpp"
+#include "gridwalk/map/view_gain.hpp"
 #include "gridwalk/odometry/stereo_odometry.hpp"
 #include "gridwalk/sim/physics.hpp"
 #include "gridwalk/sim/renderer.hpp"
@@ -74,13 +75,29 @@ struct GateSimOptions {
   /// 0.15 m here (the paper: the height itself), so that the map sees the space just above the
   /// robot's head, which the planner needs free with its clearance; the head nods 0.12 rad
   /// every 1.6 s (the paper: not), so that the floor right behind a board is seen from where
-  /// it is in the depth band (the paper's view shows the floor only from about 3.4 m on).
+  /// it is in the depth band (the paper's view shows the floor only from about 3.4 m on), and
+  /// 0.1 rad deeper while the gaze turns the head its full 0.3 rad (the floor behind a board,
+  /// looked at aside from before it, is nearer than the view's lower edge reaches otherwise).
   loco::PatternOptions pattern = [] {
     loco::PatternOptions p;
     p.standard_height_m = 1.65;
     p.view_nod_rad = 0.12;
+    p.view_gaze_nod_rad = 0.1;
     return p;
   }();
+  /// The gaze (beyond the paper): at each step the head turns from the path, by up to
+  /// gaze.max_rad, toward the first place within the depth band not seen free on an optimistic
+  /// route to the goal (map::choose_gaze; the camera, heading, start, goal, band, heights and
+  /// half-width are filled in at each step); 0.3 rad here. 0: the head looks along the path (the
+  /// paper's). The zigzag at the paper's spacing needs it (SceneRunTest.AZigzagAtThePapers...).
+  map::GazeQuery gaze = [] {
+    map::GazeQuery g;
+    g.max_rad = 0.3;
+    return g;
+  }();
+  /// The head turns only where the robot's posture is ducked this many levels at most (0: only
+  /// upright): ducked, the trunk's pitch tilts the neck's yaw axis, and a turn raises the head.
+  int gaze_max_duck = 0;
   PoseSource pose_source = PoseSource::kEstimated;
   estimate::EkfOptions estimator;    //!< its IMU noise: physics.sensors'
   odometry::OdometryOptions vision;  //!< the stereo odometry that corrects it
@@ -126,6 +143,7 @@ struct StepRecord {
   double free_width_m = 0, free_height_m = 0;  //!< the movable space there, from the map
   double free_left_m = 0, free_right_m = 0;    //!< the free run holding the robot there
   int duck = 0, narrow = 0;                    //!< posture levels
+  double gaze_rad = 0;  //!< the head's yaw from the path over the step (0: along it)
 };
 
 /// The movable space along the path as the map showed it (the paper's Fig. 13 red line): the

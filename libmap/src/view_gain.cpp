@@ -1,0 +1,137 @@
+#include "gridwalk/map/view_gain.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <opencv2/imgproc.hpp>
+#include <queue>
+
+#include "gridwalk/core/error.hpp"
+
+namespace gridwalk::map {
+
+void GazeQuery::validate() const {
+  FieldErrors e;
+  if (!camera.allFinite()) e.add("gaze camera", "not finite", "a position [m]");
+  if (!std::isfinite(heading_rad)) e.add("gaze heading", format_number(heading_rad), "finite");
+  if (!start.allFinite()) e.add("gaze start", "not finite", "a position [m]");
+  if (!goal.allFinite()) e.add("gaze goal", "not finite", "a position [m]");
+  if (!(band_near_m >= 0 && band_far_m > band_near_m) || !std::isfinite(band_far_m))
+    e.add("gaze band", format_number(band_near_m) + ":" + format_number(band_far_m),
+          "0 <= near < far [m]");
+  if (!(z_high_m > z_low_m) || !std::isfinite(z_low_m) || !std::isfinite(z_high_m))
+    e.add("gaze heights", format_number(z_low_m) + ":" + format_number(z_high_m), "low < high [m]");
+  if (!(half_width_m >= 0 && half_width_m <= 10))
+    e.add("gaze half-width", format_number(half_width_m), "0 to 10 m");
+  if (!(near_cost >= 1) || !std::isfinite(near_cost))
+    e.add("gaze near cost", format_number(near_cost), ">= 1");
+  if (!(min_turn_rad >= 0) || !std::isfinite(min_turn_rad))
+    e.add("gaze min turn", format_number(min_turn_rad), ">= 0 rad");
+  if (!(max_rad >= 0 && max_rad <= 1.0)) e.add("gaze max", format_number(max_rad), "0 to 1 rad");
+  e.throw_if_any("bad gaze query");
+}
+
+namespace {
+
+enum Column : std::uint8_t { kSeenFree = 0, kNotSeen, kBlocking };
+
+}  // namespace
+
+GazeChoice choose_gaze(const DenseGridMap& map, const GazeQuery& q) {
+  q.validate();
+  GazeChoice out;
+  const GridSpec& spec = map.spec();
+  const double r = spec.resolution;
+  const int nx = spec.size.x(), ny = spec.size.y(), nz = spec.size.z();
+  if (q.max_rad <= 0 || nx < 1 || ny < 1 || nz < 1) return out;
+  const int k0 = std::max(0, static_cast<int>(std::ceil((q.z_low_m - spec.origin.z()) / r - 1e-9)));
+  const int k1 =
+      std::min(nz - 1, static_cast<int>(std::floor((q.z_high_m - spec.origin.z()) / r + 1e-9)));
+  // The columns: blocking (a surface at the route's heights), seen free, or not seen.
+  std::vector<std::uint8_t> column(static_cast<std::size_t>(nx) * ny, kNotSeen);
+  cv::Mat1b clear(ny + 2, nx + 2, std::uint8_t{0});  // 0: blocking or outside the map
+  for (int j = 0; j < ny; ++j) {
+    for (int i = 0; i < nx; ++i) {
+      bool all_free = k1 >= k0, blocking = false;
+      for (int k = k0; k <= k1 && !blocking; ++k) {
+        const std::int64_t c = spec.index(CellKey{i, j, k});
+        if (map.state(c) != CellState::kObserved) {
+          all_free = false;
+        } else if (map.occupancy(c) == Occupancy::kOccupied) {
+          blocking = true;
+        }
+      }
+      const std::uint8_t v = blocking ? kBlocking : all_free ? kSeenFree : kNotSeen;
+      column[static_cast<std::size_t>(j) * nx + i] = v;
+      if (!blocking) clear(j + 1, i + 1) = 255;
+    }
+  }
+  // Distance to the nearest blocking column or the map's side [cells].
+  cv::Mat1f distance;
+  cv::distanceTransform(clear, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  const double keep = q.half_width_m / r;
+  auto cell_of = [&](const Eigen::Vector2d& p, int* i, int* j) {
+    *i = std::clamp(static_cast<int>(std::lround((p.x() - spec.origin.x()) / r)), 0, nx - 1);
+    *j = std::clamp(static_cast<int>(std::lround((p.y() - spec.origin.y()) / r)), 0, ny - 1);
+  };
+  int si, sj, gi, gj;
+  cell_of(q.start, &si, &sj);
+  cell_of(q.goal, &gi, &gj);
+  // The route: shortest over columns not blocking, 8-connected, those nearer than the half-width
+  // to a blocking one near_cost times as dear.
+  const std::size_t n = static_cast<std::size_t>(nx) * ny;
+  std::vector<double> cost(n, std::numeric_limits<double>::infinity());
+  std::vector<std::int32_t> from(n, -1);
+  using Item = std::pair<double, std::int32_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
+  const std::int32_t s0 = sj * nx + si, goal = gj * nx + gi;
+  cost[static_cast<std::size_t>(s0)] = 0;
+  open.push({0.0, s0});
+  while (!open.empty()) {
+    const auto [c, u] = open.top();
+    open.pop();
+    if (c > cost[static_cast<std::size_t>(u)]) continue;
+    if (u == goal) break;
+    const int ui = u % nx, uj = u / nx;
+    for (int dj = -1; dj <= 1; ++dj) {
+      for (int di = -1; di <= 1; ++di) {
+        if (di == 0 && dj == 0) continue;
+        const int vi = ui + di, vj = uj + dj;
+        if (vi < 0 || vj < 0 || vi >= nx || vj >= ny) continue;
+        const std::int32_t v = vj * nx + vi;
+        if (column[static_cast<std::size_t>(v)] == kBlocking) continue;
+        const double step = (di != 0 && dj != 0 ? M_SQRT2 : 1.0) *
+                            (distance(vj + 1, vi + 1) < keep ? q.near_cost : 1.0);
+        if (c + step < cost[static_cast<std::size_t>(v)]) {
+          cost[static_cast<std::size_t>(v)] = c + step;
+          from[static_cast<std::size_t>(v)] = u;
+          open.push({c + step, v});
+        }
+      }
+    }
+  }
+  if (!std::isfinite(cost[static_cast<std::size_t>(goal)])) return out;
+  std::vector<std::int32_t> cells;
+  for (std::int32_t u = goal; u >= 0; u = from[static_cast<std::size_t>(u)]) cells.push_back(u);
+  std::reverse(cells.begin(), cells.end());
+  const Eigen::Vector2d cam = q.camera.head<2>();
+  for (const std::int32_t u : cells) {
+    const Eigen::Vector2d p =
+        spec.origin.head<2>() + r * Eigen::Vector2d(u % nx, static_cast<double>(u / nx));
+    out.route.push_back(p);
+    if (out.has_target || column[static_cast<std::size_t>(u)] == kSeenFree) continue;
+    const double d = (p - cam).norm();
+    if (d < q.band_near_m || d > q.band_far_m) continue;
+    out.has_target = true;
+    out.target = p;
+  }
+  if (out.has_target) {
+    const Eigen::Vector2d to = out.target - cam;
+    const double turn = std::remainder(std::atan2(to.y(), to.x()) - q.heading_rad, 2 * M_PI);
+    if (std::abs(turn) >= q.min_turn_rad) out.yaw_rad = std::clamp(turn, -q.max_rad, q.max_rad);
+  }
+  return out;
+}
+
+}  // namespace gridwalk::map

@@ -1,0 +1,148 @@
+#include "gridwalk/map/view_gain.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "gridwalk/core/error.hpp"
+
+namespace gridwalk::map {
+namespace {
+
+// A camera at `position` looking along world +x (x right = -y, y down = -z).
+Eigen::Isometry3d looking_forward(const Eigen::Vector3d& position) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  X.translation() = position;
+  return X;
+}
+
+// 0.197 rad either side across (fx 400 px over 80 px: tan 0.2), 0.54 rad up and down (fy 100 px
+// over 60 px): the view covers the heights 0.1 to 1.5 m from 1.7 m on.
+constexpr double kFx = 400;
+
+// One view from (0, 0, 0.8) along +x of a wall facing it at 3.5 m. With `wall`, also a wall
+// along the path 0.25 m to the left: seen at a grazing angle in that view (its cells there are
+// no surface within the tolerance, and the space beyond it is hidden), and face on from
+// (2.5, -1.49, 0.8), looking along +y, over x = 2.15 to 2.85 m: there its cells are occupied.
+DenseGridMap one_view(bool wall) {
+  MapOptions mo;
+  mo.band_near_m = 1.7;
+  mo.band_far_m = 4.0;
+  DenseGridMap map(GridSpec::from_bounds({0, -1.5, 0}, {5, 1.5, 1.6}, 0.02), mo);
+  DepthFrame f;
+  f.camera = PinholeCamera{kFx, 100, 79.5, 59.5, 160, 120};
+  f.depth_m = cv::Mat1f(120, 160, 3.5f);
+  if (wall) {
+    for (int v = 0; v < 120; ++v) {
+      for (int u = 0; u < 160; ++u) {
+        const double xc = (u - 79.5) / kFx;  // camera x is world -y
+        if (xc < 0) f.depth_m(v, u) = static_cast<float>(std::min(3.5, 0.25 / -xc));
+      }
+    }
+  }
+  f.X_WC = looking_forward({0, 0, 0.8});
+  map.integrate(f);
+  if (wall) {
+    DepthFrame side = f;
+    side.depth_m = cv::Mat1f(120, 160, static_cast<float>(0.25 + 1.49));
+    side.X_WC.linear() << 1, 0, 0, 0, 0, 1, 0, -1, 0;  // x right = +x, y down = -z, z = +y
+    side.X_WC.translation() = Eigen::Vector3d(2.5, -1.49, 0.8);
+    map.integrate(side);
+  }
+  return map;
+}
+
+GazeQuery query(const Eigen::Vector2d& goal) {
+  GazeQuery q;
+  q.camera = Eigen::Vector3d(0, 0, 0.8);
+  q.heading_rad = 0;
+  q.start = Eigen::Vector2d(0.3, 0);
+  q.goal = goal;
+  q.band_near_m = 1.7;
+  q.band_far_m = 4.0;
+  q.max_rad = 0.4;
+  return q;
+}
+
+// Seen free: the wedge 2 x 0.2 d wide from 1.7 m to the wall at 3.5 m (0.7 m either side there).
+bool in_wedge(const Eigen::Vector2d& p) { return p.x() > 1.7 && std::abs(p.y()) < 0.2 * p.x(); }
+
+TEST(GazeTest, LooksAtTheFirstUnseenPlaceOnTheRouteAroundAWall) {
+  const DenseGridMap map = one_view(false);
+  for (const double side : {1.0, -1.0}) {
+    const GazeChoice g = choose_gaze(map, query({4.5, side}));
+    ASSERT_FALSE(g.route.empty());
+    EXPECT_NEAR(g.route.front().x(), 0.3, 0.011);
+    EXPECT_NEAR(g.route.back().y(), side, 0.011);
+    // Around the wall's end, half the width (0.3 m) clear of it.
+    for (const Eigen::Vector2d& p : g.route) {
+      if (std::abs(p.x() - 3.5) < 0.03) {
+        EXPECT_GT(side * p.y(), 0.7 + 0.3 - 0.03) << p.transpose();
+      }
+    }
+    // The target: on the route, in the band, not seen (nearer than 1.7 m along the view, or
+    // outside the wedge): where the route leaves the wedge's 0.34 to 0.4 m either side of the
+    // path, as its grid moves have it (diagonal and straight in some order); the head turns
+    // toward it, this side.
+    ASSERT_TRUE(g.has_target);
+    EXPECT_GE(g.target.norm(), 1.7);
+    EXPECT_LT(g.target.norm(), 2.1);
+    EXPECT_FALSE(in_wedge(g.target));
+    EXPECT_NE(std::find(g.route.begin(), g.route.end(), g.target), g.route.end());
+    EXPECT_NEAR(g.yaw_rad, std::atan2(g.target.y(), g.target.x()), 1e-12);
+    EXPECT_GT(side * g.yaw_rad, 0.1);
+    // Capped; and a turn smaller than min_turn_rad is not made.
+    GazeQuery capped = query({4.5, side});
+    capped.max_rad = 0.1;
+    EXPECT_EQ(choose_gaze(map, capped).yaw_rad, side * 0.1);
+    capped.max_rad = 0.4;
+    capped.min_turn_rad = 0.5;
+    EXPECT_EQ(choose_gaze(map, capped).yaw_rad, 0.0);
+  }
+  // A goal straight ahead inside the wedge: the route in the band is all seen free.
+  const GazeChoice ahead = choose_gaze(map, query({3.0, 0.0}));
+  ASSERT_FALSE(ahead.route.empty());
+  EXPECT_FALSE(ahead.has_target);
+  EXPECT_EQ(ahead.yaw_rad, 0.0);
+  // Off.
+  GazeQuery off = query({4.5, 1.0});
+  off.max_rad = 0;
+  EXPECT_EQ(choose_gaze(map, off).yaw_rad, 0.0);
+}
+
+TEST(GazeTest, TheRouteKeepsHalfAWidthFromSurfacesSeenAndPassesSpaceNotSeen) {
+  // The wall along the path at y = 0.25 m is a surface over x = 2.15 to 2.85 m (seen face on);
+  // elsewhere it was seen only at a grazing angle, and the space beyond it is hidden, not seen.
+  // The route to a goal on the left keeps 0.3 m left of the surface, through the hidden space.
+  const DenseGridMap map = one_view(true);
+  const GazeChoice g = choose_gaze(map, query({4.5, 1.0}));
+  ASSERT_FALSE(g.route.empty());
+  int beside = 0;
+  for (const Eigen::Vector2d& p : g.route) {
+    if (p.x() > 2.2 && p.x() < 2.8) {
+      ++beside;
+      EXPECT_GT(p.y(), 0.25 + 0.3 - 0.03) << p.transpose();
+    }
+  }
+  EXPECT_GE(beside, 25);
+}
+
+TEST(GazeTest, BadQueriesAreNamed) {
+  const DenseGridMap map = one_view(false);
+  GazeQuery q = query({4.5, 1.0});
+  q.max_rad = -0.1;
+  q.half_width_m = -1;
+  try {
+    choose_gaze(map, q);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("gaze max = -0.1 (expected 0 to 1 rad)"), std::string::npos) << what;
+    EXPECT_NE(what.find("gaze half-width = -1"), std::string::npos) << what;
+  }
+}
+
+}  // namespace
+}  // namespace gridwalk::map
