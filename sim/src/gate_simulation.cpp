@@ -432,6 +432,8 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
   // The gaze's route: over the heights of the lowest posture, half the narrowest one's width
   // and the clearance from surfaces.
   map::GazeQuery gaze_query = o.gaze;
+  // A robot whose neck does not turn (no yaw joint named, or none such) keeps looking ahead.
+  if (m.model->joint_index(o.pattern.neck_yaw_joint) < 0) gaze_query.max_rad = 0;
   {
     const int L = m.planner->levels();
     gaze_query.band_near_m = o.map.band_near_m;
