@@ -110,8 +110,11 @@ StepPlanner::StepPlanner(const PatternGenerator& generator, const PlannerOptions
   const int neck_yaw = model.joint_index(generator.options().neck_yaw_joint);
   std::vector<std::pair<double, double>> views = {{-1.0, 0.0}, {0.0, 0.0}, {1.0, 0.0}};
   if (gaze_max > 0 && neck_yaw >= 0) {
+    // The turn's extremes and half-way (a head corner reaches furthest at its own angle: between
+    // samples 0.15 rad apart it reaches at most 1 - cos(0.075) = 0.3 % of its radius further).
     for (const double nod : {0.0, 1.0})
-      for (const double gaze : {-gaze_max, gaze_max}) views.emplace_back(nod, gaze);
+      for (const double gaze : {-gaze_max, -0.5 * gaze_max, 0.5 * gaze_max, gaze_max})
+        views.emplace_back(nod, gaze);
   }
   for (int d = 0; d <= L; ++d) {
     for (int n = 0; n <= L; ++n) {

@@ -167,9 +167,10 @@ TEST_F(PlannerTest, PostureFamilySpansTheGates) {
   }
 }
 
-// With a gaze the planner's silhouettes hold the head turned either way by its maximum: each is
-// checked against the silhouette of the posture itself with the head turned (the view control's
-// neck, at the nod's extremes), and they hold the untouched ones.
+// With a gaze the planner's silhouettes hold the head turned either way up to its maximum: each
+// is checked against the silhouette of the posture itself with the head turned (the view
+// control's neck, at the nod's extremes), at the turns sampled and between them, and they hold
+// the untouched ones.
 TEST_F(PlannerTest, TheSilhouettesCoverTheHeadTurnedByTheGaze) {
   PatternOptions po;
   po.view_gaze_max_rad = 0.3;
@@ -186,7 +187,8 @@ TEST_F(PlannerTest, TheSilhouettesCoverTheHeadTurnedByTheGaze) {
   for (const int d : {0, L}) {
     for (const int n : {0, L}) {
       const PostureLevel &a = without.level(d, n), &b = with_gaze.level(d, n);
-      for (const double gaze : {-0.3, 0.3}) {
+      // The turns sampled (0, +-0.15, +-0.3 rad) and between them: within 1 mm.
+      for (const double gaze : {-0.3, -0.22, -0.15, -0.07, 0.07, 0.15, 0.22, 0.3}) {
         for (const double nod : {0.0, 1.0}) {
           Posture q = gazing.balanced_posture(b.waist_height, b.upper);
           q.q[head_yaw] = gaze;
@@ -198,11 +200,11 @@ TEST_F(PlannerTest, TheSilhouettesCoverTheHeadTurnedByTheGaze) {
                       1e-12);
           const Silhouette s = silhouette(*model_, q, 0.0);
           const Eigen::Vector3d& at = q.X_WB.translation();
-          EXPECT_LE(s.height, b.height + 1e-12);
-          EXPECT_LE(s.left + at.y(), b.left + 1e-12);
-          EXPECT_GE(s.right + at.y(), b.right - 1e-12);
-          EXPECT_LE(s.front + at.x(), b.front + 1e-12);
-          EXPECT_GE(s.back + at.x(), b.back - 1e-12);
+          EXPECT_LE(s.height, b.height + 1e-3);
+          EXPECT_LE(s.left + at.y(), b.left + 1e-3);
+          EXPECT_GE(s.right + at.y(), b.right - 1e-3);
+          EXPECT_LE(s.front + at.x(), b.front + 1e-3);
+          EXPECT_GE(s.back + at.x(), b.back - 1e-3);
         }
       }
       EXPECT_GE(b.height, a.height - 1e-12);

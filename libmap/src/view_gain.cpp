@@ -13,14 +13,17 @@ namespace gridwalk::map {
 
 void GazeQuery::validate() const {
   FieldErrors e;
-  if (!camera.allFinite()) e.add("gaze camera", "not finite", "a position [m]");
   if (!std::isfinite(heading_rad)) e.add("gaze heading", format_number(heading_rad), "finite");
-  if (!start.allFinite()) e.add("gaze start", "not finite", "a position [m]");
-  if (!goal.allFinite()) e.add("gaze goal", "not finite", "a position [m]");
+  if (!camera.allFinite() || camera.cwiseAbs().maxCoeff() > 1e6)
+    e.add("gaze camera", "beyond 1e6 m", "a position within 1e6 m");
+  if (!start.allFinite() || start.cwiseAbs().maxCoeff() > 1e6)
+    e.add("gaze start", "not finite or beyond 1e6 m", "a position within 1e6 m");
+  if (!goal.allFinite() || goal.cwiseAbs().maxCoeff() > 1e6)
+    e.add("gaze goal", "not finite or beyond 1e6 m", "a position within 1e6 m");
   if (!(band_near_m >= 0 && band_far_m > band_near_m) || !std::isfinite(band_far_m))
     e.add("gaze band", format_number(band_near_m) + ":" + format_number(band_far_m),
           "0 <= near < far [m]");
-  if (!(z_high_m > z_low_m) || !std::isfinite(z_low_m) || !std::isfinite(z_high_m))
+  if (!(z_high_m > z_low_m) || !(std::abs(z_low_m) <= 1e6) || !(std::abs(z_high_m) <= 1e6))
     e.add("gaze heights", format_number(z_low_m) + ":" + format_number(z_high_m), "low < high [m]");
   if (!(half_width_m >= 0 && half_width_m <= 10))
     e.add("gaze half-width", format_number(half_width_m), "0 to 10 m");
@@ -121,6 +124,8 @@ GazeChoice choose_gaze(const DenseGridMap& map, const GazeQuery& q) {
         spec.origin.head<2>() + r * Eigen::Vector2d(u % nx, static_cast<double>(u / nx));
     out.route.push_back(p);
     if (out.has_target || column[static_cast<std::size_t>(u)] == kSeenFree) continue;
+    // Within the band by its distance across the floor (the band is depth along the view: a
+    // place off the view's axis is labelled from a little further on).
     const double d = (p - cam).norm();
     if (d < q.band_near_m || d > q.band_far_m) continue;
     out.has_target = true;

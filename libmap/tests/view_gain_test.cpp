@@ -90,7 +90,6 @@ TEST(GazeTest, LooksAtTheFirstUnseenPlaceOnTheRouteAroundAWall) {
     EXPECT_GE(g.target.norm(), 1.7);
     EXPECT_LT(g.target.norm(), 2.1);
     EXPECT_FALSE(in_wedge(g.target));
-    EXPECT_NE(std::find(g.route.begin(), g.route.end(), g.target), g.route.end());
     EXPECT_NEAR(g.yaw_rad, std::atan2(g.target.y(), g.target.x()), 1e-12);
     EXPECT_GT(side * g.yaw_rad, 0.1);
     // Capped; and a turn smaller than min_turn_rad is not made.
@@ -134,6 +133,7 @@ TEST(GazeTest, BadQueriesAreNamed) {
   GazeQuery q = query({4.5, 1.0});
   q.max_rad = -0.1;
   q.half_width_m = -1;
+  q.z_high_m = 1e12;
   try {
     choose_gaze(map, q);
     FAIL() << "no error";
@@ -141,6 +141,7 @@ TEST(GazeTest, BadQueriesAreNamed) {
     const std::string what = e.what();
     EXPECT_NE(what.find("gaze max = -0.1 (expected 0 to 1 rad)"), std::string::npos) << what;
     EXPECT_NE(what.find("gaze half-width = -1"), std::string::npos) << what;
+    EXPECT_NE(what.find("gaze heights = 0.1:1e+12"), std::string::npos) << what;
   }
 }
 

@@ -95,8 +95,10 @@ struct GateSimOptions {
     g.max_rad = 0.3;
     return g;
   }();
-  /// The head turns only where the robot's posture is ducked this many levels at most (0: only
-  /// upright): ducked, the trunk's pitch tilts the neck's yaw axis, and a turn raises the head.
+  /// The head turns only where the robot's posture is ducked this many levels at most where the
+  /// plan starts (0: only upright; the steps planned may duck further, the turned head's planner
+  /// covering every level): ducked, the trunk's pitch tilts the neck's yaw axis, and a turn
+  /// raises the head.
   int gaze_max_duck = 0;
   PoseSource pose_source = PoseSource::kEstimated;
   estimate::EkfOptions estimator;    //!< its IMU noise: physics.sensors'
