@@ -15,7 +15,7 @@ void GazeQuery::validate() const {
   FieldErrors e;
   if (!std::isfinite(heading_rad)) e.add("gaze heading", format_number(heading_rad), "finite");
   if (!camera.allFinite() || camera.cwiseAbs().maxCoeff() > 1e6)
-    e.add("gaze camera", "beyond 1e6 m", "a position within 1e6 m");
+    e.add("gaze camera", "not finite or beyond 1e6 m", "a position within 1e6 m");
   if (!start.allFinite() || start.cwiseAbs().maxCoeff() > 1e6)
     e.add("gaze start", "not finite or beyond 1e6 m", "a position within 1e6 m");
   if (!goal.allFinite() || goal.cwiseAbs().maxCoeff() > 1e6)
@@ -24,7 +24,8 @@ void GazeQuery::validate() const {
     e.add("gaze band", format_number(band_near_m) + ":" + format_number(band_far_m),
           "0 <= near < far [m]");
   if (!(z_high_m > z_low_m) || !(std::abs(z_low_m) <= 1e6) || !(std::abs(z_high_m) <= 1e6))
-    e.add("gaze heights", format_number(z_low_m) + ":" + format_number(z_high_m), "low < high [m]");
+    e.add("gaze heights", format_number(z_low_m) + ":" + format_number(z_high_m),
+          "low < high, within 1e6 m");
   if (!(half_width_m >= 0 && half_width_m <= 10))
     e.add("gaze half-width", format_number(half_width_m), "0 to 10 m");
   if (!(near_cost >= 1) || !std::isfinite(near_cost))
@@ -51,25 +52,26 @@ GazeChoice choose_gaze(const DenseGridMap& map, const GazeQuery& q) {
   const int k0 = std::max(0, static_cast<int>(std::ceil((q.z_low_m - spec.origin.z()) / r - 1e-9)));
   const int k1 =
       std::min(nz - 1, static_cast<int>(std::floor((q.z_high_m - spec.origin.z()) / r + 1e-9)));
-  // The columns: blocking (a surface at the route's heights), seen free, or not seen.
-  std::vector<std::uint8_t> column(static_cast<std::size_t>(nx) * ny, kNotSeen);
-  cv::Mat1b clear(ny + 2, nx + 2, std::uint8_t{0});  // 0: blocking or outside the map
-  for (int j = 0; j < ny; ++j) {
-    for (int i = 0; i < nx; ++i) {
-      bool all_free = k1 >= k0, blocking = false;
-      for (int k = k0; k <= k1 && !blocking; ++k) {
-        const std::int64_t c = spec.index(CellKey{i, j, k});
-        if (map.state(c) != CellState::kObserved) {
-          all_free = false;
-        } else if (map.occupancy(c) == Occupancy::kOccupied) {
-          blocking = true;
-        }
+  // The columns: blocking (a surface at the route's heights), seen free, or not seen; over the
+  // cells layer by layer, as they are stored.
+  const std::size_t n = static_cast<std::size_t>(nx) * ny;
+  std::vector<std::uint8_t> column(n, k1 >= k0 ? kSeenFree : kNotSeen);
+  for (int k = k0; k <= k1; ++k) {
+    const std::int64_t layer = static_cast<std::int64_t>(n) * k;
+    for (std::size_t u = 0; u < n; ++u) {
+      if (column[u] == kBlocking) continue;
+      const std::int64_t c = layer + static_cast<std::int64_t>(u);
+      if (map.state(c) != CellState::kObserved) {
+        column[u] = kNotSeen;
+      } else if (map.occupancy(c) == Occupancy::kOccupied) {
+        column[u] = kBlocking;
       }
-      const std::uint8_t v = blocking ? kBlocking : all_free ? kSeenFree : kNotSeen;
-      column[static_cast<std::size_t>(j) * nx + i] = v;
-      if (!blocking) clear(j + 1, i + 1) = 255;
     }
   }
+  cv::Mat1b clear(ny + 2, nx + 2, std::uint8_t{0});  // 0: blocking or outside the map
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i)
+      if (column[static_cast<std::size_t>(j) * nx + i] != kBlocking) clear(j + 1, i + 1) = 255;
   // Distance to the nearest blocking column or the map's side [cells].
   cv::Mat1f distance;
   cv::distanceTransform(clear, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE);
@@ -83,7 +85,6 @@ GazeChoice choose_gaze(const DenseGridMap& map, const GazeQuery& q) {
   cell_of(q.goal, &gi, &gj);
   // The route: shortest over columns not blocking, 8-connected, those nearer than the half-width
   // to a blocking one near_cost times as dear.
-  const std::size_t n = static_cast<std::size_t>(nx) * ny;
   std::vector<double> cost(n, std::numeric_limits<double>::infinity());
   std::vector<std::int32_t> from(n, -1);
   using Item = std::pair<double, std::int32_t>;

@@ -248,7 +248,7 @@ GateSimulation::GateSimulation(const Scene& scene, const GateSimOptions& options
   m.scene = scene;
   m.o = options;
   // The head turns by the gaze: the view control lets it, and the planner's silhouettes cover it.
-  m.o.pattern.view_gaze_max_rad = std::max(m.o.pattern.view_gaze_max_rad, options.gaze.max_rad);
+  m.o.pattern.view_gaze_max_rad = options.gaze.max_rad;
   m.urdf = options.robot_urdf.empty() ? loco::default_robot_path() : options.robot_urdf;
   m.model.emplace(loco::RobotModel::load(m.urdf));
   m.generator.emplace(*m.model, m.o.pattern);
@@ -644,7 +644,7 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
       rec.free_right_m = s.free_right;
       rec.duck = s.duck;
       rec.narrow = s.narrow;
-      rec.gaze_rad = gaze_query.max_rad > 0 ? gaze : 0.0;
+      rec.gaze_rad = gaze;
       r.steps.push_back(rec);
       state.next_foot = s.spec.foot == loco::Foot::kLeft ? loco::Foot::kRight : loco::Foot::kLeft;
       state.duck = s.duck;
