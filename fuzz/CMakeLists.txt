@@ -2,7 +2,7 @@
 # -DGRIDWALK_FUZZ=ON; scripts/fuzz.sh does it and runs each for a while on the seed corpus in
 # corpus/<target>/).
 set(GRIDWALK_FUZZ_TARGETS calibration_yaml calibration_txt pfm pcd gwm bt scene steps tum urdf
-    kitti_calib euroc_sensor euroc_csv pose_file robot_config)
+    kitti_calib euroc_sensor euroc_csv pose_file robot_config courses run_record)
 add_custom_target(fuzz_all)
 foreach(t ${GRIDWALK_FUZZ_TARGETS})
   add_executable(fuzz_${t} fuzz_${t}.cpp)

@@ -2,7 +2,7 @@
 # bundled by esbuild from the npm registry at build time and built into the library).
 option(GRIDWALK_REPORT_VIEWER "Bundle the report's three.js 3D view at build time (needs npm)" ON)
 gridwalk_library(report SOURCES src/gnuplot.cpp src/table.cpp src/run_files.cpp src/map_view.cpp
-                 src/figures.cpp src/report.cpp src/viewer_asset.cpp)
+                 src/figures.cpp src/report.cpp src/sweep_report.cpp src/viewer_asset.cpp)
 target_link_libraries(gridwalk_report PUBLIC gridwalk::core gridwalk::stereo gridwalk::map gridwalk::sim
                       gridwalk::loco opencv_core PRIVATE opencv_imgcodecs opencv_imgproc nlohmann_json::nlohmann_json
                       Threads::Threads)

@@ -28,7 +28,7 @@ fi
 declare -A CI_RUNS=([calibration_yaml]=250000 [calibration_txt]=250000 [pfm]=250000 [pcd]=250000
                     [gwm]=200000 [bt]=150000 [scene]=300000 [steps]=250000 [tum]=1000000 [urdf]=100000
                     [kitti_calib]=1000000 [euroc_sensor]=250000 [euroc_csv]=800000 [pose_file]=700000
-                    [robot_config]=250000)
+                    [robot_config]=250000 [courses]=250000 [run_record]=400000)
 bash scripts/deps.sh
 SUDO=""
 [ "$(id -u)" -ne 0 ] && SUDO=sudo
@@ -45,7 +45,7 @@ cmake --build "$B" -j2 --target fuzz_all >&2
 TARGETS=("$@")
 if [ ${#TARGETS[@]} -eq 0 ]; then
   TARGETS=(calibration_yaml calibration_txt pfm pcd gwm bt scene steps tum urdf kitti_calib
-           euroc_sensor euroc_csv pose_file robot_config)
+           euroc_sensor euroc_csv pose_file robot_config courses run_record)
 fi
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:symbolize=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"

@@ -4,6 +4,9 @@ target_compile_definitions(cli_test PRIVATE GRIDWALK_EXE="$<TARGET_FILE:gridwalk
                            GRIDWALK_TESTING_DIR="${CMAKE_BINARY_DIR}/Testing")
 target_link_libraries(cli_test PRIVATE opencv_imgcodecs)
 add_dependencies(cli_test gridwalk)
+gridwalk_test(sweep_cli_test SOURCES sweep_cli_test.cpp LIBS gridwalk::core nlohmann_json::nlohmann_json)
+target_compile_definitions(sweep_cli_test PRIVATE GRIDWALK_EXE="$<TARGET_FILE:gridwalk>")
+add_dependencies(sweep_cli_test gridwalk)
 
 # Installs the build into a scratch prefix, then configures, builds and runs a tiny outside
 # project that finds it with find_package(gridwalk).

@@ -657,6 +657,7 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
     } else if (last) {
       r.stopped = plan.stop;
       r.stop_reason = plan.stop_reason;
+      if (plan.stop) r.stop_x_m = plan.path.block_x;
       r.goal_reached = plan.goal_reached;
     }
     // Walk: to the next step's start (where the next plan continues), or to the end.
@@ -698,6 +699,8 @@ GateSimResult GateSimulation::run(const GateProgress& progress) {
   }
   Eigen::Vector3d lo, hi;
   physics.link_bounds(&lo, &hi);
+  r.final_rear_x_m = lo.x();
+  r.final_front_x_m = hi.x();
   for (const Gate& g : m.scene.gates) {
     if (lo.x() > g.x + g.thickness) ++r.gates_passed;
   }

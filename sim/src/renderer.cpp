@@ -182,7 +182,7 @@ void Renderer::render_view(const Eigen::Isometry3d& X_WC, cv::Mat1b* image,
         const Hit& h = hits[x];
         if (h.solid == -2) {
           dep[x] = std::numeric_limits<float>::infinity();
-          if (!options_.textured_sky) {
+          if (!options_.textured_sky && scene_.sky != Sky::kTextured) {
             img[x] = 96;  // a plain sky: nothing to match
             continue;
           }

@@ -79,6 +79,8 @@ void require(bool ok, const std::string& where, const std::string& key, double v
 
 }  // namespace
 
+const char* sky_name(Sky s) { return s == Sky::kTextured ? "textured" : "plain"; }
+
 double Box::surface_distance(const Eigen::Vector3d& p) const {
   if (contains(p)) {
     const Eigen::Vector3d to_min = p - min, to_max = max - p;
@@ -171,8 +173,18 @@ Scene parse_scene(const std::string& yaml_text, const std::string& source) {
 namespace {
 
 Scene scene_of(const YAML::Node& root, const std::string& source) {
-  const Fields top(root, "scene " + source, {"boxes", "gates", "floor", "texture_seed"});
+  const Fields top(root, "scene " + source, {"boxes", "gates", "floor", "texture_seed", "sky"});
   Scene scene;
+  if (const YAML::Node sky = root["sky"]) {
+    const std::string name = sky.IsScalar() ? sky.as<std::string>() : std::string("(not a word)");
+    if (name == sky_name(Sky::kPlain)) {
+      scene.sky = Sky::kPlain;
+    } else if (name == sky_name(Sky::kTextured)) {
+      scene.sky = Sky::kTextured;
+    } else {
+      throw InputError("scene " + source + ".sky = " + name + " (expected plain or textured)");
+    }
+  }
   if (root["floor"]) {
     try {
       scene.floor = root["floor"].as<bool>();
@@ -284,6 +296,7 @@ std::string format_scene(const Scene& s) {
   out.precision(12);
   out << "floor: " << (s.floor ? "true" : "false") << "\n";
   out << "texture_seed: " << s.texture_seed << "\n";
+  out << "sky: " << sky_name(s.sky) << "\n";
   out << "boxes:\n";
   if (s.boxes.empty()) out << "  []\n";
   for (const Box& b : s.boxes) {

@@ -162,5 +162,33 @@ TEST(RendererTest, DeterministicForASeedAndNoisyFromFrameToFrame) {
   EXPECT_EQ(cv::norm(a.left, t.left, cv::NORM_INF), 0.0);
 }
 
+// A scene's `sky: textured` is a panorama at infinity: textured, and the same in both cameras
+// (disparity 0); `sky: plain` is one grey that nothing matches.
+TEST(RendererTest, TheScenesSkyIsAPanoramaAtInfinityOrPlain) {
+  Scene scene = parse_scene("floor: false\nsky: textured\n", "sky.yaml");
+  ASSERT_EQ(scene.sky, Sky::kTextured);
+  CameraModel cam;
+  cam.width_px = 160;
+  cam.height_px = 120;
+  RenderOptions quiet;
+  quiet.noise_sigma = 0;
+  const Eigen::Isometry3d X = camera_pose(Eigen::Vector3d(0, 0, 1.2), 0.3, -0.05);
+  const RenderedFrame t = Renderer(scene, cam, quiet).render_stereo(X, 1);
+  cv::Scalar mean, sd;
+  cv::meanStdDev(t.left, mean, sd);
+  EXPECT_GT(sd[0], 8.0);
+  EXPECT_EQ(cv::norm(t.left, t.right, cv::NORM_INF), 0.0);  // at infinity: no disparity
+  EXPECT_TRUE(std::isinf(t.depth_m(60, 80)));
+  scene.sky = Sky::kPlain;
+  const RenderedFrame p = Renderer(scene, cam, quiet).render_stereo(X, 1);
+  cv::meanStdDev(p.left, mean, sd);
+  EXPECT_EQ(sd[0], 0.0);
+  EXPECT_EQ(mean[0], 96.0);
+  // The options' textured_sky does the same for any scene.
+  quiet.textured_sky = true;
+  const RenderedFrame o = Renderer(scene, cam, quiet).render_stereo(X, 1);
+  EXPECT_EQ(cv::norm(o.left, t.left, cv::NORM_INF), 0.0);
+}
+
 }  // namespace
 }  // namespace gridwalk::sim

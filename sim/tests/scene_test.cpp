@@ -27,6 +27,15 @@ TEST(SceneTest, PaperSceneRoundTripsThroughYaml) {
   EXPECT_TRUE(b.floor);
 }
 
+TEST(SceneTest, TheSkyIsPlainOrTexturedAndRoundTrips) {
+  EXPECT_EQ(parse_scene("floor: true\n", "S.yaml").sky, Sky::kPlain);
+  const Scene t = parse_scene("sky: textured\n", "S.yaml");
+  EXPECT_EQ(t.sky, Sky::kTextured);
+  EXPECT_EQ(parse_scene(format_scene(t), "round trip").sky, Sky::kTextured);
+  EXPECT_EQ(error_of("sky: blue\n"), "scene S.yaml.sky = blue (expected plain or textured)");
+  EXPECT_EQ(error_of("sky: [1]\n"), "scene S.yaml.sky = (not a word) (expected plain or textured)");
+}
+
 TEST(SceneTest, GatePartsSurroundTheOpening) {
   Gate g;  // 2 x 2 m board at x = 4, opening 1.0 x 1.2 from the floor
   const std::vector<Box> parts = g.parts();

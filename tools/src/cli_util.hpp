@@ -40,6 +40,8 @@ void add_loco_commands(CLI::App& app, CLI::App* bench);
 void add_sim_commands(CLI::App& app);
 /// Registers odometry.
 void add_odometry_commands(CLI::App& app);
+/// Registers courses and sweep.
+void add_sweep_commands(CLI::App& app);
 }  // namespace gridwalk::tools
 
 namespace gridwalk::stereo {

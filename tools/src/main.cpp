@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   gridwalk::tools::add_loco_commands(app, app.get_subcommand("bench"));
   gridwalk::tools::add_sim_commands(app);
   gridwalk::tools::add_odometry_commands(app);
+  gridwalk::tools::add_sweep_commands(app);
   // An unknown command gets its own message (CLI11 would only say that one is required).
   bool known = argc < 2 || argv[1][0] == '-';
   for (const CLI::App* sub : app.get_subcommands({})) known = known || sub->get_name() == argv[1];

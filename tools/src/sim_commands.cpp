@@ -48,6 +48,7 @@ struct SimulateArgs {
   std::string pose_source = "estimated";
   bool no_stabilizer = false;
   bool no_report = false;
+  bool dry_run = false;
 };
 
 constexpr const char* kSilhouetteBinHelp =
@@ -100,6 +101,15 @@ int run_simulate(const SimulateArgs& a) {
     sim::apply_robot_config(loco::RobotConfig::load(a.robot_config), model, &o);
   }
   sim::GateSimulation simulation(scene, o);  // checks everything before anything is written
+  if (a.dry_run) {
+    print_json({{"scene", a.scene.empty() ? std::string("(the paper's gates)") : a.scene},
+                {"gates", scene.gates.size()},
+                {"boxes", scene.boxes.size()},
+                {"goal_x_m", simulation.planner().options().goal_x_m},
+                {"out", a.out},
+                {"dry_run", true}});
+    return 0;
+  }
   std::error_code ec;
   fs::create_directories(a.out, ec);
   if (!fs::is_directory(a.out, ec))
@@ -381,6 +391,8 @@ void add_sim_commands(CLI::App& app) {
   sub->add_flag("--no-stabilizer", a->no_stabilizer, "switch the ankle stabilizer off");
   sub->add_flag("--no-report", a->no_report,
                 "do not write report/ (gridwalk report makes it later)");
+  sub->add_flag("--dry-run", a->dry_run,
+                "check the scene, the robot and every option, print the goal, and write nothing");
   set_command(sub, [a] { return run_simulate(*a); });
   {
     auto dir = std::make_shared<std::string>();

@@ -7,6 +7,7 @@
 /// and the contact model reads the scene's geometry.
 
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -168,12 +169,17 @@ struct GateSimResult {
   bool stopped = false;      //!< stopped in front of something no posture passes
   bool interrupted = false;  //!< ended early by the progress callback
   std::string stop_reason;
+  /// Where the planner found the way blocked when it stopped the robot (the slice nothing
+  /// passes, or the first it cannot reach) [m]; NaN when no plan stopped it.
+  double stop_x_m = std::numeric_limits<double>::quiet_NaN();
   bool goal_reached = false;
   bool fell = false;
   std::string fall_reason;
   int scene_contacts = 0;
   double min_clearance_m = -1;  //!< between the robot's links and any scene body [m]
   double final_x_m = 0;         //!< the simulated robot's root at the end
+  /// The simulated robot's links at the end: their rearmost and foremost x [m].
+  double final_rear_x_m = 0, final_front_x_m = 0;
   double sim_time_s = 0, wall_time_s = 0;
   int frames = 0;  //!< stereo pairs mapped
   /// The left camera's true pose at each mapped pair (stamp: simulated time [s]).

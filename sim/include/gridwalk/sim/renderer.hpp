@@ -44,6 +44,7 @@ struct RenderOptions {
   double texture_scale_m = 0.02;  //!< size of the finest texture blob [m]
   /// Where rays hit nothing: a textured panorama at infinity (disparity 0, as a distant world
   /// would give), or a plain grey that stereo cannot match. The true depth is +inf either way.
+  /// The scene's `sky: textured` turns it on too.
   bool textured_sky = false;
   double sky_texture_rad = 0.01;  //!< size of the panorama's finest blob [rad]
   int threads = 1;

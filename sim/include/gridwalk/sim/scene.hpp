@@ -44,11 +44,19 @@ struct Gate {
   std::vector<Box> parts() const;
 };
 
+/// What the cameras see where a ray hits nothing.
+enum class Sky {
+  kPlain,     //!< a plain grey that stereo cannot match (a view into the void)
+  kTextured,  //!< a textured panorama at infinity (disparity 0): outdoors, or a large hall
+};
+const char* sky_name(Sky s);
+
 struct Scene {
   std::vector<Box> boxes;
   std::vector<Gate> gates;
   bool floor = true;  //!< a textured floor at z = 0
   std::uint32_t texture_seed = 1;
+  Sky sky = Sky::kPlain;
 
   /// Every solid box: the boxes, then the parts of each gate.
   std::vector<Box> solids() const;
@@ -58,7 +66,8 @@ struct Scene {
   bool inside_solid(const Eigen::Vector3d& p) const;
 };
 
-/// Parses a scene YAML (keys: boxes, gates, floor, texture_seed; see Box and Gate). A gate gives
+/// Parses a scene YAML (keys: boxes, gates, floor, texture_seed, sky: plain | textured; see Box
+/// and Gate). A gate gives
 /// its opening with opening_width, opening_height, opening_center_y, opening_bottom, or several
 /// as `openings: [{width, height, center_y, bottom}, ...]`.
 /// @throws InputError naming `source` and the key: unknown keys, missing keys, bad values.
