@@ -34,6 +34,19 @@ bool FreeSpaceGrid::free_at(const Eigen::Vector3d& p) const {
   return l.free(l.cell(p.x(), 0), l.cell(p.y(), 1), l.cell(p.z(), 2));
 }
 
+CellEvidence FreeSpaceGrid::evidence_at(const Eigen::Vector3d& p) const {
+  const Lattice l{*this};
+  const int i = l.cell(p.x(), 0), j = l.cell(p.y(), 1), k = l.cell(p.z(), 2);
+  if (l.free(i, j, k)) return CellEvidence::kFree;
+  if (i < 0 || j < 0 || k < 0 || i >= size.x() || j >= size.y() || k >= size.z() ||
+      evidence.size() != free.size())
+    return CellEvidence::kUnseen;
+  return static_cast<CellEvidence>(
+      evidence[static_cast<std::size_t>(i) +
+               static_cast<std::size_t>(size.x()) *
+                   (static_cast<std::size_t>(j) + static_cast<std::size_t>(size.y()) * k)]);
+}
+
 void FreeSpaceGrid::validate() const {
   FieldErrors e;
   if (!(resolution > 0) || !std::isfinite(resolution))
@@ -45,6 +58,8 @@ void FreeSpaceGrid::validate() const {
         "> 0 along each axis");
   else if (free.size() != static_cast<std::size_t>(size.x()) * size.y() * size.z())
     e.add("cells", std::to_string(free.size()), "size.x * size.y * size.z");
+  else if (!evidence.empty() && evidence.size() != free.size())
+    e.add("evidence", std::to_string(evidence.size()) + " cells", "none or as many as free");
   e.throw_if_any("bad free-space grid");
 }
 

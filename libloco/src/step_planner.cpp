@@ -42,6 +42,8 @@ void PlannerOptions::validate() const {
     e.add("lateral-reach-fraction", format_number(lateral_reach_fraction), "in (0, 1]");
   positive("rise-rate", rise_rate);
   non_negative("safe-distance", safe_distance_m);
+  non_negative("observe-distance", observe_distance_m);
+  non_negative("observe-window", observe_window_m);
   if (std::isnan(goal_x_m)) e.add("goal x", format_number(goal_x_m), "a number");
   if (!std::isfinite(goal_y_m)) e.add("goal y", format_number(goal_y_m), "a finite number");
   positive("goal-tolerance", goal_tolerance_m);
@@ -622,22 +624,114 @@ void StepPlanner::find_block(const SliceProfile& profile, double x_from, double 
     path->block_free_width = std::max(path->block_free_width, left - right);
 }
 
-std::string StepPlanner::blocked_reason(const LateralPath& path) const {
+std::string StepPlanner::blocked_reason(const SliceProfile& profile, const FreeSpaceGrid& space,
+                                        const LateralPath& path) const {
   const PlannerOptions& o = options_;
-  const std::string why =
-      path.block_has_room
-          ? " m (every slice up to there has room for a posture, but none stands there with its "
-            "extent along the path, " +
-                mm(front_ - back_) +
-                " m at most: the map does not show the space around it free, blocked or not "
-                "seen): there free height "
-          : " m: free height ";
-  return "no posture passes at x = " + mm(path.block_x) + why + mm(path.block_free_height) +
-         " m, free width " + mm(path.block_free_width) +
-         " m at the lowest posture's height; the lowest posture is " + mm(h_min_) + " m high (" +
-         lowest_limit_ + "), the narrowest " + mm(w_min_) + " m wide, with clearance " +
-         mm(o.clearance_m) + " m and sway " + mm(lateral_margin(level(0, 0)) - o.clearance_m) +
-         " m a side (standing straight; more when ducked)";
+  const int L = o.levels;
+  const double c = o.clearance_m, X = path.block_x;
+  // At each height level, the narrowest posture and what it needs across; over the slice (or,
+  // where every slice alone has room, over the posture's length along the path there), the
+  // widest run free up to its height and clearance. The one that comes closest says what fails.
+  struct Closest {
+    int d = -1, n = 0;
+    double need = 0, have = 0, left = 0, right = 0, x0 = 0, x1 = 0, gap = 0;
+  } best;
+  best.gap = std::numeric_limits<double>::infinity();
+  const int i_block = profile.slice_after(X);
+  for (int d = 0; d <= L; ++d) {
+    int n_best = 0;
+    for (int n = 1; n <= L; ++n)
+      if (level(d, n).width + 2 * lateral_margin(level(d, n)) <
+          level(d, n_best).width + 2 * lateral_margin(level(d, n_best)))
+        n_best = n;
+    const PostureLevel& p = level(d, n_best);
+    Closest k;
+    k.d = d;
+    k.n = n_best;
+    k.need = p.width + 2 * lateral_margin(p);
+    k.x0 = path.block_has_room ? X + p.back - c : profile.x(i_block);
+    k.x1 = path.block_has_room ? X + p.front + c : profile.x(i_block);
+    const ColumnEnvelope& e =
+        path.block_has_room ? covered(profile, p, X, X) : profile.envelope(i_block, i_block);
+    for (const auto& [left, right] : e.runs(p.height + c)) {
+      if (left - right > k.have) {
+        k.have = left - right;
+        k.left = left;
+        k.right = right;
+      }
+    }
+    k.gap = k.need - k.have;
+    if (k.gap < best.gap - 1e-9) best = k;
+  }
+  std::string out = "no posture passes at x = " + mm(X) + " m: ";
+  const PostureLevel& p = level(best.d, best.n);
+  const double top = p.height + c;
+  const std::string along =
+      path.block_has_room ? " over its length along the path (x " + mm(best.x0) + " to " +
+                                mm(best.x1) + " m)"
+                          : "";
+  // A posture stands there over its length: what fails is the way to it from the last place the
+  // path reaches (the steps sweep the space between).
+  const bool reachable_only = path.block_has_room && best.gap <= 0 && !path.stations.empty();
+  if (reachable_only) {
+    PathStation last = path.stations.front();  // the last place the path reaches before it
+    for (const PathStation& st : path.stations)
+      if (st.x < X - 1e-9) last = st;
+    const double mid = 0.5 * (best.left + best.right);
+    out += "a posture stands there (levels " + std::to_string(best.d) + "/" +
+           std::to_string(best.n) + ", " + mm(p.height) + " m high, needing " + mm(best.need) +
+           " m across) in the free run y " + mm(best.right) + " to " + mm(best.left) +
+           " m, but the path cannot get there from the last place it reaches (x " + mm(last.x) +
+           " m, y " + mm(last.y) + " m): the way across to y " + mm(mid) +
+           " m, at most " + mm(max_lateral_step_ / o.step_length_m) +
+           " m across a metre walked, is not free";
+    best.x0 = last.x + p.back - c;
+    best.x1 = X + p.front + c;
+    best.left = std::max(mid, last.y) + 0.5 * best.need;
+    best.right = std::min(mid, last.y) - 0.5 * best.need;
+  } else if (best.have <= 0) {
+    out += "nothing there is free from the floor clearance (" + mm(o.space.floor_clearance_m) +
+           " m) up to the lowest posture's top and clearance (" + mm(h_min_ + c) + " m)" + along +
+           "; the highest free space across is " + mm(path.block_free_height) + " m";
+  } else {
+    out += "the posture that comes closest (levels " + std::to_string(best.d) + "/" +
+           std::to_string(best.n) + ", " + mm(p.height) + " m high, " + mm(p.width) +
+           " m wide) needs " + mm(best.need) + " m across (" + mm(lateral_margin(p)) +
+           " m of clearance and sway a side) free up to " + mm(top) + " m" + along +
+           "; the widest run free up to there is " + mm(best.have) + " m (y " + mm(best.right) +
+           " to " + mm(best.left) + " m)";
+  }
+  // What the cells it needs, centred on that run, are: seen occupied, hidden, never seen.
+  if (!space.evidence.empty()) {
+    const double mid = best.have > 0 ? 0.5 * (best.left + best.right) : path.y_at(X);
+    const double r = space.resolution;
+    int counts[4] = {0, 0, 0, 0};
+    const double half = reachable_only ? 0.5 * (best.left - best.right) : 0.5 * best.need;
+    const double y_lo = std::max(mid - half, space.origin.y() - 0.5 * r),
+                 y_hi = std::min(mid + half,
+                                 space.origin.y() + (space.size.y() - 0.5) * r);  // in the grid
+    for (double x = best.x0; x <= best.x1 + 1e-9; x += r)
+      for (double y = y_lo; y <= y_hi + 1e-9; y += r)
+        for (double z = o.space.floor_clearance_m + 0.5 * r; z <= top; z += r)
+          ++counts[static_cast<int>(space.evidence_at(Eigen::Vector3d(x, y, z)))];
+    const int blocked = counts[1] + counts[2] + counts[3];
+    if (blocked > 0) {
+      out += std::string(reachable_only ? "; of the cells on the way, " : "; of the cells it needs there, ") +
+             std::to_string(blocked) + " are not free: " +
+             std::to_string(counts[1]) + " seen occupied, " + std::to_string(counts[2]) +
+             " hidden behind surfaces, " + std::to_string(counts[3]) + " never seen";
+      if (counts[3] + counts[2] > counts[1]) out += " (the map has not seen that space free)";
+    }
+  }
+  out += "; the lowest posture is " + mm(h_min_) + " m high (" + lowest_limit_ + ")";
+  return out;
+}
+
+std::string StepPlanner::block_reason(const FreeSpaceGrid& space, const LateralPath& path) const {
+  if (!path.blocked) return "";
+  const SliceProfile profile(space, options_.space, path.block_x + back_ - 0.1,
+                             path.block_x + front_ + 0.1);
+  return blocked_reason(profile, space, path);
 }
 
 StepLevels StepPlanner::step_levels(const std::vector<PathStation>& st, double X, int d, int n,
@@ -726,6 +820,14 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
   if (path.blocked)
     X_limit = std::min(X_limit, path.block_x - 0.5 * res - front_ - o.safe_distance_m);
   const bool stops = X_limit < o.goal_x_m;
+  // Before walking up to it, the robot holds where it still sees the blocked place (if it is not
+  // nearer already).
+  const double X_hold = path.blocked && state.observe && o.observe_distance_m > 0
+                            ? path.block_x - o.observe_distance_m
+                            : std::numeric_limits<double>::infinity();
+  // (Where a step took it a little past that, it holds where it is.)
+  const bool holds = X_hold < X_limit && x_start <= X_hold + o.observe_window_m;
+  const double X_walk = holds ? X_hold : X_limit;  // where the steps end
 
   for (int i = profile.slice_after(x_start); i < profile.slices(); ++i) {
     const double xi = profile.x(i);
@@ -828,6 +930,16 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
   // robot changes to it in place first).
   int want_d = -1, want_n = -1;
   auto fits_on_the_way = [&](double Xp, double yp, int dd, int nn, double offset) {
+    // The upper body changes over the whole step (the arms fold, the trunk turns, the waist
+    // goes up or down): half way it is the posture between the two (its levels rounded toward
+    // the one it started in), which must stand over that half too (else the robot changes in
+    // place first), sidestepping as well.
+    const bool moves = Xp > X + 1e-9 || std::abs(yp - y) > 1e-9;
+    if (o.check_start_posture && moves && (dd != d || nn != n)) {
+      const int dm = d + (dd - d) / 2, nm = n + (nn - n) / 2;  // (integer division: toward d, n)
+      if (!fits(profile, 0.5 * (X + Xp), 0.5 * (y + yp), dm, nm, Eigen::Vector2d(X, y), offset))
+        return false;
+    }
     // In place the robot only moves between the two (down from the one it stands in).
     if (!o.check_transitions || Xp <= X + 1e-9) return true;
     Eigen::Vector2d from(X, y);
@@ -893,16 +1005,23 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
       out.goal_reached = true;
       break;
     }
+    if (holds && X >= std::max(X_hold, x_start) - o.goal_tolerance_m) {
+      // Stepping in place, as many steps as a plan that cannot advance takes.
+      out.hold = true;
+      for (int k = 0; k < o.max_in_place_steps; ++k)
+        add_step(feet[moving].x(), feet[moving].y(), level(d, n), X, y);
+      break;
+    }
     if (stops && X >= X_limit - o.goal_tolerance_m) {
       out.stop = true;
-      out.stop_reason = blocked_reason(path);
+      out.stop_reason = blocked_reason(profile, space, path);
       feet_together(false);
       break;
     }
     if (X >= x_plan_end - 1e-9) break;
     const double support_x = feet[1 - moving].x();
     // The steps end at the goal's x or short of a stop.
-    const double X_max = stops ? 0.5 * (X_limit + support_x) : o.goal_x_m;
+    const double X_max = stops || holds ? 0.5 * (X_walk + support_x) : o.goal_x_m;
     const StepLevels next = step_levels(st, X, d, n, support_x, X_max, X_reach);
     double X_next = next.x_next;
     int d_next = next.duck, n_next = next.narrow;
@@ -931,7 +1050,7 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
       int a = d_next, b = n_next;
       fitted = fit_at(X_next, y_next, 0, &a, &b);
     }
-    if (!fitted) {  // in place, toward the path half a step on, no higher or wider than now
+    if (!fitted) {  // in place, toward the path half a step on
       X_next = X;
       const double X_look = X + 0.5 * level(d_next, n_next).step_length;
       // At the goal's x, toward the goal's line.
@@ -949,10 +1068,31 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
           if (ok) y_in_place = y;
         }
       }
+      // Up in place first where the path's place half a step on holds only a higher posture
+      // than now (the lower ones are too wide there: a narrow passage after a low one), if it
+      // stands here: walking, the robot rises only as it advances, and it cannot advance.
+      const double y_look = path.y_at(X_look);
+      if (!ok && d > 0 && !fit(profile, X_look, y_look, d, 0).fits) {
+        for (int k = d - 1; k >= 0 && !ok; --k) {  // the least rise that stands there
+          const PostureFit ahead = fit(profile, X_look, y_look, k, 0);
+          if (!ahead.fits) continue;
+          a = ahead.duck;
+          b = ahead.narrow;
+          ok = fit_at(X, y_side, 0, &a, &b);
+        }
+      }
       if (!ok) {
         a = std::min(d, d_next);
         b = std::min(n, n_next);
         ok = fit_at(X, y_side, 1, &a, &b);
+      }
+      if (!ok && (std::abs(y_side - y) > 1e-9 || a != d || b != n)) {
+        // The posture it stands in, where it stands (changing it, or sidestepping, did not
+        // stand on the way).
+        a = d;
+        b = n;
+        ok = fit_at(X, y, 0, &a, &b);
+        if (ok) y_in_place = y;
       }
       if (ok) {
         d_next = a;
@@ -962,7 +1102,7 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
         out.stop = true;
         if (!path.blocked)
           find_block(profile, X + core_front_ + 0.5 * res, X_look + front_, &out.path);
-        out.stop_reason = blocked_reason(out.path);
+        out.stop_reason = blocked_reason(profile, space, out.path);
         feet_together(false);
         break;
       }

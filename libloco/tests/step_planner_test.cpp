@@ -426,6 +426,102 @@ TEST_F(PlannerTest, StopsBeforeAGateTooSmall) {
   EXPECT_GT(x_end + planner_->front(), 5.0 - planner_->options().safe_distance_m - 0.3);
 }
 
+// The number that follows `key` in `text` (NaN where the key is not there).
+double number_after(const std::string& text, const std::string& key) {
+  const std::size_t at = text.find(key);
+  if (at == std::string::npos) return std::nan("");
+  return std::stod(text.substr(at + key.size()));
+}
+
+// With PlannerOptions::observe_distance_m, the robot walks toward a gate too small and holds,
+// stepping in place, that far before it (where its depth band still sees the gate); released
+// (PlannerState::observe false), it walks on and stops the safe distance before it.
+TEST_F(PlannerTest, HoldsWhereItStillSeesTheBlockedPlaceThenWalksUpToIt) {
+  const FreeSpaceGrid g = grid_with({{5.0, 0.05, 0.5, 1.0, 0.0}});
+  PlannerOptions o = planner_->options();
+  o.goal_x_m = 10.3;
+  o.observe_distance_m = 1.95;
+  const StepPlanner planner(*generator_, o);
+  PlannerState s;
+  StepPlan p;
+  auto take = [&](const PlannedStep& ps) {
+    (ps.spec.foot == Foot::kLeft ? s.left : s.right) = ps.spec.to;
+    s.next_foot = ps.spec.foot == Foot::kLeft ? Foot::kRight : Foot::kLeft;
+    s.duck = ps.duck;
+    s.narrow = ps.narrow;
+  };
+  auto in_place = [&](const PlannedStep& ps) {
+    const Eigen::Vector3d& at = ps.spec.foot == Foot::kLeft ? s.left : s.right;
+    return (ps.spec.to - at).norm() < 1e-9;
+  };
+  for (int plans = 0; plans < 100; ++plans) {
+    p = planner.plan(s, g);
+    ASSERT_FALSE(p.steps.empty());
+    if (p.stop || (p.hold && in_place(p.steps.front()))) break;
+    take(p.steps.front());
+  }
+  ASSERT_TRUE(p.hold) << p.stop_reason;
+  EXPECT_FALSE(p.stop);
+  EXPECT_NEAR(p.path.block_x, 5.0, 0.02 + 1e-9);  // the board's first cells
+  const double x_mid = 0.5 * (s.left.x() + s.right.x());
+  std::printf("holds at x %.3f m (block at %.3f m), %zu steps in place\n", x_mid, p.path.block_x,
+              p.steps.size());
+  EXPECT_LE(x_mid, p.path.block_x - o.observe_distance_m + o.goal_tolerance_m + 1e-9);
+  EXPECT_GT(x_mid, p.path.block_x - o.observe_distance_m - o.step_length_m);
+  EXPECT_EQ(static_cast<int>(p.steps.size()), o.max_in_place_steps);
+  for (const PlannedStep& ps : p.steps) EXPECT_TRUE(in_place(ps));  // each sole where it stands
+  s.observe = false;  // looking did not open the way
+  for (int i = 0; i < 100; ++i) {
+    p = planner.plan(s, g);
+    ASSERT_FALSE(p.steps.empty());
+    EXPECT_FALSE(p.hold);
+    take(p.steps.front());
+    if (p.stop && p.steps.size() == 1) break;
+  }
+  ASSERT_TRUE(p.stop);
+  const double x_end = 0.5 * (s.left.x() + s.right.x());
+  EXPECT_LE(x_end + planner.front(), 5.0 - o.safe_distance_m + 0.02);
+  EXPECT_GT(x_end + planner.front(), 5.0 - o.safe_distance_m - 0.3);
+}
+
+// A gate 0.6 m wide and 1.6 m high: the stop names the place, what the posture that comes closest
+// needs across (the least width and margins of every posture under the opening's top) and the
+// widest run free there, and what the cells it needs are as the grid's evidence says.
+TEST_F(PlannerTest, TheStopReasonNamesTheCriterionThatFailsWithItsNumbers) {
+  const double top = 1.6;
+  for (const CellEvidence why : {CellEvidence::kOccupied, CellEvidence::kHidden}) {
+    FreeSpaceGrid g = grid_with({{5.0, 0.05, 0.6, top, 0.0}});
+    g.evidence.resize(g.free.size());
+    for (std::size_t i = 0; i < g.free.size(); ++i)
+      g.evidence[i] = static_cast<std::uint8_t>(g.free[i] ? CellEvidence::kFree : why);
+    StepPlan last;
+    walk(g, &last, 10.3);
+    ASSERT_TRUE(last.stop);
+    const std::string& r = last.stop_reason;
+    std::printf("%s\n", r.c_str());
+    EXPECT_NE(r.find("no posture passes at x = 5"), std::string::npos) << r;
+    double need = 1e9;
+    const double c = planner_->options().clearance_m;
+    for (int d = 0; d <= planner_->levels(); ++d)
+      for (int n = 0; n <= planner_->levels(); ++n) {
+        const PostureLevel& p = planner_->level(d, n);
+        if (p.height + c <= top) need = std::min(need, p.width + 2 * planner_->lateral_margin(p));
+      }
+    EXPECT_NEAR(number_after(r, "needs "), need, 0.0005 + 1e-9) << r;
+    // The opening's free cells are centred from -0.29 to 0.29 m: 0.6 m of the grid.
+    EXPECT_NEAR(number_after(r, "the widest run free up to there is "), 0.6, 0.0005 + 1e-9) << r;
+    const int blocked = static_cast<int>(number_after(r, "of the cells it needs there, "));
+    EXPECT_GT(blocked, 0) << r;
+    const int occupied = static_cast<int>(number_after(r, "are not free: "));
+    const int hidden = static_cast<int>(number_after(r, "seen occupied, "));
+    EXPECT_EQ(occupied, why == CellEvidence::kOccupied ? blocked : 0) << r;
+    EXPECT_EQ(hidden, why == CellEvidence::kHidden ? blocked : 0) << r;
+    EXPECT_EQ(r.find("has not seen that space free") != std::string::npos,
+              why == CellEvidence::kHidden)
+        << r;
+  }
+}
+
 TEST_F(PlannerTest, SteersToAnOffsetOpening) {
   StepPlan last;
   const std::vector<PlannedStep> steps = walk(grid_with({{5.0, 0.05, 1.0, 1.6, 0.35}}), &last, 7.0);

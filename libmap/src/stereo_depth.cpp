@@ -18,6 +18,8 @@ stereo::MatcherOptions with_range(const stereo::StereoCalibration& c, const Ster
     e.add("edge-free-radius", std::to_string(o.edge_free_radius_px), "1 to 100 px");
   if (!(o.edge_free_margin_m >= 0) || !std::isfinite(o.edge_free_margin_m))
     e.add("edge-free-margin", format_number(o.edge_free_margin_m), ">= 0 m");
+  if (o.occlusion_slack_px < 0 || o.occlusion_slack_px > 100)
+    e.add("occlusion-slack", std::to_string(o.occlusion_slack_px), "0 to 100 px");
   e.throw_if_any("bad stereo depth options");
   const stereo::DisparityRange r = stereo::disparity_range_for_depths(
       stereo::Rectifier(c).geometry(), o.depth_near_m, o.depth_far_m);
@@ -41,6 +43,45 @@ StereoDepth::StereoDepth(const stereo::StereoCalibration& calibration,
       matcher_(with_range(calibration, options)),
       options_(options),
       camera_(rectifier_.geometry().left) {}
+
+void StereoDepth::fill_half_occlusions(const stereo::DisparityImage& d, DepthFrame* out) const {
+  const StereoCamera& g = rectifier_.geometry();
+  const float margin = static_cast<float>(options_.edge_free_margin_m);
+  const std::uint8_t kBorder = static_cast<std::uint8_t>(stereo::Rejection::kBorder);
+  for (int y = 0; y < out->depth_m.rows; ++y) {
+    float* z = out->depth_m[y];
+    const std::uint8_t* reason = d.rejection[y];
+    const std::uint8_t* near = d.nearer_than_range[y];
+    int x = std::max(1, d.full_range_x);
+    while (x < out->depth_m.cols) {
+      if (std::isfinite(z[x])) {
+        ++x;
+        continue;
+      }
+      // A run [a, b) without a range, between ranged pixels (the matcher computed it all).
+      const int a = x;
+      bool usable = true;
+      while (x < out->depth_m.cols && !std::isfinite(z[x])) {
+        usable = usable && reason[x] != kBorder && !near[x];
+        ++x;
+      }
+      const int b = x;
+      if (!usable || b >= out->depth_m.cols || !std::isfinite(z[a - 1]) || z[a - 1] <= 0 ||
+          z[b] <= 0)
+        continue;
+      const double far_d = g.disparity_of(z[a - 1]), near_d = g.disparity_of(z[b]);
+      if (!(near_d - far_d >= 2) || b - a > near_d - far_d + options_.occlusion_slack_px)
+        continue;
+      const float free_to = z[a - 1] - margin;
+      if (!(free_to > 0)) continue;
+      // Only as many pixels as the disparities differ, from the farther side: those are the
+      // background whatever else the run holds (pixels of the nearer surface by its edge that
+      // the filters removed must not have their lines of sight cleared through it).
+      const int n = std::min(b - a, static_cast<int>(std::floor(near_d - far_d)) - 1);
+      for (int k = a; k < a + n; ++k) z[k] = -free_to;
+    }
+  }
+}
 
 Status StereoDepth::compute(const cv::Mat& left, const cv::Mat& right,
                             const Eigen::Isometry3d& X_WL, DepthFrame* out,
@@ -66,6 +107,7 @@ Status StereoDepth::compute(const cv::Mat& left, const cv::Mat& right,
         if (far[x]) z[x] = far_depth;
     }
   }
+  if (options_.occlusion_free_space) fill_half_occlusions(d, out);
   if (options_.edge_free_space) {
     // The nearest range around every pixel (invalid ones are +inf and never the minimum); a
     // pixel whose surface is nearer than the searched range counts as at its near end (an

@@ -15,6 +15,7 @@
 #include "gridwalk/loco/silhouette.hpp"
 #include "gridwalk/map/map_builder.hpp"
 #include "gridwalk/map/view_gain.hpp"
+#include "gridwalk/sim/loop_stages.hpp"
 
 namespace gridwalk::sim {
 namespace {
@@ -36,27 +37,6 @@ Eigen::Vector3d xy_yaw(const Eigen::Isometry3d& X) {
 }
 
 double round_down_to_cm(double v) { return std::floor(v * 100.0) / 100.0; }
-
-// A planar rigid motion (x, y, yaw) applied to a pose (x, y, yaw), and its inverse.
-Eigen::Vector3d apply_2d(const Eigen::Vector3d& D, const Eigen::Vector3d& p) {
-  const double c = std::cos(D.z()), s = std::sin(D.z());
-  return Eigen::Vector3d(D.x() + c * p.x() - s * p.y(), D.y() + s * p.x() + c * p.y(),
-                         p.z() + D.z());
-}
-Eigen::Vector3d inverse_2d(const Eigen::Vector3d& D) {
-  const double c = std::cos(D.z()), s = std::sin(D.z());
-  return Eigen::Vector3d(-(c * D.x() + s * D.y()), -(-s * D.x() + c * D.y()), -D.z());
-}
-// The planar motion that takes the pair of soles `a` (left, right) onto `b`: their mid points
-// onto each other, turned by the mean of their yaw differences.
-Eigen::Vector3d pair_motion(const Eigen::Vector3d a[2], const Eigen::Vector3d b[2]) {
-  const double yaw = std::atan2(std::sin(b[0].z() - a[0].z()) + std::sin(b[1].z() - a[1].z()),
-                                std::cos(b[0].z() - a[0].z()) + std::cos(b[1].z() - a[1].z()));
-  const Eigen::Vector2d ma = 0.5 * (a[0].head<2>() + a[1].head<2>()),
-                        mb = 0.5 * (b[0].head<2>() + b[1].head<2>());
-  const Eigen::Vector2d t = mb - Eigen::Rotation2Dd(yaw) * ma;
-  return Eigen::Vector3d(t.x(), t.y(), yaw);
-}
 
 }  // namespace
 
@@ -88,10 +68,19 @@ loco::FreeSpaceGrid free_space_of(const map::DenseGridMap& m, int min_observatio
   g->prior_free_below_x = spec.min_corner().x();
   const std::int64_t n = spec.cell_count();
   g->free.assign(static_cast<std::size_t>(n), 0);
+  g->evidence.assign(static_cast<std::size_t>(n),
+                     static_cast<std::uint8_t>(loco::CellEvidence::kUnseen));
   for (std::int64_t i = 0; i < n; ++i) {
-    if (m.state(i) != map::CellState::kObserved) continue;
+    const map::CellState st = m.state(i);
+    std::uint8_t& ev = g->evidence[static_cast<std::size_t>(i)];
+    if (st == map::CellState::kHidden) ev = static_cast<std::uint8_t>(loco::CellEvidence::kHidden);
+    if (st != map::CellState::kObserved) continue;
+    ev = static_cast<std::uint8_t>(loco::CellEvidence::kOccupied);
     if (static_cast<int>(m.cnt_o(i) + m.cnt_v(i)) < min_observations) continue;
-    if (m.occupancy(i) == map::Occupancy::kFree) g->free[static_cast<std::size_t>(i)] = 1;
+    if (m.occupancy(i) == map::Occupancy::kFree) {
+      g->free[static_cast<std::size_t>(i)] = 1;
+      ev = static_cast<std::uint8_t>(loco::CellEvidence::kFree);
+    }
   }
   if (fill_gaps <= 0) return out;
   const int nx = spec.size.x(), ny = spec.size.y(), nz = spec.size.z();
@@ -170,6 +159,11 @@ void GateSimOptions::validate() const {
           ">= the stereo's nearest searched depth " + format_number(stereo.depth_near_m) +
               " m (nothing nearer is ranged)");
   if (gaze_max_duck < 0) e.add("gaze-max-duck", std::to_string(gaze_max_duck), ">= 0");
+  if (!std::isfinite(observe_margin_m) || observe_margin_m > 10)
+    e.add("observe-margin", format_number(observe_margin_m), "at most 10 m (negative: off)");
+  if (max_hold_plans < 0) e.add("max-hold-plans", std::to_string(max_hold_plans), ">= 0");
+  if (!(gaze_step_rad > 0 && gaze_step_rad <= 2))
+    e.add("gaze-step", format_number(gaze_step_rad), "0 to 2 rad");
   if (!(gaze.max_rad >= 0 && gaze.max_rad <= 1.0))
     e.add("gaze (--gaze)", format_number(gaze.max_rad), "0 (off) to 1 rad");
   e.throw_if_any("bad gate simulation options");
@@ -232,13 +226,20 @@ struct GateSimulation::Impl {
   GateSimOptions o;
   std::string urdf;
   std::optional<loco::RobotModel> model;
-  std::optional<loco::PatternGenerator> generator;
-  std::optional<loco::PatternGenerator> ahead_generator;  // the head not turned by a gaze
-  std::optional<loco::StepPlanner> planner;
-  std::optional<loco::StepPlanner> gaze_planner;  // the head turned by the gaze either way
+  std::optional<loco::PatternGenerator> generator;  // the walk's, every head motion allowed
+  // The planners, each with the silhouettes of the head as its steps move it: looking ahead;
+  // turned either way by the gaze.
+  std::optional<loco::PatternGenerator> ahead_generator;
+  std::optional<loco::StepPlanner> planner, gaze_planner;
+  // Both planners, made or made again with the options' planner.
+  void make_planners() {
+    planner.emplace(*ahead_generator, o.planner);
+    if (o.gaze.max_rad > 0) gaze_planner.emplace(*generator, o.planner);
+  }
   std::optional<map::MapBuilder> map;
   std::optional<Renderer> renderer;
   std::optional<map::StereoDepth> stereo;
+  class Loop;  // GateSimulation::run
 };
 
 GateSimulation::GateSimulation(const Scene& scene, const GateSimOptions& options)
@@ -249,6 +250,9 @@ GateSimulation::GateSimulation(const Scene& scene, const GateSimOptions& options
   m.o = options;
   // The head turns by the gaze: the view control lets it, and the planner's silhouettes cover it.
   m.o.pattern.view_gaze_max_rad = options.gaze.max_rad;
+  // Holding short of a blocked path where the cameras still see the blocked place.
+  if (options.observe_margin_m >= 0 && options.max_hold_plans > 0)
+    m.o.planner.observe_distance_m = options.map.band_near_m + options.observe_margin_m;
   m.urdf = options.robot_urdf.empty() ? loco::default_robot_path() : options.robot_urdf;
   m.model.emplace(loco::RobotModel::load(m.urdf));
   m.generator.emplace(*m.model, m.o.pattern);
@@ -257,19 +261,17 @@ GateSimulation::GateSimulation(const Scene& scene, const GateSimOptions& options
   loco::PatternOptions ahead = m.o.pattern;
   ahead.view_gaze_max_rad = 0;
   m.ahead_generator.emplace(*m.model, ahead);
-  m.planner.emplace(*m.ahead_generator, options.planner);
+  m.make_planners();
   // The goal: by default the map's far end less the robot's front and the safe distance; a goal
-  // given must be one the robot can stand at inside the map.
-  // With a gaze, the robot's front is the further of the two planners' (the head turned).
-  if (m.o.gaze.max_rad > 0) m.gaze_planner.emplace(*m.generator, options.planner);
-  const double front =
-      std::max(m.planner->front(), m.gaze_planner ? m.gaze_planner->front() : m.planner->front());
+  // given must be one the robot can stand at inside the map. The robot's front is the further
+  // of the two planners' (the head turned).
+  double front = m.planner->front();
+  if (m.gaze_planner) front = std::max(front, m.gaze_planner->front());
   const double goal_x_max = options.map_max.x() - front - m.o.planner.safe_distance_m - 0.05;
   FieldErrors goal_errors;
   if (m.o.planner.goal_x_m < 0 || m.o.planner.goal_x_m >= 1e9) {
     m.o.planner.goal_x_m = goal_x_max;
-    m.planner.emplace(*m.ahead_generator, m.o.planner);
-    if (m.gaze_planner) m.gaze_planner.emplace(*m.generator, m.o.planner);
+    m.make_planners();
   } else if (!(m.o.planner.goal_x_m > 0 && m.o.planner.goal_x_m <= goal_x_max + 1e-9)) {
     goal_errors.add("goal x", format_number(m.o.planner.goal_x_m),
                     "in (0, " + format_number(round_down_to_cm(goal_x_max)) +
@@ -300,439 +302,578 @@ GateSimulation::~GateSimulation() = default;
 const map::DenseGridMap& GateSimulation::map() const { return *impl_->map->dense(); }
 const loco::StepPlanner& GateSimulation::planner() const { return *impl_->planner; }
 
-GateSimResult GateSimulation::run(const GateProgress& progress) {
-  Impl& m = *impl_;
-  const GateSimOptions& o = m.o;
-  const double wall0 = now_s();
-  GateSimResult r;
-  r.gates_total = static_cast<int>(m.scene.gates.size());
+// --- the loop ----------------------------------------------------------------------------------
+//
+// GateSimulation::run is the loop of named stages below, each with its own inputs and outputs:
+// perceive (Perception: views rendered, stereo, the map), estimate (PoseEstimator: where the
+// robot thinks it is; Loop::plan_start: the soles a plan starts from), look (Loop::look: the
+// gaze), plan (Loop::plan, with the holds of HoldTracker), check progress (ProgressMonitor),
+// continue the pattern (Loop::continue_pattern), record (Loop::record), walk (Loop::walk) and
+// score (Loop::finish).
 
-  // Standing, then the steps as the map shows the way.
-  loco::WalkPlan start;
-  start.stand_before_s = o.stand_before_s;
-  start.stand_after_s = 0;
-  loco::Pattern& pattern = r.pattern;
-  pattern = m.generator->generate(start);
-  const double dt = pattern.dt;
-  PhysicsOptions po = o.physics;
-  po.sensors.enabled = true;  // the estimates are made (and reported) whatever the source
-  WalkSimulator physics(*m.model, m.scene, po);
-  physics.start(pattern);
-  const int camera = physics.link_index(o.camera_link);
-  r.pose_source = pose_source_name(o.pose_source);
-  // The pattern's sample at time t.
-  auto sample_at = [&](double t) {
-    return std::min(pattern.samples.size() - 1,
-                    static_cast<std::size_t>(std::max(
-                        0L, std::lround(t / dt) - static_cast<long>(pattern.first_index))));
-  };
+namespace {
 
-  // The robot's own estimate: legs + IMU, with vision (ekf) and without (ekf_odometry), fed with
-  // the sensors as the physics goes on; a state of its own for the kinematics.
-  const estimate::LegKinematics kin(*m.model, o.pattern.left_leg, o.pattern.right_leg);
-  loco::RobotState kin_state(*m.model);
-  const int camera_link = m.model->require_link(o.camera_link);
-  estimate::EkfOptions eo = o.estimator;
-  eo.gyro_noise_density = po.sensors.gyro_noise_density;
-  eo.gyro_random_walk = po.sensors.gyro_random_walk;
-  eo.accel_noise_density = po.sensors.accel_noise_density;
-  eo.accel_random_walk = po.sensors.accel_random_walk;
-  eo.gravity = po.gravity;
-  // The soles' compliance (the fixed-step contact: four loaded corners, each half the material's
-  // stiffness), unless the caller gave one.
-  if (std::isinf(eo.sole_stiffness_n_per_m) && po.scheme == "fixed-step")
-    eo.sole_stiffness_n_per_m = 4 * 0.5 * po.contact_stiffness;
-  estimate::LegImuEkf ekf(eo), ekf_odometry(eo);
-  std::size_t next_sensor = 0;
-  Eigen::Isometry3d X_BC = Eigen::Isometry3d::Identity();  // the camera in the root, now
-  estimate::SolesInBase soles_now;                         // the soles in the root, now
-  auto feed = [&] {
-    const std::vector<SensorSample>& S = physics.result().sensors;
-    for (; next_sensor < S.size(); ++next_sensor) {
-      const SensorSample& sm = S[next_sensor];
-      const estimate::SolesInBase soles = kin.soles(sm.joints);
-      soles_now = soles;
-      if (next_sensor == 0) {  // the robot starts where it is told it stands
-        const BaseTruth& t0 = physics.result().truth.front();
-        ekf.reset(sm.t, t0.X_WB, t0.v_WB, soles);
-        ekf_odometry.reset(sm.t, t0.X_WB, t0.v_WB, soles);
+// The robot's own estimate: legs + IMU with vision (`ekf`) and without (`odometry`), fed with the
+// physics' sensors as it goes on; stereo odometry's motion between two views corrects `ekf` by
+// stochastic cloning.
+class PoseEstimator {
+ public:
+  PoseEstimator(const loco::RobotModel& model, const GateSimOptions& o, const PhysicsOptions& po)
+      : o_(o),
+        kin_(model, o.pattern.left_leg, o.pattern.right_leg),
+        kin_state_(model),
+        camera_link_(model.require_link(o.camera_link)),
+        ekf_(ekf_options(o, po)),
+        odometry_(ekf_options(o, po)) {
+    if (o.pose_source == PoseSource::kEstimated)
+      vo_.emplace(o.camera.calibration().rectified_geometry(), o.vision);
+  }
+  // The estimator's options: its IMU noise the physics' sensors', the soles' compliance the
+  // fixed-step contact's (four loaded corners, each half the material's stiffness) unless the
+  // caller gave one.
+  static estimate::EkfOptions ekf_options(const GateSimOptions& o, const PhysicsOptions& po) {
+    estimate::EkfOptions eo = o.estimator;
+    eo.gyro_noise_density = po.sensors.gyro_noise_density;
+    eo.gyro_random_walk = po.sensors.gyro_random_walk;
+    eo.accel_noise_density = po.sensors.accel_noise_density;
+    eo.accel_random_walk = po.sensors.accel_random_walk;
+    eo.gravity = po.gravity;
+    if (std::isinf(eo.sole_stiffness_n_per_m) && po.scheme == "fixed-step")
+      eo.sole_stiffness_n_per_m = 4 * 0.5 * po.contact_stiffness;
+    return eo;
+  }
+  bool on_estimate() const { return o_.pose_source != PoseSource::kTruth; }
+  // The estimate the map and the plans take.
+  const estimate::LegImuEkf& used() const {
+    return o_.pose_source == PoseSource::kOdometry ? odometry_ : ekf_;
+  }
+  const estimate::LegImuEkf& with_vision() const { return ekf_; }
+  const estimate::LegImuEkf& without_vision() const { return odometry_; }
+  const Eigen::Isometry3d& X_BC() const { return X_BC_; }  // the camera in the root, now
+  const estimate::SolesInBase& soles() const { return soles_; }  // the soles in the root, now
+
+  // The sensor samples the physics recorded since the last call.
+  void feed(const WalkResult& physics) {
+    const std::vector<SensorSample>& S = physics.sensors;
+    for (; next_sensor_ < S.size(); ++next_sensor_) {
+      const SensorSample& sm = S[next_sensor_];
+      const estimate::SolesInBase soles = kin_.soles(sm.joints);
+      soles_ = soles;
+      if (next_sensor_ == 0) {  // the robot starts where it is told it stands
+        const BaseTruth& t0 = physics.truth.front();
+        ekf_.reset(sm.t, t0.X_WB, t0.v_WB, soles);
+        odometry_.reset(sm.t, t0.X_WB, t0.v_WB, soles);
         continue;
       }
-      for (estimate::LegImuEkf* e : {&ekf, &ekf_odometry}) {
+      for (estimate::LegImuEkf* e : {&ekf_, &odometry_}) {
         e->predict(sm.t, sm.gyro, sm.accel, {sm.force_left_n, sm.force_right_n});
         e->update_kinematics(soles);
       }
     }
     if (!S.empty()) {
-      loco::Posture p = m.model->zero_posture();
+      loco::Posture p = kin_state_.model().zero_posture();
       p.X_WB = Eigen::Isometry3d::Identity();
       p.q = S.back().joints;
-      kin_state.set_posture(p);
-      X_BC = kin_state.link_pose(camera_link);
+      kin_state_.set_posture(p);
+      X_BC_ = kin_state_.link_pose(camera_link_);
     }
-  };
-  const bool on_estimate = o.pose_source != PoseSource::kTruth;
-  estimate::LegImuEkf& used = o.pose_source == PoseSource::kOdometry ? ekf_odometry : ekf;
-  // Vision: stereo odometry on every view; its motion between two views corrects the estimate
-  // (applied on the main thread when the estimate is at the later view's time).
-  std::optional<odometry::StereoOdometry> vo;
-  if (o.pose_source == PoseSource::kEstimated)
-    vo.emplace(o.camera.calibration().rectified_geometry(), o.vision);
-  std::optional<odometry::OdometryFrame> vo_pending;
-  Eigen::Isometry3d vo_previous_0C = Eigen::Isometry3d::Identity(), previous_BC = X_BC;
-  Eigen::Isometry3d view_BC = X_BC;  // the camera in the root at the pending view
-  // The camera's motion between the previous view (whose pose the estimate cloned) and this
-  // one, through the encoders' camera in the root at each: the root's motion, weighed by the
-  // odometry's covariance moved into the root's frame.
-  auto apply_vision = [&] {
-    if (!vo_pending) return;
-    const odometry::OdometryFrame fr = *vo_pending;
-    vo_pending.reset();
+  }
+  // Stereo odometry on a view's pair (on the views' worker); apply_vision takes it.
+  void track(const cv::Mat& left, const cv::Mat& right, double* seconds) {
+    if (!vo_) return;
+    const double t0 = now_s();
+    pending_ = vo_->track(left, right);
+    *seconds += now_s() - t0;
+  }
+  // A view is taken now: the camera in the root at it, for the vision of that view.
+  void mark_view() { view_BC_ = X_BC_; }
+  // The camera's motion between the previous view (whose pose the estimate cloned) and the
+  // last one, through the encoders' camera in the root at each: the root's motion, weighed by
+  // the odometry's covariance moved into the root's frame.
+  void apply_vision(GateSimResult* r) {
+    if (!pending_) return;
+    const odometry::OdometryFrame fr = *pending_;
+    pending_.reset();
     if (!fr.tracked) {
-      ++r.vision_lost;
-      ekf.drop_clone();
+      ++r->vision_lost;
+      ekf_.drop_clone();
       return;
     }
-    if (ekf.has_clone()) {
-      const Eigen::Isometry3d step_C = vo_previous_0C.inverse() * fr.X_0C;
-      const Eigen::Isometry3d X_B0B1 = previous_BC * step_C * view_BC.inverse();
+    if (ekf_.has_clone()) {
+      const Eigen::Isometry3d step_C = previous_0C_.inverse() * fr.X_0C;
+      const Eigen::Isometry3d X_B0B1 = previous_BC_ * step_C * view_BC_.inverse();
       // A perturbation of the camera on the right, exp(xi), is one of the root by Ad(X_BC) xi.
-      const Eigen::Matrix3d R_BC = view_BC.linear();
+      const Eigen::Matrix3d R_BC = view_BC_.linear();
       Eigen::Matrix<double, 6, 6> Ad = Eigen::Matrix<double, 6, 6>::Zero();
       Ad.block<3, 3>(0, 0) = R_BC;
       Ad.block<3, 3>(3, 3) = R_BC;
-      Ad.block<3, 3>(3, 0) = skew3(view_BC.translation()) * R_BC;
-      Eigen::Matrix<double, 6, 6> cov = Ad * fr.covariance * Ad.transpose() * o.vision_scale;
-      cov.block<3, 3>(0, 0).diagonal().array() += o.vision_floor_rad * o.vision_floor_rad;
-      cov.block<3, 3>(3, 3).diagonal().array() += o.vision_floor_m * o.vision_floor_m;
-      if (ekf.update_motion(X_B0B1, cov, o.vision_gate) >= 0)
-        ++r.vision_updates;
+      Ad.block<3, 3>(3, 0) = skew3(view_BC_.translation()) * R_BC;
+      Eigen::Matrix<double, 6, 6> cov = Ad * fr.covariance * Ad.transpose() * o_.vision_scale;
+      cov.block<3, 3>(0, 0).diagonal().array() += o_.vision_floor_rad * o_.vision_floor_rad;
+      cov.block<3, 3>(3, 3).diagonal().array() += o_.vision_floor_m * o_.vision_floor_m;
+      if (ekf_.update_motion(X_B0B1, cov, o_.vision_gate) >= 0)
+        ++r->vision_updates;
       else
-        ++r.vision_rejected;
+        ++r->vision_rejected;
     }
-    ekf.clone_pose();
-    vo_previous_0C = fr.X_0C;
-    previous_BC = view_BC;
-  };
-
-  loco::PlannerState state;
-  state.left = start.left_start;
-  state.right = start.right_start;
-  double T = o.stand_before_s;  // where the next plan continues the pattern
-  loco::FreeSpaceGrid free;
-  std::map<long, SpaceRecord> space;  // by slice
-  bool fell = false;
-  std::uint64_t frame_index = 0;
-  int stalled = 0;  // plans in a row whose first step does not get further
-  double furthest_x = -std::numeric_limits<double>::infinity();
-  // Sideways progress in place: across from where the robot last got further along.
-  double y_last_further = 0.5 * (start.left_start.y() + start.right_start.y()), widest_aside = 0;
-  double nearest_goal_y = std::numeric_limits<double>::infinity();
-  Eigen::Isometry3d last_X_WC_map = Eigen::Isometry3d::Identity();  // the last view's, as mapped
-  // The gaze's route: over the heights of the lowest posture, half the narrowest one's width
-  // and the clearance from surfaces.
-  map::GazeQuery gaze_query = o.gaze;
-  // A robot whose neck does not turn (no yaw joint named, or none such) keeps looking ahead.
-  if (m.model->joint_index(o.pattern.neck_yaw_joint) < 0) gaze_query.max_rad = 0;
-  {
-    const int L = m.planner->levels();
-    gaze_query.band_near_m = o.map.band_near_m;
-    gaze_query.band_far_m = o.map.band_far_m;
-    gaze_query.z_low_m = o.planner.space.floor_clearance_m;
-    gaze_query.z_high_m = m.planner->level(L, 0).height + o.planner.clearance_m;
-    gaze_query.half_width_m = 0.5 * m.planner->level(0, L).width + o.planner.clearance_m;
+    ekf_.clone_pose();
+    previous_0C_ = fr.X_0C;
+    previous_BC_ = view_BC_;
   }
-  double gaze = 0;         // this plan's
-  double walked_gaze = 0;  // the last steps walked turn the head so (at their end)
-  // See: the head cameras' pair rendered at the camera's pose, stereo, the map. The views during
-  // a step run on a worker while the physics goes on to the next one (one view at a time, in
-  // order, so the map is the same as run in line); a plan waits for every view before it.
-  std::future<void> pending;
-  auto wait_for_views = [&] {
-    if (pending.valid()) pending.get();  // (rethrows what the worker threw)
-  };
-  // One view: rendered at the camera's true pose, mapped at the pose the robot thinks it has.
+
+ private:
+  const GateSimOptions& o_;
+  const estimate::LegKinematics kin_;
+  loco::RobotState kin_state_;
+  int camera_link_;
+  estimate::LegImuEkf ekf_, odometry_;
+  std::size_t next_sensor_ = 0;
+  Eigen::Isometry3d X_BC_ = Eigen::Isometry3d::Identity();
+  estimate::SolesInBase soles_;
+  std::optional<odometry::StereoOdometry> vo_;
+  std::optional<odometry::OdometryFrame> pending_;
+  Eigen::Isometry3d previous_0C_ = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d previous_BC_ = Eigen::Isometry3d::Identity(), view_BC_ = previous_BC_;
+};
+
+// See: the head cameras' pair rendered at the camera's true pose, stereo, the map at the pose
+// the robot thinks it has. The views during a step run on a worker while the physics goes on to
+// the next one (one view at a time, in order, so the map is the same as run in line); a plan
+// waits for every view before it.
+class Perception {
+ public:
+  Perception(const Renderer& renderer, map::StereoDepth* stereo, map::MapBuilder* map,
+             PoseEstimator* estimate, GateSimResult* r)
+      : renderer_(renderer), stereo_(stereo), map_(map), estimate_(estimate), r_(r) {}
+  ~Perception() {
+    if (pending_.valid()) pending_.wait();
+  }
+  // A view now, in line.
+  void see_now(const WalkSimulator& physics, int camera) {
+    wait();
+    see(view_now(physics, camera));
+  }
+  // A view now, on the worker.
+  void see_later(const WalkSimulator& physics, int camera) {
+    wait();
+    const View v = view_now(physics, camera);
+    pending_ = std::async(std::launch::async, [this, v] { see(v); });
+  }
+  // Every view taken is in the map (rethrows what the worker threw).
+  void wait() {
+    if (pending_.valid()) pending_.get();
+  }
+  // The last view's camera, as mapped.
+  const Eigen::Isometry3d& last_camera() const { return last_X_WC_map_; }
+
+ private:
   struct View {
     std::uint64_t index = 0;
     double t = 0;
     Eigen::Isometry3d X_WC, X_WC_map, X_WB_estimate, X_WB_odometry, X_WB_truth;
   };
-  auto see = [&](const View& v) {
-    double t0 = now_s();
-    const RenderedFrame f = m.renderer->render_stereo(v.X_WC, v.index);
-    double t1 = now_s();
-    r.times.render_s += t1 - t0;
-    if (vo) vo_pending = vo->track(f.left, f.right);
-    double t_vo = now_s();
-    r.times.vision_s += t_vo - t1;
-    map::DepthFrame frame;
-    const Status status = m.stereo->compute(f.left, f.right, v.X_WC_map, &frame);
-    double t2 = now_s();
-    r.times.stereo_s += t2 - t_vo;
-    if (status && m.map->add(frame)) {
-      ++r.frames;
-      r.cameras.push_back({v.t, v.X_WC});
-      r.camera_estimates.push_back({v.t, v.X_WC_map});
-      r.base_estimates.push_back({v.t, v.X_WB_estimate});
-      r.base_odometry.push_back({v.t, v.X_WB_odometry});
-      r.base_truth.push_back({v.t, v.X_WB_truth});
-    }
-    r.times.map_s += now_s() - t2;
-  };
   // The view now (after the estimate took the last view's vision and the sensors since).
-  auto view_now = [&] {
-    apply_vision();
-    feed();
+  View view_now(const WalkSimulator& physics, int camera) {
+    estimate_->apply_vision(r_);
+    estimate_->feed(physics.result());
     View v;
-    v.index = frame_index++;
+    v.index = frame_index_++;
     v.t = physics.time();
     v.X_WC = physics.link_pose(camera);
-    v.X_WC_map = on_estimate ? used.pose() * X_BC : v.X_WC;
-    last_X_WC_map = v.X_WC_map;
-    v.X_WB_estimate = ekf.pose();
-    v.X_WB_odometry = ekf_odometry.pose();
+    v.X_WC_map = estimate_->on_estimate() ? estimate_->used().pose() * estimate_->X_BC() : v.X_WC;
+    last_X_WC_map_ = v.X_WC_map;
+    v.X_WB_estimate = estimate_->with_vision().pose();
+    v.X_WB_odometry = estimate_->without_vision().pose();
     v.X_WB_truth = physics.result().truth.back().X_WB;
-    view_BC = X_BC;
+    estimate_->mark_view();
     return v;
-  };
-  auto perceive = [&](std::uint64_t /*decision*/) {
-    wait_for_views();
-    see(view_now());
-  };
-  auto perceive_later = [&] {
-    wait_for_views();
-    const View v = view_now();
-    pending = std::async(std::launch::async, [&see, v] { see(v); });
-  };
-  for (std::uint64_t decision = 0;; ++decision) {
-    // See: the head cameras' pair from the simulated robot, stereo, the map.
-    perceive(decision);
-
-    // Plan from T on: the soles and posture the pattern has there.
-    const double t3 = now_s();
-    free = free_space_of(*m.map->dense(), o.min_observations, o.fill_gaps);
-    // The first plan continues from the start, so that the standing before the first step is
-    // the preview of it; later ones from T.
-    const std::size_t k = decision == 0 ? 0 : sample_at(T);
-    const loco::PatternSample& at = pattern.samples[k];
-    const Eigen::Vector3d pattern_soles[2] = {xy_yaw(at.X_WLsole), xy_yaw(at.X_WRsole)};
-    // On the estimate: the planner starts from the soles where the robot thinks they will be
-    // (the pattern's at T, moved by the planar motion between the pattern's soles now and the
-    // estimated ones: the estimated root through the encoders' kinematics); its steps go back
-    // into the pattern's frame by the inverse motion.
-    Eigen::Vector3d to_world(0, 0, 0);
-    if (on_estimate) {
-      const Eigen::Vector3d estimated[2] = {xy_yaw(used.pose() * soles_now[0]),
-                                            xy_yaw(used.pose() * soles_now[1])};
-      const loco::PatternSample& now = pattern.samples[sample_at(physics.time())];
-      const Eigen::Vector3d pattern_now[2] = {xy_yaw(now.X_WLsole), xy_yaw(now.X_WRsole)};
-      to_world = pair_motion(pattern_now, estimated);
-    }
-    state.left = apply_2d(to_world, pattern_soles[0]);
-    state.right = apply_2d(to_world, pattern_soles[1]);
-    // Look: toward the first place not seen free on the optimistic route to the goal.
-    // The steps planned turn the head from where the last steps left it to this gaze: planned
-    // with the head turned either way where either is not along the path.
-    gaze = 0;
-    if (gaze_query.max_rad > 0 && state.duck <= o.gaze_max_duck) {
-      map::GazeQuery q = gaze_query;
-      q.camera = last_X_WC_map.translation();
-      q.heading_rad = std::atan2(std::sin(state.left.z()) + std::sin(state.right.z()),
-                                 std::cos(state.left.z()) + std::cos(state.right.z()));
-      q.start = 0.5 * (state.left.head<2>() + state.right.head<2>());
-      q.goal = Eigen::Vector2d(m.o.planner.goal_x_m, m.o.planner.goal_y_m);
-      gaze = map::choose_gaze(*m.map->dense(), q).yaw_rad;
-    }
-    const loco::StepPlanner& planner = gaze != 0 || walked_gaze != 0 ? *m.gaze_planner : *m.planner;
-    const loco::StepPlan plan = planner.plan(state, free);
-    const Eigen::Vector3d to_pattern = inverse_2d(to_world);
-    for (const loco::ProfilePoint& pt : plan.profile) {
-      const long key = std::lround(pt.x / free.resolution);
-      space[key] = SpaceRecord{pt.x, pt.y, pt.free_height, pt.free_width, pt.left, pt.right};
-    }
-    double t4 = now_s();
-    r.times.plan_s += t4 - t3;
-
-    // Continue the pattern there with the planned steps.
-    // Stepping without getting anywhere: the planner finds no room to advance into.
-    bool stalled_out = false;
-    if (!plan.steps.empty() && !plan.stop && !plan.goal_reached) {
-      const loco::PlannedStep& s = plan.steps.front();
-      // Progress: further along, or closer across to the goal's line at the goal's x.
-      const double off_goal = std::abs(s.y - m.o.planner.goal_y_m);
-      const bool closer = s.x >= m.o.planner.goal_x_m - m.o.planner.goal_tolerance_m &&
-                          off_goal < nearest_goal_y - 1e-3;
-      const bool further = s.x > furthest_x + o.min_progress_m;
-      // Sideways from where the robot last got further: further across than ever since.
-      const double across = std::abs(s.y - y_last_further);
-      const bool aside = !further && across > widest_aside + o.min_progress_m;
-      stalled = further || closer || aside ? 0 : stalled + 1;
-      if (further || closer) furthest_x = std::max(furthest_x, s.x);
-      if (further) {
-        y_last_further = s.y;
-        widest_aside = 0;
-      } else if (aside) {
-        widest_aside = across;
-      }
-      if (s.x >= m.o.planner.goal_x_m - m.o.planner.goal_tolerance_m)
-        nearest_goal_y = std::min(nearest_goal_y, off_goal);
-      if (stalled >= o.max_stalled_steps) {
-        stalled_out = true;
-        r.stop_reason =
-            "no progress for " + std::to_string(stalled) + " steps (none " +
-            format_number(o.min_progress_m) +
-            " m past x = " + format_number(std::round(furthest_x * 1000) / 1000) +
-            " m, nor further across) at x = " + format_number(std::round(s.x * 1000) / 1000) +
-            " m: the movable space ahead has no room for any posture to advance into "
-            "(there: free height " +
-            format_number(std::round(s.free_height * 1000) / 1000) + " m, free width " +
-            format_number(std::round(s.free_width * 1000) / 1000) + " m; the robot " +
-            format_number(std::round(s.robot_height * 1000) / 1000) + " x " +
-            format_number(std::round(s.robot_width * 1000) / 1000) + " m)";
-      }
-    }
-    loco::WalkPlan rest;
-    rest.stand_before_s = decision == 0 ? o.stand_before_s : 0;
-    rest.stand_after_s = o.stand_after_s;
-    if (!stalled_out) {
-      for (const loco::PlannedStep& s : plan.steps) {
-        loco::StepSpec spec = s.spec;
-        spec.to = apply_2d(to_pattern, spec.to);
-        if (gaze_query.max_rad > 0) spec.upper_body[o.pattern.neck_yaw_joint] = gaze;
-        rest.steps.push_back(spec);
-      }
-    }
-    const loco::Continuation from{&pattern, k};
-    loco::Pattern cont;
-    bool unwalkable = stalled_out;
-    // A later step beyond the legs' range (the preview of later steps shapes the earlier ones)
-    // ends the steps walked before it: the next plan starts from there. Where the first cannot
-    // be walked, the robot stops where it is and says why (the steps stay in the result).
-    for (;;) {
-      try {
-        cont = m.generator->generate(rest, &from);
-        break;
-      } catch (const InputError& e) {
-        if (rest.steps.size() > 1) {
-          rest.steps.pop_back();
-          continue;
-        }
-        unwalkable = true;
-        r.stop_reason = std::string("at t = ") + format_number(std::round(T * 1000) / 1000) +
-                        " s the planned steps cannot be walked: " + e.what();
-        rest.steps.clear();
-        cont = m.generator->generate(rest, &from);
-        break;
-      }
-    }
-    loco::splice(&pattern, cont);
-    if (!rest.steps.empty() && !unwalkable) walked_gaze = gaze;
-    double t5 = now_s();
-    r.times.pattern_s += t5 - t4;
-    if (!plan.steps.empty() && !unwalkable) {
-      const loco::PlannedStep& s = plan.steps.front();
-      StepRecord rec;
-      rec.t = decision == 0 ? o.stand_before_s : pattern.samples[k].t;
-      rec.x = s.x;
-      rec.y = s.y;
-      rec.waist_height_m = s.spec.waist_height;
-      rec.robot_width_m = s.robot_width;
-      rec.robot_height_m = s.robot_height;
-      rec.free_width_m = s.free_width;
-      rec.free_height_m = s.free_height;
-      rec.free_left_m = s.free_left;
-      rec.free_right_m = s.free_right;
-      rec.duck = s.duck;
-      rec.narrow = s.narrow;
-      rec.gaze_rad = gaze;
-      r.steps.push_back(rec);
-      state.next_foot = s.spec.foot == loco::Foot::kLeft ? loco::Foot::kRight : loco::Foot::kLeft;
-      state.duck = s.duck;
-      state.narrow = s.narrow;
-    }
-    const bool last = unwalkable || plan.steps.empty() ||
-                      ((plan.stop || plan.goal_reached) && plan.steps.size() == 1);
-    if (unwalkable) {
-      r.stopped = true;
-    } else if (last) {
-      r.stopped = plan.stop;
-      r.stop_reason = plan.stop_reason;
-      if (plan.stop) r.stop_x_m = plan.path.block_x;
-      r.goal_reached = plan.goal_reached;
-    }
-    // Walk: to the next step's start (where the next plan continues), or to the end.
-    const double T_next = plan.steps.empty() ? T
-                                             : T + plan.steps.front().spec.double_support_s +
-                                                   plan.steps.front().spec.single_support_s;
-    const double t_walk = last ? pattern.samples.back().t : std::min(T, o.max_time_s);
-    // More views during the step (the map only; the next plan uses them all).
-    const double t_from = physics.time();
-    for (int j = 1; j < o.frames_per_step && !fell && !last; ++j) {
-      double tp = now_s();
-      fell = !physics.advance_to(t_from + (t_walk - t_from) * j / o.frames_per_step);
-      r.times.physics_s += now_s() - tp;
-      if (!fell) perceive_later();
-    }
-    double tp = now_s();
-    if (!fell) fell = !physics.advance_to(t_walk);
-    r.times.physics_s += now_s() - tp;
-    wait_for_views();
-    if (progress) {
-      std::string what =
-          plan.steps.empty()
-              ? "standing"
-              : "step to x " + format_number(std::round(plan.steps.front().x * 1000) / 1000) +
-                    " m, waist " +
-                    format_number(std::round(plan.steps.front().spec.waist_height * 1000) / 1000) +
-                    " m";
-      if (!progress(physics.time(), physics.result().trace.back().base.x(), what) && !last &&
-          !fell) {
-        r.interrupted = true;
-        r.stopped = true;
-        r.stop_reason =
-            "interrupted at t = " + format_number(std::round(physics.time() * 100) / 100) + " s";
-        break;
-      }
-    }
-    if (fell || last || physics.time() >= o.max_time_s - 1e-9) break;
-    T = std::max(T_next, T + dt);
   }
+  void see(const View& v) {
+    double t0 = now_s();
+    const RenderedFrame f = renderer_.render_stereo(v.X_WC, v.index);
+    double t1 = now_s();
+    r_->times.render_s += t1 - t0;
+    estimate_->track(f.left, f.right, &r_->times.vision_s);
+    double t_vo = now_s();
+    map::DepthFrame frame;
+    const Status status = stereo_->compute(f.left, f.right, v.X_WC_map, &frame);
+    double t2 = now_s();
+    r_->times.stereo_s += t2 - t_vo;
+    if (status && map_->add(frame)) {
+      ++r_->frames;
+      r_->cameras.push_back({v.t, v.X_WC});
+      r_->camera_estimates.push_back({v.t, v.X_WC_map});
+      r_->base_estimates.push_back({v.t, v.X_WB_estimate});
+      r_->base_odometry.push_back({v.t, v.X_WB_odometry});
+      r_->base_truth.push_back({v.t, v.X_WB_truth});
+    }
+    r_->times.map_s += now_s() - t2;
+  }
+  const Renderer& renderer_;
+  map::StereoDepth* stereo_;
+  map::MapBuilder* map_;
+  PoseEstimator* estimate_;
+  GateSimResult* r_;
+  std::future<void> pending_;
+  std::uint64_t frame_index_ = 0;
+  Eigen::Isometry3d last_X_WC_map_ = Eigen::Isometry3d::Identity();
+};
+
+// The gaze's route: over the heights of the lowest posture, half the narrowest one's width and
+// the clearance from surfaces; a robot whose neck does not turn (no yaw joint named, or none
+// such) keeps looking ahead.
+map::GazeQuery gaze_query_of(const GateSimOptions& o, const loco::RobotModel& model,
+                             const loco::StepPlanner& planner) {
+  map::GazeQuery q = o.gaze;
+  if (model.joint_index(o.pattern.neck_yaw_joint) < 0) q.max_rad = 0;
+  const int L = planner.levels();
+  q.band_near_m = o.map.band_near_m;
+  q.band_far_m = o.map.band_far_m;
+  q.z_low_m = o.planner.space.floor_clearance_m;
+  q.z_high_m = planner.level(L, 0).height + o.planner.clearance_m;
+  q.half_width_m = 0.5 * planner.level(0, L).width + o.planner.clearance_m;
+  return q;
+}
+
+std::string mm_text(double v) { return format_number(std::round(v * 1000) / 1000); }
+
+}  // namespace
+
+class GateSimulation::Impl::Loop {
+ public:
+  Loop(Impl& m, const GateProgress& progress)
+      : m_(m), o_(m.o), progress_(progress), wall0_(now_s()) {}
+  GateSimResult run();
+
+ private:
+  std::size_t sample_at(double t) const;
+  // Estimate: the soles (and posture) the plan starts from at sample k, and the planar motion
+  // from the pattern's frame to where the robot thinks it is.
+  void plan_start(std::size_t k, Eigen::Vector3d* to_world);
+  // Look: the gaze for the steps planned now.
+  double look() const;
+  // Plan: from state_ with the gaze; the planner used (the turned head's where it turns).
+  loco::StepPlan plan(double gaze, const loco::StepPlanner** planner);
+  // Progress: whether the plan's first step gets further; false and the reason when the robot
+  // has stalled.
+  bool progresses(const loco::StepPlan& plan, const loco::StepPlanner& planner);
+  // Continue the pattern at sample k with the planned steps (none when stalled); false when the
+  // first cannot be walked.
+  bool continue_pattern(const loco::StepPlan& plan, std::size_t k, bool stalled,
+                        const Eigen::Vector3d& to_pattern, double gaze);
+  // Record the step walked and where the plan leaves the robot.
+  void record(const loco::StepPlan& plan, std::size_t k, double gaze);
+  // Walk to t_walk with the views during the step; false when the robot fell.
+  bool walk(double t_walk, bool last);
+  // Score the run.
+  void finish();
+
+  Impl& m_;
+  const GateSimOptions& o_;
+  const GateProgress& progress_;
+  double wall0_;
+  GateSimResult r_;
+  std::optional<WalkSimulator> physics_;
+  std::optional<PoseEstimator> estimate_;
+  std::optional<Perception> perception_;
+  std::optional<ProgressMonitor> monitor_;
+  std::optional<HoldTracker> holds_;
+  int camera_ = 0;
+  double dt_ = 0.005;
+  loco::PlannerState state_;
+  double T_ = 0;  // where the next plan continues the pattern
+  std::uint64_t decision_ = 0;
+  loco::FreeSpaceGrid free_;
+  std::map<long, SpaceRecord> space_;  // by slice
+  map::GazeQuery gaze_query_;
+  double walked_gaze_ = 0;  // the last steps walked turn the head so (at their end)
+};
+
+std::size_t GateSimulation::Impl::Loop::sample_at(double t) const {
+  const loco::Pattern& p = r_.pattern;
+  return std::min(p.samples.size() - 1,
+                  static_cast<std::size_t>(
+                      std::max(0L, std::lround(t / dt_) - static_cast<long>(p.first_index))));
+}
+
+void GateSimulation::Impl::Loop::plan_start(std::size_t k, Eigen::Vector3d* to_world) {
+  const loco::PatternSample& at = r_.pattern.samples[k];
+  const Eigen::Vector3d pattern_soles[2] = {xy_yaw(at.X_WLsole), xy_yaw(at.X_WRsole)};
+  // On the estimate: the planner starts from the soles where the robot thinks they will be
+  // (the pattern's at T, moved by the planar motion between the pattern's soles now and the
+  // estimated ones: the estimated root through the encoders' kinematics); its steps go back
+  // into the pattern's frame by the inverse motion.
+  *to_world = Eigen::Vector3d::Zero();
+  if (estimate_->on_estimate()) {
+    const Eigen::Isometry3d& X_WB = estimate_->used().pose();
+    const Eigen::Vector3d estimated[2] = {xy_yaw(X_WB * estimate_->soles()[0]),
+                                          xy_yaw(X_WB * estimate_->soles()[1])};
+    const loco::PatternSample& now = r_.pattern.samples[sample_at(physics_->time())];
+    const Eigen::Vector3d pattern_now[2] = {xy_yaw(now.X_WLsole), xy_yaw(now.X_WRsole)};
+    *to_world = soles_motion(pattern_now, estimated);
+  }
+  state_.left = apply_planar(*to_world, pattern_soles[0]);
+  state_.right = apply_planar(*to_world, pattern_soles[1]);
+}
+
+double GateSimulation::Impl::Loop::look() const {
+  // Toward the first place not seen free on the optimistic route to the goal, where the plan
+  // starts upright enough; from where the last steps left the head, step by step.
+  if (!(gaze_query_.max_rad > 0)) return 0;
+  double gaze = 0;
+  if (state_.duck <= o_.gaze_max_duck) {
+    map::GazeQuery q = gaze_query_;
+    q.camera = perception_->last_camera().translation();
+    q.heading_rad = std::atan2(std::sin(state_.left.z()) + std::sin(state_.right.z()),
+                               std::cos(state_.left.z()) + std::cos(state_.right.z()));
+    q.start = 0.5 * (state_.left.head<2>() + state_.right.head<2>());
+    q.goal = Eigen::Vector2d(o_.planner.goal_x_m, o_.planner.goal_y_m);
+    gaze = map::choose_gaze(*m_.map->dense(), q).yaw_rad;
+  }
+  return limit_gaze(gaze, walked_gaze_, o_.gaze_step_rad);
+}
+
+loco::StepPlan GateSimulation::Impl::Loop::plan(double gaze, const loco::StepPlanner** planner) {
+  // The steps turn the head from where the last steps left it to this gaze: planned with the
+  // head turned either way where either is not along the path.
+  *planner = gaze != 0 || walked_gaze_ != 0 ? &*m_.gaze_planner : &*m_.planner;
+  state_.observe = holds_->observe();
+  loco::StepPlan plan = (*planner)->plan(state_, free_);
+  holds_->update(plan.hold, plan.path.blocked, plan.path.block_x);
+  for (const loco::ProfilePoint& pt : plan.profile) {
+    const long key = std::lround(pt.x / free_.resolution);
+    space_[key] = SpaceRecord{pt.x, pt.y, pt.free_height, pt.free_width, pt.left, pt.right};
+  }
+  return plan;
+}
+
+bool GateSimulation::Impl::Loop::progresses(const loco::StepPlan& plan,
+                                            const loco::StepPlanner& planner) {
+  if (plan.steps.empty() || plan.stop || plan.goal_reached) return true;
+  const loco::PlannedStep& s = plan.steps.front();
+  const int stalled = monitor_->update(s.x, s.y);
+  if (stalled < o_.max_stalled_steps) return true;
+  // Stepping without getting anywhere: the planner finds no room to advance into.
+  r_.stop_reason = "no progress for " + std::to_string(stalled) + " steps (none " +
+                   format_number(o_.min_progress_m) + " m past x = " +
+                   mm_text(monitor_->furthest_x()) + " m, nor further across) at x = " +
+                   mm_text(s.x) + " m: ";
+  if (plan.path.blocked) {  // what fails where the way is blocked
+    r_.stop_reason += planner.block_reason(free_, plan.path);
+    r_.stop_x_m = plan.path.block_x;
+  } else {
+    r_.stop_reason +=
+        "the movable space ahead has no room for any posture to advance into (there: free "
+        "height " +
+        mm_text(s.free_height) + " m, free width " + mm_text(s.free_width) + " m; the robot " +
+        mm_text(s.robot_height) + " x " + mm_text(s.robot_width) + " m)";
+  }
+  return false;
+}
+
+bool GateSimulation::Impl::Loop::continue_pattern(const loco::StepPlan& plan, std::size_t k,
+                                                  bool stalled, const Eigen::Vector3d& to_pattern,
+                                                  double gaze) {
+  loco::WalkPlan rest;
+  rest.stand_before_s = decision_ == 0 ? o_.stand_before_s : 0;
+  rest.stand_after_s = o_.stand_after_s;
+  if (!stalled) {
+    for (const loco::PlannedStep& s : plan.steps) {
+      loco::StepSpec spec = s.spec;
+      spec.to = apply_planar(to_pattern, spec.to);
+      if (gaze_query_.max_rad > 0) spec.upper_body[o_.pattern.neck_yaw_joint] = gaze;
+      rest.steps.push_back(spec);
+    }
+  }
+  const loco::Continuation from{&r_.pattern, k};
+  loco::Pattern cont;
+  bool walkable = !stalled;
+  // A later step beyond the legs' range (the preview of later steps shapes the earlier ones)
+  // ends the steps walked before it: the next plan starts from there. Where the first cannot
+  // be walked, the robot stops where it is and says why (the steps stay in the result).
+  for (;;) {
+    try {
+      cont = m_.generator->generate(rest, &from);
+      break;
+    } catch (const InputError& e) {
+      if (rest.steps.size() > 1) {
+        rest.steps.pop_back();
+        continue;
+      }
+      walkable = false;
+      r_.stop_reason = std::string("at t = ") + mm_text(T_) +
+                       " s the planned steps cannot be walked: " + e.what();
+      rest.steps.clear();
+      cont = m_.generator->generate(rest, &from);
+      break;
+    }
+  }
+  loco::splice(&r_.pattern, cont);
+  if (!rest.steps.empty() && walkable) walked_gaze_ = gaze;
+  return walkable;
+}
+
+void GateSimulation::Impl::Loop::record(const loco::StepPlan& plan, std::size_t k, double gaze) {
+  const loco::PlannedStep& s = plan.steps.front();
+  StepRecord rec;
+  rec.t = decision_ == 0 ? o_.stand_before_s : r_.pattern.samples[k].t;
+  rec.x = s.x;
+  rec.y = s.y;
+  rec.waist_height_m = s.spec.waist_height;
+  rec.robot_width_m = s.robot_width;
+  rec.robot_height_m = s.robot_height;
+  rec.free_width_m = s.free_width;
+  rec.free_height_m = s.free_height;
+  rec.free_left_m = s.free_left;
+  rec.free_right_m = s.free_right;
+  rec.duck = s.duck;
+  rec.narrow = s.narrow;
+  rec.gaze_rad = gaze;
+  r_.steps.push_back(rec);
+  state_.next_foot = s.spec.foot == loco::Foot::kLeft ? loco::Foot::kRight : loco::Foot::kLeft;
+  state_.duck = s.duck;
+  state_.narrow = s.narrow;
+}
+
+bool GateSimulation::Impl::Loop::walk(double t_walk, bool last) {
+  // More views during the step (the map only; the next plan uses them all).
+  bool fell = false;
+  const double t_from = physics_->time();
+  for (int j = 1; j < o_.frames_per_step && !fell && !last; ++j) {
+    double tp = now_s();
+    fell = !physics_->advance_to(t_from + (t_walk - t_from) * j / o_.frames_per_step);
+    r_.times.physics_s += now_s() - tp;
+    if (!fell) perception_->see_later(*physics_, camera_);
+  }
+  double tp = now_s();
+  if (!fell) fell = !physics_->advance_to(t_walk);
+  r_.times.physics_s += now_s() - tp;
+  perception_->wait();
+  return !fell;
+}
+
+void GateSimulation::Impl::Loop::finish() {
+  WalkSimulator& physics = *physics_;
   Eigen::Vector3d lo, hi;
   physics.link_bounds(&lo, &hi);
-  r.final_rear_x_m = lo.x();
-  r.final_front_x_m = hi.x();
-  for (const Gate& g : m.scene.gates) {
-    if (lo.x() > g.x + g.thickness) ++r.gates_passed;
+  r_.final_rear_x_m = lo.x();
+  r_.final_front_x_m = hi.x();
+  for (const Gate& g : m_.scene.gates) {
+    if (lo.x() > g.x + g.thickness) ++r_.gates_passed;
   }
-  feed();
+  estimate_->feed(physics.result());
   const Eigen::Isometry3d X_WB_end = physics.result().truth.back().X_WB;
-  r.final_position_error_m = (ekf.pose().translation() - X_WB_end.translation()).norm();
-  r.odometry_final_position_error_m =
-      (ekf_odometry.pose().translation() - X_WB_end.translation()).norm();
-  if (o.pose_source == PoseSource::kOdometry)
-    r.final_position_error_m = r.odometry_final_position_error_m;
+  r_.final_position_error_m =
+      (estimate_->with_vision().pose().translation() - X_WB_end.translation()).norm();
+  r_.odometry_final_position_error_m =
+      (estimate_->without_vision().pose().translation() - X_WB_end.translation()).norm();
+  if (o_.pose_source == PoseSource::kOdometry)
+    r_.final_position_error_m = r_.odometry_final_position_error_m;
   double sq = 0;
-  for (std::size_t k = 0; k < r.cameras.size(); ++k) {
-    const Eigen::Isometry3d &a = r.cameras[k].X_WS, &b = r.camera_estimates[k].X_WS;
+  for (std::size_t k = 0; k < r_.cameras.size(); ++k) {
+    const Eigen::Isometry3d &a = r_.cameras[k].X_WS, &b = r_.camera_estimates[k].X_WS;
     sq += (a.translation() - b.translation()).squaredNorm();
     const double yaw = std::remainder(yaw_of(b.linear()) - yaw_of(a.linear()), 2 * M_PI);
-    r.camera_yaw_error_max_deg = std::max(r.camera_yaw_error_max_deg, std::abs(yaw) * 180 / M_PI);
+    r_.camera_yaw_error_max_deg = std::max(r_.camera_yaw_error_max_deg, std::abs(yaw) * 180 / M_PI);
   }
-  if (!r.cameras.empty()) r.camera_position_rmse_m = std::sqrt(sq / r.cameras.size());
-  r.physics = physics.finish();
-  r.fell = r.physics.fell;
-  r.fall_reason = r.physics.fall_reason;
-  r.scene_contacts = r.physics.scene_contacts;
-  r.min_clearance_m = r.physics.min_clearance_m;
-  r.final_x_m = r.physics.trace.empty() ? 0 : r.physics.trace.back().base.x();
-  r.sim_time_s = r.physics.sim_time_s;
-  for (const auto& kv : space) r.space.push_back(kv.second);
-  r.wall_time_s = now_s() - wall0;
-  if (!r.stopped && !r.goal_reached && !r.fell) {
-    r.stopped = true;
-    r.stop_reason = "the simulated time limit of " + format_number(o.max_time_s) + " s";
+  if (!r_.cameras.empty()) r_.camera_position_rmse_m = std::sqrt(sq / r_.cameras.size());
+  r_.physics = physics.finish();
+  r_.fell = r_.physics.fell;
+  r_.fall_reason = r_.physics.fall_reason;
+  r_.scene_contacts = r_.physics.scene_contacts;
+  r_.min_clearance_m = r_.physics.min_clearance_m;
+  r_.final_x_m = r_.physics.trace.empty() ? 0 : r_.physics.trace.back().base.x();
+  r_.sim_time_s = r_.physics.sim_time_s;
+  for (const auto& kv : space_) r_.space.push_back(kv.second);
+  r_.wall_time_s = now_s() - wall0_;
+  if (!r_.stopped && !r_.goal_reached && !r_.fell) {
+    r_.stopped = true;
+    r_.stop_reason = "the simulated time limit of " + format_number(o_.max_time_s) + " s";
   }
-  return r;
+}
+
+GateSimResult GateSimulation::Impl::Loop::run() {
+  r_.gates_total = static_cast<int>(m_.scene.gates.size());
+  // Standing, then the steps as the map shows the way.
+  loco::WalkPlan start;
+  start.stand_before_s = o_.stand_before_s;
+  start.stand_after_s = 0;
+  r_.pattern = m_.generator->generate(start);
+  dt_ = r_.pattern.dt;
+  PhysicsOptions po = o_.physics;
+  po.sensors.enabled = true;  // the estimates are made (and reported) whatever the source
+  physics_.emplace(*m_.model, m_.scene, po);
+  physics_->start(r_.pattern);
+  camera_ = physics_->link_index(o_.camera_link);
+  r_.pose_source = pose_source_name(o_.pose_source);
+  estimate_.emplace(*m_.model, o_, po);
+  perception_.emplace(*m_.renderer, &*m_.stereo, &*m_.map, &*estimate_, &r_);
+  state_.left = start.left_start;
+  state_.right = start.right_start;
+  T_ = o_.stand_before_s;
+  monitor_.emplace(o_.min_progress_m, o_.planner.goal_x_m, o_.planner.goal_y_m,
+                   o_.planner.goal_tolerance_m,
+                   0.5 * (start.left_start.y() + start.right_start.y()));
+  holds_.emplace(o_.max_hold_plans);
+  gaze_query_ = gaze_query_of(o_, *m_.model, *m_.planner);
+  for (decision_ = 0;; ++decision_) {
+    perception_->see_now(*physics_, camera_);  // see
+    const double t3 = now_s();
+    free_ = free_space_of(*m_.map->dense(), o_.min_observations, o_.fill_gaps);
+    // The first plan continues from the start, so that the standing before the first step is
+    // the preview of it; later ones from T.
+    const std::size_t k = decision_ == 0 ? 0 : sample_at(T_);
+    Eigen::Vector3d to_world;
+    plan_start(k, &to_world);  // estimate
+    const double gaze = look();
+    const loco::StepPlanner* planner = nullptr;
+    const loco::StepPlan plan = this->plan(gaze, &planner);
+    const double t4 = now_s();
+    r_.times.plan_s += t4 - t3;
+    const bool stalled = !progresses(plan, *planner);
+    const bool walkable = continue_pattern(plan, k, stalled, invert_planar(to_world), gaze);
+    r_.times.pattern_s += now_s() - t4;
+    if (!plan.steps.empty() && walkable) record(plan, k, gaze);
+    const bool last = !walkable || plan.steps.empty() ||
+                      ((plan.stop || plan.goal_reached) && plan.steps.size() == 1);
+    if (!walkable) {
+      r_.stopped = true;
+    } else if (last) {
+      r_.stopped = plan.stop;
+      r_.stop_reason = plan.stop_reason;
+      if (plan.stop) r_.stop_x_m = plan.path.block_x;
+      r_.goal_reached = plan.goal_reached;
+    }
+    // Walk: to the next step's start (where the next plan continues), or to the end.
+    const double T_next = plan.steps.empty() ? T_
+                                             : T_ + plan.steps.front().spec.double_support_s +
+                                                   plan.steps.front().spec.single_support_s;
+    const double t_walk = last ? r_.pattern.samples.back().t : std::min(T_, o_.max_time_s);
+    const bool fell = !walk(t_walk, last);
+    if (progress_) {
+      const std::string what =
+          plan.steps.empty() ? "standing"
+                             : "step to x " + mm_text(plan.steps.front().x) + " m, waist " +
+                                   mm_text(plan.steps.front().spec.waist_height) + " m";
+      if (!progress_(physics_->time(), physics_->result().trace.back().base.x(), what) && !last &&
+          !fell) {
+        r_.interrupted = true;
+        r_.stopped = true;
+        r_.stop_reason = "interrupted at t = " +
+                         format_number(std::round(physics_->time() * 100) / 100) + " s";
+        break;
+      }
+    }
+    if (fell || last || physics_->time() >= o_.max_time_s - 1e-9) break;
+    T_ = std::max(T_next, T_ + dt_);
+  }
+  finish();
+  return std::move(r_);
+}
+
+GateSimResult GateSimulation::run(const GateProgress& progress) {
+  Impl::Loop loop(*impl_, progress);
+  return loop.run();
 }
 
 }  // namespace gridwalk::sim

@@ -43,6 +43,11 @@ struct SimulateArgs {
   double view_nod = sim::GateSimOptions().pattern.view_nod_rad;
   double gaze = sim::GateSimOptions().gaze.max_rad;
   double gaze_nod = sim::GateSimOptions().pattern.view_gaze_nod_rad;
+  double gaze_step = sim::GateSimOptions().gaze_step_rad;
+  double observe_margin = sim::GateSimOptions().observe_margin_m;
+  double clearance = sim::GateSimOptions().planner.clearance_m;
+  bool occlusion_free = sim::GateSimOptions().stereo.occlusion_free_space;
+  bool check_start_posture = sim::GateSimOptions().planner.check_start_posture;
   double silhouette_bin = sim::GateSimOptions().planner.profile_bin_m;
   bool check_transitions = sim::GateSimOptions().planner.check_transitions;
   std::string pose_source = "estimated";
@@ -82,6 +87,11 @@ int run_simulate(const SimulateArgs& a) {
   o.pattern.view_nod_rad = a.view_nod;
   o.gaze.max_rad = a.gaze;
   o.pattern.view_gaze_nod_rad = a.gaze_nod;
+  o.gaze_step_rad = a.gaze_step;
+  o.observe_margin_m = a.observe_margin;
+  o.planner.clearance_m = a.clearance;
+  o.stereo.occlusion_free_space = a.occlusion_free;
+  o.planner.check_start_posture = a.check_start_posture;
   o.planner.profile_bin_m = a.silhouette_bin;
   o.planner.check_transitions = a.check_transitions;
   o.pose_source = sim::parse_pose_source(a.pose_source);
@@ -384,6 +394,27 @@ void add_sim_commands(CLI::App& app) {
   sub->add_option("--gaze-nod", a->gaze_nod,
                   "while the head is turned by the gaze, its nod goes this much deeper (in "
                   "proportion to the turn) [rad]")
+      ->capture_default_str();
+  sub->add_option("--gaze-step", a->gaze_step,
+                  "the gaze turns by at most this much from one step to the next [rad]")
+      ->capture_default_str();
+  sub->add_option("--clearance", a->clearance,
+                  "the planner keeps this between the robot and the free space's bounds, above "
+                  "and each side (with the sway) [m]")
+      ->capture_default_str();
+  sub->add_option("--occlusion-free", a->occlusion_free,
+                  "true: the background the right camera cannot see beside a nearer surface's "
+                  "left edge is free up to that background (an opening's right edge true to a "
+                  "cell)")
+      ->capture_default_str();
+  sub->add_option("--check-start-posture", a->check_start_posture,
+                  "true: a step that changes the posture also checks the posture half way over "
+                  "the first half of the step, changing in place first where it does not stand")
+      ->capture_default_str();
+  sub->add_option("--observe-margin", a->observe_margin,
+                  "where the way is blocked ahead, the robot first holds this much further from "
+                  "the blocked place than the depth band's near end, looking at it, before it "
+                  "walks up to it [m] (negative: it walks up at once)")
       ->capture_default_str();
   sub->add_option("--silhouette-bin", a->silhouette_bin, kSilhouetteBinHelp)->capture_default_str();
   sub->add_option("--check-transitions", a->check_transitions, kCheckTransitionsHelp)

@@ -17,15 +17,29 @@ namespace gridwalk::loco {
 /// (occupied, hidden, never observed) is not. Space outside the grid is not free, except the
 /// space known a priori to be empty: x below `prior_free_below_x` within the grid's y and z span
 /// (paper: nothing within 3.5 m of the start).
+/// Why a cell of a FreeSpaceGrid is or is not free, as the map had it.
+enum class CellEvidence : std::uint8_t {
+  kFree = 0,  //!< observed free
+  kOccupied,  //!< observed occupied (or free too rarely)
+  kHidden,    //!< only ever behind a surface
+  kUnseen,    //!< never in view, or in view without a range
+};
+
 struct FreeSpaceGrid {
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();  //!< centre of cell (0, 0, 0) [m]
   Eigen::Vector3i size = Eigen::Vector3i::Zero();
   double resolution = 0.02;
   std::vector<std::uint8_t> free;  //!< 1 free, 0 not; index i + size.x (j + size.y k)
+  /// Optional, as `free`: a CellEvidence per cell (empty: not known), for saying why a place
+  /// is not free.
+  std::vector<std::uint8_t> evidence;
   double prior_free_below_x = -std::numeric_limits<double>::infinity();
 
   /// Whether the cell containing the point is free.
   bool free_at(const Eigen::Vector3d& p) const;
+  /// The evidence of the cell containing the point: kFree where free, kUnseen outside the grid
+  /// or without `evidence`.
+  CellEvidence evidence_at(const Eigen::Vector3d& p) const;
   /// @throws InputError when the size, resolution or cell count is inconsistent.
   void validate() const;
 };

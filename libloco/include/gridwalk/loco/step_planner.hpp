@@ -57,6 +57,15 @@ struct PlannerOptions {
   double min_foot_gap_m = 0.02;
   double rise_rate = 0.5;         //!< the fastest rise of height or width per metre walked
   double safe_distance_m = 0.15;  //!< a stop leaves this between the robot and what blocks it
+  /// Where the path is blocked ahead, the robot first walks no nearer than this to the blocked
+  /// slice (its mid-soles point; PlannerState::observe): the cameras map nothing nearer than
+  /// their depth band, so a place not seen free that the robot walks up to is never seen. From
+  /// there the view turns to it; the caller releases the hold once looking did not open the way
+  /// (PlannerState::observe false), and the robot walks up to the safe distance. 0: off (the
+  /// robot walks up to the block at once) [m].
+  double observe_distance_m = 0.0;
+  /// ... and a robot up to this much nearer than that (a step took it past) holds where it is [m].
+  double observe_window_m = 0.25;
   /// The goal: the walk ends when the robot reaches x = goal_x_m within goal_tolerance_m, and
   /// stands within goal_lateral_tolerance_m of y = goal_y_m; between boards the path comes back
   /// toward the goal's line y = goal_y_m.
@@ -104,6 +113,13 @@ struct PlannerOptions {
   /// helps (README: 24 of 36 gates over the paper's pose sources and seeds against 33, the beam
   /// and corridor not passed, the odometry runs stopped at 3.56 m by an ankle limit).
   bool check_transitions = false;
+  /// A step that changes the posture (or sidesteps changing it) also checks the posture half
+  /// way between the one it starts in and the one it ends in (levels rounded toward the start)
+  /// over the first half of the step (the upper body and the waist move over the whole step);
+  /// where it does not stand, the robot changes in place first. Off by default: over the
+  /// generated courses it passed no more of them, and came nearer the boards (README, courses
+  /// and sweeps); on, a ducked robot before a corridor too narrow for it ducked rises first.
+  bool check_start_posture = false;
   /// A step whose mid-soles target is within this of where the robot stands goes straight: its
   /// sole lands the usual spacing from the target (the spacing widened by steering comes back).
   double straight_tolerance_m = 0.005;
@@ -154,6 +170,8 @@ struct PlannerState {
   Eigen::Vector3d left{0, 0.095, 0}, right{0, -0.095, 0};  //!< soles (x, y, yaw)
   Foot next_foot = Foot::kRight;
   int duck = 0, narrow = 0;  //!< the posture level now
+  /// Hold short of a blocked path, at PlannerOptions::observe_distance_m, to look at it.
+  bool observe = true;
 };
 
 struct PlannedStep {
@@ -219,6 +237,9 @@ struct StepPlan {
   bool stop = false;               //!< no step can go on: the robot stops standing
   std::string stop_reason;
   bool goal_reached = false;          //!< the steps end at the goal
+  /// The robot holds where it can still see the place the path is blocked at (path.block_x),
+  /// stepping in place (PlannerOptions::observe_distance_m).
+  bool hold = false;
   std::vector<ProfilePoint> profile;  //!< the movable space along the planning space
   LateralPath path;                   //!< as planned from the robot's position
 };
@@ -257,6 +278,11 @@ class StepPlanner {
   /// the support sole `support_offset` across from the mid-soles point (<= 0: half the standard
   /// foot spacing) [m].
   double lateral_margin(const PostureLevel& p, double support_offset = 0) const;
+  /// Why nothing passes where `path` is blocked, in words with the numbers that fail: the
+  /// posture that comes closest there, what it needs across up to what height, the widest free
+  /// run at that height, and what the cells it needs are (seen occupied, hidden, never seen;
+  /// from the grid's evidence). Empty when the path is not blocked.
+  std::string block_reason(const FreeSpaceGrid& space, const LateralPath& path) const;
   /// The lateral path from (x, y) to x_end (dynamic programming over stations and places
   /// across the profile's width).
   LateralPath lateral_path(const SliceProfile& profile, double x, double y, double x_end) const;
@@ -314,7 +340,8 @@ class StepPlanner {
   // Marks `path` blocked at the first slice in [x_from, x_to] where no posture stands anywhere
   // across (x_to's if none), with the free height and width there.
   void find_block(const SliceProfile& profile, double x_from, double x_to, LateralPath* path) const;
-  std::string blocked_reason(const LateralPath& path) const;
+  std::string blocked_reason(const SliceProfile& profile, const FreeSpaceGrid& space,
+                             const LateralPath& path) const;
   // waist_drop_ and lowest_limit_ (see PlannerOptions::knee_effort_share).
   void limit_waist_drop(const PatternGenerator& generator, double z_std);
   PlannerOptions options_;

@@ -35,6 +35,17 @@ struct StereoDepthOptions {
   bool edge_free_space = false;
   int edge_free_radius_px = 7;
   double edge_free_margin_m = 0.1;
+  /// (Extension) the half-occluded background: along a row, a run of pixels without a range
+  /// with a farther range on its left and a nearer one on its right, no wider than their
+  /// disparities differ plus occlusion_slack_px, is the background just left of a nearer
+  /// surface's left edge, which the right camera cannot see (up to the baseline wide at that
+  /// surface's depth: beside an opening's right edge, its space looked like board). The run's
+  /// first pixels from the farther side, as many as the disparities differ less one, get a
+  /// free-only line of sight to the farther range less edge_free_margin_m (the rest of the run
+  /// may be the nearer surface's edge, which the filters removed). Off (the paper), they stay
+  /// Unknown.
+  bool occlusion_free_space = false;
+  int occlusion_slack_px = 9;
   /// The paper's settings for its 616 x 472 images: window 15, otherwise the matcher's defaults.
   static stereo::MatcherOptions paper_matcher();
 };
@@ -53,6 +64,8 @@ class StereoDepth {
   const stereo::MatcherOptions& matcher_options() const { return matcher_.options(); }
 
  private:
+  // StereoDepthOptions::occlusion_free_space on `out`'s depths.
+  void fill_half_occlusions(const stereo::DisparityImage& d, DepthFrame* out) const;
   stereo::Rectifier rectifier_;
   stereo::SadMatcher matcher_;
   StereoDepthOptions options_;

@@ -100,9 +100,11 @@ struct CourseDistribution {
   double blocked_corridor_width_m[2] = {0.35, 0.48};
   double blocked_room_m[2] = {0.30, 0.42};
   /// A passable obstacle is drawn again until the robot's own postures pass it with this much
-  /// spare in width and height (the ranges' corners, 0.75 m wide and 1.25 m high at once, may
-  /// need a posture both narrow and low that the family does not have).
-  double passable_spare_m = 0.03;
+  /// spare in width and height: the ranges' corners (0.75 m wide and 1.25 m high at once) need
+  /// a posture both narrow and low that the family does not have (0.9 m wide at 1.25 m), and a
+  /// map of 2 cm cells shows an edge to within a cell, so an opening two cells wider than the
+  /// robot needs may show no room (0.05 m: two cells and a centimetre).
+  double passable_spare_m = 0.05;
   /// The walk's map ends this far past the last obstacle's back face, beyond the room the robot
   /// needs to stand clear of it (its length, front, safe distance).
   double map_margin_m = 0.3;

@@ -59,8 +59,12 @@ struct GateSimOptions {
   /// them as vacant (the map only takes 1.7 m to 4 m; precision far away does not matter), and so
   /// that the image's left columns where the right image cannot hold the whole disparity range
   /// (which give no depth and clear nothing) are 84 px of disparity wide, not 151; pixels beyond
-  /// that range count as far (beyond_range_as_far), and lines of sight along depth edges as free
-  /// up to the nearer surface (edge_free_space).
+  /// that range count as far (beyond_range_as_far), lines of sight along depth edges as free
+  /// up to the nearer surface (edge_free_space). The background the right camera cannot see
+  /// beside a nearer surface's left edge (occlusion_free_space, `--occlusion-free`) stays off:
+  /// it maps an opening's right edge true to a cell (OcclusionFreeSpaceTest), but over the
+  /// generated courses the robot then passes closer and three of 53 went under 0.02 m
+  /// (README, courses).
   map::StereoDepthOptions stereo = [] {
     map::StereoDepthOptions s;
     s.depth_near_m = 1.7;
@@ -101,6 +105,9 @@ struct GateSimOptions {
   /// covering every level): ducked, the trunk's pitch tilts the neck's yaw axis, and a turn
   /// raises the head.
   int gaze_max_duck = 0;
+  /// The gaze turns by at most this much from one step to the next [rad] (a head swung from
+  /// one side to the other within a step, stepping in place, tipped the robot over).
+  double gaze_step_rad = 0.15;
   PoseSource pose_source = PoseSource::kEstimated;
   estimate::EkfOptions estimator;    //!< its IMU noise: physics.sensors'
   odometry::OdometryOptions vision;  //!< the stereo odometry that corrects it
@@ -133,6 +140,12 @@ struct GateSimOptions {
   /// along than any before (a sidestep toward an opening off the path: stepping back and forth
   /// across does not count).
   double min_progress_m = 0.03;
+  /// Where the path is blocked ahead, the robot first walks no nearer to the blocked place than
+  /// the depth band's near end plus observe_margin_m and looks there (the gaze), for up to
+  /// max_hold_plans plans in a row while the place stays within 0.1 m; then it walks up to the
+  /// planner's safe distance (loco::PlannerOptions::observe_distance_m). Negative: no hold [m].
+  double observe_margin_m = 0.25;
+  int max_hold_plans = 4;
   /// @throws InputError naming every bad field.
   void validate() const;
 };
