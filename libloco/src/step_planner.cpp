@@ -27,6 +27,9 @@ void PlannerOptions::validate() const {
   };
   positive("planning-length", planning_length_m);
   non_negative("clearance", clearance_m);
+  if (!(recovery_clearance_m >= 0 && recovery_clearance_m <= clearance_m))
+    e.add("recovery-clearance", format_number(recovery_clearance_m),
+          "from 0 to the clearance (" + format_number(clearance_m) + ")");
   non_negative("lateral-sway", lateral_sway_m);
   positive("step-length", step_length_m);
   positive("low-step-length", low_step_length_m);
@@ -727,6 +730,28 @@ std::string StepPlanner::blocked_reason(const SliceProfile& profile, const FreeS
   return out;
 }
 
+std::string StepPlanner::stuck_reason(const SliceProfile& profile, double x, double y, int d,
+                                      int n, double x_next, double y_next,
+                                      double support_offset) const {
+  const PostureLevel& p = level(d, n);
+  const auto [b_right, b_left] = band(p, y, y, support_offset);
+  const Room r = room(profile, p, x, x, b_right, b_left);
+  const double c = options_.clearance_m;
+  std::string out = "no step goes on from x = " + mm(x) + " m, y " + mm(y) +
+                    " m, where the robot stands in levels " + std::to_string(d) + "/" +
+                    std::to_string(n) + " (" + mm(p.height) + " m high, y " + mm(b_right) +
+                    " to " + mm(b_left) + " m with its sway and clearance): ";
+  if (r.free_height < p.height + c)
+    out += "the free height over it there is " + mm(r.free_height) + " m, under its top and " +
+           "clearance (" + mm(p.height + c) + " m)";
+  else
+    out += "the run free up to its top and clearance (" + mm(p.height + c) + " m) there is y " +
+           mm(r.right) + " to " + mm(r.left) + " m";
+  out += "; neither the step toward x " + mm(x_next) + " m, y " + mm(y_next) +
+         " m nor a change in place fits";
+  return out;
+}
+
 std::string StepPlanner::block_reason(const FreeSpaceGrid& space, const LateralPath& path) const {
   if (!path.blocked) return "";
   const SliceProfile profile(space, options_.space, path.block_x + back_ - 0.1,
@@ -812,6 +837,22 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
   const SliceProfile profile(space, o.space, x_start + back_,
                              x_path_end + front_ + o.safe_distance_m + o.step_length_m);
 
+  // Standing nearer the bounds than the clearance already: planned with the clearance it has.
+  if (o.recovery_clearance_m > 0) {
+    const double offset = std::abs((state.next_foot == Foot::kLeft ? state.right : state.left).y() -
+                                   y_start);
+    const Eigen::Vector2d here(x_start, y_start);
+    if (!fits(profile, x_start, y_start, state.duck, state.narrow, here, offset)) {
+      for (double relief = 0.005; relief <= o.recovery_clearance_m + 1e-9; relief += 0.005) {
+        StepPlanner relaxed = *this;
+        relaxed.options_.clearance_m = o.clearance_m - relief;
+        relaxed.options_.recovery_clearance_m = 0;
+        const SliceProfile p(space, o.space, x_start + back_, x_start + front_ + 0.1);
+        if (relaxed.fits(p, x_start, y_start, state.duck, state.narrow, here, offset))
+          return relaxed.plan(state, space);
+      }
+    }
+  }
   StepPlan out;
   out.path = lateral_path(profile, x_start, y_start, x_path_end);
   const LateralPath& path = out.path;
@@ -952,10 +993,18 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
     }
     return true;
   };
+  // Whether the posture the robot stands in stands where it is (it may not: the soles land a
+  // centimetre off the plan, the estimate moves, the map's edges come nearer with more views).
+  auto stands_here = [&]() {
+    return fits(profile, X, y, d, n, Eigen::Vector2d(X, y), std::abs(feet[1 - moving].y() - y));
+  };
   auto fit_at = [&](double Xp, double yp, int change, int* dd, int* nn) {
     // The posture is taken on during the step: it must stand from where the step starts, with
     // the upper body swaying toward the support sole, and so must the postures on the way.
-    const Eigen::Vector2d from(X, y);
+    // Where the robot's own place is tighter than the clearance, from half way on (as the
+    // lateral path's stations): the robot stands there already, and steps out of it.
+    Eigen::Vector2d from(X, y);
+    if (!stands_here()) from = 0.5 * (from + Eigen::Vector2d(Xp, yp));
     const double support_y = feet[1 - moving].y();
     const double offset = std::max(std::abs(support_y - y), std::abs(support_y - yp));
     if (change == 0) {
@@ -1094,15 +1143,35 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
         ok = fit_at(X, y, 0, &a, &b);
         if (ok) y_in_place = y;
       }
+      // Where the robot's own place is tighter than the clearance: another width in place (the
+      // widths' extents either side differ), else a sidestep out of it, a cell at a time either
+      // way, in any width and no more than relax_levels higher.
+      for (int k = 0; !ok && k <= 3 && !stands_here(); ++k) {
+        for (const double side : {1.0, -1.0}) {
+          const double yk = k == 0 ? y : reachable(y + side * k * res);
+          a = d;
+          b = n;
+          if ((k == 0 || std::abs(yk - y) > 1e-9) && fit_at(X, yk, 2, &a, &b)) {
+            ok = true;
+            y_in_place = yk;
+            break;
+          }
+        }
+      }
       if (ok) {
         d_next = a;
         n_next = b;
         y_next = y_in_place;
       } else {  // nothing fits there either: the robot stops where it stands
         out.stop = true;
-        if (!path.blocked)
-          find_block(profile, X + core_front_ + 0.5 * res, X_look + front_, &out.path);
-        out.stop_reason = blocked_reason(profile, space, out.path);
+        if (path.blocked && X_look + front_ >= path.block_x) {
+          out.stop_reason = blocked_reason(profile, space, out.path);
+        } else {  // the path goes on: what fails is where the robot stands
+          if (!path.blocked)
+            find_block(profile, X + core_front_ + 0.5 * res, X_look + front_, &out.path);
+          out.stop_reason = stuck_reason(profile, X, y, d, n, X_look, y_side,
+                                         std::abs(feet[1 - moving].y() - y));
+        }
         feet_together(false);
         break;
       }

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <tuple>
 
 #include "gridwalk/core/error.hpp"
 #include "gridwalk/loco/robot_config.hpp"
@@ -522,6 +523,64 @@ TEST_F(PlannerTest, TheStopReasonNamesTheCriterionThatFailsWithItsNumbers) {
   }
 }
 
+// The robot stands in a passage 1 m long whose free run (0.62 m) is 3 mm narrower than what
+// its narrowest posture needs with the clearance and sway (its soles landed off the plan, the
+// map's edges came nearer): with PlannerOptions::recovery_clearance_m it plans with the
+// clearance it has there, 5 mm less, and walks out; without, it stops where it stands.
+TEST_F(PlannerTest, WalksOutOfAPlaceTighterThanTheClearance) {
+  // Free cells centred from -0.29 to 0.31 m: the run from -0.3 to 0.32 m.
+  const FreeSpaceGrid g = grid_with({{4.5, 1.0, 0.63, 1.7, 0.01}});
+  const double right = -0.30, left = 0.32;
+  PlannerOptions o = planner_->options();
+  o.goal_x_m = 7.0;
+  int d0 = 0, n0 = 0;
+  double need = 1e9;
+  for (int d = 0; d <= planner_->levels(); ++d)
+    for (int n = 0; n <= planner_->levels(); ++n) {
+      const PostureLevel& p = planner_->level(d, n);
+      const double w = p.width + 2 * planner_->lateral_margin(p);
+      if (w < need) std::tie(need, d0, n0) = std::make_tuple(w, d, n);
+    }
+  ASSERT_GT(need, left - right);
+  ASSERT_LT(need - 0.01, left - right);
+  const PostureLevel& p0 = planner_->level(d0, n0);
+  const double y0 = 0.5 * (left + right) - 0.5 * (p0.left + p0.right);  // centred
+  for (const double recovery : {0.0, 0.01}) {
+    o.recovery_clearance_m = recovery;
+    const StepPlanner planner(*generator_, o);
+    PlannerState s;
+    s.left = Eigen::Vector3d(5.0, y0 + 0.5 * o.foot_spacing_m, 0);
+    s.right = Eigen::Vector3d(5.0, y0 - 0.5 * o.foot_spacing_m, 0);
+    s.duck = d0;
+    s.narrow = n0;
+    StepPlan p;
+    double worst = 1e9;  // the least room kept to either side in the passage, with the sway
+    for (int i = 0; i < 100; ++i) {
+      p = planner.plan(s, g);
+      if (p.steps.empty() || p.stop || p.goal_reached) break;
+      const PlannedStep& ps = p.steps.front();
+      (ps.spec.foot == Foot::kLeft ? s.left : s.right) = ps.spec.to;
+      s.next_foot = ps.spec.foot == Foot::kLeft ? Foot::kRight : Foot::kLeft;
+      s.duck = ps.duck;
+      s.narrow = ps.narrow;
+      const PostureLevel& l = planner.level(ps.duck, ps.narrow);
+      const double sway = planner.lateral_margin(l) - o.clearance_m;
+      if (ps.x + l.back < 5.5)
+        worst = std::min({worst, left - (ps.y + l.left + sway), ps.y + l.right - sway - right});
+    }
+    std::printf("recovery %.3f m: %s, the least room to a side %.4f m; %s\n", recovery,
+                p.goal_reached ? "goal" : "stopped", worst, p.stop_reason.c_str());
+    if (recovery == 0) {
+      EXPECT_TRUE(p.stop);
+      EXPECT_FALSE(p.goal_reached);
+    } else {
+      EXPECT_TRUE(p.goal_reached) << p.stop_reason;
+      EXPECT_GE(worst, o.clearance_m - recovery - 1e-9);
+      EXPECT_LT(worst, o.clearance_m);
+    }
+  }
+}
+
 TEST_F(PlannerTest, SteersToAnOffsetOpening) {
   StepPlan last;
   const std::vector<PlannedStep> steps = walk(grid_with({{5.0, 0.05, 1.0, 1.6, 0.35}}), &last, 7.0);
@@ -794,6 +853,15 @@ TEST(PlannerOptionsTest, BadOptionsAreNamed) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("planning-length"), std::string::npos);
     EXPECT_NE(std::string(e.what()).find("levels"), std::string::npos);
+  }
+  PlannerOptions r;
+  r.recovery_clearance_m = 0.05;  // more than the clearance, 0.04
+  try {
+    r.validate();
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("recovery-clearance = 0.05"), std::string::npos)
+        << e.what();
   }
 }
 

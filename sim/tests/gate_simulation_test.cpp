@@ -838,28 +838,21 @@ TEST(EstimatedPoseTest, AnOffsetOpeningOnTheEstimateAndOnTheLegsAndImuAlone) {
 
 // The issue's slippery floor (friction 0.4; 3.6 mm of slip a step): the paper's gates untouched
 // on the estimate, within 2 cm at the end (the issue asks 5 cm), while the legs + IMU alone
-// drift further.
+// drift further. Seed 1, the issue's: its soles land millimetres off the plan in the first
+// opening, nearer its edge than the clearance; the planner keeps the clearance it has there
+// (PlannerOptions::recovery_clearance_m), and the robot walks on (seeds 1 - 5 pass, README).
 TEST(EstimatedPoseTest, ThePapersGatesOnASlipperyFloor) {
   GateSimOptions o;
   o.pose_source = PoseSource::kEstimated;
   o.physics.set_friction(0.4);
-  // Seed 2: with seed 1 the robot stops untouched at 3.78 m, before the first board ("no posture
-  // passes at x = 4.332 m (every slice up to there has room for a posture, but none stands there
-  // with its extent ..."): the space behind the board, seen only through its 1.2 m opening, shows
-  // no place for the robot's whole length there (README, the gate simulation's limits).
-  o.render.noise_seed = 2;
+  o.render.noise_seed = 1;
   GateSimulation sim(paper_gate_room(), o);
   const GateSimResult r = sim.run();
   print_estimate("paper gates, friction 0.4", r);
-  // 0.019 m (the head under the first board): a step checks the posture it ends in, and the
-  // head, still higher mid-step while the robot goes down and on, comes nearer the board than
-  // the clearance (PlannerOptions::check_transitions, off in the loop).
-  expect_passed(r, 3, 0.015);
-  // The estimate's error grows after the last board (0.008 m at x 9 m, 0.022 m at the goal),
-  // where the views see mostly the back wall: within the issue's 5 cm.
-  EXPECT_LT(r.final_position_error_m, 0.03);                                   // 0.0225 m
-  EXPECT_LT(r.camera_position_rmse_m, 0.01);                                   // 0.0078 m
-  EXPECT_GT(r.odometry_final_position_error_m, 5 * r.final_position_error_m);  // 0.167 m
+  expect_passed(r, 3, 0.025);                                                   // 0.031 m
+  EXPECT_LT(r.final_position_error_m, 0.02);                                    // 0.0029 m
+  EXPECT_LT(r.camera_position_rmse_m, 0.01);
+  EXPECT_GT(r.odometry_final_position_error_m, 10 * r.final_position_error_m);  // 0.34 m
   EXPECT_GT(r.physics.max_slip_m, 0.002);
 }
 

@@ -18,6 +18,11 @@ namespace gridwalk::loco {
 struct PlannerOptions {
   double planning_length_m = 1.0;  //!< the walking planning space: up to this far ahead (paper)
   double clearance_m = 0.04;       //!< kept between the robot and the free space's bounds
+  /// Where the robot already stands nearer the free space's bounds than clearance_m (its soles
+  /// land millimetres off the plan, the estimate moves, the map's edges come nearer with more
+  /// views), a plan keeps the clearance it has there, in steps of 5 mm, down to clearance_m less
+  /// this (the robot steps out of where it is; 0: it stops) [m].
+  double recovery_clearance_m = 0.01;
   /// The upper body sways sideways while walking, toward each support sole: by the linear
   /// inverted pendulum's periodic sway at the posture's mass point height z_c (for a ZMP
   /// alternating between soles d to either side of the mid-soles point, every T =
@@ -342,6 +347,10 @@ class StepPlanner {
   void find_block(const SliceProfile& profile, double x_from, double x_to, LateralPath* path) const;
   std::string blocked_reason(const SliceProfile& profile, const FreeSpaceGrid& space,
                              const LateralPath& path) const;
+  // Why no step goes on from (x, y) in posture (d, n) where the path ahead is open: the room
+  // the map leaves the robot where it stands.
+  std::string stuck_reason(const SliceProfile& profile, double x, double y, int d, int n,
+                           double x_next, double y_next, double support_offset) const;
   // waist_drop_ and lowest_limit_ (see PlannerOptions::knee_effort_share).
   void limit_waist_drop(const PatternGenerator& generator, double z_std);
   PlannerOptions options_;
