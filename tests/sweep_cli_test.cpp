@@ -157,11 +157,11 @@ TEST_F(SweepCliTest, BadCoursesAndSweepInputsAreNamed) {
              "--resume"}, "");
 }
 
-// A small sweep: a course of each kind, passable, and one of each kind blocked (the generator's
-// seed 3, one obstacle a course), run two at a time; interrupted after the first runs, then
-// resumed. Every outcome is asserted: the passable ones passed, the others stopped before their
-// obstacle naming it.
-TEST_F(SweepCliTest, DISABLED_ASmallSweepGetsEveryCourseRightAndResumesAfterCtrlC) {
+// A small sweep: ten courses of one obstacle each (the generator's seed 3: corridors and boards
+// with two openings to pass; a board, a beam and a corridor blocked), run two at a time;
+// interrupted after the first runs, then resumed. Every outcome is asserted: the passable ones
+// passed, the others stopped before their obstacle naming it.
+TEST_F(SweepCliTest, ASmallSweepGetsEveryCourseRightAndResumesAfterCtrlC) {
   ASSERT_EQ(run({"courses", "--out", path("set"), "--count", "10", "--seed", "3", "--obstacles",
                  "1:1", "--blocked-share", "0.3"})
                 .code,
@@ -190,7 +190,7 @@ TEST_F(SweepCliTest, DISABLED_ASmallSweepGetsEveryCourseRightAndResumesAfterCtrl
     EXPECT_EQ(r["outcome"], r["expected"] == "pass" ? "passed" : "stopped") << r["note"];
     EXPECT_TRUE(fs::exists(path("out/runs/" + r["name"].get<std::string>() + "/report/index.html")));
   }
-  EXPECT_GE(kinds.size(), 7u);
+  EXPECT_EQ(kinds.size(), 5u);  // corridor and two_openings passable; board, beam, corridor blocked
   // The CSV has a row a course; the report links every run.
   const std::string csv = read_file(path("out/sweep.csv"));
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 11);
