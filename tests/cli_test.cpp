@@ -1310,6 +1310,8 @@ TEST_F(CliTest, ZeroAndNegativeValuesAreNamed) {
       {{"simulate", "--out", path("sim"), "--friction", "-1"}, {"friction = -1/-0.8"}},
       {{"simulate", "--out", path("sim"), "--max-time", "0"}, {"max-time = 0"}},
       {{"simulate", "--out", path("sim"), "--threads", "0"}, {"threads = 0"}},
+      {{"simulate", "--out", path("sim"), "--gaze-step", "10"}, {"gaze-step = 10"}},
+      {{"simulate", "--out", path("sim"), "--clearance", "-1"}, {"clearance = -1"}},
       {{"render", "--scene", path("scene.yaml"), "--poses", path("poses.txt"), "--out",
         path("data"), "--vfov", "0"},
        {"vfov_deg = 0"}},

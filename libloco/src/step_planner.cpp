@@ -27,9 +27,7 @@ void PlannerOptions::validate() const {
   };
   positive("planning-length", planning_length_m);
   non_negative("clearance", clearance_m);
-  if (!(recovery_clearance_m >= 0 && recovery_clearance_m <= clearance_m))
-    e.add("recovery-clearance", format_number(recovery_clearance_m),
-          "from 0 to the clearance (" + format_number(clearance_m) + ")");
+  non_negative("recovery-clearance", recovery_clearance_m);
   non_negative("lateral-sway", lateral_sway_m);
   positive("step-length", step_length_m);
   positive("low-step-length", low_step_length_m);
@@ -843,7 +841,8 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
                                    y_start);
     const Eigen::Vector2d here(x_start, y_start);
     if (!fits(profile, x_start, y_start, state.duck, state.narrow, here, offset)) {
-      for (double relief = 0.005; relief <= o.recovery_clearance_m + 1e-9; relief += 0.005) {
+      const double most = std::min(o.recovery_clearance_m, o.clearance_m);
+      for (double relief = 0.005; relief <= most + 1e-9; relief += 0.005) {
         StepPlanner relaxed = *this;
         relaxed.options_.clearance_m = o.clearance_m - relief;
         relaxed.options_.recovery_clearance_m = 0;

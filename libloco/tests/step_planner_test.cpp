@@ -855,14 +855,16 @@ TEST(PlannerOptionsTest, BadOptionsAreNamed) {
     EXPECT_NE(std::string(e.what()).find("levels"), std::string::npos);
   }
   PlannerOptions r;
-  r.recovery_clearance_m = 0.05;  // more than the clearance, 0.04
+  r.recovery_clearance_m = -0.01;
   try {
     r.validate();
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("recovery-clearance = 0.05"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("recovery-clearance = -0.01"), std::string::npos)
         << e.what();
   }
+  r.recovery_clearance_m = 0.05;  // more than the clearance: it relieves no more than all of it
+  EXPECT_NO_THROW(r.validate());
 }
 
 }  // namespace

@@ -21,7 +21,7 @@ struct PlannerOptions {
   /// Where the robot already stands nearer the free space's bounds than clearance_m (its soles
   /// land millimetres off the plan, the estimate moves, the map's edges come nearer with more
   /// views), a plan keeps the clearance it has there, in steps of 5 mm, down to clearance_m less
-  /// this (the robot steps out of where it is; 0: it stops) [m].
+  /// this, and no lower than 0 (the robot steps out of where it is; 0: it stops) [m].
   double recovery_clearance_m = 0.01;
   /// The upper body sways sideways while walking, toward each support sole: by the linear
   /// inverted pendulum's periodic sway at the posture's mass point height z_c (for a ZMP
