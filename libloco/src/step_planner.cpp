@@ -1063,7 +1063,7 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
     if (stops && X >= X_limit - o.goal_tolerance_m) {
       out.stop = true;
       out.stop_reason = blocked_reason(profile, space, path);
-      feet_together(false);
+      feet_together(true);  // where those steps fit (see below)
       break;
     }
     if (X >= x_plan_end - 1e-9) break;
@@ -1171,7 +1171,9 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
           out.stop_reason = stuck_reason(profile, X, y, d, n, X_look, y_side,
                                          std::abs(feet[1 - moving].y() - y));
         }
-        feet_together(false);
+        // The soles come side by side only where those steps fit: here nothing does, and a sole
+        // brought forward beside the other may meet what stopped the robot.
+        feet_together(true);
         break;
       }
     }

@@ -550,7 +550,8 @@ TEST_F(PlannerTest, WalksOutOfAPlaceTighterThanTheClearance) {
     const StepPlanner planner(*generator_, o);
     PlannerState s;
     s.left = Eigen::Vector3d(5.0, y0 + 0.5 * o.foot_spacing_m, 0);
-    s.right = Eigen::Vector3d(5.0, y0 - 0.5 * o.foot_spacing_m, 0);
+    s.right = Eigen::Vector3d(4.85, y0 - 0.5 * o.foot_spacing_m, 0);  // a step behind
+    s.next_foot = Foot::kRight;
     s.duck = d0;
     s.narrow = n0;
     StepPlan p;
@@ -573,6 +574,9 @@ TEST_F(PlannerTest, WalksOutOfAPlaceTighterThanTheClearance) {
     if (recovery == 0) {
       EXPECT_TRUE(p.stop);
       EXPECT_FALSE(p.goal_reached);
+      // Where nothing fits, not even the soles brought side by side: no step at all (the sole
+      // behind stays behind).
+      EXPECT_TRUE(p.steps.empty()) << p.steps.size() << " steps";
     } else {
       EXPECT_TRUE(p.goal_reached) << p.stop_reason;
       EXPECT_GE(worst, o.clearance_m - recovery - 1e-9);
