@@ -842,12 +842,11 @@ StepPlan StepPlanner::plan(const PlannerState& state, const FreeSpaceGrid& space
     const Eigen::Vector2d here(x_start, y_start);
     if (!fits(profile, x_start, y_start, state.duck, state.narrow, here, offset)) {
       const double most = std::min(o.recovery_clearance_m, o.clearance_m);
+      StepPlanner relaxed = *this;
+      relaxed.options_.recovery_clearance_m = 0;
       for (double relief = 0.005; relief <= most + 1e-9; relief += 0.005) {
-        StepPlanner relaxed = *this;
         relaxed.options_.clearance_m = o.clearance_m - relief;
-        relaxed.options_.recovery_clearance_m = 0;
-        const SliceProfile p(space, o.space, x_start + back_, x_start + front_ + 0.1);
-        if (relaxed.fits(p, x_start, y_start, state.duck, state.narrow, here, offset))
+        if (relaxed.fits(profile, x_start, y_start, state.duck, state.narrow, here, offset))
           return relaxed.plan(state, space);
       }
     }
