@@ -4,7 +4,7 @@ find_package(yaml-cpp REQUIRED)
 find_package(assimp REQUIRED)  # collision meshes' bounds (COLLADA, STL, OBJ, ...)
 gridwalk_library(loco SOURCES src/robot_model.cpp src/simbody_robot.cpp src/leg_ik.cpp src/preview_control.cpp src/walk_plan.cpp
                               src/view_control.cpp src/silhouette.cpp src/pattern_generator.cpp
-                              src/movable_space.cpp src/step_planner.cpp src/robot_config.cpp src/mesh_bounds.cpp)
+                              src/movable_space.cpp src/step_planner.cpp src/plan_steps.cpp src/lateral_path.cpp src/robot_config.cpp src/mesh_bounds.cpp)
 gridwalk_simbody_sources(src/robot_model.cpp src/simbody_robot.cpp)
 target_link_libraries(gridwalk_loco PUBLIC gridwalk::core Eigen3::Eigen PRIVATE ${Simbody_LIBRARIES} ${urdfdom_LIBRARIES} yaml-cpp assimp::assimp)
 target_include_directories(gridwalk_loco SYSTEM PRIVATE ${Simbody_INCLUDE_DIR} ${urdfdom_INCLUDE_DIRS})

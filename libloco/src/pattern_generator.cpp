@@ -279,107 +279,194 @@ double PatternGenerator::lateral_reach(double waist_height) const {
   return reach;
 }
 
+// One pattern's generation, stage by stage: the timeline of phases, the references every dt,
+// the preview control's mass point, the initial posture, the upper body's motions, the
+// whole-body postures, and Kajita's multibody correction.
+class PatternGenerator::Build {
+ public:
+  Build(const PatternGenerator& generator, const WalkPlan& plan, const Continuation* from);
+  Pattern run();
+
+ private:
+  // An upper-body joint's motion in time.
+  struct Segment {
+    double t0, t1;
+    int joint;
+    double target, from;
+    bool started;
+  };
+  // The sample a continuation starts from (checked: in double support with the height at
+  // rest), and the index of the first sample.
+  void start_from();
+  // The upper-body joints: the standard posture, then the plan's (every joint named exists).
+  void set_upper();
+  void lay_timeline();
+  void sample_references();
+  // The mass point's offset from the waist in the initial posture (c_i).
+  void set_initial();
+  void collect_segments();
+  void build_postures();
+  // The upper body where the postures start: a continuation's, with the motions under way there
+  // taking their start values from where they are now.
+  Eigen::VectorXd upper_at_start();
+  void move_upper(double t, Eigen::VectorXd* q_upper);
+  // c_err: the CoM of the initial posture with its upper body replaced by q_upper; and the
+  // camera's height above the waist (recomputed only where the upper body moved).
+  void update_upper_com(const Eigen::VectorXd& q_upper);
+  void pose_sample(PatternSample* s, const Eigen::VectorXd& q_upper) const;
+  // Kajita's second stage: the ZMP error of the multibody model, fed back through the same
+  // preview controller, corrects the mass point (and so the waist).
+  void correct_by_multibody();
+
+  const PatternGenerator& g_;
+  const WalkPlan& plan_;
+  const Continuation* from_;
+  double dt_ = 0;
+  const PatternSample* s0_ = nullptr;  // the sample a continuation starts from
+  std::size_t k0_ = 0;                 // the index of the first sample (t = k0 dt)
+  std::map<std::string, double> upper_;
+  double z_start_ = 0;
+  std::vector<Phase> phases_;
+  double t_first_ = 0, t_end_ = 0;
+  std::size_t K_ = 0;
+  Pattern pattern_;
+  std::vector<Eigen::Vector2d> ref_;
+  std::vector<double> zs_, zdds_;
+  std::vector<CartState> com_used_;
+  std::vector<Segment> segments_;
+  std::vector<bool> is_leg_;
+  int camera_ = -1;
+  Eigen::VectorXd last_upper_;
+  Eigen::Vector3d c_err_local_ = Eigen::Vector3d::Zero();
+  double camera_above_waist_ = 0;
+};
+
 Pattern PatternGenerator::generate(const WalkPlan& plan, const Continuation* from) const {
-  const double dt = options_.preview.dt;
-  const PatternSample* s0 = nullptr;  // the sample a continuation starts from
-  std::size_t k0 = 0;                 // the index of the first sample (t = k0 dt)
-  if (from) {
-    if (!from->pattern || from->sample >= from->pattern->samples.size())
-      throw InputError("pattern continuation: no sample " + std::to_string(from->sample));
-    if (std::abs(from->pattern->dt - dt) > 1e-12)
-      throw InputError("pattern continuation: the pattern's period " +
-                       format_number(from->pattern->dt) + " s differs from the generator's");
-    const std::vector<PatternSample>& ps = from->pattern->samples;
-    s0 = &ps[from->sample];
-    k0 = from->pattern->first_index + from->sample;
-    // The height's rate from central differences (it is zero at a step's start; the differences
-    // see the quintic's jerk: about 1e-6 m for 0.15 m over a step).
-    const bool z_at_rest = from->sample == 0 || from->sample + 1 >= ps.size() ||
-                           std::abs(ps[from->sample + 1].z - ps[from->sample - 1].z) < 1e-5;
-    if (s0->support != Support::kDouble || !z_at_rest ||
-        std::abs(s0->X_WLsole.translation().z()) > 1e-9 ||
-        std::abs(s0->X_WRsole.translation().z()) > 1e-9) {
-      throw InputError("pattern continuation at t = " + format_number(s0->t) +
-                       " s: not a sample in double support with the height at rest");
-    }
+  return Build(*this, plan, from).run();
+}
+
+PatternGenerator::Build::Build(const PatternGenerator& generator, const WalkPlan& plan,
+                               const Continuation* from)
+    : g_(generator), plan_(plan), from_(from), dt_(generator.options_.preview.dt) {}
+
+Pattern PatternGenerator::Build::run() {
+  start_from();
+  set_upper();
+  z_start_ = s0_ ? s0_->z : plan_.waist_height > 0 ? plan_.waist_height : g_.standard_waist_height();
+  lay_timeline();
+  sample_references();
+  const std::vector<CartState> com = run_preview_control(g_.options_.preview, ref_, zs_, zdds_,
+                                                         s0_ ? &s0_->com_plan : nullptr);
+  pattern_.zmp_error_max_m = max_zmp_error(com, ref_, zs_, zdds_, g_.options_.preview.gravity);
+  set_initial();
+  collect_segments();
+  com_used_ = com;
+  is_leg_.assign(static_cast<std::size_t>(g_.model_.num_joints()), false);
+  for (int j : g_.left_.joints) is_leg_[static_cast<std::size_t>(j)] = true;
+  for (int j : g_.right_.joints) is_leg_[static_cast<std::size_t>(j)] = true;
+  camera_ = g_.model_.link_index(g_.options_.camera_link);
+  build_postures();
+  correct_by_multibody();
+  return std::move(pattern_);
+}
+
+void PatternGenerator::Build::start_from() {
+  if (!from_) return;
+  if (!from_->pattern || from_->sample >= from_->pattern->samples.size())
+    throw InputError("pattern continuation: no sample " + std::to_string(from_->sample));
+  if (std::abs(from_->pattern->dt - dt_) > 1e-12)
+    throw InputError("pattern continuation: the pattern's period " +
+                     format_number(from_->pattern->dt) + " s differs from the generator's");
+  const std::vector<PatternSample>& ps = from_->pattern->samples;
+  s0_ = &ps[from_->sample];
+  k0_ = from_->pattern->first_index + from_->sample;
+  // The height's rate from central differences (it is zero at a step's start; the differences
+  // see the quintic's jerk: about 1e-6 m for 0.15 m over a step).
+  const bool z_at_rest = from_->sample == 0 || from_->sample + 1 >= ps.size() ||
+                         std::abs(ps[from_->sample + 1].z - ps[from_->sample - 1].z) < 1e-5;
+  if (s0_->support != Support::kDouble || !z_at_rest ||
+      std::abs(s0_->X_WLsole.translation().z()) > 1e-9 ||
+      std::abs(s0_->X_WRsole.translation().z()) > 1e-9) {
+    throw InputError("pattern continuation at t = " + format_number(s0_->t) +
+                     " s: not a sample in double support with the height at rest");
   }
-  // Upper-body joints: the standard posture, then the plan's.
-  std::map<std::string, double> upper = standard_upper_;
-  for (const auto& [name, v] : plan.posture) {
-    model_.require_joint(name);
-    upper[name] = v;
+}
+
+void PatternGenerator::Build::set_upper() {
+  upper_ = g_.standard_upper_;
+  for (const auto& [name, v] : plan_.posture) {
+    g_.model_.require_joint(name);
+    upper_[name] = v;
   }
-  for (const StepSpec& s : plan.steps) {
-    for (const auto& kv : s.upper_body) model_.require_joint(kv.first);
+  for (const StepSpec& s : plan_.steps) {
+    for (const auto& kv : s.upper_body) g_.model_.require_joint(kv.first);
   }
-  for (const UpperBodyMotion& m : plan.motions) {
-    for (const auto& kv : m.joints) model_.require_joint(kv.first);
+  for (const UpperBodyMotion& m : plan_.motions) {
+    for (const auto& kv : m.joints) g_.model_.require_joint(kv.first);
   }
-  const double z_start = s0                      ? s0->z
-                         : plan.waist_height > 0 ? plan.waist_height
-                                                 : standard_waist_height();
+}
+
+void PatternGenerator::Build::lay_timeline() {
   auto xy_yaw = [](const Eigen::Isometry3d& X) {
     return Eigen::Vector3d(X.translation().x(), X.translation().y(),
                            std::atan2(X.linear()(1, 0), X.linear()(0, 0)));
   };
-
-  // --- the timeline -----------------------------------------------------------------------
-  std::vector<Phase> phases;
-  Eigen::Vector3d left = s0 ? xy_yaw(s0->X_WLsole) : plan.left_start,
-                  right = s0 ? xy_yaw(s0->X_WRsole) : plan.right_start;
   auto middle = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
     return Eigen::Vector2d(0.5 * (a.x() + b.x()), 0.5 * (a.y() + b.y()));
   };
-  const double t_first = static_cast<double>(k0) * dt;
-  double t = t_first, z = z_start;
-  Eigen::Vector2d zmp = s0 ? s0->zmp_ref : middle(left, right);
-  phases.push_back({t, t + plan.stand_before_s, -1, Support::kDouble, zmp, zmp, left, left, right,
-                    right, z, z, 0, 1});
-  t += plan.stand_before_s;
-  for (std::size_t i = 0; i < plan.steps.size(); ++i) {
-    const StepSpec& s = plan.steps[i];
+  Eigen::Vector3d left = s0_ ? xy_yaw(s0_->X_WLsole) : plan_.left_start,
+                  right = s0_ ? xy_yaw(s0_->X_WRsole) : plan_.right_start;
+  t_first_ = static_cast<double>(k0_) * dt_;
+  double t = t_first_, z = z_start_;
+  Eigen::Vector2d zmp = s0_ ? s0_->zmp_ref : middle(left, right);
+  phases_.push_back({t, t + plan_.stand_before_s, -1, Support::kDouble, zmp, zmp, left, left,
+                     right, right, z, z, 0, 1});
+  t += plan_.stand_before_s;
+  for (std::size_t i = 0; i < plan_.steps.size(); ++i) {
+    const StepSpec& s = plan_.steps[i];
     const bool moving_left = s.foot == Foot::kLeft;
     const Eigen::Vector3d& support = moving_left ? right : left;
     const Eigen::Vector2d support_xy = support.head<2>();
     const double z_next = s.waist_height > 0 ? s.waist_height : z;
     const double t_end = t + s.double_support_s + s.single_support_s;
-    phases.push_back({t, t + s.double_support_s, static_cast<int>(i), Support::kDouble, zmp,
-                      support_xy, left, left, right, right, z, z_next, t, t_end});
+    phases_.push_back({t, t + s.double_support_s, static_cast<int>(i), Support::kDouble, zmp,
+                       support_xy, left, left, right, right, z, z_next, t, t_end});
     Eigen::Vector3d to = s.to;
     const Eigen::Vector3d& from_pose = moving_left ? left : right;
     to.z() = from_pose.z() + wrap(to.z() - from_pose.z());  // turn the short way
-    phases.push_back({t + s.double_support_s, t_end, static_cast<int>(i),
-                      moving_left ? Support::kRight : Support::kLeft, support_xy, support_xy, left,
-                      moving_left ? to : left, right, moving_left ? right : to, z, z_next, t,
-                      t_end});
+    phases_.push_back({t + s.double_support_s, t_end, static_cast<int>(i),
+                       moving_left ? Support::kRight : Support::kLeft, support_xy, support_xy,
+                       left, moving_left ? to : left, right, moving_left ? right : to, z, z_next,
+                       t, t_end});
     (moving_left ? left : right) = to;
     zmp = support_xy;
     z = z_next;
     t = t_end;
   }
-  const double ds_final = plan.steps.empty() ? 0.1 : plan.steps.back().double_support_s;
+  const double ds_final = plan_.steps.empty() ? 0.1 : plan_.steps.back().double_support_s;
   const Eigen::Vector2d final_mid = middle(left, right);
-  phases.push_back({t, t + ds_final, -1, Support::kDouble, zmp, final_mid, left, left, right, right,
-                    z, z, 0, 1});
+  phases_.push_back({t, t + ds_final, -1, Support::kDouble, zmp, final_mid, left, left, right,
+                     right, z, z, 0, 1});
   t += ds_final;
-  phases.push_back({t, t + plan.stand_after_s, -1, Support::kDouble, final_mid, final_mid, left,
-                    left, right, right, z, z, 0, 1});
-  t += plan.stand_after_s;
+  phases_.push_back({t, t + plan_.stand_after_s, -1, Support::kDouble, final_mid, final_mid, left,
+                     left, right, right, z, z, 0, 1});
+  t_end_ = t + plan_.stand_after_s;
+}
 
-  // --- references every dt ------------------------------------------------------------------
-  const std::size_t K = static_cast<std::size_t>(std::floor((t - t_first) / dt + 1e-9)) + 1;
-  Pattern pattern;
-  pattern.dt = dt;
-  pattern.first_index = k0;
-  pattern.samples.resize(K);
-  std::vector<Eigen::Vector2d> ref(K);
-  std::vector<double> zs(K), zdds(K);
+void PatternGenerator::Build::sample_references() {
+  K_ = static_cast<std::size_t>(std::floor((t_end_ - t_first_) / dt_ + 1e-9)) + 1;
+  pattern_.dt = dt_;
+  pattern_.first_index = k0_;
+  pattern_.samples.resize(K_);
+  ref_.resize(K_);
+  zs_.resize(K_);
+  zdds_.resize(K_);
   std::size_t ph = 0;
-  for (std::size_t k = 0; k < K; ++k) {
-    PatternSample& s = pattern.samples[k];
-    s.t = static_cast<double>(k0 + k) * dt;
-    while (ph + 1 < phases.size() && s.t >= phases[ph].t1 - 1e-9) ++ph;
-    const Phase& p = phases[ph];
+  for (std::size_t k = 0; k < K_; ++k) {
+    PatternSample& s = pattern_.samples[k];
+    s.t = static_cast<double>(k0_ + k) * dt_;
+    while (ph + 1 < phases_.size() && s.t >= phases_[ph].t1 - 1e-9) ++ph;
+    const Phase& p = phases_[ph];
     const double tau = p.t1 > p.t0 ? std::clamp((s.t - p.t0) / (p.t1 - p.t0), 0.0, 1.0) : 1.0;
     s.zmp_ref = p.zmp0 + (p.zmp1 - p.zmp0) * blend(tau);  // smooth shifts: no corners to chase
     s.support = p.support;
@@ -387,7 +474,7 @@ Pattern PatternGenerator::generate(const WalkPlan& plan, const Continuation* fro
     const double b = blend(tau);
     const double lift = p.support == Support::kDouble
                             ? 0.0
-                            : plan.step_height * 0.5 * (1 - std::cos(2 * M_PI * tau));
+                            : plan_.step_height * 0.5 * (1 - std::cos(2 * M_PI * tau));
     const Eigen::Vector3d l = p.left0 + (p.left1 - p.left0) * b,
                           r = p.right0 + (p.right1 - p.right0) * b;
     s.X_WLsole = sole_pose(l, p.support == Support::kRight ? lift : 0.0);
@@ -395,160 +482,158 @@ Pattern PatternGenerator::generate(const WalkPlan& plan, const Continuation* fro
     const double T = p.zt1 - p.zt0, u = T > 0 ? std::clamp((s.t - p.zt0) / T, 0.0, 1.0) : 1.0;
     s.z = p.z0 + (p.z1 - p.z0) * blend(u);
     s.zdd = T > 0 ? (p.z1 - p.z0) * blend_dd(u) / (T * T) : 0.0;
-    ref[k] = s.zmp_ref;
-    zs[k] = s.z;
-    zdds[k] = s.zdd;
+    ref_[k] = s.zmp_ref;
+    zs_[k] = s.z;
+    zdds_[k] = s.zdd;
   }
-  const std::vector<CartState> com =
-      run_preview_control(options_.preview, ref, zs, zdds, s0 ? &s0->com_plan : nullptr);
-  pattern.zmp_error_max_m = max_zmp_error(com, ref, zs, zdds, options_.preview.gravity);
+}
 
-  // --- the mass point's offset from the waist in the initial posture (c_i) -----------------
-  if (from) {
-    pattern.initial = from->pattern->initial;
-    pattern.c_i_local = from->pattern->c_i_local;
-  } else {
-    std::string why;
-    double waist_guess = z_start - 0.1;
-    Eigen::Vector3d offset_i = Eigen::Vector3d::Zero();
-    for (int it = 0; it < 3;
-         ++it) {  // the legs' bend moves the CoM a little: settle the waist height
-      pattern.initial = posture_at(waist_guess, plan.left_start, plan.right_start, upper, &why);
-      state_.set_posture(pattern.initial);
-      offset_i = pattern.initial.X_WB.linear().transpose() *
-                 (state_.com() - pattern.initial.X_WB.translation());
-      waist_guess = z_start - offset_i.z();
-    }
-    pattern.c_i_local = offset_i;
+void PatternGenerator::Build::set_initial() {
+  if (from_) {
+    pattern_.initial = from_->pattern->initial;
+    pattern_.c_i_local = from_->pattern->c_i_local;
+    return;
   }
-  const Posture& initial = pattern.initial;
-  const Eigen::Vector3d c_i_local = pattern.c_i_local;  // c_i in the waist frame
+  std::string why;
+  double waist_guess = z_start_ - 0.1;
+  Eigen::Vector3d offset_i = Eigen::Vector3d::Zero();
+  for (int it = 0; it < 3; ++it) {  // the legs' bend moves the CoM a little: settle the waist
+    pattern_.initial =
+        g_.posture_at(waist_guess, plan_.left_start, plan_.right_start, upper_, &why);
+    g_.state_.set_posture(pattern_.initial);
+    offset_i = pattern_.initial.X_WB.linear().transpose() *
+               (g_.state_.com() - pattern_.initial.X_WB.translation());
+    waist_guess = z_start_ - offset_i.z();
+  }
+  pattern_.c_i_local = offset_i;
+}
 
-  // --- upper-body segments in time ------------------------------------------------------------
-  struct Segment {
-    double t0, t1;
-    int joint;
-    double target, from;
-    bool started;
-  };
-  std::vector<Segment> segments;
-  for (const Phase& p : phases) {
+void PatternGenerator::Build::collect_segments() {
+  for (const Phase& p : phases_) {
     if (p.step >= 0 && p.support == Support::kDouble) {
-      for (const auto& [name, v] : plan.steps[p.step].upper_body)
-        segments.push_back({p.zt0, p.zt1, model_.require_joint(name), v, 0, false});
+      for (const auto& [name, v] : plan_.steps[static_cast<std::size_t>(p.step)].upper_body)
+        segments_.push_back({p.zt0, p.zt1, g_.model_.require_joint(name), v, 0, false});
     }
   }
-  for (const UpperBodyMotion& m : plan.motions) {
+  for (const UpperBodyMotion& m : plan_.motions) {
     for (const auto& [name, v] : m.joints)
-      segments.push_back(
-          {m.start_s, m.start_s + m.duration_s, model_.require_joint(name), v, 0, false});
+      segments_.push_back(
+          {m.start_s, m.start_s + m.duration_s, g_.model_.require_joint(name), v, 0, false});
   }
-  std::stable_sort(segments.begin(), segments.end(),
+  std::stable_sort(segments_.begin(), segments_.end(),
                    [](const Segment& a, const Segment& b) { return a.t0 < b.t0; });
+}
 
-  // --- whole-body postures ------------------------------------------------------------------
-  std::vector<CartState> com_used = com;
-  auto build_postures = [&]() {
-    for (Segment& g : segments) g.started = false;
-    // Only the upper-body entries are used.
-    Eigen::VectorXd q_upper = s0 ? s0->q_upper : initial.q;
-    if (s0) {
-      // Motions under way at the continuation: their start value, from where they are now.
-      for (Segment& g : segments) {
-        if (g.t0 >= s0->t - 1e-12) continue;
-        const double u = g.t1 > g.t0 ? (s0->t - g.t0) / (g.t1 - g.t0) : 1.0;
-        const double b = blend(u);
-        g.started = true;
-        g.from = b < 1 ? (q_upper[g.joint] - g.target * b) / (1 - b) : g.target;
-      }
+Eigen::VectorXd PatternGenerator::Build::upper_at_start() {
+  for (Segment& g : segments_) g.started = false;
+  // Only the upper-body entries are used.
+  Eigen::VectorXd q_upper = s0_ ? s0_->q_upper : pattern_.initial.q;
+  if (!s0_) return q_upper;
+  for (Segment& g : segments_) {
+    if (g.t0 >= s0_->t - 1e-12) continue;
+    const double u = g.t1 > g.t0 ? (s0_->t - g.t0) / (g.t1 - g.t0) : 1.0;
+    const double b = blend(u);
+    g.started = true;
+    g.from = b < 1 ? (q_upper[g.joint] - g.target * b) / (1 - b) : g.target;
+  }
+  return q_upper;
+}
+
+void PatternGenerator::Build::move_upper(double t, Eigen::VectorXd* q_upper) {
+  for (Segment& g : segments_) {
+    if (t < g.t0) continue;
+    if (!g.started) {
+      g.from = (*q_upper)[g.joint];
+      g.started = true;
     }
-    Eigen::VectorXd last_upper;
-    Eigen::Vector3d c_err_local = Eigen::Vector3d::Zero();
-    double camera_above_waist = 0;
-    const int camera = model_.link_index(options_.camera_link);
-    std::vector<bool> is_leg(model_.num_joints(), false);
-    for (int j : left_.joints) is_leg[j] = true;
-    for (int j : right_.joints) is_leg[j] = true;
-    for (std::size_t k = 0; k < K; ++k) {
-      PatternSample& s = pattern.samples[k];
-      s.com_plan = com_used[k];
-      for (Segment& g : segments) {
-        if (s.t < g.t0) continue;
-        if (!g.started) {
-          g.from = q_upper[g.joint];
-          g.started = true;
-        }
-        const double u = g.t1 > g.t0 ? (s.t - g.t0) / (g.t1 - g.t0) : 1.0;
-        q_upper[g.joint] = g.from + (g.target - g.from) * blend(u);
-      }
-      // c_err: the CoM of the initial posture with its upper body replaced by the current one.
-      if (last_upper.size() == 0 || (q_upper - last_upper).cwiseAbs().maxCoeff() > 1e-12) {
-        Posture with_upper = initial;
-        for (int j = 0; j < model_.num_joints(); ++j) {
-          if (!is_leg[j]) with_upper.q[j] = q_upper[j];
-        }
-        state_.set_posture(with_upper);
-        c_err_local =
-            initial.X_WB.linear().transpose() * (state_.com() - initial.X_WB.translation()) -
-            c_i_local;
-        if (camera >= 0)
-          camera_above_waist =
-              state_.link_pose(camera).translation().z() - initial.X_WB.translation().z();
-        last_upper = q_upper;
-      }
-      const double yaw_l = Eigen::AngleAxisd(s.X_WLsole.linear()).angle() *
-                           Eigen::AngleAxisd(s.X_WLsole.linear()).axis().z();
-      const double yaw_r = Eigen::AngleAxisd(s.X_WRsole.linear()).angle() *
-                           Eigen::AngleAxisd(s.X_WRsole.linear()).axis().z();
-      const double yaw = yaw_l + 0.5 * wrap(yaw_r - yaw_l);
-      const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-      Eigen::Vector3d waist(s.com_plan.x[0], s.com_plan.y[0], s.z);
-      waist -= R * c_i_local;
-      if (options_.com_compensation) {
-        const Eigen::Vector3d shift = R * Eigen::Vector3d(c_err_local.x(), c_err_local.y(), 0);
-        waist -= shift;
-        s.com_error = shift.head<2>();
-      }
-      Posture& P = s.posture;
-      P.X_WB = Eigen::Isometry3d::Identity();
-      P.X_WB.linear() = R;
-      P.X_WB.translation() = waist;
-      P.q = q_upper;
-      s.q_upper = q_upper;
-      if (plan.view_control) {
-        const double nod = 0.5 * (1 - std::cos(2 * M_PI * s.t / options_.view_nod_period_s));
-        apply_view_control(&P.q, waist.z() + camera_above_waist, nod);
-      }
-      std::array<double, 6> q;
-      std::string w;
-      for (const auto* leg : {&left_, &right_}) {
-        const Eigen::Isometry3d& target = leg == &left_ ? s.X_WLsole : s.X_WRsole;
-        if (!solve_leg(*leg, state_, P.X_WB, target, &q, &w)) {
-          const std::string what =
-              s.step >= 0 ? "step " + std::to_string(s.step) : std::string("standing");
-          throw InputError("walk plan: " + what +
-                           " at t = " + format_number(std::round(s.t * 1000) / 1000) +
-                           " s: " + (leg == &left_ ? "left" : "right") + " leg: " + w);
-        }
-        for (int i = 0; i < 6; ++i) P.q[leg->joints[i]] = q[i];
-      }
+    const double u = g.t1 > g.t0 ? (t - g.t0) / (g.t1 - g.t0) : 1.0;
+    (*q_upper)[g.joint] = g.from + (g.target - g.from) * blend(u);
+  }
+}
+
+void PatternGenerator::Build::update_upper_com(const Eigen::VectorXd& q_upper) {
+  if (last_upper_.size() != 0 && (q_upper - last_upper_).cwiseAbs().maxCoeff() <= 1e-12) return;
+  const Posture& initial = pattern_.initial;
+  Posture with_upper = initial;
+  for (int j = 0; j < g_.model_.num_joints(); ++j) {
+    if (!is_leg_[static_cast<std::size_t>(j)]) with_upper.q[j] = q_upper[j];
+  }
+  g_.state_.set_posture(with_upper);
+  c_err_local_ = initial.X_WB.linear().transpose() *
+                     (g_.state_.com() - initial.X_WB.translation()) -
+                 pattern_.c_i_local;
+  if (camera_ >= 0)
+    camera_above_waist_ =
+        g_.state_.link_pose(camera_).translation().z() - initial.X_WB.translation().z();
+  last_upper_ = q_upper;
+}
+
+void PatternGenerator::Build::build_postures() {
+  Eigen::VectorXd q_upper = upper_at_start();
+  last_upper_.resize(0);
+  c_err_local_.setZero();
+  camera_above_waist_ = 0;
+  for (std::size_t k = 0; k < K_; ++k) {
+    PatternSample& s = pattern_.samples[k];
+    s.com_plan = com_used_[k];
+    move_upper(s.t, &q_upper);
+    update_upper_com(q_upper);
+    pose_sample(&s, q_upper);
+  }
+}
+
+void PatternGenerator::Build::pose_sample(PatternSample* s, const Eigen::VectorXd& q_upper) const {
+  const double yaw_l = Eigen::AngleAxisd(s->X_WLsole.linear()).angle() *
+                       Eigen::AngleAxisd(s->X_WLsole.linear()).axis().z();
+  const double yaw_r = Eigen::AngleAxisd(s->X_WRsole.linear()).angle() *
+                       Eigen::AngleAxisd(s->X_WRsole.linear()).axis().z();
+  const double yaw = yaw_l + 0.5 * wrap(yaw_r - yaw_l);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  Eigen::Vector3d waist(s->com_plan.x[0], s->com_plan.y[0], s->z);
+  waist -= R * pattern_.c_i_local;
+  if (g_.options_.com_compensation) {
+    const Eigen::Vector3d shift = R * Eigen::Vector3d(c_err_local_.x(), c_err_local_.y(), 0);
+    waist -= shift;
+    s->com_error = shift.head<2>();
+  }
+  Posture& P = s->posture;
+  P.X_WB = Eigen::Isometry3d::Identity();
+  P.X_WB.linear() = R;
+  P.X_WB.translation() = waist;
+  P.q = q_upper;
+  s->q_upper = q_upper;
+  if (plan_.view_control) {
+    const double nod = 0.5 * (1 - std::cos(2 * M_PI * s->t / g_.options_.view_nod_period_s));
+    g_.apply_view_control(&P.q, waist.z() + camera_above_waist_, nod);
+  }
+  std::array<double, 6> q;
+  std::string w;
+  for (const auto* leg : {&g_.left_, &g_.right_}) {
+    const Eigen::Isometry3d& target = leg == &g_.left_ ? s->X_WLsole : s->X_WRsole;
+    if (!solve_leg(*leg, g_.state_, P.X_WB, target, &q, &w)) {
+      const std::string what =
+          s->step >= 0 ? "step " + std::to_string(s->step) : std::string("standing");
+      throw InputError("walk plan: " + what +
+                       " at t = " + format_number(std::round(s->t * 1000) / 1000) +
+                       " s: " + (leg == &g_.left_ ? "left" : "right") + " leg: " + w);
     }
-  };
-  build_postures();
-  // Kajita's second stage: the ZMP error of the multibody model, fed back through the same
-  // preview controller, corrects the mass point (and so the waist).
-  for (int pass = 0; pass < (from ? 0 : options_.multibody_passes); ++pass) {
-    const MultibodyZmp mb = multibody_zmp(model_, pattern, sole_);
-    std::vector<Eigen::Vector2d> dref(K);
-    for (std::size_t k = 0; k < K; ++k) dref[k] = ref[k] - mb.zmp[k];
-    const std::vector<CartState> dcom = run_preview_control(options_.preview, dref, zs, zdds);
-    for (std::size_t k = 0; k < K; ++k) {
-      com_used[k].x += dcom[k].x - Eigen::Vector3d(dref[0].x(), 0, 0);
-      com_used[k].y += dcom[k].y - Eigen::Vector3d(dref[0].y(), 0, 0);
+    for (int i = 0; i < 6; ++i) P.q[leg->joints[static_cast<std::size_t>(i)]] = q[static_cast<std::size_t>(i)];
+  }
+}
+
+void PatternGenerator::Build::correct_by_multibody() {
+  for (int pass = 0; pass < (from_ ? 0 : g_.options_.multibody_passes); ++pass) {
+    const MultibodyZmp mb = multibody_zmp(g_.model_, pattern_, g_.sole_);
+    std::vector<Eigen::Vector2d> dref(K_);
+    for (std::size_t k = 0; k < K_; ++k) dref[k] = ref_[k] - mb.zmp[k];
+    const std::vector<CartState> dcom =
+        run_preview_control(g_.options_.preview, dref, zs_, zdds_);
+    for (std::size_t k = 0; k < K_; ++k) {
+      com_used_[k].x += dcom[k].x - Eigen::Vector3d(dref[0].x(), 0, 0);
+      com_used_[k].y += dcom[k].y - Eigen::Vector3d(dref[0].y(), 0, 0);
     }
     build_postures();
   }
-  return pattern;
 }
 
 void splice(Pattern* base, const Pattern& continuation) {

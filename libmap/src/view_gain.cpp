@@ -40,20 +40,17 @@ namespace {
 
 enum Column : std::uint8_t { kSeenFree = 0, kNotSeen, kBlocking };
 
-}  // namespace
+std::size_t at(std::int64_t u) { return static_cast<std::size_t>(u); }
 
-GazeChoice choose_gaze(const DenseGridMap& map, const GazeQuery& q) {
-  q.validate();
-  GazeChoice out;
+// The columns of the map between the heights: blocking (a surface at the route's heights), seen
+// free, or not seen; over the cells layer by layer, as they are stored.
+std::vector<std::uint8_t> classify_columns(const DenseGridMap& map, const GazeQuery& q) {
   const GridSpec& spec = map.spec();
   const double r = spec.resolution;
   const int nx = spec.size.x(), ny = spec.size.y(), nz = spec.size.z();
-  if (q.max_rad <= 0 || nx < 1 || ny < 1 || nz < 1) return out;
   const int k0 = std::max(0, static_cast<int>(std::ceil((q.z_low_m - spec.origin.z()) / r - 1e-9)));
   const int k1 =
       std::min(nz - 1, static_cast<int>(std::floor((q.z_high_m - spec.origin.z()) / r + 1e-9)));
-  // The columns: blocking (a surface at the route's heights), seen free, or not seen; over the
-  // cells layer by layer, as they are stored.
   const std::size_t n = static_cast<std::size_t>(nx) * ny;
   std::vector<std::uint8_t> column(n, k1 >= k0 ? kSeenFree : kNotSeen);
   for (int k = k0; k <= k1; ++k) {
@@ -68,34 +65,31 @@ GazeChoice choose_gaze(const DenseGridMap& map, const GazeQuery& q) {
       }
     }
   }
+  return column;
+}
+
+// The route's cells from start to goal (empty where none): shortest over columns not blocking,
+// 8-connected, those nearer than the half-width to a blocking one (or the map's side) near_cost
+// times as dear.
+std::vector<std::int32_t> route_cells(const std::vector<std::uint8_t>& column, int nx, int ny,
+                                      double keep_cells, double near_cost, std::int32_t start,
+                                      std::int32_t goal) {
   cv::Mat1b clear(ny + 2, nx + 2, std::uint8_t{0});  // 0: blocking or outside the map
   for (int j = 0; j < ny; ++j)
     for (int i = 0; i < nx; ++i)
       if (column[static_cast<std::size_t>(j) * nx + i] != kBlocking) clear(j + 1, i + 1) = 255;
-  // Distance to the nearest blocking column or the map's side [cells].
-  cv::Mat1f distance;
+  cv::Mat1f distance;  // to the nearest blocking column or the map's side [cells]
   cv::distanceTransform(clear, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE);
-  const double keep = q.half_width_m / r;
-  auto cell_of = [&](const Eigen::Vector2d& p, int* i, int* j) {
-    *i = std::clamp(static_cast<int>(std::lround((p.x() - spec.origin.x()) / r)), 0, nx - 1);
-    *j = std::clamp(static_cast<int>(std::lround((p.y() - spec.origin.y()) / r)), 0, ny - 1);
-  };
-  int si, sj, gi, gj;
-  cell_of(q.start, &si, &sj);
-  cell_of(q.goal, &gi, &gj);
-  // The route: shortest over columns not blocking, 8-connected, those nearer than the half-width
-  // to a blocking one near_cost times as dear.
-  std::vector<double> cost(n, std::numeric_limits<double>::infinity());
-  std::vector<std::int32_t> from(n, -1);
+  std::vector<double> cost(column.size(), std::numeric_limits<double>::infinity());
+  std::vector<std::int32_t> from(column.size(), -1);
   using Item = std::pair<double, std::int32_t>;
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> open;
-  const std::int32_t s0 = sj * nx + si, goal = gj * nx + gi;
-  cost[static_cast<std::size_t>(s0)] = 0;
-  open.push({0.0, s0});
+  cost[at(start)] = 0;
+  open.push({0.0, start});
   while (!open.empty()) {
     const auto [c, u] = open.top();
     open.pop();
-    if (c > cost[static_cast<std::size_t>(u)]) continue;
+    if (c > cost[at(u)]) continue;
     if (u == goal) break;
     const int ui = u % nx, uj = u / nx;
     for (int dj = -1; dj <= 1; ++dj) {
@@ -104,27 +98,48 @@ GazeChoice choose_gaze(const DenseGridMap& map, const GazeQuery& q) {
         const int vi = ui + di, vj = uj + dj;
         if (vi < 0 || vj < 0 || vi >= nx || vj >= ny) continue;
         const std::int32_t v = vj * nx + vi;
-        if (column[static_cast<std::size_t>(v)] == kBlocking) continue;
+        if (column[at(v)] == kBlocking) continue;
         const double step = (di != 0 && dj != 0 ? M_SQRT2 : 1.0) *
-                            (distance(vj + 1, vi + 1) < keep ? q.near_cost : 1.0);
-        if (c + step < cost[static_cast<std::size_t>(v)]) {
-          cost[static_cast<std::size_t>(v)] = c + step;
-          from[static_cast<std::size_t>(v)] = u;
+                            (distance(vj + 1, vi + 1) < keep_cells ? near_cost : 1.0);
+        if (c + step < cost[at(v)]) {
+          cost[at(v)] = c + step;
+          from[at(v)] = u;
           open.push({c + step, v});
         }
       }
     }
   }
-  if (!std::isfinite(cost[static_cast<std::size_t>(goal)])) return out;
   std::vector<std::int32_t> cells;
-  for (std::int32_t u = goal; u >= 0; u = from[static_cast<std::size_t>(u)]) cells.push_back(u);
+  if (!std::isfinite(cost[at(goal)])) return cells;
+  for (std::int32_t u = goal; u >= 0; u = from[at(u)]) cells.push_back(u);
   std::reverse(cells.begin(), cells.end());
+  return cells;
+}
+
+}  // namespace
+
+GazeChoice choose_gaze(const DenseGridMap& map, const GazeQuery& q) {
+  q.validate();
+  GazeChoice out;
+  const GridSpec& spec = map.spec();
+  const double r = spec.resolution;
+  const int nx = spec.size.x(), ny = spec.size.y(), nz = spec.size.z();
+  if (q.max_rad <= 0 || nx < 1 || ny < 1 || nz < 1) return out;
+  const std::vector<std::uint8_t> column = classify_columns(map, q);
+  auto cell_of = [&](const Eigen::Vector2d& p) {
+    const int i = std::clamp(static_cast<int>(std::lround((p.x() - spec.origin.x()) / r)), 0, nx - 1);
+    const int j = std::clamp(static_cast<int>(std::lround((p.y() - spec.origin.y()) / r)), 0, ny - 1);
+    return static_cast<std::int32_t>(j * nx + i);
+  };
+  const std::vector<std::int32_t> cells = route_cells(
+      column, nx, ny, q.half_width_m / r, q.near_cost, cell_of(q.start), cell_of(q.goal));
+  if (cells.empty()) return out;
   const Eigen::Vector2d cam = q.camera.head<2>();
   for (const std::int32_t u : cells) {
     const Eigen::Vector2d p =
         spec.origin.head<2>() + r * Eigen::Vector2d(u % nx, static_cast<double>(u / nx));
     out.route.push_back(p);
-    if (out.has_target || column[static_cast<std::size_t>(u)] == kSeenFree) continue;
+    if (out.has_target || column[at(u)] == kSeenFree) continue;
     // Within the band by its distance across the floor (the band is depth along the view: a
     // place off the view's axis is labelled from a little further on).
     const double d = (p - cam).norm();

@@ -186,6 +186,16 @@ struct WalkSimulator::Impl {
                        const Eigen::Isometry3d soles[2]);
   std::string fall_verdict(const TraceRow& row, double tilt) const;
 
+  // The constructor's parts: the feet, the legs' joints and the ankles the stabilizer turns;
+  // the sole bricks; the soles' contact with the floor.
+  void find_legs(const std::string& urdf_path);
+  void set_soles(const std::string& urdf_path);
+  void add_floor_contact();
+  // start()'s parts: the servo gains at the first posture; the run's integrator or fixed-step
+  // state.
+  void set_servo_gains(const SimTK::State& state);
+  void start_integration(const SimTK::State& state);
+
   // The fixed-step scheme: forces at the current state, then one semi-explicit Euler step.
   void realize_forces();
   void euler_step();
@@ -426,97 +436,9 @@ WalkSimulator::WalkSimulator(const loco::RobotModel& model, const Scene& scene,
   m.solids = scene.solids();
   const std::string& urdf_path = model.source();
   m.robot = loco::add_urdf_robot(model.urdf_xml(), urdf_path, m.matter, &m.d, options.mass_scale);
-  auto joint = [&](const std::string& name) {
-    auto it = m.d.joint_of.find(name);
-    if (it == m.d.joint_of.end()) throw InputError("robot " + urdf_path + " has no joint " + name);
-    return it->second;
-  };
-  auto link = [&](const std::string& name) {
-    auto it = m.d.link_of.find(name);
-    if (it == m.d.link_of.end()) throw InputError("robot " + urdf_path + " has no link " + name);
-    return it->second;
-  };
-  m.root = link(m.d.root);
-  m.left_foot = link(!options.left_foot.empty() ? options.left_foot
-                                                : m.d.joints[joint("LLEG_ANKLE_R")].child_link);
-  m.right_foot = link(!options.right_foot.empty() ? options.right_foot
-                                                  : m.d.joints[joint("RLEG_ANKLE_R")].child_link);
-  // The legs: the joints on the chains from the feet up to the root; the ankles: the joints
-  // nearest to each foot that turn about its y (pitch) and x (roll) axes.
-  m.is_leg.assign(m.d.joints.size(), false);
-  std::map<std::string, int> joint_of_child;
-  for (std::size_t j = 0; j < m.d.joints.size(); ++j)
-    joint_of_child[m.d.joints[j].child_link] = static_cast<int>(j);
-  for (int side = 0; side < 2; ++side) {
-    std::string l = m.d.links[side == 0 ? m.left_foot : m.right_foot];
-    int& pitch = side == 0 ? m.left_ankle_p : m.right_ankle_p;
-    int& roll = side == 0 ? m.left_ankle_r : m.right_ankle_r;
-    double& sp = side == 0 ? m.left_sign_p : m.right_sign_p;
-    double& sr = side == 0 ? m.left_sign_r : m.right_sign_r;
-    for (int depth = 0; joint_of_child.count(l); ++depth) {
-      const int j = joint_of_child[l];
-      m.is_leg[j] = true;
-      const Eigen::Vector3d& a = m.d.joints[j].axis;
-      if (depth < 3 && pitch < 0 && std::abs(a.y()) > 0.99) pitch = j, sp = a.y() > 0 ? 1 : -1;
-      if (depth < 3 && roll < 0 && std::abs(a.x()) > 0.99) roll = j, sr = a.x() > 0 ? 1 : -1;
-      l = m.d.joints[j].parent_link;
-    }
-  }
-  if (options.stabilizer &&
-      (m.left_ankle_p < 0 || m.left_ankle_r < 0 || m.right_ankle_p < 0 || m.right_ankle_r < 0)) {
-    throw InputError("robot " + urdf_path +
-                     ": no ankle pitch and roll joints next to the feet for the stabilizer");
-  }
-  // Brick soles: given ones, or the collision boxes of the feet (the lowest one of each).
-  for (int side = 0; side < 2; ++side) {
-    const int foot = side == 0 ? m.left_foot : m.right_foot;
-    if (options.sole_half_size.minCoeff() > 0) {
-      const Eigen::Vector3d& c = side == 0 ? options.left_sole_center : options.right_sole_center;
-      m.X_FB[side] = SimTK::Transform(SimTK::Vec3(c.x(), c.y(), c.z()));
-      m.half[side] = SimTK::Vec3(options.sole_half_size.x(), options.sole_half_size.y(),
-                                 options.sole_half_size.z());
-    } else {
-      bool found = false;
-      double lowest = std::numeric_limits<double>::infinity();
-      for (const loco::LinkBox& b : m.d.boxes) {
-        if (b.link != foot || b.X_LG.translation().z() >= lowest) continue;
-        lowest = b.X_LG.translation().z();
-        m.X_FB[side] = loco::to_simtk(b.X_LG);
-        m.half[side] = SimTK::Vec3(0.5 * b.size.x(), 0.5 * b.size.y(), 0.5 * b.size.z());
-        found = true;
-      }
-      if (!found) {
-        throw InputError(
-            "robot " + urdf_path + ": foot " + m.d.links[foot] +
-            " has no collision box for its sole (give the sole bricks in the options)");
-      }
-    }
-    m.X_FS[side] =
-        loco::to_eigen(m.X_FB[side] * SimTK::Transform(SimTK::Vec3(0, 0, -m.half[side][2])));
-  }
-  if (m.fixed()) {
-    const SimTK::MobilizedBody feet[2] = {m.robot.link[m.left_foot], m.robot.link[m.right_foot]};
-    auto* contact = new SoleContact(&m, feet);
-    m.sole_contact = contact;
-    SimTK::Force::Custom(m.forces, contact);
-  } else {
-    // The floor: a half-space (Simbody's occupies x > 0 of its frame: turn x to -z).
-    m.tracker = std::make_unique<SimTK::ContactTrackerSubsystem>(m.system);
-    m.contact = std::make_unique<SimTK::CompliantContactSubsystem>(m.system, *m.tracker);
-    const SimTK::ContactMaterial material(options.contact_stiffness, options.contact_dissipation,
-                                          options.static_friction, options.dynamic_friction);
-    m.contact->setTransitionVelocity(options.transition_velocity);
-    m.contact->adoptForceGenerator(new SimTK::ContactForceGenerator::BrickHalfSpacePenalty());
-    m.matter.Ground().updBody().addContactSurface(
-        SimTK::Transform(SimTK::Rotation(SimTK::Pi / 2, SimTK::YAxis)),
-        SimTK::ContactSurface(SimTK::ContactGeometry::HalfSpace(), material));
-    for (int side = 0; side < 2; ++side) {
-      const int foot = side == 0 ? m.left_foot : m.right_foot;
-      m.robot.link[foot].updBody().addContactSurface(
-          m.robot.link_offset[foot] * m.X_FB[side],
-          SimTK::ContactSurface(SimTK::ContactGeometry::Brick(m.half[side]), material));
-    }
-  }
+  m.find_legs(urdf_path);
+  m.set_soles(urdf_path);
+  m.add_floor_contact();
   SimTK::Force::Gravity(m.forces, m.matter, SimTK::UnitVec3(0, 0, -1), options.gravity);
   auto* servo = new Servo(&m);
   m.servo_impl = servo;
@@ -527,6 +449,104 @@ WalkSimulator::WalkSimulator(const loco::RobotModel& model, const Scene& scene,
   }
   for (const loco::LinkBox& b : m.d.boxes)
     m.link_shapes.push_back(std::make_unique<fcl::Boxd>(b.size.x(), b.size.y(), b.size.z()));
+}
+
+void WalkSimulator::Impl::find_legs(const std::string& urdf_path) {
+  auto joint = [&](const std::string& name) {
+    auto it = d.joint_of.find(name);
+    if (it == d.joint_of.end()) throw InputError("robot " + urdf_path + " has no joint " + name);
+    return it->second;
+  };
+  auto link = [&](const std::string& name) {
+    auto it = d.link_of.find(name);
+    if (it == d.link_of.end()) throw InputError("robot " + urdf_path + " has no link " + name);
+    return it->second;
+  };
+  root = link(d.root);
+  left_foot = link(!o.left_foot.empty() ? o.left_foot : d.joints[joint("LLEG_ANKLE_R")].child_link);
+  right_foot =
+      link(!o.right_foot.empty() ? o.right_foot : d.joints[joint("RLEG_ANKLE_R")].child_link);
+  // The legs: the joints on the chains from the feet up to the root; the ankles: the joints
+  // nearest to each foot that turn about its y (pitch) and x (roll) axes.
+  is_leg.assign(d.joints.size(), false);
+  std::map<std::string, int> joint_of_child;
+  for (std::size_t j = 0; j < d.joints.size(); ++j)
+    joint_of_child[d.joints[j].child_link] = static_cast<int>(j);
+  for (int side = 0; side < 2; ++side) {
+    std::string l = d.links[side == 0 ? left_foot : right_foot];
+    int& pitch = side == 0 ? left_ankle_p : right_ankle_p;
+    int& roll = side == 0 ? left_ankle_r : right_ankle_r;
+    double& sp = side == 0 ? left_sign_p : right_sign_p;
+    double& sr = side == 0 ? left_sign_r : right_sign_r;
+    for (int depth = 0; joint_of_child.count(l); ++depth) {
+      const int j = joint_of_child[l];
+      is_leg[j] = true;
+      const Eigen::Vector3d& a = d.joints[j].axis;
+      if (depth < 3 && pitch < 0 && std::abs(a.y()) > 0.99) pitch = j, sp = a.y() > 0 ? 1 : -1;
+      if (depth < 3 && roll < 0 && std::abs(a.x()) > 0.99) roll = j, sr = a.x() > 0 ? 1 : -1;
+      l = d.joints[j].parent_link;
+    }
+  }
+  if (o.stabilizer &&
+      (left_ankle_p < 0 || left_ankle_r < 0 || right_ankle_p < 0 || right_ankle_r < 0)) {
+    throw InputError("robot " + urdf_path +
+                     ": no ankle pitch and roll joints next to the feet for the stabilizer");
+  }
+}
+
+// Brick soles: given ones, or the collision boxes of the feet (the lowest one of each).
+void WalkSimulator::Impl::set_soles(const std::string& urdf_path) {
+  for (int side = 0; side < 2; ++side) {
+    const int foot = side == 0 ? left_foot : right_foot;
+    if (o.sole_half_size.minCoeff() > 0) {
+      const Eigen::Vector3d& c = side == 0 ? o.left_sole_center : o.right_sole_center;
+      X_FB[side] = SimTK::Transform(SimTK::Vec3(c.x(), c.y(), c.z()));
+      half[side] =
+          SimTK::Vec3(o.sole_half_size.x(), o.sole_half_size.y(), o.sole_half_size.z());
+    } else {
+      bool found = false;
+      double lowest = std::numeric_limits<double>::infinity();
+      for (const loco::LinkBox& b : d.boxes) {
+        if (b.link != foot || b.X_LG.translation().z() >= lowest) continue;
+        lowest = b.X_LG.translation().z();
+        X_FB[side] = loco::to_simtk(b.X_LG);
+        half[side] = SimTK::Vec3(0.5 * b.size.x(), 0.5 * b.size.y(), 0.5 * b.size.z());
+        found = true;
+      }
+      if (!found) {
+        throw InputError(
+            "robot " + urdf_path + ": foot " + d.links[foot] +
+            " has no collision box for its sole (give the sole bricks in the options)");
+      }
+    }
+    X_FS[side] = loco::to_eigen(X_FB[side] * SimTK::Transform(SimTK::Vec3(0, 0, -half[side][2])));
+  }
+}
+
+void WalkSimulator::Impl::add_floor_contact() {
+  if (fixed()) {
+    const SimTK::MobilizedBody feet[2] = {robot.link[left_foot], robot.link[right_foot]};
+    auto* c = new SoleContact(this, feet);
+    sole_contact = c;
+    SimTK::Force::Custom(forces, c);
+    return;
+  }
+  // The floor: a half-space (Simbody's occupies x > 0 of its frame: turn x to -z).
+  tracker = std::make_unique<SimTK::ContactTrackerSubsystem>(system);
+  contact = std::make_unique<SimTK::CompliantContactSubsystem>(system, *tracker);
+  const SimTK::ContactMaterial material(o.contact_stiffness, o.contact_dissipation,
+                                        o.static_friction, o.dynamic_friction);
+  contact->setTransitionVelocity(o.transition_velocity);
+  contact->adoptForceGenerator(new SimTK::ContactForceGenerator::BrickHalfSpacePenalty());
+  matter.Ground().updBody().addContactSurface(
+      SimTK::Transform(SimTK::Rotation(SimTK::Pi / 2, SimTK::YAxis)),
+      SimTK::ContactSurface(SimTK::ContactGeometry::HalfSpace(), material));
+  for (int side = 0; side < 2; ++side) {
+    const int foot = side == 0 ? left_foot : right_foot;
+    robot.link[foot].updBody().addContactSurface(
+        robot.link_offset[foot] * X_FB[side],
+        SimTK::ContactSurface(SimTK::ContactGeometry::Brick(half[side]), material));
+  }
 }
 
 WalkSimulator::~WalkSimulator() = default;
@@ -858,6 +878,64 @@ void WalkSimulator::Impl::euler_step() {
   s.updTime() = static_cast<double>(u.step) * h;  // no drift of the clock
 }
 
+// Servo gains: the group's, capped by each joint's effective inertia I at the first posture
+// (1 / (M^-1)_jj: what a torque at the joint accelerates, its outboard links against the rest
+// of the free-floating robot, smaller than the mass matrix's diagonal): kp <= I w^2 and
+// kd <= I / tau (servo_bandwidth_max, servo_time_constant_min_s), so that light fingers,
+// hands and feet do not force microsecond steps: the fixed step h sees h w and h / tau under 1.
+void WalkSimulator::Impl::set_servo_gains(const SimTK::State& state) {
+  SimTK::Matrix M;
+  matter.calcM(state, M);
+  Eigen::MatrixXd Me(M.nrow(), M.ncol());
+  for (int r = 0; r < M.nrow(); ++r)
+    for (int c = 0; c < M.ncol(); ++c) Me(r, c) = M(r, c);
+  const Eigen::MatrixXd M_inv = Me.ldlt().solve(Eigen::MatrixXd::Identity(Me.rows(), Me.cols()));
+  const Eigen::VectorXd M_inv_diag = M_inv.diagonal();
+  const double tau_min = o.servo_time_constant_min_s, omega_max = o.servo_bandwidth_max;
+  kp.resize(robot.joint.size());
+  kd.resize(robot.joint.size());
+  for (std::size_t j = 0; j < robot.joint.size(); ++j) {
+    const int u = robot.joint[j].getFirstUIndex(state);
+    const double inertia = 1.0 / M_inv_diag[u];
+    const bool leg = is_leg[j];
+    kp[j] = std::min(leg ? o.kp_leg : o.kp_body, inertia * omega_max * omega_max);
+    kd[j] = std::min(leg ? o.kd_leg : o.kd_body, inertia / tau_min);
+  }
+  // Stable together too, at the fixed step: light joints in a chain (JVRC-1's wrists and
+  // fingers) coupled through the mass matrix chattered, every other step at the effort limit.
+  const std::size_t n = robot.joint.size();
+  Eigen::MatrixXd M_inv_joints(n, n);
+  for (std::size_t a = 0; a < n; ++a)
+    for (std::size_t b = 0; b < n; ++b)
+      M_inv_joints(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) =
+          M_inv(static_cast<int>(robot.joint[a].getFirstUIndex(state)),
+                static_cast<int>(robot.joint[b].getFirstUIndex(state)));
+  detail::stabilize_servo_gains(M_inv_joints, o.fixed_step_s, &kp, &kd);
+}
+
+void WalkSimulator::Impl::start_integration(const SimTK::State& state) {
+  Run& u = *run;
+  if (fixed()) {
+    u.state = state;
+    u.steps_per_record = std::lround(o.record_dt_s / o.fixed_step_s);
+  } else {
+    std::unique_ptr<SimTK::Integrator>& integ = u.integrator;
+    if (o.integrator == "runge-kutta-merson")
+      integ = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(system);
+    else if (o.integrator == "cpodes")
+      integ = std::make_unique<SimTK::CPodesIntegrator>(system);
+    else
+      integ = std::make_unique<SimTK::SemiExplicitEuler2Integrator>(system);
+    SimTK::Integrator& integrator = *integ;
+    integrator.setAccuracy(o.accuracy);
+    integrator.setMaximumStepSize(o.max_step_s);
+    integrator.setReturnEveryInternalStep(true);
+    u.stepper = std::make_unique<SimTK::TimeStepper>(system, integrator);
+    u.stepper->setReportAllSignificantStates(true);  // return after each internal step
+    u.stepper->initialize(state);
+  }
+}
+
 void WalkSimulator::start(const loco::Pattern& pattern) {
   Impl& m = *impl_;
   if (pattern.samples.empty()) throw InputError("empty pattern");
@@ -873,40 +951,7 @@ void WalkSimulator::start(const loco::Pattern& pattern) {
   // The soles' contact rectangle in their sole frames.
   m.sole = loco::SoleShape{-m.half[0][0], m.half[0][0], -m.half[0][1], m.half[0][1]};
 
-  // Servo gains: the group's, capped by each joint's effective inertia I at the first posture
-  // (1 / (M^-1)_jj: what a torque at the joint accelerates, its outboard links against the rest
-  // of the free-floating robot, smaller than the mass matrix's diagonal): kp <= I w^2 and
-  // kd <= I / tau (servo_bandwidth_max, servo_time_constant_min_s), so that light fingers,
-  // hands and feet do not force microsecond steps: the fixed step h sees h w and h / tau under 1.
-  {
-    SimTK::Matrix M;
-    m.matter.calcM(state, M);
-    Eigen::MatrixXd Me(M.nrow(), M.ncol());
-    for (int r = 0; r < M.nrow(); ++r)
-      for (int c = 0; c < M.ncol(); ++c) Me(r, c) = M(r, c);
-    const Eigen::MatrixXd M_inv = Me.ldlt().solve(Eigen::MatrixXd::Identity(Me.rows(), Me.cols()));
-    const Eigen::VectorXd M_inv_diag = M_inv.diagonal();
-    const double tau_min = m.o.servo_time_constant_min_s, omega_max = m.o.servo_bandwidth_max;
-    m.kp.resize(m.robot.joint.size());
-    m.kd.resize(m.robot.joint.size());
-    for (std::size_t j = 0; j < m.robot.joint.size(); ++j) {
-      const int u = m.robot.joint[j].getFirstUIndex(state);
-      const double inertia = 1.0 / M_inv_diag[u];
-      const bool leg = m.is_leg[j];
-      m.kp[j] = std::min(leg ? m.o.kp_leg : m.o.kp_body, inertia * omega_max * omega_max);
-      m.kd[j] = std::min(leg ? m.o.kd_leg : m.o.kd_body, inertia / tau_min);
-    }
-    // Stable together too, at the fixed step: light joints in a chain (JVRC-1's wrists and
-    // fingers) coupled through the mass matrix chattered, every other step at the effort limit.
-    const std::size_t n = m.robot.joint.size();
-    Eigen::MatrixXd M_inv_joints(n, n);
-    for (std::size_t a = 0; a < n; ++a)
-      for (std::size_t b = 0; b < n; ++b)
-        M_inv_joints(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) =
-            M_inv(static_cast<int>(m.robot.joint[a].getFirstUIndex(state)),
-                  static_cast<int>(m.robot.joint[b].getFirstUIndex(state)));
-    detail::stabilize_servo_gains(M_inv_joints, m.o.fixed_step_s, &m.kp, &m.kd);
-  }
+  m.set_servo_gains(state);
   m.base_q_index = m.robot.base.getFirstQIndex(state);
   m.joint_q.resize(m.robot.joint.size());
   m.joint_u.resize(m.robot.joint.size());
@@ -917,25 +962,7 @@ void WalkSimulator::start(const loco::Pattern& pattern) {
   m.run = std::make_unique<Impl::Run>();
   Impl::Run& u = *m.run;
   if (m.sole_contact) m.sole_contact->reset();
-  if (m.fixed()) {
-    u.state = state;
-    u.steps_per_record = std::lround(m.o.record_dt_s / m.o.fixed_step_s);
-  } else {
-    std::unique_ptr<SimTK::Integrator>& integ = u.integrator;
-    if (m.o.integrator == "runge-kutta-merson")
-      integ = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(m.system);
-    else if (m.o.integrator == "cpodes")
-      integ = std::make_unique<SimTK::CPodesIntegrator>(m.system);
-    else
-      integ = std::make_unique<SimTK::SemiExplicitEuler2Integrator>(m.system);
-    SimTK::Integrator& integrator = *integ;
-    integrator.setAccuracy(m.o.accuracy);
-    integrator.setMaximumStepSize(m.o.max_step_s);
-    integrator.setReturnEveryInternalStep(true);
-    u.stepper = std::make_unique<SimTK::TimeStepper>(m.system, integrator);
-    u.stepper->setReportAllSignificantStates(true);  // return after each internal step
-    u.stepper->initialize(state);
-  }
+  m.start_integration(state);
 
   WalkResult& r = u.r;
   r.scheme = m.o.scheme;

@@ -42,6 +42,62 @@ inline bool ray_box(const Eigen::Vector3d& o, const Eigen::Vector3d& inv_d, cons
   return true;
 }
 
+// The image rectangle each solid can cover (the whole image when it reaches behind the camera).
+std::vector<cv::Rect> solid_extents(const std::vector<Box>& solids, const Eigen::Isometry3d& X_CW,
+                                    double f, double cx, double cy, int W, int H) {
+  std::vector<cv::Rect> extent(solids.size());
+  for (size_t i = 0; i < solids.size(); ++i) {
+    const Box& b = solids[i];
+    double u0 = kInf, u1 = -kInf, v0 = kInf, v1 = -kInf;
+    bool behind = false;
+    for (int c = 0; c < 8; ++c) {
+      const Eigen::Vector3d p_W((c & 1) ? b.max.x() : b.min.x(), (c & 2) ? b.max.y() : b.min.y(),
+                                (c & 4) ? b.max.z() : b.min.z());
+      const Eigen::Vector3d p = X_CW * p_W;
+      if (p.z() < 1e-3) {
+        behind = true;
+        break;
+      }
+      const double u = cx + f * p.x() / p.z(), v = cy + f * p.y() / p.z();
+      u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+    }
+    if (behind) {
+      extent[i] = cv::Rect(0, 0, W, H);
+    } else {
+      const int a = std::max(0, static_cast<int>(std::floor(u0)) - 1),
+                bb = std::min(W, static_cast<int>(std::ceil(u1)) + 2);
+      const int c = std::max(0, static_cast<int>(std::floor(v0)) - 1),
+                d = std::min(H, static_cast<int>(std::ceil(v1)) + 2);
+      extent[i] = (bb > a && d > c) ? cv::Rect(a, c, bb - a, d - c) : cv::Rect();
+    }
+  }
+  return extent;
+}
+
+// A panorama at infinity: texture by direction (the same in both cameras).
+std::uint8_t sky_pixel(const LayeredNoise& sky, const Eigen::Vector3d& d, double f) {
+  const double az = std::atan2(d.y(), d.x()), el = std::atan2(d.z(), d.head<2>().norm());
+  const double n = sky(az, el, 1.0 / f);
+  return cv::saturate_cast<std::uint8_t>(0.8 * (128.0 + 220.0 * (n - 0.5)));
+}
+
+// A surface's texture at the hit of the ray o + t d: the pixel's footprint on the surface (the
+// stretch of grazing views is capped, so that the floor keeps its texture far away), shaded by
+// the face's axis. `texture`: per surface (a solid's face by its axis; the floor is solid -1).
+std::uint8_t surface_pixel(const std::vector<LayeredNoise>& texture, const Hit& h,
+                           const Eigen::Vector3d& o, const Eigen::Vector3d& d, double f) {
+  const Eigen::Vector3d p = o + h.t * d;
+  const double norm = d.norm();
+  const double cos_incidence = std::max(std::abs(d[h.axis]) / norm, 0.3);
+  const double footprint = h.t * norm / f / cos_incidence;
+  const int a1 = (h.axis + 1) % 3, a2 = (h.axis + 2) % 3;
+  const double n =
+      texture[3 * static_cast<std::size_t>(h.solid + 2) + static_cast<std::size_t>(h.axis)](
+          p[a1], p[a2], footprint);
+  const double shade = h.solid == -1 ? 0.9 : (h.axis == 0 ? 1.0 : (h.axis == 1 ? 0.85 : 1.1));
+  return cv::saturate_cast<std::uint8_t>(shade * (128.0 + 220.0 * (n - 0.5)));
+}
+
 }  // namespace
 
 PinholeCamera CameraModel::pinhole() const {
@@ -113,36 +169,7 @@ void Renderer::render_view(const Eigen::Isometry3d& X_WC, cv::Mat1b* image,
   depth_m->create(H, W);
   const Eigen::Matrix3d R = X_WC.linear();
   const Eigen::Vector3d o = X_WC.translation();
-  const Eigen::Isometry3d X_CW = X_WC.inverse();
-
-  // The image rectangle each solid can cover (the whole image when it reaches behind the camera).
-  std::vector<cv::Rect> extent(solids_.size());
-  for (size_t i = 0; i < solids_.size(); ++i) {
-    const Box& b = solids_[i];
-    double u0 = kInf, u1 = -kInf, v0 = kInf, v1 = -kInf;
-    bool behind = false;
-    for (int c = 0; c < 8; ++c) {
-      const Eigen::Vector3d p_W((c & 1) ? b.max.x() : b.min.x(), (c & 2) ? b.max.y() : b.min.y(),
-                                (c & 4) ? b.max.z() : b.min.z());
-      const Eigen::Vector3d p = X_CW * p_W;
-      if (p.z() < 1e-3) {
-        behind = true;
-        break;
-      }
-      const double u = cx + f * p.x() / p.z(), v = cy + f * p.y() / p.z();
-      u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
-    }
-    if (behind) {
-      extent[i] = cv::Rect(0, 0, W, H);
-    } else {
-      const int a = std::max(0, static_cast<int>(std::floor(u0)) - 1),
-                bb = std::min(W, static_cast<int>(std::ceil(u1)) + 2);
-      const int c = std::max(0, static_cast<int>(std::floor(v0)) - 1),
-                d = std::min(H, static_cast<int>(std::ceil(v1)) + 2);
-      extent[i] = (bb > a && d > c) ? cv::Rect(a, c, bb - a, d - c) : cv::Rect();
-    }
-  }
-
+  const std::vector<cv::Rect> extent = solid_extents(solids_, X_WC.inverse(), f, cx, cy, W, H);
   const double scale = options_.texture_scale_m;
   const std::uint32_t seed = scene_.texture_seed;
   // The texture of each surface (a solid's face by its axis; the floor is solid -1), set up once.
@@ -152,6 +179,7 @@ void Renderer::render_view(const Eigen::Isometry3d& X_WC, cv::Mat1b* image,
     for (std::uint32_t axis = 0; axis < 3; ++axis)
       texture.emplace_back(scale, seed * 7919u + static_cast<std::uint32_t>(i) * 131u + axis);
   const LayeredNoise sky(options_.sky_texture_rad, seed * 7919u + 17u);
+  const bool textured_sky = options_.textured_sky || scene_.sky == Sky::kTextured;
   auto rows = [&](int y_begin, int y_end) {
     std::vector<Hit> hits(W);
     std::vector<Eigen::Vector3d> dirs(W), inv_dirs(W);
@@ -182,30 +210,10 @@ void Renderer::render_view(const Eigen::Isometry3d& X_WC, cv::Mat1b* image,
         const Hit& h = hits[x];
         if (h.solid == -2) {
           dep[x] = std::numeric_limits<float>::infinity();
-          if (!options_.textured_sky && scene_.sky != Sky::kTextured) {
-            img[x] = 96;  // a plain sky: nothing to match
-            continue;
-          }
-          // A panorama at infinity: texture by direction (the same in both cameras).
-          const Eigen::Vector3d& d = dirs[x];
-          const double az = std::atan2(d.y(), d.x()), el = std::atan2(d.z(), d.head<2>().norm());
-          const double n = sky(az, el, 1.0 / f);
-          img[x] = cv::saturate_cast<std::uint8_t>(0.8 * (128.0 + 220.0 * (n - 0.5)));
+          img[x] = textured_sky ? sky_pixel(sky, dirs[x], f) : 96;  // plain: nothing to match
           continue;
         }
-        const Eigen::Vector3d& d = dirs[x];
-        const Eigen::Vector3d p = o + h.t * d;
-        // Pixel footprint on the surface (the stretch of grazing views is capped, so that the
-        // floor keeps its texture far away).
-        const double norm = d.norm();
-        const double cos_incidence = std::max(std::abs(d[h.axis]) / norm, 0.3);
-        const double footprint = h.t * norm / f / cos_incidence;
-        const int a1 = (h.axis + 1) % 3, a2 = (h.axis + 2) % 3;
-        const double n =
-            texture[3 * static_cast<std::size_t>(h.solid + 2) + static_cast<std::size_t>(h.axis)](
-                p[a1], p[a2], footprint);
-        const double shade = h.solid == -1 ? 0.9 : (h.axis == 0 ? 1.0 : (h.axis == 1 ? 0.85 : 1.1));
-        img[x] = cv::saturate_cast<std::uint8_t>(shade * (128.0 + 220.0 * (n - 0.5)));
+        img[x] = surface_pixel(texture, h, o, dirs[x], f);
         dep[x] = static_cast<float>(h.t);
       }
     }

@@ -218,114 +218,148 @@ CourseJudgement judge_course(const Course& c, const RunFacts& f, const JudgeOpti
   return j;
 }
 
+namespace {
+
+// The sweep's totals: outcomes, rates overall, by kind (passable courses holding the kind,
+// passed; impassable ones blocked by it, stopped right), by setting and by the back wall's
+// distance; the runs' wall times and real-time factors.
+struct SweepTally {
+  std::map<std::string, int> outcomes;
+  int passable = 0, passed = 0, impassable = 0, stopped_right = 0, done = 0;
+  std::map<std::string, std::pair<int, int>> pass_by_kind, stop_by_kind, by_setting, by_wall;
+  std::vector<double> walls, rtf;
+
+  SweepTally() {
+    for (RunOutcome o : all_run_outcomes()) outcomes[run_outcome_name(o)] = 0;
+  }
+  void add(const SweepRow& r, bool right, double wall_gap);
+};
+
+void SweepTally::add(const SweepRow& r, bool right, double wall_gap) {
+  const Course& c = *r.course;
+  ++outcomes[run_outcome_name(r.judgement.outcome)];
+  if (r.facts.has_summary && !r.facts.interrupted) {
+    ++done;
+    const double w = r.facts.process_wall_s > 0 ? r.facts.process_wall_s : r.facts.wall_time_s;
+    walls.push_back(w);
+    if (w > 0) rtf.push_back(r.facts.sim_time_s / w);
+  }
+  if (c.expect_pass()) {
+    ++passable;
+    passed += right;
+    std::vector<std::string> seen;
+    for (const CourseObstacle& o : c.obstacles) {
+      const std::string k = obstacle_kind_name(o.kind);
+      if (std::find(seen.begin(), seen.end(), k) != seen.end()) continue;
+      seen.push_back(k);
+      pass_by_kind[k].first++;
+      pass_by_kind[k].second += right;
+    }
+  } else {
+    ++impassable;
+    stopped_right += right;
+    const std::string k =
+        obstacle_kind_name(c.obstacles[static_cast<std::size_t>(c.blocking)].kind);
+    stop_by_kind[k].first++;
+    stop_by_kind[k].second += right;
+  }
+  const std::string setting = course_setting_name(c.setting);
+  by_setting[setting].first++;
+  by_setting[setting].second += right;
+  if (c.setting == CourseSetting::kRoom) {
+    const std::string w = wall_gap < 8 ? "near" : "far";
+    by_wall[w].first++;
+    by_wall[w].second += right;
+  }
+}
+
+std::string kinds_of(const Course& c) {
+  std::string kinds;
+  for (const CourseObstacle& o : c.obstacles)
+    kinds += (kinds.empty() ? "" : " ") + std::string(obstacle_kind_name(o.kind));
+  return kinds;
+}
+
+json course_json(const SweepRow& r, bool right, double wall_gap) {
+  const Course& c = *r.course;
+  json obs = json::array();
+  for (const CourseObstacle& o : c.obstacles)
+    obs.push_back({{"kind", obstacle_kind_name(o.kind)},
+                   {"passable", o.passable},
+                   {"x_front_m", o.x_front},
+                   {"x_back_m", o.x_back},
+                   {"width_m", o.width},
+                   {"height_m", o.height},
+                   {"center_y_m", o.center_y}});
+  return {{"name", c.name},
+          {"setting", course_setting_name(c.setting)},
+          {"kinds", kinds_of(c)},
+          {"expected", c.expect_pass() ? "pass" : "stop"},
+          {"blocking", c.blocking},
+          {"outcome", run_outcome_name(r.judgement.outcome)},
+          {"right", right},
+          {"note", r.judgement.note},
+          {"obstacles", c.obstacles.size()},
+          {"obstacle_list", obs},
+          {"obstacles_passed", r.judgement.obstacles_passed},
+          {"final_x_m", r.facts.final_x_m},
+          {"min_clearance_m", r.facts.min_clearance_m},
+          {"contacts", r.facts.contacts},
+          {"stop_x_m", std::isfinite(r.facts.stop_x_m) ? json(r.facts.stop_x_m) : json()},
+          {"stop_reason", r.facts.stop_reason},
+          {"wall_time_s", r.facts.process_wall_s},
+          {"sim_time_s", r.facts.sim_time_s},
+          {"friction", c.friction},
+          {"noise_seed", c.noise_seed},
+          {"back_wall_m", std::isfinite(wall_gap) ? json(wall_gap) : json()},
+          {"run", "runs/" + c.name}};
+}
+
+constexpr const char* kSweepCsvHeader =
+    "name,setting,kinds,expected,outcome,obstacles,obstacles_passed,final_x_m,"
+    "min_clearance_m,contacts,stop_x_m,wall_time_s,sim_time_s,back_wall_m,friction,"
+    "noise_seed,first_kind,first_width_m,first_height_m,first_center_y_m,note\n";
+
+void write_csv_row(std::ostream& csv, const SweepRow& r, double wall_gap) {
+  const Course& c = *r.course;
+  const CourseObstacle& first = c.obstacles.front();
+  csv << c.name << ',' << course_setting_name(c.setting) << ',' << kinds_of(c) << ','
+      << (c.expect_pass() ? "pass" : "stop") << ',' << run_outcome_name(r.judgement.outcome)
+      << ',' << c.obstacles.size() << ',' << r.judgement.obstacles_passed << ','
+      << r.facts.final_x_m << ',' << r.facts.min_clearance_m << ',' << r.facts.contacts << ','
+      << (std::isfinite(r.facts.stop_x_m) ? format_number(r.facts.stop_x_m) : "") << ','
+      << r.facts.process_wall_s << ',' << r.facts.sim_time_s << ','
+      << (std::isfinite(wall_gap) ? format_number(wall_gap) : "") << ',' << c.friction << ','
+      << c.noise_seed << ',' << obstacle_kind_name(first.kind) << ',' << first.width << ','
+      << first.height << ',' << first.center_y << ',' << csv_field(r.judgement.note) << '\n';
+}
+
+}  // namespace
+
 void write_sweep_results(const std::string& out_dir, const CourseSet& set,
                          const std::vector<SweepRow>& rows, double wall_s, int ran, int jobs,
                          const std::vector<std::string>& simulate_options) {
   json courses = json::array();
-  std::map<std::string, int> outcomes;
-  for (RunOutcome o : all_run_outcomes()) outcomes[run_outcome_name(o)] = 0;
-  int passable = 0, passed = 0, impassable = 0, stopped_right = 0, done = 0;
-  // By kind: passable courses holding the kind (passed), impassable ones blocked by it (right).
-  std::map<std::string, std::pair<int, int>> pass_by_kind, stop_by_kind, by_setting, by_wall;
-  std::vector<double> walls, rtf;
+  SweepTally t;
   std::ostringstream csv;
   csv.precision(6);
-  csv << "name,setting,kinds,expected,outcome,obstacles,obstacles_passed,final_x_m,"
-         "min_clearance_m,contacts,stop_x_m,wall_time_s,sim_time_s,back_wall_m,friction,"
-         "noise_seed,first_kind,first_width_m,first_height_m,first_center_y_m,note\n";
+  csv << kSweepCsvHeader;
   for (const SweepRow& r : rows) {
     const Course& c = *r.course;
-    const bool has_run = r.facts.has_summary;
-    const std::string outcome = run_outcome_name(r.judgement.outcome);
-    ++outcomes[outcome];
-    if (has_run && !r.facts.interrupted) {
-      ++done;
-      const double w = r.facts.process_wall_s > 0 ? r.facts.process_wall_s : r.facts.wall_time_s;
-      walls.push_back(w);
-      if (w > 0) rtf.push_back(r.facts.sim_time_s / w);
-    }
     const bool right = r.judgement.outcome == RunOutcome::kPassed ||
                        r.judgement.outcome == RunOutcome::kStopped;
-    std::string kinds;
-    for (const CourseObstacle& o : c.obstacles)
-      kinds += (kinds.empty() ? "" : " ") + std::string(obstacle_kind_name(o.kind));
-    if (c.expect_pass()) {
-      ++passable;
-      passed += right;
-      std::vector<std::string> seen;
-      for (const CourseObstacle& o : c.obstacles) {
-        const std::string k = obstacle_kind_name(o.kind);
-        if (std::find(seen.begin(), seen.end(), k) != seen.end()) continue;
-        seen.push_back(k);
-        pass_by_kind[k].first++;
-        pass_by_kind[k].second += right;
-      }
-    } else {
-      ++impassable;
-      stopped_right += right;
-      const std::string k = obstacle_kind_name(c.obstacles[static_cast<std::size_t>(c.blocking)].kind);
-      stop_by_kind[k].first++;
-      stop_by_kind[k].second += right;
-    }
-    const std::string setting = course_setting_name(c.setting);
-    by_setting[setting].first++;
-    by_setting[setting].second += right;
     const double wall_gap = c.setting == CourseSetting::kRoom
                                 ? c.back_wall_x_m - c.obstacles.back().x_back
                                 : std::numeric_limits<double>::quiet_NaN();
-    if (c.setting == CourseSetting::kRoom) {
-      const std::string w = wall_gap < 8 ? "near" : "far";
-      by_wall[w].first++;
-      by_wall[w].second += right;
-    }
-    json obs = json::array();
-    for (const CourseObstacle& o : c.obstacles)
-      obs.push_back({{"kind", obstacle_kind_name(o.kind)},
-                     {"passable", o.passable},
-                     {"x_front_m", o.x_front},
-                     {"x_back_m", o.x_back},
-                     {"width_m", o.width},
-                     {"height_m", o.height},
-                     {"center_y_m", o.center_y}});
-    json j = {{"name", c.name},
-              {"setting", setting},
-              {"kinds", kinds},
-              {"expected", c.expect_pass() ? "pass" : "stop"},
-              {"blocking", c.blocking},
-              {"outcome", outcome},
-              {"right", right},
-              {"note", r.judgement.note},
-              {"obstacles", c.obstacles.size()},
-              {"obstacle_list", obs},
-              {"obstacles_passed", r.judgement.obstacles_passed},
-              {"final_x_m", r.facts.final_x_m},
-              {"min_clearance_m", r.facts.min_clearance_m},
-              {"contacts", r.facts.contacts},
-              {"stop_x_m", std::isfinite(r.facts.stop_x_m) ? json(r.facts.stop_x_m) : json()},
-              {"stop_reason", r.facts.stop_reason},
-              {"wall_time_s", r.facts.process_wall_s},
-              {"sim_time_s", r.facts.sim_time_s},
-              {"friction", c.friction},
-              {"noise_seed", c.noise_seed},
-              {"back_wall_m", std::isfinite(wall_gap) ? json(wall_gap) : json()},
-              {"run", "runs/" + c.name}};
-    courses.push_back(j);
-    const CourseObstacle& first = c.obstacles.front();
-    csv << c.name << ',' << setting << ',' << kinds << ',' << (c.expect_pass() ? "pass" : "stop")
-        << ',' << outcome << ',' << c.obstacles.size() << ',' << r.judgement.obstacles_passed << ','
-        << r.facts.final_x_m << ',' << r.facts.min_clearance_m << ',' << r.facts.contacts << ','
-        << (std::isfinite(r.facts.stop_x_m) ? format_number(r.facts.stop_x_m) : "") << ','
-        << r.facts.process_wall_s << ',' << r.facts.sim_time_s << ','
-        << (std::isfinite(wall_gap) ? format_number(wall_gap) : "") << ',' << c.friction << ','
-        << c.noise_seed << ',' << obstacle_kind_name(first.kind) << ',' << first.width << ','
-        << first.height << ',' << first.center_y << ',' << csv_field(r.judgement.note) << '\n';
+    t.add(r, right, wall_gap);
+    courses.push_back(course_json(r, right, wall_gap));
+    write_csv_row(csv, r, wall_gap);
   }
   auto rates = [](const std::map<std::string, std::pair<int, int>>& m) {
     json j = json::object();
     for (const auto& [k, v] : m) j[k] = rate(v.first, v.second);
     return j;
   };
-  const double median_wall = median_of(walls);
   const json top = {
       {"courses_dir", set.dir},
       {"seed", set.seed},
@@ -333,17 +367,18 @@ void write_sweep_results(const std::string& out_dir, const CourseSet& set,
       {"robot_config", set.robot_config},
       {"simulate_options", simulate_options},
       {"courses", rows.size()},
-      {"runs_done", done},
-      {"outcomes", outcomes},
-      {"passable", rate(passable, passed)},
-      {"impassable", rate(impassable, stopped_right)},
-      {"passable_by_kind", rates(pass_by_kind)},
-      {"impassable_by_kind", rates(stop_by_kind)},
-      {"by_setting", rates(by_setting)},
-      {"by_back_wall", rates(by_wall)},
-      {"median_wall_time_s", median_wall},
-      {"worst_wall_time_s", walls.empty() ? 0.0 : *std::max_element(walls.begin(), walls.end())},
-      {"median_real_time_factor", median_of(rtf)},
+      {"runs_done", t.done},
+      {"outcomes", t.outcomes},
+      {"passable", rate(t.passable, t.passed)},
+      {"impassable", rate(t.impassable, t.stopped_right)},
+      {"passable_by_kind", rates(t.pass_by_kind)},
+      {"impassable_by_kind", rates(t.stop_by_kind)},
+      {"by_setting", rates(t.by_setting)},
+      {"by_back_wall", rates(t.by_wall)},
+      {"median_wall_time_s", median_of(t.walls)},
+      {"worst_wall_time_s",
+       t.walls.empty() ? 0.0 : *std::max_element(t.walls.begin(), t.walls.end())},
+      {"median_real_time_factor", median_of(t.rtf)},
       {"sweep_wall_time_s", wall_s},
       {"jobs", jobs},
       {"courses_per_hour", ran > 0 && wall_s > 0 ? json(3600.0 * ran / wall_s) : json()},

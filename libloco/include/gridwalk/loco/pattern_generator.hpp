@@ -174,6 +174,7 @@ class PatternGenerator {
   const RobotModel& model() const { return model_; }
 
  private:
+  class Build;  // one pattern's generation, stage by stage
   Posture posture_at(double waist_z, const Eigen::Vector3d& left, const Eigen::Vector3d& right,
                      const std::map<std::string, double>& upper, std::string* why) const;
   RobotModel model_;

@@ -6,6 +6,7 @@
 /// that height, and the upper-body posture (trunk twist, arm folding) that fits it.
 
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,9 @@
 #include "gridwalk/loco/walk_plan.hpp"
 
 namespace gridwalk::loco {
+
+/// PlannerOptions::path_slope_columns at most.
+constexpr int kMaxPathSlopeColumns = 20;
 
 struct PlannerOptions {
   double planning_length_m = 1.0;  //!< the walking planning space: up to this far ahead (paper)
@@ -347,12 +351,35 @@ class StepPlanner {
   void find_block(const SliceProfile& profile, double x_from, double x_to, LateralPath* path) const;
   std::string blocked_reason(const SliceProfile& profile, const FreeSpaceGrid& space,
                              const LateralPath& path) const;
+  // At the path's blocked slice, the posture that comes closest to passing: at each height
+  // level the narrowest and what it needs across; over the slice (or, where every slice alone
+  // has room, over the posture's length along the path there, x0 to x1), the widest run free
+  // up to its height and clearance (have, from right to left); gap = need - have.
+  struct ClosestFit {
+    int d = -1, n = 0;
+    double need = 0, have = 0, left = 0, right = 0, x0 = 0, x1 = 0, gap = 0;
+  };
+  ClosestFit closest_fit(const SliceProfile& profile, const LateralPath& path) const;
+  // What the cells from best.x0 to best.x1, mid +- half across, up to top are, in words (seen
+  // occupied, hidden, never seen; empty where all are free).
+  std::string evidence_words(const FreeSpaceGrid& space, const ClosestFit& best, double mid,
+                             double half, double top, bool on_the_way) const;
   // Why no step goes on from (x, y) in posture (d, n) where the path ahead is open: the room
   // the map leaves the robot where it stands.
   std::string stuck_reason(const SliceProfile& profile, double x, double y, int d, int n,
                            double x_next, double y_next, double support_offset) const;
+  // One plan's steps, taken one at a time (plan_steps.cpp); the lateral path's search
+  // (lateral_path.cpp).
+  class Walk;
+  class PathSearch;
+  // Where the robot already stands nearer the bounds than the clearance: the planner with the
+  // clearance it has there, in 5 mm steps down to recovery_clearance_m less (none where it
+  // stands with the clearance, or no relief lets it stand).
+  std::optional<StepPlanner> relieved(const PlannerState& state, const SliceProfile& profile) const;
   // waist_drop_ and lowest_limit_ (see PlannerOptions::knee_effort_share).
   void limit_waist_drop(const PatternGenerator& generator, double z_std);
+  // h_min_, w_min_, the core and its profile from the table and the postures' height bins.
+  void find_core(const std::vector<std::map<int, double>>& bins);
   PlannerOptions options_;
   std::vector<PostureLevel> table_;  // (levels + 1)^2, duck major
   double front_ = 0, back_ = 0;
