@@ -128,6 +128,8 @@ TEST_F(SweepCliTest, BadCoursesAndSweepInputsAreNamed) {
   expect_bad({"courses", "--out", path("a"), "--count", "0"}, {"--count = 0"}, path("a"));
   expect_bad({"courses", "--out", path("a"), "--blocked-share", "2"}, {"blocked-share", "2"},
              path("a"));
+  expect_bad({"courses", "--out", path("a"), "--open-sky", "cloudy"},
+             {"--open-sky = cloudy (expected textured or plain)"}, path("a"));
   expect_bad({"courses", "--out", path("a"), "--kinds", "board,wall"}, {"obstacle kind = wall"},
              path("a"));
   expect_bad({"courses", "--out", path("a"), "--obstacles", "2:1"}, {"--obstacles = 2:1"},

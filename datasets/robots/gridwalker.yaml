@@ -15,6 +15,8 @@ standard_upper: {LARM_SHOULDER_R: 0.2, RARM_SHOULDER_R: -0.2, LARM_ELBOW: -0.3, 
 folded_arms: {LARM_SHOULDER_R: 0.0, RARM_SHOULDER_R: 0.0, LARM_SHOULDER_P: 0.0, RARM_SHOULDER_P: 0.0}
 # The lowest posture: the mass point this much lower [m], the trunk bent forward [rad].
 lowest: {waist_drop: 0.24, chest_pitch: 0.85}
+# Sideways steps: a swing sole lands at most this much beyond the standard spacing [m].
+steps: {max_step_out: 0.15}
 # Joint servo gains: legs, and trunk, neck and arms [N m/rad, N m s/rad].
 servo: {kp_leg: 10000, kd_leg: 100, kp_body: 600, kd_body: 12}
 # The physics' ankle stabilizer: the trunk's tilt [rad/rad] and its rate [rad s/rad] fed back to

@@ -20,6 +20,11 @@ folded_arms: {L_SHOULDER_R: 0.0, R_SHOULDER_R: 0.0, L_SHOULDER_P: 0.0, R_SHOULDE
 # step walks with the CoP at its soles' edges (its upper body is half its mass).
 lowest: {waist_drop: 0.24, chest_pitch: 0.2}
 servo: {kp_leg: 10000, kd_leg: 100, kp_body: 600, kd_body: 12}
+# Sideways steps land at most 0.05 m beyond the standard spacing: stepping 0.10 m out
+# (gridwalk walk with six such steps, 0.7 s single and 0.1 s double support) JVRC-1 rolls out over
+# a sole's outer edge in the third step; 0.05 m out it walks them (tilt 7.5 deg). Its soles are
+# 0.08 m wide.
+steps: {max_step_out: 0.05}
 # The ankle stabilizer damps the trunk's tilt three times as much as the project's robot's: at
 # 0.05 rad s/rad JVRC-1's roll grows step by step (to 4.8 deg in its duck walk, then it rolls out
 # over the outer edge of a sole); at 0.15 its flat walk keeps the CoP 25 mm inside the sole

@@ -62,6 +62,7 @@ RobotConfig RobotConfig::defaults() {
   c.folded_arms = q.folded_arms;
   c.lowest_waist_drop_m = q.lowest_waist_drop_m;
   c.lowest_chest_pitch_rad = q.lowest_chest_pitch_rad;
+  c.max_step_out_m = q.max_step_out_m;
   // The physics' servo defaults (sim::PhysicsOptions; a test keeps them equal).
   c.kp_leg = 10000;
   c.kd_leg = 100;
@@ -95,7 +96,7 @@ RobotConfig RobotConfig::parse(const std::string& text, const std::string& sourc
     const std::string where = "robot configuration " + source;
     const Node n(root, where,
                  {"robot", "legs", "cameras", "trunk", "neck", "standard_upper", "folded_arms",
-                  "lowest", "servo", "stabilizer", "soles"});
+                  "lowest", "steps", "servo", "stabilizer", "soles"});
     if (n.has("legs")) {
       const Node legs(root["legs"], where + ": legs", {"left", "right"});
       c.left_leg = leg_of(legs, "left", c.left_leg);
@@ -156,6 +157,10 @@ RobotConfig RobotConfig::parse(const std::string& text, const std::string& sourc
       const Node l(root["lowest"], where + ": lowest", {"waist_drop", "chest_pitch"});
       c.lowest_waist_drop_m = l.positive("waist_drop", c.lowest_waist_drop_m);
       c.lowest_chest_pitch_rad = l.positive("chest_pitch", c.lowest_chest_pitch_rad, true);
+    }
+    if (n.has("steps")) {
+      const Node st(root["steps"], where + ": steps", {"max_step_out"});
+      c.max_step_out_m = st.positive("max_step_out", c.max_step_out_m, true);
     }
     if (n.has("soles")) {
       const Node so(root["soles"], where + ": soles", {"half_size"});
@@ -247,6 +252,7 @@ void RobotConfig::apply(PlannerOptions* q) const {
   q->folded_arms = folded_arms;
   q->lowest_waist_drop_m = lowest_waist_drop_m;
   q->lowest_chest_pitch_rad = lowest_chest_pitch_rad;
+  q->max_step_out_m = max_step_out_m;
 }
 
 }  // namespace gridwalk::loco

@@ -603,7 +603,7 @@ std::string StepPlanner::evidence_words(const FreeSpaceGrid& space, const Closes
       std::to_string(blocked) + " are not free: " + std::to_string(counts[1]) +
       " seen occupied, " + std::to_string(counts[2]) + " hidden behind surfaces, " +
       std::to_string(counts[3]) + " never seen";
-  if (counts[3] + counts[2] > counts[1]) out += " (the map has not seen that space free)";
+  if (counts[3] + counts[2] > counts[1]) out += std::string(" (") + kNotSeenFreeWords + ")";
   return out;
 }
 

@@ -32,6 +32,7 @@ TEST(RobotConfigTest, TheProjectsFileIsTheDefaults) {
   EXPECT_EQ(f.standard_upper, d.standard_upper);
   EXPECT_EQ(f.folded_arms, d.folded_arms);
   EXPECT_EQ(f.lowest_waist_drop_m, d.lowest_waist_drop_m);
+  EXPECT_EQ(f.max_step_out_m, d.max_step_out_m);
   EXPECT_EQ(f.kp_leg, d.kp_leg);
   EXPECT_EQ(f.stabilizer_gain, d.stabilizer_gain);
   EXPECT_EQ(f.stabilizer_damping, d.stabilizer_damping);
@@ -129,6 +130,12 @@ TEST(RobotConfigTest, BadFilesAreNamed) {
   EXPECT_EQ(cams.camera_height_px, 480);
   EXPECT_NEAR(cams.camera_vfov_deg, 2 * std::atan(0.75) * 180 / M_PI, 1e-9);  // tan 45 deg x 3/4
   EXPECT_EQ(RobotConfig::parse("cameras: {vfov_deg: 30}\n", "t").camera_vfov_deg, 30.0);
+  // Sideways steps: into the planner's options; a negative one named.
+  PlannerOptions steps;
+  RobotConfig::parse("steps: {max_step_out: 0.04}\n", "t").apply(&steps);
+  EXPECT_EQ(steps.max_step_out_m, 0.04);
+  e = error_of("steps: {max_step_out: -0.1}\n", nullptr);
+  EXPECT_NE(e.find("steps.max_step_out = -0.1 (expected >= 0)"), std::string::npos) << e;
   e = error_of("cameras: {width: 640}\n", nullptr);
   EXPECT_NE(e.find("cameras: width and height go together"), std::string::npos) << e;
   e = error_of("cameras: {width: 640.5, height: 480}\n", nullptr);

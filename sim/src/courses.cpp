@@ -508,7 +508,7 @@ Course generate_course(const CourseDistribution& d, const RobotLimits& robot,
         box(c.back_wall_x_m, c.back_wall_x_m + 0.2, -half - 0.1, half + 0.1, 0.0, top + 0.5));
     c.scene.sky = Sky::kPlain;
   } else {
-    c.scene.sky = Sky::kTextured;
+    c.scene.sky = d.open_sky;
   }
   return c;
 }
@@ -552,6 +552,7 @@ void write_course_set(const CourseSet& set) {
     json j = {{"name", c.name},
               {"scene", c.name + ".yaml"},
               {"setting", course_setting_name(c.setting)},
+              {"sky", sky_name(c.scene.sky)},
               {"kinds", kinds},
               {"obstacles", obstacles},
               {"map_end_m", c.map_end_m},
@@ -583,6 +584,7 @@ void write_course_set(const CourseSet& set) {
        {{"kinds", kinds},
         {"blocked_share", d.blocked_share},
         {"open_share", d.open_share},
+        {"open_sky", sky_name(d.open_sky)},
         {"obstacles", {d.min_obstacles, d.max_obstacles}},
         {"room_width_m", d.room_width_m},
         {"passable_spare_m", d.passable_spare_m},
@@ -627,6 +629,15 @@ CourseSet parse_course_set(const std::string& text, const std::string& source,
     if (setting != "room" && setting != "open")
       throw InputError(r.where("setting") + " = " + setting + " (expected room or open)");
     c.setting = setting == "open" ? CourseSetting::kOpen : CourseSetting::kRoom;
+    // The sky beyond (sets written before it was recorded: textured in the open, plain in a
+    // room); the scene file, where read, says the same.
+    c.scene.sky = c.setting == CourseSetting::kOpen ? Sky::kTextured : Sky::kPlain;
+    if (r.has("sky")) {
+      const std::string sky = r.text("sky");
+      if (sky != sky_name(Sky::kPlain) && sky != sky_name(Sky::kTextured))
+        throw InputError(r.where("sky") + " = " + sky + " (expected plain or textured)");
+      c.scene.sky = sky == sky_name(Sky::kTextured) ? Sky::kTextured : Sky::kPlain;
+    }
     c.map_end_m = r.number("map_end_m");
     c.map_width_m = r.number("map_width_m");
     c.friction = r.number("friction");

@@ -9,6 +9,7 @@
 
 #include "gridwalk/core/atomic_file.hpp"
 #include "gridwalk/core/error.hpp"
+#include "gridwalk/loco/step_planner.hpp"
 
 namespace gridwalk::sim {
 namespace {
@@ -151,6 +152,24 @@ void write_run_exit(const std::string& run_dir, int exit_code, double wall_time_
   write_bytes_atomically((fs::path(run_dir) / "exit.json").string(), j.dump(1) + "\n");
 }
 
+namespace {
+
+// In the open with a plain sky nothing beyond an opening has texture to range: a stop at the
+// next obstacle (one the course expects passed) that says the map never saw the space there
+// free is right.
+bool stopped_where_unseen(const Course& c, const RunFacts& f, const JudgeOptions& o, int passed) {
+  const int n = static_cast<int>(c.obstacles.size());
+  if (c.setting != CourseSetting::kOpen || c.scene.sky != Sky::kPlain || !f.stopped ||
+      passed >= n || !(c.expect_pass() || passed < c.blocking))
+    return false;
+  const CourseObstacle& next = c.obstacles[static_cast<std::size_t>(passed)];
+  return std::isfinite(f.stop_x_m) && f.stop_x_m >= next.x_front - o.stop_place_tolerance_m &&
+         f.stop_x_m <= next.x_back + o.stop_place_tolerance_m &&
+         f.stop_reason.find(loco::kNotSeenFreeWords) != std::string::npos;
+}
+
+}  // namespace
+
 CourseJudgement judge_course(const Course& c, const RunFacts& f, const JudgeOptions& o) {
   CourseJudgement j;
   if (!f.has_summary || f.interrupted || (f.has_exit && f.exit_code != 0 && f.exit_code != 1)) {
@@ -178,6 +197,11 @@ CourseJudgement judge_course(const Course& c, const RunFacts& f, const JudgeOpti
   }
   const std::string where = " (" + std::to_string(j.obstacles_passed) + " of " +
                             std::to_string(n) + " passed)";
+  if (stopped_where_unseen(c, f, o, j.obstacles_passed)) {
+    j.outcome = RunOutcome::kStopped;
+    j.note = "nothing beyond to range (plain sky), and the stop says so: " + f.stop_reason + where;
+    return j;
+  }
   if (c.expect_pass()) {
     if (j.obstacles_passed == n) {
       j.outcome = RunOutcome::kPassed;

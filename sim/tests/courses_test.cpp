@@ -11,6 +11,7 @@
 #include "gridwalk/core/error.hpp"
 #include "gridwalk/loco/robot_config.hpp"
 #include "gridwalk/loco/robot_model.hpp"
+#include "gridwalk/loco/step_planner.hpp"
 #include "gridwalk/sim/gate_simulation.hpp"
 #include "gridwalk/sim/sweep.hpp"
 
@@ -192,6 +193,29 @@ TEST(CoursesTest, OpenCoursesHaveNoWallsAndATexturedSky) {
     EXPECT_EQ(c.scene.sky, Sky::kTextured);
     for (const Box& b : c.scene.boxes) EXPECT_LE(b.max.x(), c.obstacles.back().x_back + 1e-9);
   }
+  // With a plain sky: the same courses (the draw does not depend on it), nothing beyond to range;
+  // the sky is read back from the set's file.
+  const std::vector<Course> textured = generate_courses(d, l, l, 5, 20);
+  d.open_sky = Sky::kPlain;
+  const std::vector<Course> plain = generate_courses(d, l, l, 5, 20);
+  const fs::path dir = fs::temp_directory_path() / "gridwalk_courses_test_plain_sky";
+  fs::remove_all(dir);
+  CourseSet set;
+  set.dir = dir.string();
+  set.limits = set.reference = l;
+  set.distribution = d;
+  set.courses = plain;
+  write_course_set(set);
+  const CourseSet metadata = parse_course_set(read_file((dir / "courses.json").string()),
+                                              "courses.json", dir.string(), false);
+  ASSERT_EQ(metadata.courses.size(), plain.size());
+  for (std::size_t i = 0; i < plain.size(); ++i) {
+    EXPECT_EQ(plain[i].scene.sky, Sky::kPlain);
+    EXPECT_EQ(metadata.courses[i].scene.sky, Sky::kPlain);
+    ASSERT_EQ(plain[i].obstacles.size(), textured[i].obstacles.size());
+    EXPECT_EQ(plain[i].obstacles.front().x_front, textured[i].obstacles.front().x_front);
+  }
+  fs::remove_all(dir);
 }
 
 // Written and read back: the same courses; the scenes parse as written.
@@ -279,6 +303,9 @@ TEST(CoursesTest, BadCourseFilesAreNamed) {
   EXPECT_NE(with([](nlohmann::json& j) { j["courses"][0]["blocking"] = 7; })
                 .find("C.json.courses[0].blocking = 7 (expected an integer -1 to"),
             std::string::npos);
+  EXPECT_NE(with([](nlohmann::json& j) { j["courses"][1]["sky"] = "cloudy"; })
+                .find("C.json.courses[1].sky = cloudy (expected plain or textured)"),
+            std::string::npos);
   EXPECT_NE(with([](nlohmann::json& j) { j["courses"][0].erase("map_end_m"); })
                 .find("C.json.courses[0].map_end_m: missing"),
             std::string::npos);
@@ -361,6 +388,48 @@ TEST(SweepTest, EachOutcomeIsJudgedFromTheRun) {
   EXPECT_EQ(judge_course(pass, failed).outcome, RunOutcome::kError);
   EXPECT_NE(judge_course(pass, failed).note.find("gridwalk: error: bad"), std::string::npos);
   EXPECT_EQ(judge_course(pass, RunFacts()).note, "not run");
+}
+
+// In the open with a plain sky, a stop at the next obstacle whose reason says the map never saw
+// the space there free is right; anywhere else, with another reason, or with a textured sky it
+// is not.
+TEST(SweepTest, AStopWhereNothingBeyondCanBeRangedIsRightUnderAPlainSky) {
+  Course pass = two_board_course(-1), stop = two_board_course(1);
+  for (Course* c : {&pass, &stop}) {
+    c->setting = CourseSetting::kOpen;
+    c->scene.sky = Sky::kPlain;
+  }
+  RunFacts unseen = ran(3.0, 3.6);
+  unseen.stopped = true;
+  unseen.stop_x_m = 4.0;
+  unseen.stop_reason = std::string("no posture passes at x = 4 m: ...; of the cells it needs "
+                                   "there, 40 are not free: 2 seen occupied, 0 hidden behind "
+                                   "surfaces, 38 never seen (") +
+                       loco::kNotSeenFreeWords + ")";
+  EXPECT_EQ(judge_course(pass, unseen).outcome, RunOutcome::kStopped);
+  EXPECT_NE(judge_course(pass, unseen).note.find("plain sky"), std::string::npos);
+  EXPECT_EQ(judge_course(stop, unseen).outcome, RunOutcome::kStopped);  // before the blocking one
+  RunFacts elsewhere = unseen;
+  elsewhere.stop_x_m = 5.5;  // not at the board it has not passed
+  EXPECT_EQ(judge_course(pass, elsewhere).outcome, RunOutcome::kWrongStop);
+  RunFacts seen = unseen;
+  seen.stop_reason = "no posture passes at x = 4 m: the widest run free up to there is 0.5 m";
+  EXPECT_EQ(judge_course(pass, seen).outcome, RunOutcome::kWrongStop);
+  RunFacts second = ran(5.0, 5.6);  // past the first board, stopped at the second
+  second.stopped = true;
+  second.stop_x_m = 7.0;
+  second.stop_reason = unseen.stop_reason;
+  EXPECT_EQ(judge_course(pass, second).outcome, RunOutcome::kStopped);
+  EXPECT_EQ(judge_course(pass, second).obstacles_passed, 1);
+  Course textured = pass;
+  textured.scene.sky = Sky::kTextured;
+  EXPECT_EQ(judge_course(textured, unseen).outcome, RunOutcome::kWrongStop);
+  Course room = pass;
+  room.setting = CourseSetting::kRoom;
+  EXPECT_EQ(judge_course(room, unseen).outcome, RunOutcome::kWrongStop);
+  RunFacts touched = unseen;
+  touched.contacts = 3;
+  EXPECT_EQ(judge_course(pass, touched).outcome, RunOutcome::kTouched);
 }
 
 TEST(SweepTest, BadRunRecordsAreNamed) {

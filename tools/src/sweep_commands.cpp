@@ -42,6 +42,7 @@ struct CoursesArgs {
   std::uint64_t seed = 1;
   double blocked_share = sim::CourseDistribution().blocked_share;
   double open_share = sim::CourseDistribution().open_share;
+  std::string open_sky = sim::sky_name(sim::CourseDistribution().open_sky);
   std::string obstacles = "1:3";
 };
 
@@ -65,6 +66,9 @@ int run_courses(const CoursesArgs& a) {
   sim::CourseDistribution d;
   d.blocked_share = a.blocked_share;
   d.open_share = a.open_share;
+  if (a.open_sky != sim::sky_name(sim::Sky::kTextured) && a.open_sky != sim::sky_name(sim::Sky::kPlain))
+    throw InputError("--open-sky = " + a.open_sky + " (expected textured or plain)");
+  d.open_sky = a.open_sky == sim::sky_name(sim::Sky::kPlain) ? sim::Sky::kPlain : sim::Sky::kTextured;
   if (!a.kinds.empty()) {
     d.kinds.clear();
     std::stringstream ss(a.kinds);
@@ -378,6 +382,10 @@ void add_sweep_commands(CLI::App& app) {
         ->capture_default_str();
     sub->add_option("--open-share", a->open_share,
                     "share of courses in the open: no walls, a textured sky (sky: textured)")
+        ->capture_default_str();
+    sub->add_option("--open-sky", a->open_sky,
+                    "the open courses' sky: textured, or plain (nothing beyond to range: a stop "
+                    "saying the map never saw the space there free is right)")
         ->capture_default_str();
     sub->add_option("--kinds", a->kinds,
                     "obstacle kinds, comma-separated: board, two_openings, beam, corridor, block "

@@ -17,6 +17,8 @@
 /// standard_upper: {LARM_SHOULDER_R: 0.2, ...}   # joint: angle [rad]
 /// folded_arms: {LARM_SHOULDER_R: 0.0, ...}
 /// lowest: {waist_drop: 0.24, chest_pitch: 0.85}  # [m], [rad]
+/// steps: {max_step_out: 0.15}  # a sideways step's sole lands at most this much beyond the
+///                              # standard spacing [m] (PlannerOptions::max_step_out_m)
 /// soles: {half_size: [0.10, 0.04, 0.01]}  # the contact bricks, their bottom face at each sole
 ///                                          # frame (optional: the feet's collision boxes) [m]
 /// servo: {kp_leg: 10000, kd_leg: 100, kp_body: 600, kd_body: 12}
@@ -45,6 +47,9 @@ struct RobotConfig {
   std::string neck_pitch_joint, neck_yaw_joint;    //!< empty: none
   std::map<std::string, double> standard_upper, folded_arms;
   double lowest_waist_drop_m = 0, lowest_chest_pitch_rad = 0;
+  /// Sideways steps: the widest a swing sole lands beyond the standard spacing [m]
+  /// (PlannerOptions::max_step_out_m).
+  double max_step_out_m = 0;
   double kp_leg = 0, kd_leg = 0, kp_body = 0, kd_body = 0;  //!< [N m/rad], [N m s/rad]
   /// The physics' ankle stabilizer (sim::PhysicsOptions): [rad/rad], [rad s/rad].
   double stabilizer_gain = 0, stabilizer_damping = 0;

@@ -18,6 +18,9 @@ namespace gridwalk::loco {
 
 /// PlannerOptions::path_slope_columns at most.
 constexpr int kMaxPathSlopeColumns = 20;
+/// A stop reason's words where most of the cells a posture needs at the blocked place are hidden
+/// or never seen rather than seen occupied.
+constexpr const char* kNotSeenFreeWords = "the map has not seen that space free";
 
 struct PlannerOptions {
   double planning_length_m = 1.0;  //!< the walking planning space: up to this far ahead (paper)

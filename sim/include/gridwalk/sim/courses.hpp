@@ -80,8 +80,11 @@ struct CourseDistribution {
   /// The back wall stands this far behind the last obstacle's back face: near or far, even odds.
   double wall_near_m[2] = {3.0, 5.0}, wall_far_m[2] = {10.0, 15.0};
   double blocked_share = 0.2;  //!< courses with one impassable obstacle
-  /// Courses in the open: no walls, the sky a textured panorama (`sky: textured`).
+  /// Courses in the open: no walls, the sky a textured panorama (`sky: textured`), or with
+  /// open_sky plain nothing beyond the obstacles to range (a stop that says the map never saw
+  /// the space there free is then right: see judge_course).
   double open_share = 0.0;
+  Sky open_sky = Sky::kTextured;
   std::vector<ObstacleKind> kinds = all_obstacle_kinds();
   double friction[2] = {0.5, 1.0};
   // Passable obstacles.
