@@ -10,6 +10,8 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <regex>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
@@ -1354,6 +1356,78 @@ TEST_F(CliMapTest, ZeroAndNegativeMapValuesAreNamed) {
   args.insert(args.end(), {"--resume", path("junk.gwm")});
   expect_bad_input(args, {"junk.gwm"});
   expect_bad_input({"space", "--map", path("junk.gwm"), "--min-observations", "0"}, {"junk.gwm"});
+}
+
+// The subcommands (and their own subcommands) a help text lists.
+std::vector<std::string> subcommands_of(const std::string& help) {
+  std::vector<std::string> out;
+  const std::size_t at = help.find("Subcommands:");
+  if (at == std::string::npos) return out;
+  std::istringstream lines(help.substr(at));
+  std::string line;
+  const std::regex row(R"(^  ([a-z][a-z-]*)\s{2,}.*)");
+  std::smatch m;
+  while (std::getline(lines, line))
+    if (std::regex_match(line, m, row)) out.push_back(m[1]);
+  return out;
+}
+
+// docs/cli.md names every command and every option `gridwalk ... --help` lists; every relative
+// link in the README and docs/ resolves.
+TEST_F(CliTest, EveryCommandAndOptionTheHelpListsIsInTheDocsAndEveryLinkResolves) {
+  const fs::path source(GRIDWALK_SOURCE_DIR);
+  const std::string doc = read_file((source / "docs" / "cli.md").string());
+  const std::regex option(R"(--[a-z][a-z0-9-]*)");
+  std::set<std::string> documented;  // every option the page names, whole
+  for (std::sregex_iterator it(doc.begin(), doc.end(), option), end; it != end; ++it)
+    documented.insert(it->str());
+  std::vector<std::string> missing;
+  int commands = 0, options = 0;
+  auto check = [&](const std::vector<std::string>& command) {
+    const Outcome r = run([&] {
+      std::vector<std::string> a = command;
+      a.push_back("--help");
+      return a;
+    }());
+    EXPECT_EQ(r.code, 0) << command.back();
+    std::string name = "gridwalk";
+    for (const std::string& c : command) name += " " + c;
+    ++commands;
+    if (doc.find("`" + name) == std::string::npos) missing.push_back(name);
+    std::set<std::string> seen;
+    for (std::sregex_iterator it(r.out.begin(), r.out.end(), option), end; it != end; ++it) {
+      const std::string o = it->str();
+      if (o == "--help" || !seen.insert(o).second) continue;
+      ++options;
+      if (!documented.count(o)) missing.push_back(name + " " + o);
+    }
+    return r.out;
+  };
+  for (const std::string& sub : subcommands_of(run({"--help"}).out)) {
+    const std::string help = check({sub});
+    for (const std::string& subsub : subcommands_of(help)) check({sub, subsub});
+  }
+  EXPECT_GE(commands, 18);   // 15 commands, bench's three
+  EXPECT_GE(options, 150);  // 193 today
+  EXPECT_TRUE(missing.empty()) << missing.size() << " not in docs/cli.md, the first: "
+                               << (missing.empty() ? "" : missing.front());
+  // Links.
+  std::vector<fs::path> pages = {source / "README.md"};
+  for (const auto& e : fs::directory_iterator(source / "docs"))
+    if (e.path().extension() == ".md") pages.push_back(e.path());
+  const std::regex link(R"(\]\(([^)#\s]+)(#[^)]*)?\))");
+  int links = 0;
+  for (const fs::path& page : pages) {
+    const std::string text = read_file(page.string());
+    for (std::sregex_iterator it(text.begin(), text.end(), link), end; it != end; ++it) {
+      const std::string target = (*it)[1];
+      if (target.rfind("http", 0) == 0) continue;
+      ++links;
+      EXPECT_TRUE(fs::exists(page.parent_path() / target))
+          << page.filename() << " links to " << target << ", which does not exist";
+    }
+  }
+  EXPECT_GE(links, 8);
 }
 
 }  // namespace
