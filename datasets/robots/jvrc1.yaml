@@ -22,8 +22,8 @@ lowest: {waist_drop: 0.24, chest_pitch: 0.2}
 servo: {kp_leg: 10000, kd_leg: 100, kp_body: 600, kd_body: 12}
 # Sideways steps land at most 0.05 m beyond the standard spacing: stepping 0.10 m out
 # (gridwalk walk with six such steps, 0.7 s single and 0.1 s double support) JVRC-1 rolls out over
-# a sole's outer edge in the third step; 0.05 m out it walks them (tilt 7.5 deg). Its soles are
-# 0.08 m wide.
+# a sole's outer edge in the fourth step; 0.05 m out (eight steps) it walks them (tilt 7.5 deg).
+# Its soles are 0.08 m wide.
 steps: {max_step_out: 0.05}
 # The ankle stabilizer damps the trunk's tilt three times as much as the project's robot's: at
 # 0.05 rad s/rad JVRC-1's roll grows step by step (to 4.8 deg in its duck walk, then it rolls out

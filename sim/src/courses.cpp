@@ -634,9 +634,9 @@ CourseSet parse_course_set(const std::string& text, const std::string& source,
     c.scene.sky = c.setting == CourseSetting::kOpen ? Sky::kTextured : Sky::kPlain;
     if (r.has("sky")) {
       const std::string sky = r.text("sky");
-      if (sky != sky_name(Sky::kPlain) && sky != sky_name(Sky::kTextured))
-        throw InputError(r.where("sky") + " = " + sky + " (expected plain or textured)");
-      c.scene.sky = sky == sky_name(Sky::kTextured) ? Sky::kTextured : Sky::kPlain;
+      const std::optional<Sky> s = sky_from_name(sky);
+      if (!s) throw InputError(r.where("sky") + " = " + sky + " (expected plain or textured)");
+      c.scene.sky = *s;
     }
     c.map_end_m = r.number("map_end_m");
     c.map_width_m = r.number("map_width_m");

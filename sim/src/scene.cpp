@@ -81,6 +81,12 @@ void require(bool ok, const std::string& where, const std::string& key, double v
 
 const char* sky_name(Sky s) { return s == Sky::kTextured ? "textured" : "plain"; }
 
+std::optional<Sky> sky_from_name(const std::string& name) {
+  for (const Sky s : {Sky::kPlain, Sky::kTextured})
+    if (name == sky_name(s)) return s;
+  return std::nullopt;
+}
+
 double Box::surface_distance(const Eigen::Vector3d& p) const {
   if (contains(p)) {
     const Eigen::Vector3d to_min = p - min, to_max = max - p;
@@ -177,13 +183,9 @@ Scene scene_of(const YAML::Node& root, const std::string& source) {
   Scene scene;
   if (const YAML::Node sky = root["sky"]) {
     const std::string name = sky.IsScalar() ? sky.as<std::string>() : std::string("(not a word)");
-    if (name == sky_name(Sky::kPlain)) {
-      scene.sky = Sky::kPlain;
-    } else if (name == sky_name(Sky::kTextured)) {
-      scene.sky = Sky::kTextured;
-    } else {
-      throw InputError("scene " + source + ".sky = " + name + " (expected plain or textured)");
-    }
+    const std::optional<Sky> s = sky_from_name(name);
+    if (!s) throw InputError("scene " + source + ".sky = " + name + " (expected plain or textured)");
+    scene.sky = *s;
   }
   if (root["floor"]) {
     try {

@@ -66,9 +66,9 @@ int run_courses(const CoursesArgs& a) {
   sim::CourseDistribution d;
   d.blocked_share = a.blocked_share;
   d.open_share = a.open_share;
-  if (a.open_sky != sim::sky_name(sim::Sky::kTextured) && a.open_sky != sim::sky_name(sim::Sky::kPlain))
-    throw InputError("--open-sky = " + a.open_sky + " (expected textured or plain)");
-  d.open_sky = a.open_sky == sim::sky_name(sim::Sky::kPlain) ? sim::Sky::kPlain : sim::Sky::kTextured;
+  const std::optional<sim::Sky> sky = sim::sky_from_name(a.open_sky);
+  if (!sky) throw InputError("--open-sky = " + a.open_sky + " (expected textured or plain)");
+  d.open_sky = *sky;
   if (!a.kinds.empty()) {
     d.kinds.clear();
     std::stringstream ss(a.kinds);

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,8 @@ enum class Sky {
   kTextured,  //!< a textured panorama at infinity (disparity 0): outdoors, or a large hall
 };
 const char* sky_name(Sky s);
+/// The sky named `name` ("plain" or "textured"); none for any other word.
+std::optional<Sky> sky_from_name(const std::string& name);
 
 struct Scene {
   std::vector<Box> boxes;
