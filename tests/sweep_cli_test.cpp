@@ -122,6 +122,28 @@ TEST_F(SweepCliTest, CoursesWritesTheSetItsScenesAndExpectations) {
                            "--map-end", "14", "--out", path("never"), "--dry-run"});
   EXPECT_EQ(dry.code, 0) << dry.err;
   EXPECT_FALSE(fs::exists(path("never")));
+  const json boxed = json::parse(dry.out);
+  EXPECT_EQ(boxed["map_layout"], "dense");
+  EXPECT_EQ(boxed["goal_rule"], "the map's far end");
+  EXPECT_GT(boxed["goal_x_m"].get<double>(), 13.0);
+  // No box: a map that grows, the goal past the last obstacle it shows (none yet).
+  const Outcome grows = run({"simulate", "--scene", path("set/course_017.yaml"), "--out",
+                             path("never"), "--dry-run"});
+  ASSERT_EQ(grows.code, 0) << grows.err;
+  const json g = json::parse(grows.out);
+  EXPECT_EQ(g["map_layout"], "sparse");
+  EXPECT_EQ(g["goal_rule"], "past the last obstacle seen");
+  EXPECT_TRUE(g["goal_x_m"].is_null());
+  // The paper's gates keep the paper's box; a sparse map within a box is asked for by name.
+  EXPECT_EQ(json::parse(run({"simulate", "--out", path("never"), "--dry-run"}).out)["map_layout"],
+            "dense");
+  const json sb = json::parse(run({"simulate", "--scene", path("set/course_017.yaml"),
+                                   "--map-end", "14", "--map-layout", "sparse", "--out",
+                                   path("never"), "--dry-run"})
+                                  .out);
+  EXPECT_EQ(sb["map_layout"], "sparse");
+  EXPECT_EQ(sb["goal_rule"], "the map's far end");
+  EXPECT_FALSE(fs::exists(path("never")));
 }
 
 TEST_F(SweepCliTest, BadCoursesAndSweepInputsAreNamed) {
@@ -138,6 +160,9 @@ TEST_F(SweepCliTest, BadCoursesAndSweepInputsAreNamed) {
              path("a"));
   expect_bad({"sweep", "--courses", path("none"), "--out", path("o")}, {"no courses.json"},
              path("o"));
+  expect_bad({"simulate", "--out", path("o"), "--map-layout", "octree"},
+             {"--map-layout = octree (auto, dense or sparse)"}, path("o"));
+  expect_bad({"simulate", "--out", path("o"), "--map-width", "0"}, {"--map-width = 0"}, path("o"));
   ASSERT_EQ(run({"courses", "--out", path("set"), "--count", "2"}).code, 0);
   expect_bad({"sweep", "--courses", path("set"), "--out", path("o"), "--jobs", "0"},
              {"--jobs = 0"}, path("o"));

@@ -702,3 +702,14 @@ StepLevels StepPlanner::step_levels(const std::vector<PathStation>& st, double X
 }
 
 }  // namespace gridwalk::loco
+
+namespace gridwalk::loco {
+
+void StepPlanner::set_goal(double x_m, double y_m) {
+  if (!std::isfinite(x_m) || !std::isfinite(y_m))
+    throw InputError("goal = " + format_number(x_m) + ", " + format_number(y_m) + " (finite, m)");
+  options_.goal_x_m = x_m;
+  options_.goal_y_m = y_m;
+}
+
+}  // namespace gridwalk::loco

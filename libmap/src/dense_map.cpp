@@ -103,6 +103,47 @@ void DenseGridMap::integrate(const DepthFrame& frame) {
   ++frames_;
 }
 
+DenseGridMap DenseGridMap::window(const GridMap& map, const GridSpec& box) {
+  DenseGridMap out(box, map.options());
+  out.frames_ = map.frames();
+  const GridSpec src = map.bounds();
+  const double res = map.resolution();
+  Eigen::Vector3i shift;  // a key of the map's bounds less the window's key of the same cell
+  for (int a = 0; a < 3; ++a) {
+    const double d = (src.origin[a] - box.origin[a]) / res;
+    shift[a] = static_cast<int>(std::lround(d));
+    if (std::abs(box.resolution - res) > 1e-12 * res || std::abs(d - shift[a]) > 1e-6)
+      throw InputError("map window " + box.describe() + " at [" + format_number(box.origin.x()) +
+                       ", " + format_number(box.origin.y()) + ", " +
+                       format_number(box.origin.z()) + "]: not on the map's lattice (" +
+                       format_number(res) + " m cells)");
+  }
+  const Eigen::Vector3i n = box.size;
+  map.for_each_block([&](const CellBlockView& b) {
+    // The block's cells in the window's keys, clipped to it.
+    Eigen::Vector3i lo, hi;
+    const int first[3] = {b.first.i, b.first.j, b.first.k};
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::max(0, first[a] + shift[a]);
+      hi[a] = std::min(n[a], first[a] + shift[a] + b.size[a]);
+      if (lo[a] >= hi[a]) return;
+    }
+    for (int k = lo.z(); k < hi.z(); ++k) {
+      for (int j = lo.y(); j < hi.y(); ++j) {
+        const CellKey from{lo.x() - shift.x(), j - shift.y(), k - shift.z()};
+        const std::uint32_t* row = &b.cells[(from.i - b.first.i) +
+                                            static_cast<std::int64_t>(b.size.x()) *
+                                                ((from.j - b.first.j) +
+                                                 static_cast<std::int64_t>(b.size.y()) *
+                                                     (from.k - b.first.k))];
+        std::copy(row, row + (hi.x() - lo.x()),
+                  out.cells_.begin() + out.spec_.index(CellKey{lo.x(), j, k}));
+      }
+    }
+  });
+  return out;
+}
+
 bool DenseGridMap::find_block(const CellKey& k, CellBlockView* out) const {
   if (k.i < 0 || k.j < 0 || k.k < 0 || k.i >= spec_.size.x() || k.j >= spec_.size.y() ||
       k.k >= spec_.size.z())

@@ -117,6 +117,52 @@ TEST(SparseMapTest, LabelsAndCountsEqualTheDenseMapCellForCell) {
   }
 }
 
+// A window of either layout over a box is the dense map of that box, cell for cell: the dense map
+// of the same views over a box that reaches beyond what the views stored (OutOfView there), and
+// a window of the dense map over a part of it.
+TEST(SparseMapTest, AWindowOverABoxIsTheDenseMapOfThatBox) {
+  MapOptions o;
+  o.band_near_m = 1.0;
+  o.band_far_m = 5.0;
+  SparseGridMap sparse(0.05, o);
+  const GridSpec g =
+      GridSpec::from_bounds(Eigen::Vector3d(-1.0, -3.0, -0.5), Eigen::Vector3d(9.0, 2.0, 2.5), 0.05);
+  DenseGridMap dense(g, o);
+  for (const DepthFrame& f : frames_around(8, 11)) {
+    sparse.integrate(f);
+    dense.integrate(f);
+  }
+  const DenseGridMap w = DenseGridMap::window(sparse, g);
+  EXPECT_EQ(w.spec().size, g.size);
+  EXPECT_EQ(w.frames(), 8);
+  EXPECT_EQ(w.raw(), dense.raw());
+  ASSERT_GT(w.stats().occupied, 1000);
+  // Cells of the box the sparse map never stored are OutOfView, as in the dense map.
+  EXPECT_GT(w.stats().out_of_view, 0);
+  EXPECT_EQ(w.stats().out_of_view, dense.stats().out_of_view);
+  // A part of the dense map, its cells checked one by one against the whole.
+  const GridSpec part =
+      GridSpec::from_bounds(Eigen::Vector3d(2.0, -1.0, 0.0), Eigen::Vector3d(4.0, 1.5, 1.0), 0.05);
+  const DenseGridMap p = DenseGridMap::window(dense, part);
+  std::int64_t differ = 0;
+  for (std::int64_t i = 0; i < part.cell_count(); ++i) {
+    CellKey k;
+    ASSERT_TRUE(g.key_of(part.center(i), &k));
+    differ += p.raw()[static_cast<std::size_t>(i)] != dense.raw()[static_cast<std::size_t>(g.index(k))];
+  }
+  EXPECT_EQ(differ, 0);
+  EXPECT_GT(p.stats().observed, 100);
+  // A box off the lattice is refused, named.
+  GridSpec off = part;
+  off.origin.x() += 0.01;
+  try {
+    (void)DenseGridMap::window(sparse, off);
+    ADD_FAILURE() << "an off-lattice window was taken";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("not on the map's lattice"), std::string::npos) << e.what();
+  }
+}
+
 TEST(SparseMapTest, MemoryOnlyWhereViewsUpdatedCells) {
   // A camera walking 10 m along x, then turning left and 10 m along y: a box around the path
   // is 11 x 14 m; the map stores only the blocks that some view labelled.

@@ -253,6 +253,13 @@ nlohmann::json walk_summary(const sim::WalkResult& r, const sim::PhysicsOptions&
           {"saturated_joints", saturated}};
 }
 
+// A bound of the map, or null where it has none (a growing map).
+namespace {
+nlohmann::json finite_or_null(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+}
+}  // namespace
+
 nlohmann::json gate_summary(const sim::GateSimResult& r, const sim::GateSimOptions& o,
                             double goal_x_m, double goal_y_m, const std::string& scene_label) {
   const double total = r.wall_time_s > 0 ? r.wall_time_s : 1;
@@ -277,7 +284,11 @@ nlohmann::json gate_summary(const sim::GateSimResult& r, const sim::GateSimOptio
           {"goal_reached", r.goal_reached},
           {"goal_x_m", goal_x_m},
           {"goal_y_m", goal_y_m},
-          {"map_width_m", o.map_max.y() - o.map_min.y()},
+          {"goal_rule", r.goal_rule},
+          {"map_layout", map::map_layout_name(o.map_layout)},
+          {"map_width_m", finite_or_null(o.map_max.y() - o.map_min.y())},
+          {"map_end_m", finite_or_null(o.map_max.x())},
+          {"prior_free_x_m", r.prior_free_x_m},
           {"fell", r.fell},
           {"fall_reason", r.fall_reason},
           {"scene_contacts", r.scene_contacts},

@@ -58,7 +58,8 @@ PoseSource parse_pose_source(const std::string& name) {
   throw InputError("pose source = " + name + " (expected estimated, odometry or truth)");
 }
 
-loco::FreeSpaceGrid free_space_of(const map::DenseGridMap& m, int min_observations, int fill_gaps) {
+loco::FreeSpaceGrid free_space_of(const map::DenseGridMap& m, int min_observations, int fill_gaps,
+                                  double unseen_free_below_x) {
   loco::FreeSpaceGrid out;
   loco::FreeSpaceGrid* g = &out;
   const map::GridSpec& spec = m.spec();
@@ -67,6 +68,14 @@ loco::FreeSpaceGrid free_space_of(const map::DenseGridMap& m, int min_observatio
   g->resolution = spec.resolution;
   g->prior_free_below_x = spec.min_corner().x();
   const std::int64_t n = spec.cell_count();
+  // The cells along x nearer than unseen_free_below_x (their far faces at it or before).
+  const std::int64_t prior_columns =
+      unseen_free_below_x > spec.min_corner().x()
+          ? std::min<std::int64_t>(
+                spec.size.x(),
+                static_cast<std::int64_t>(std::floor(
+                    (unseen_free_below_x - spec.min_corner().x()) / spec.resolution + 1e-9)))
+          : 0;
   g->free.assign(static_cast<std::size_t>(n), 0);
   g->evidence.assign(static_cast<std::size_t>(n),
                      static_cast<std::uint8_t>(loco::CellEvidence::kUnseen));
@@ -74,6 +83,12 @@ loco::FreeSpaceGrid free_space_of(const map::DenseGridMap& m, int min_observatio
     const map::CellState st = m.state(i);
     std::uint8_t& ev = g->evidence[static_cast<std::size_t>(i)];
     if (st == map::CellState::kHidden) ev = static_cast<std::uint8_t>(loco::CellEvidence::kHidden);
+    if (prior_columns > 0 && i % spec.size.x() < prior_columns &&
+        (st == map::CellState::kOutOfView || st == map::CellState::kUnknown)) {
+      g->free[static_cast<std::size_t>(i)] = 1;
+      ev = static_cast<std::uint8_t>(loco::CellEvidence::kFree);
+      continue;
+    }
     if (st != map::CellState::kObserved) continue;
     ev = static_cast<std::uint8_t>(loco::CellEvidence::kOccupied);
     if (static_cast<int>(m.cnt_o(i) + m.cnt_v(i)) < min_observations) continue;
@@ -131,10 +146,19 @@ loco::FreeSpaceGrid free_space_of(const map::DenseGridMap& m, int min_observatio
 void GateSimOptions::validate() const {
   FieldErrors e;
   for (int a = 0; a < 3; ++a) {
-    if (!(map_max[a] > map_min[a]) || !std::isfinite(map_max[a]) || !std::isfinite(map_min[a]))
+    // A growing map may be unbounded across and along the way, not in height.
+    const bool unbounded_ok = map_layout == map::MapLayout::kSparse && a < 2;
+    const bool finite = std::isfinite(map_max[a]) && std::isfinite(map_min[a]);
+    if (!(map_max[a] > map_min[a]) || std::isnan(map_max[a]) || std::isnan(map_min[a]) ||
+        (!finite && !unbounded_ok) || map_min[a] == HUGE_VAL || map_max[a] == -HUGE_VAL)
       e.add(std::string("map-end ") + "xyz"[a], format_number(map_max[a]),
-            "> the map's near end " + format_number(map_min[a]));
+            "> the map's near end " + format_number(map_min[a]) +
+                (unbounded_ok ? "" : ", both finite (only a sparse map's x and y may be unbounded)"));
   }
+  if (!(goal_corridor_m >= 0 && goal_corridor_m <= 10))
+    e.add("goal-corridor", format_number(goal_corridor_m), "0 to 10 m");
+  if (!(goal_past_m >= 0 && goal_past_m <= 10))
+    e.add("goal-past", format_number(goal_past_m), "0 to 10 m");
   if (!(resolution_m > 0)) e.add("resolution", format_number(resolution_m), "> 0");
   if (min_observations < 1) e.add("min-observations", std::to_string(min_observations), ">= 1");
   if (!(stand_before_s >= pattern.preview.dt))
@@ -237,6 +261,8 @@ struct GateSimulation::Impl {
     if (o.gaze.max_rad > 0) gaze_planner.emplace(*generator, o.planner);
   }
   std::optional<map::MapBuilder> map;
+  std::string goal_rule;  // GateSimResult::goal_rule
+  bool goal_follows_map() const { return goal_rule == "past the last obstacle seen"; }
   std::optional<Renderer> renderer;
   std::optional<map::StereoDepth> stereo;
   class Loop;  // GateSimulation::run
@@ -267,12 +293,17 @@ GateSimulation::GateSimulation(const Scene& scene, const GateSimOptions& options
   // of the two planners' (the head turned).
   double front = m.planner->front();
   if (m.gaze_planner) front = std::max(front, m.gaze_planner->front());
-  const double goal_x_max = options.map_max.x() - front - m.o.planner.safe_distance_m - 0.05;
+  const bool far_end = std::isfinite(options.map_max.x());
+  const double goal_x_max = far_end ? options.map_max.x() - front - m.o.planner.safe_distance_m -
+                                          0.05
+                                    : std::numeric_limits<double>::infinity();
   FieldErrors goal_errors;
-  if (m.o.planner.goal_x_m < 0 || m.o.planner.goal_x_m >= 1e9) {
+  const bool no_goal = m.o.planner.goal_x_m < 0 || m.o.planner.goal_x_m >= 1e9;
+  m.goal_rule = !no_goal ? "given" : far_end ? "the map's far end" : "past the last obstacle seen";
+  if (no_goal && far_end) {
     m.o.planner.goal_x_m = goal_x_max;
     m.make_planners();
-  } else if (!(m.o.planner.goal_x_m > 0 && m.o.planner.goal_x_m <= goal_x_max + 1e-9)) {
+  } else if (!no_goal && !(m.o.planner.goal_x_m > 0 && m.o.planner.goal_x_m <= goal_x_max + 1e-9)) {
     goal_errors.add("goal x", format_number(m.o.planner.goal_x_m),
                     "in (0, " + format_number(round_down_to_cm(goal_x_max)) +
                         "] m: the map's far end less the robot's front and the safe distance");
@@ -282,15 +313,22 @@ GateSimulation::GateSimulation(const Scene& scene, const GateSimOptions& options
                     "inside the map's width (" + format_number(options.map_min.y()) + " to " +
                         format_number(options.map_max.y()) + " m)");
   goal_errors.throw_if_any("bad gate simulation options");
-  const map::GridSpec spec =
-      map::GridSpec::from_bounds(options.map_min, options.map_max, options.resolution_m);
-  spec.validate(200'000'000);
-  map::MapBuilderOptions mb;  // the paper's fixed box
+  map::MapBuilderOptions mb;
   mb.resolution_m = options.resolution_m;
   mb.map = options.map;
-  mb.fixed_grid = true;
-  mb.grid_min = options.map_min;
-  mb.grid_max = options.map_max;
+  if (options.map_layout == map::MapLayout::kDense) {  // the paper's fixed box
+    const map::GridSpec spec =
+        map::GridSpec::from_bounds(options.map_min, options.map_max, options.resolution_m);
+    spec.validate(200'000'000);
+    mb.fixed_grid = true;
+    mb.grid_min = options.map_min;
+    mb.grid_max = options.map_max;
+  } else {  // cells stored where views reach, within the bounds given
+    for (int a = 0; a < 3; ++a) {
+      mb.sparse.clip_min[a] = std::max(options.map_min[a], -1e9);
+      mb.sparse.clip_max[a] = std::min(options.map_max[a], 1e9);
+    }
+  }
   m.map.emplace(mb);
   m.renderer.emplace(scene, options.camera, options.render);
   m.stereo.emplace(options.camera.calibration(), options.stereo);
@@ -299,7 +337,8 @@ GateSimulation::GateSimulation(const Scene& scene, const GateSimOptions& options
 
 GateSimulation::~GateSimulation() = default;
 
-const map::DenseGridMap& GateSimulation::map() const { return *impl_->map->dense(); }
+const map::GridMap& GateSimulation::map() const { return impl_->map->map(); }
+bool GateSimulation::goal_follows_map() const { return impl_->goal_follows_map(); }
 const loco::StepPlanner& GateSimulation::planner() const { return *impl_->planner; }
 
 // --- the loop ----------------------------------------------------------------------------------
@@ -550,6 +589,14 @@ class GateSimulation::Impl::Loop {
   // Estimate: the soles (and posture) the plan starts from at sample k, and the planar motion
   // from the pattern's frame to where the robot thinks it is.
   void plan_start(std::size_t k, Eigen::Vector3d* to_world);
+  // Perceive: the part of the map the movable space and the gaze read (the map itself where it
+  // is the fixed box; else a window of it within the bounds, as far as it holds cells).
+  const map::DenseGridMap& seen();
+  // The goal, where it follows the map: past the last obstacle the map shows.
+  void follow_goal();
+  // Where the first views reach the floor along the way: the space nearer, which no view of a
+  // robot walking on will range, is free a priori where it was never seen.
+  void first_reach(const map::DenseGridMap& seen);
   // Look: the gaze for the steps planned now.
   double look() const;
   // Plan: from state_ with the gaze; the planner used (the turned head's where it turns).
@@ -584,6 +631,11 @@ class GateSimulation::Impl::Loop {
   double T_ = 0;  // where the next plan continues the pattern
   std::uint64_t decision_ = 0;
   loco::FreeSpaceGrid free_;
+  std::optional<map::DenseGridMap> window_;  // seen(), for a growing map
+  double near_x_ = 0;                        // the window's near end: free a priori before it
+  // Never-seen cells nearer than this are free a priori (a growing map: first_reach).
+  double unseen_free_x_ = -std::numeric_limits<double>::infinity();
+  GoalRule goal_rule_;
   std::map<long, SpaceRecord> space_;  // by slice
   map::GazeQuery gaze_query_;
   double walked_gaze_ = 0;  // the last steps walked turn the head so (at their end)
@@ -616,6 +668,60 @@ void GateSimulation::Impl::Loop::plan_start(std::size_t k, Eigen::Vector3d* to_w
   state_.right = apply_planar(*to_world, pattern_soles[1]);
 }
 
+const map::DenseGridMap& GateSimulation::Impl::Loop::seen() {
+  if (const map::DenseGridMap* dense = m_.map->dense()) return *dense;
+  // Within the bounds given; along an unbounded axis, as far as the map holds cells (the near
+  // end along x: near_x_).
+  const map::GridMap& m = m_.map->map();
+  const map::GridSpec b = m.bounds();
+  Eigen::Vector3d lo = o_.map_min, hi = o_.map_max;
+  lo.x() = near_x_;
+  // Without a near end, from a metre behind the robot (the plans and the gaze look ahead; what
+  // lies further behind counts as free, as before a box's near end).
+  if (!std::isfinite(o_.map_min.x()))
+    lo.x() = std::max(near_x_, 0.5 * (state_.left.x() + state_.right.x()) - 1.0);
+  if (!std::isfinite(o_.map_max.x())) hi.x() = b.max_corner().x();
+  hi.x() = std::max(hi.x(), lo.x() + m.resolution());
+  // Unbounded across: as wide as the map holds cells (where the views reached).
+  if (!std::isfinite(o_.map_min.y())) lo.y() = b.min_corner().y();
+  if (!std::isfinite(o_.map_max.y())) hi.y() = b.max_corner().y();
+  hi.y() = std::max(hi.y(), lo.y() + m.resolution());
+  window_.emplace(map::DenseGridMap::window(m, map::GridSpec::from_bounds(lo, hi, m.resolution())));
+  return *window_;
+}
+
+void GateSimulation::Impl::Loop::first_reach(const map::DenseGridMap& seen) {
+  // The nearest cell seen (free or occupied) at the floor's clearance within the robot's half
+  // width of where it stands.
+  const map::GridSpec& g = seen.spec();
+  const double y0 = 0.5 * (state_.left.y() + state_.right.y());
+  const double half = 0.5 * m_.planner->level(0, 0).width;
+  map::CellKey lo, hi;
+  const double z = o_.planner.space.floor_clearance_m + 0.5 * g.resolution;
+  const bool inside = g.key_of(Eigen::Vector3d(g.origin.x(), y0 - half, z), &lo) &&
+                      g.key_of(Eigen::Vector3d(g.origin.x(), y0 + half, z), &hi);
+  double reach = 0.5 * (state_.left.x() + state_.right.x()) + o_.map.band_far_m;
+  for (int i = 0; inside && i < g.size.x(); ++i) {
+    bool seen_here = false;
+    for (int j = lo.j; j <= hi.j && !seen_here; ++j)
+      seen_here = seen.state(g.index(map::CellKey{i, j, lo.k})) == map::CellState::kObserved;
+    if (seen_here) {
+      reach = g.center(map::CellKey{i, 0, 0}).x() - 0.5 * g.resolution;
+      break;
+    }
+  }
+  unseen_free_x_ = reach;
+}
+
+void GateSimulation::Impl::Loop::follow_goal() {
+  if (!m_.goal_follows_map()) return;
+  const double y = m_.planner->options().goal_y_m;
+  const double x = goal_past_obstacles(free_, y, goal_rule_);
+  m_.planner->set_goal(x, y);
+  if (m_.gaze_planner) m_.gaze_planner->set_goal(x, y);
+  monitor_->set_goal(x, y);
+}
+
 double GateSimulation::Impl::Loop::look() const {
   // Toward the first place not seen free on the optimistic route to the goal, where the plan
   // starts upright enough; from where the last steps left the head, step by step.
@@ -627,8 +733,8 @@ double GateSimulation::Impl::Loop::look() const {
     q.heading_rad = std::atan2(std::sin(state_.left.z()) + std::sin(state_.right.z()),
                                std::cos(state_.left.z()) + std::cos(state_.right.z()));
     q.start = 0.5 * (state_.left.head<2>() + state_.right.head<2>());
-    q.goal = Eigen::Vector2d(o_.planner.goal_x_m, o_.planner.goal_y_m);
-    gaze = map::choose_gaze(*m_.map->dense(), q).yaw_rad;
+    q.goal = Eigen::Vector2d(m_.planner->options().goal_x_m, m_.planner->options().goal_y_m);
+    gaze = map::choose_gaze(window_ ? *window_ : *m_.map->dense(), q).yaw_rad;
   }
   return limit_gaze(gaze, walked_gaze_, o_.gaze_step_rad);
 }
@@ -786,6 +892,10 @@ void GateSimulation::Impl::Loop::finish() {
   r_.sim_time_s = r_.physics.sim_time_s;
   for (const auto& kv : space_) r_.space.push_back(kv.second);
   r_.wall_time_s = now_s() - wall0_;
+  r_.goal_x_m = m_.planner->options().goal_x_m;
+  r_.goal_y_m = m_.planner->options().goal_y_m;
+  r_.goal_rule = m_.goal_rule;
+  r_.prior_free_x_m = std::isfinite(unseen_free_x_) ? unseen_free_x_ : o_.map_min.x();
   if (!r_.stopped && !r_.goal_reached && !r_.fell) {
     r_.stopped = true;
     r_.stop_reason = "the simulated time limit of " + format_number(o_.max_time_s) + " s";
@@ -811,15 +921,31 @@ GateSimResult GateSimulation::Impl::Loop::run() {
   state_.left = start.left_start;
   state_.right = start.right_start;
   T_ = o_.stand_before_s;
-  monitor_.emplace(o_.min_progress_m, o_.planner.goal_x_m, o_.planner.goal_y_m,
+  monitor_.emplace(o_.min_progress_m, m_.planner->options().goal_x_m, o_.planner.goal_y_m,
                    o_.planner.goal_tolerance_m,
                    0.5 * (start.left_start.y() + start.right_start.y()));
   holds_.emplace(o_.max_hold_plans);
   gaze_query_ = gaze_query_of(o_, *m_.model, *m_.planner);
+  // A growing map's window begins behind the robot; what lies before the first views' reach
+  // along the floor is free a priori (first_reach). A box's near end is its own.
+  const double x_start = 0.5 * (start.left_start.x() + start.right_start.x());
+  near_x_ = std::isfinite(o_.map_min.x()) ? o_.map_min.x() : x_start + m_.planner->back() - 0.1;
+  goal_rule_.half_width_m = 0.5 * m_.planner->level(0, 0).width + o_.goal_corridor_m;
+  goal_rule_.z_low_m = o_.planner.space.floor_clearance_m;
+  goal_rule_.z_high_m = o_.map_max.z();
+  goal_rule_.rear_m = -m_.planner->back();
+  goal_rule_.past_m = o_.goal_past_m;
+  goal_rule_.min_x_m = x_start + o_.map.band_far_m;
+  if (m_.goal_follows_map()) {
+    m_.planner->set_goal(goal_rule_.min_x_m, o_.planner.goal_y_m);
+    if (m_.gaze_planner) m_.gaze_planner->set_goal(goal_rule_.min_x_m, o_.planner.goal_y_m);
+  }
   for (decision_ = 0;; ++decision_) {
     perception_->see_now(*physics_, camera_);  // see
     const double t3 = now_s();
-    free_ = free_space_of(*m_.map->dense(), o_.min_observations, o_.fill_gaps);
+    if (decision_ == 0 && !std::isfinite(o_.map_min.x())) first_reach(seen());
+    free_ = free_space_of(seen(), o_.min_observations, o_.fill_gaps, unseen_free_x_);
+    follow_goal();
     // The first plan continues from the start, so that the standing before the first step is
     // the preview of it; later ones from T.
     const std::size_t k = decision_ == 0 ? 0 : sample_at(T_);

@@ -72,4 +72,36 @@ double limit_gaze(double wanted_rad, double walked_rad, double step_rad) {
   return std::abs(g) < 1e-9 ? 0.0 : g;
 }
 
+double goal_past_obstacles(const loco::FreeSpaceGrid& g, double goal_y_m, const GoalRule& rule,
+                           double* last_obstacle_x) {
+  double last = -std::numeric_limits<double>::infinity();
+  if (g.evidence.size() == g.free.size()) {
+    const double r = g.resolution;
+    auto cell = [&](double v, int a) { return static_cast<int>(std::lround((v - g.origin[a]) / r)); };
+    const int j0 = std::max(0, cell(goal_y_m - rule.half_width_m, 1));
+    const int j1 = std::min(g.size.y() - 1, cell(goal_y_m + rule.half_width_m, 1));
+    const int k0 = std::max(0, cell(rule.z_low_m, 2));
+    const int k1 = std::min(g.size.z() - 1, cell(rule.z_high_m, 2));
+    const auto occupied = static_cast<std::uint8_t>(loco::CellEvidence::kOccupied);
+    const auto hidden = static_cast<std::uint8_t>(loco::CellEvidence::kHidden);
+    for (int k = k0; k <= k1; ++k) {
+      for (int j = j0; j <= j1; ++j) {
+        const std::size_t row = static_cast<std::size_t>(g.size.x()) *
+                                (static_cast<std::size_t>(j) + static_cast<std::size_t>(g.size.y()) * k);
+        for (int i = g.size.x() - 1; i >= 0; --i) {
+          const double x_far = g.origin.x() + (i + 0.5) * r;
+          if (x_far <= last) break;
+          const std::uint8_t e = g.evidence[row + static_cast<std::size_t>(i)];
+          if (e == occupied || e == hidden) {
+            last = x_far;
+            break;
+          }
+        }
+      }
+    }
+  }
+  if (last_obstacle_x) *last_obstacle_x = last;
+  return std::max(rule.min_x_m, last + rule.rear_m + rule.past_m);
+}
+
 }  // namespace gridwalk::sim

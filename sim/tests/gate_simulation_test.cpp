@@ -463,7 +463,7 @@ TEST(GateSimulationTest, TheSameInputsGiveBitIdenticalMapsAndTrajectoriesOnAnyTh
     o.map.threads = 1 + run;
     GateSimulation sim(scene, o);
     const GateSimResult r = sim.run();
-    cells[run] = sim.map().raw();
+    cells[run] = dynamic_cast<const map::DenseGridMap&>(sim.map()).raw();
     trace[run] = r.physics.trace;
   }
   ASSERT_EQ(cells[0].size(), cells[1].size());
@@ -494,6 +494,7 @@ Box box(double x0, double y0, double z0, double x1, double y1, double z1) {
 
 Gate board(double x, std::vector<Opening> openings) {
   Gate g;
+  g.openings.clear();  // (GCC 12 warns, wrongly, of the default opening otherwise)
   g.x = x;
   g.board_width = 3.0;
   g.openings = std::move(openings);
@@ -556,6 +557,65 @@ double y_at_x(const GateSimResult& r, double x) {
       y = s.y;
     }
   return y;
+}
+
+// A sparse map within the dense one's box gives the same walk, bit for bit: the same steps and
+// the same physics trace (the planner reads the dense window of the sparse map's cells).
+TEST(GrowingMapTest, ASparseMapInsideTheBoxWalksBitForBitAsTheDenseOne) {
+  const Scene scene = one_gate(1.0, 1.2, 0.3);
+  GateSimOptions o = short_walk();
+  o.max_time_s = 10;
+  GateSimResult r[2];
+  for (int run = 0; run < 2; ++run) {
+    o.map_layout = run == 0 ? map::MapLayout::kDense : map::MapLayout::kSparse;
+    GateSimulation sim(scene, o);
+    r[run] = sim.run();
+    EXPECT_EQ(sim.map().layout(), o.map_layout);
+  }
+  ASSERT_GT(r[0].steps.size(), 8u);
+  ASSERT_EQ(r[0].steps.size(), r[1].steps.size());
+  for (std::size_t i = 0; i < r[0].steps.size(); ++i) {
+    EXPECT_EQ(r[0].steps[i].x, r[1].steps[i].x) << i;
+    EXPECT_EQ(r[0].steps[i].y, r[1].steps[i].y) << i;
+    EXPECT_EQ(r[0].steps[i].duck, r[1].steps[i].duck) << i;
+  }
+  ASSERT_EQ(r[0].physics.trace.size(), r[1].physics.trace.size());
+  EXPECT_EQ(r[0].physics.trace.back().base, r[1].physics.trace.back().base);
+  EXPECT_EQ(r[0].goal_rule, "the map's far end");
+  EXPECT_EQ(r[1].goal_x_m, r[0].goal_x_m);
+}
+
+// No map box: three boards, the last 12.5 m ahead, past the paper's box (its far end 12 m), and a
+// wall far behind. The map grows with what the views reach, the robot passes all three, and the
+// walk ends past the last (the goal followed the map: 4 m ahead at the start, past each board as
+// it came into view).
+TEST(GrowingMapTest, NoMapBoxThreeBoardsToPastTwelveMetresAndTheWalkEndsPastTheLast) {
+  Scene s;
+  const double xs[3] = {4.0, 8.0, 12.5}, ys[3] = {0.3, -0.3, 0.0};
+  for (int k = 0; k < 3; ++k) s.gates.push_back(board(xs[k], {Opening{1.0, 1.6, ys[k], 0.0}}));
+  s.boxes.push_back(box(21.0, -4.0, 0.0, 21.2, 4.0, 3.0));
+  GateSimOptions o;
+  o.map_layout = map::MapLayout::kSparse;
+  o.map_min.x() = o.map_min.y() = -std::numeric_limits<double>::infinity();
+  o.map_max.x() = o.map_max.y() = std::numeric_limits<double>::infinity();
+  o.max_time_s = 90;
+  GateSimulation sim(s, o);
+  const GateSimResult r = sim.run();
+  std::printf("  goal %.3f (%s), reached %d, stop '%s', final rear x %.3f, clearance %.3f\n",
+              r.goal_x_m, r.goal_rule.c_str(), r.goal_reached, r.stop_reason.c_str(),
+              r.final_rear_x_m, r.min_clearance_m);
+  expect_passed(r, 3);
+  EXPECT_EQ(r.goal_rule, "past the last obstacle seen");
+  EXPECT_NEAR(y_at_x(r, 8.0), -0.3, 0.2);  // through the second board's opening
+  // The goal: past the last board's far face (12.55 m) by the rear and 0.3 m, and past what
+  // the map holds hidden behind it in the corridor (never seen from in front, within the depth
+  // band's reach beyond it); the wall at 21 m not yet in view.
+  const double rear = -sim.planner().back();
+  EXPECT_GT(r.goal_x_m, 12.55 + rear + 0.3 - 0.02);
+  EXPECT_LT(r.goal_x_m, 12.55 + o.map.band_far_m + rear + 0.3);
+  EXPECT_GT(r.final_rear_x_m, 12.55);
+  EXPECT_EQ(sim.map().layout(), map::MapLayout::kSparse);
+  EXPECT_GT(sim.map().bounds().max_corner().x(), 14.0);  // beyond the paper's box
 }
 
 TEST(SceneRunTest, OpeningsOffThePathEitherSideAndBackToTheGoalLine) {

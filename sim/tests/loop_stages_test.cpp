@@ -31,6 +31,57 @@ TEST(LoopStagesTest, PlanarMotionsInvertAndTakeOnePairOfSolesOntoAnother) {
   }
 }
 
+// The goal past the last obstacle: the furthest cell held occupied or hidden within the corridor
+// across the goal's line and the heights, its far face, plus the robot's rear and the margin;
+// cells beside the corridor, under the floor's clearance, above the robot, never seen or free do
+// not count; never nearer than min_x_m.
+TEST(LoopStagesTest, TheGoalIsPastTheLastObstacleWithinTheCorridor) {
+  loco::FreeSpaceGrid g;
+  g.resolution = 0.05;
+  g.origin = Eigen::Vector3d(1.0, -2.0, 0.025);
+  g.size = Eigen::Vector3i(200, 80, 40);  // x 0.975 to 10.975, y -2.025 to 1.975, z 0 to 2
+  const std::size_t n = static_cast<std::size_t>(g.size.prod());
+  g.free.assign(n, 1);
+  g.evidence.assign(n, static_cast<std::uint8_t>(loco::CellEvidence::kFree));
+  auto put = [&](double x, double y, double z, loco::CellEvidence e) {
+    const int i = static_cast<int>(std::lround((x - g.origin.x()) / g.resolution));
+    const int j = static_cast<int>(std::lround((y - g.origin.y()) / g.resolution));
+    const int k = static_cast<int>(std::lround((z - g.origin.z()) / g.resolution));
+    const std::size_t c = static_cast<std::size_t>(i + g.size.x() * (j + g.size.y() * k));
+    g.free[c] = 0;
+    g.evidence[c] = static_cast<std::uint8_t>(e);
+  };
+  using E = loco::CellEvidence;
+  put(5.0, 0.3, 1.0, E::kOccupied);   // in the corridor: the last obstacle
+  put(4.0, -0.5, 0.5, E::kOccupied);  // nearer
+  put(8.0, 1.5, 1.0, E::kOccupied);   // beside the corridor (a side wall)
+  put(9.0, 0.0, 0.025, E::kOccupied); // under the floor's clearance
+  put(9.5, 0.0, 1.975, E::kOccupied); // above the robot
+  put(10.0, 0.0, 1.0, E::kUnseen);    // never seen
+  GoalRule rule;
+  rule.half_width_m = 0.8;
+  rule.z_low_m = 0.1;
+  rule.z_high_m = 1.8;
+  rule.rear_m = 0.2;
+  rule.past_m = 0.3;
+  rule.min_x_m = 4.0;
+  double last = 0;
+  EXPECT_NEAR(goal_past_obstacles(g, 0.0, rule, &last), 5.025 + 0.2 + 0.3, 1e-9);
+  EXPECT_NEAR(last, 5.025, 1e-9);
+  // The corridor moved with the goal's line onto the side wall: it is the last one then.
+  EXPECT_NEAR(goal_past_obstacles(g, 1.2, rule, &last), 8.025 + 0.5, 1e-9);
+  // Hidden behind a surface counts: how deep it goes is not seen.
+  put(6.0, -0.7, 0.5, E::kHidden);
+  EXPECT_NEAR(goal_past_obstacles(g, 0.0, rule, &last), 6.025 + 0.5, 1e-9);
+  // Nothing occupied: no nearer than min_x_m.
+  std::fill(g.evidence.begin(), g.evidence.end(), static_cast<std::uint8_t>(E::kFree));
+  EXPECT_DOUBLE_EQ(goal_past_obstacles(g, 0.0, rule, &last), 4.0);
+  EXPECT_TRUE(std::isinf(last) && last < 0);
+  // A grid without evidence: nothing is known occupied.
+  g.evidence.clear();
+  EXPECT_DOUBLE_EQ(goal_past_obstacles(g, 0.0, rule), 4.0);
+}
+
 TEST(LoopStagesTest, ProgressCountsStepsThatGetNoFurther) {
   ProgressMonitor p(0.03, 10.0, 0.0, 0.02, 0.0);
   EXPECT_EQ(p.update(0.25, 0.0), 0);  // further along

@@ -35,8 +35,8 @@ struct SimulateArgs {
   std::string scheme = sim::GateSimOptions().physics.scheme;
   double step = sim::GateSimOptions().physics.fixed_step_s;
   int fill_gaps = sim::GateSimOptions().fill_gaps;
-  double map_end = sim::GateSimOptions().map_max.x();
-  double map_width = sim::GateSimOptions().map_max.y() - sim::GateSimOptions().map_min.y();
+  std::optional<double> map_end, map_width;  // none: the default box, or a growing map
+  std::string map_layout = "auto";
   std::vector<double> goal;  // x[, y]
   std::string band;          // near:far (empty: the paper's)
   std::optional<double> friction;
@@ -96,11 +96,27 @@ int run_simulate(const SimulateArgs& a) {
   o.planner.check_transitions = a.check_transitions;
   o.pose_source = sim::parse_pose_source(a.pose_source);
   o.fill_gaps = a.fill_gaps;
-  o.map_max.x() = a.map_end;
-  if (!(a.map_width > 0) || !std::isfinite(a.map_width))
-    throw InputError("--map-width = " + format_number(a.map_width) + " (> 0 m)");
-  o.map_min.y() = -0.5 * a.map_width;
-  o.map_max.y() = 0.5 * a.map_width;
+  // The map: the paper's box where one is given (or the paper's gates are walked), else one that
+  // grows with what the views reach.
+  const bool box = a.map_end || a.map_width;
+  if (a.map_layout == "auto") {
+    o.map_layout = box || a.scene.empty() ? map::MapLayout::kDense : map::MapLayout::kSparse;
+  } else if (a.map_layout == "dense" || a.map_layout == "sparse") {
+    o.map_layout = a.map_layout == "dense" ? map::MapLayout::kDense : map::MapLayout::kSparse;
+  } else {
+    throw InputError("--map-layout = " + a.map_layout + " (auto, dense or sparse)");
+  }
+  if (a.map_width && (!(*a.map_width > 0) || !std::isfinite(*a.map_width)))
+    throw InputError("--map-width = " + format_number(*a.map_width) + " (> 0 m)");
+  if (o.map_layout == map::MapLayout::kSparse && !box) {
+    o.map_min.x() = o.map_min.y() = -std::numeric_limits<double>::infinity();
+    o.map_max.x() = o.map_max.y() = std::numeric_limits<double>::infinity();
+  }
+  if (a.map_end) o.map_max.x() = *a.map_end;
+  if (a.map_width) {
+    o.map_min.y() = -0.5 * *a.map_width;
+    o.map_max.y() = 0.5 * *a.map_width;
+  }
   if (!a.goal.empty()) {  // CLI11 takes one or two numbers
     o.planner.goal_x_m = a.goal[0];
     if (a.goal.size() == 2) o.planner.goal_y_m = a.goal[1];
@@ -115,7 +131,13 @@ int run_simulate(const SimulateArgs& a) {
     print_json({{"scene", a.scene.empty() ? std::string("(the paper's gates)") : a.scene},
                 {"gates", scene.gates.size()},
                 {"boxes", scene.boxes.size()},
-                {"goal_x_m", simulation.planner().options().goal_x_m},
+                {"goal_x_m", simulation.goal_follows_map()
+                                 ? nlohmann::json()
+                                 : nlohmann::json(simulation.planner().options().goal_x_m)},
+                {"goal_rule", simulation.goal_follows_map() ? "past the last obstacle seen"
+                              : a.goal.empty()              ? "the map's far end"
+                                                            : "given"},
+                {"map_layout", map::map_layout_name(o.map_layout)},
                 {"out", a.out},
                 {"dry_run", true}});
     return 0;
@@ -125,17 +147,23 @@ int run_simulate(const SimulateArgs& a) {
   if (!fs::is_directory(a.out, ec))
     throw InputError("--out = " + a.out + " (cannot create the folder)");
   const fs::path out(a.out);
-  std::cerr << "gridwalk simulate: " << scene.gates.size() << " gates, walking to x = "
-            << format_number(round_to(simulation.planner().options().goal_x_m, 0.01)) << " m"
-            << std::endl;
+  if (simulation.goal_follows_map())
+    std::cerr << "gridwalk simulate: " << scene.gates.size()
+              << " gates, walking past the last obstacle the map shows (a "
+              << map::map_layout_name(o.map_layout) << " map)" << std::endl;
+  else
+    std::cerr << "gridwalk simulate: " << scene.gates.size() << " gates, walking to x = "
+              << format_number(round_to(simulation.planner().options().goal_x_m, 0.01))
+              << " m (a " << map::map_layout_name(o.map_layout) << " map)" << std::endl;
   const double wall0 = now_s();
   double last_print = -1;
-  const double goal = simulation.planner().options().goal_x_m;
   const sim::GateSimResult r = simulation.run([&](double t, double x, const std::string& what) {
     if (interrupted()) return false;
     const double now = now_s();
     if (now - last_print < 0.5) return true;
     last_print = now;
+    // Toward the goal as it stands (it moves on where it follows the map).
+    const double goal = simulation.planner().options().goal_x_m;
     const double done = std::clamp(x / std::max(goal, 1e-9), 0.0, 1.0);
     const double left = done > 0.02 ? (now - wall0) * (1 - done) / done : -1;
     std::cerr << "gridwalk simulate: t " << std::fixed << std::setprecision(1) << t << " s, x "
@@ -349,16 +377,21 @@ void add_sim_commands(CLI::App& app) {
                   "stereo views mapped per step (one where it is planned, the others during it)")
       ->capture_default_str();
   sub->add_option("--map-end", a->map_end,
-                  "far end of the map [m]; the walk's goal is short of it by the robot's front "
-                  "and the safe distance")
-      ->capture_default_str();
+                  "far end of the map [m] (default 12 with the paper's box); the walk's goal is "
+                  "short of it by the robot's front and the safe distance");
   sub->add_option("--map-width", a->map_width,
-                  "width of the map across the path [m], centred on it (boards wider than it "
-                  "are cut at its sides)")
+                  "width of the map across the path [m], centred on it (default 2 with the "
+                  "paper's box; boards wider than it are cut at its sides)");
+  sub->add_option("--map-layout", a->map_layout,
+                  "dense (the paper's box, 3.5 m to --map-end, --map-width across) or sparse "
+                  "(cells where the views reach: within the box where one is given, else "
+                  "growing without one); auto: dense where a box is given or the paper's gates "
+                  "are walked, else sparse")
       ->capture_default_str();
   sub->add_option("--goal", a->goal,
                   "where the walk ends: X or X,Y [m] (default: the map's far end less the "
-                  "robot's front and the safe distance, on the path)")
+                  "robot's front and the safe distance, on the path; a map without a far end: "
+                  "past the last obstacle the map shows, moving on as it grows)")
       ->delimiter(',')
       ->expected(1, 2);
   sub->add_option("--scheme", a->scheme,

@@ -125,6 +125,7 @@ struct SweepArgs {
   std::string courses, out;
   int jobs = 2;
   bool resume = false, no_report = false;
+  bool no_map_box = false;            // runs without the courses' map box: the map grows
   std::vector<std::string> simulate;  // the options passed on to every run
 };
 
@@ -140,8 +141,10 @@ std::vector<std::string> course_command(const std::string& exe, const sim::Cours
   for (const std::string& s : a.simulate)
     if (s.rfind("--", 0) == 0) given.insert(s.substr(0, s.find('=')));
   std::vector<std::string> cmd = {exe, "simulate"};
-  for (std::size_t i = 0; i + 1 < args.size(); i += 2)
-    if (!given.count(args[i])) cmd.insert(cmd.end(), {args[i], args[i + 1]});
+  for (std::size_t i = 0; i + 1 < args.size(); i += 2) {
+    const bool box = args[i] == "--map-width" || args[i] == "--map-end";
+    if (!given.count(args[i]) && !(box && a.no_map_box)) cmd.insert(cmd.end(), {args[i], args[i + 1]});
+  }
   cmd.insert(cmd.end(), a.simulate.begin(), a.simulate.end());
   if (!given.count("--threads")) cmd.insert(cmd.end(), {"--threads", std::to_string(threads)});
   cmd.insert(cmd.end(), {"--out", run_dir});
@@ -328,7 +331,9 @@ int run_sweep(const SweepArgs& a) {
     r.judgement = sim::judge_course(c, r.facts);
     rows.push_back(r);
   }
-  sim::write_sweep_results(a.out, set, rows, wall, static_cast<int>(done), a.jobs, a.simulate);
+  std::vector<std::string> given = a.simulate;  // as sweep.json records them
+  if (a.no_map_box) given.insert(given.begin(), "--no-map-box");
+  sim::write_sweep_results(a.out, set, rows, wall, static_cast<int>(done), a.jobs, given);
   if (!a.no_report) {
     const report::SweepReport rep = report::write_sweep_report(a.out);
     for (const std::string& f : rep.failures)
@@ -405,6 +410,10 @@ void add_sweep_commands(CLI::App& app) {
   sub->add_option("--jobs", a->jobs, "runs at a time")->capture_default_str();
   sub->add_flag("--resume", a->resume, "go on where an earlier sweep into --out stopped");
   sub->add_flag("--no-report", a->no_report, "do not write OUT/report/");
+  sub->add_flag("--no-map-box", a->no_map_box,
+                "run the courses without their map box (courses.json's map_end_m, map_width_m): "
+                "each run's map grows with what its views reach and its walk ends past the last "
+                "obstacle the map shows");
   sub->allow_extras();
   set_command(sub, [a, sub] {
     a->simulate = sub->remaining();

@@ -311,6 +311,9 @@ class StepPlanner {
   const PostureLevel& level(int duck, int narrow) const;
   int levels() const { return options_.levels; }
   const PlannerOptions& options() const { return options_; }
+  /// Moves the goal (PlannerOptions::goal_x_m, goal_y_m): where a walk's goal follows what the
+  /// map shows. @throws InputError when x or y is not finite.
+  void set_goal(double x_m, double y_m);
   /// The largest front and back extents over the family.
   double front() const { return front_; }
   double back() const { return back_; }

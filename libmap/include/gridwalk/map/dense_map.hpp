@@ -53,6 +53,11 @@ class DenseGridMap final : public GridMap {
   /// @throws InputError naming the file: missing, truncated, another format or version, bad CRC,
   /// or a sparse map (read those with load_grid_map()).
   static DenseGridMap load(const std::string& path);
+  /// The cells of `map` (either layout, on the same lattice) over the box `box`, as a dense map:
+  /// its options and frame count, its cells where it stores them, OutOfView elsewhere. For a
+  /// growing (sparse) map, the dense part a reader of fixed boxes (the movable space, the gaze)
+  /// works on. @throws InputError when the box is not on the map's lattice or too large.
+  static DenseGridMap window(const GridMap& map, const GridSpec& box);
 
  private:
   DenseGridMap() = default;

@@ -43,6 +43,20 @@ struct GateSimOptions {
   /// walk can go on past the third board at 10 m, and 1.7 m high, not 1.5 m, so that the 1.6 m
   /// openings' tops are in it. Nothing blocks before its near end (a priori free).
   Eigen::Vector3d map_min{3.5, -1.0, 0.0}, map_max{12.0, 1.0, 1.7};
+  /// The paper's fixed box (dense, every cell of [map_min, map_max] stored), or a map that grows
+  /// with what the views reach (sparse, map::SparseGridMap): its x and y bounds may then be
+  /// infinite (its heights may not). The planner and the gaze read the part of either within the
+  /// bounds and, along an unbounded axis, as far as the map holds cells; a sparse map inside the
+  /// dense one's box gives the same walk, bit for bit. Along x unbounded below, the space is free
+  /// a priori up to band_near_m ahead of where the robot starts (what its first views do not
+  /// range).
+  map::MapLayout map_layout = map::MapLayout::kDense;
+  /// Where no goal is given and the map has no far end, the walk ends past the last obstacle the
+  /// map shows (GoalRule): cells held occupied within the robot's half width plus
+  /// goal_corridor_m of the goal's line count, and the robot's rear ends goal_past_m past the
+  /// furthest [m].
+  double goal_corridor_m = 0.5;
+  double goal_past_m = 0.3;
   double resolution_m = 0.02;
   /// p_thd 80 % (the paper's); the band from 1.7 m to 4 m (the paper: from 2 m), the nearest
   /// the stereo searches: the space right behind a board is in it from closer, so that the
@@ -119,8 +133,9 @@ struct GateSimOptions {
   double vision_floor_m = 1e-4, vision_floor_rad = 1e-4;
   /// Stereo views per step: one where each step is planned, the others during the step.
   int frames_per_step = 4;
-  loco::PlannerOptions planner;  //!< goal_x_m: < 0 (default) is the map's far end less the
-                                 //!< robot's front and the safe distance
+  /// goal_x_m: < 0 (default) is the map's far end less the robot's front and the safe distance;
+  /// without a far end, past the last obstacle the map shows (goal_corridor_m).
+  loco::PlannerOptions planner;
   /// Simbody as for gridwalk walk, but friction's stick-slip regularisation at 0.02 m/s (0.01 m/s
   /// there): the 3 m walk slips 4.7 mm a step instead of 3.0 mm and runs 1.8 times faster.
   PhysicsOptions physics = [] {
@@ -186,6 +201,13 @@ struct GateSimResult {
   /// passes, or the first it cannot reach) [m]; NaN when no plan stopped it.
   double stop_x_m = std::numeric_limits<double>::quiet_NaN();
   bool goal_reached = false;
+  /// The goal at the end (it moves on as the map grows where it follows the map) and how it was
+  /// set: "given", "the map's far end" or "past the last obstacle seen".
+  double goal_x_m = 0, goal_y_m = 0;
+  std::string goal_rule;
+  /// Space nearer than this that no view saw counted as free (a growing map's; the box's near
+  /// end for the dense box, where everything nearer is free) [m].
+  double prior_free_x_m = 0;
   bool fell = false;
   std::string fall_reason;
   int scene_contacts = 0;
@@ -228,8 +250,11 @@ void apply_robot_config(const loco::RobotConfig& config, const loco::RobotModel&
 /// also counts as free when free cells flank it within `fill_gaps` cells on both sides across
 /// the path, or above and below, and no occupied cell touches it: stereo drops pixels along lines
 /// of sight that graze depth edges, which leaves streaks one or two cells wide in free space.
-loco::FreeSpaceGrid free_space_of(const map::DenseGridMap& map, int min_observations,
-                                  int fill_gaps = 0);
+/// Cells never seen (OutOfView, Unknown) nearer than `unseen_free_below_x` are free a priori too
+/// (a growing map's space before what the first views ranged).
+loco::FreeSpaceGrid free_space_of(
+    const map::DenseGridMap& map, int min_observations, int fill_gaps = 0,
+    double unseen_free_below_x = -std::numeric_limits<double>::infinity());
 
 /// Progress after every step: simulated time, the robot's x, and a line of what happened. It
 /// returns false to end the run there (the result then says "interrupted").
@@ -241,8 +266,12 @@ class GateSimulation {
   GateSimulation(const Scene& scene, const GateSimOptions& options);
   ~GateSimulation();
   GateSimResult run(const GateProgress& progress = GateProgress());
-  const map::DenseGridMap& map() const;
+  /// The map (dense or sparse, GateSimOptions::map_layout).
+  const map::GridMap& map() const;
   const loco::StepPlanner& planner() const;
+  /// Whether the goal follows the map (none given, no far end): then planner()'s goal is where it
+  /// stands so far.
+  bool goal_follows_map() const;
 
  private:
   struct Impl;

@@ -2,12 +2,14 @@
 /// @file
 /// The small stages of the gate simulation's loop (GateSimulation::run), each a value in and a
 /// value out: the planar motion between the pattern's soles and the estimated ones, the progress
-/// the plans make, holding short of a blocked place to look at it, and the gaze from one step to
-/// the next.
+/// the plans make, holding short of a blocked place to look at it, the gaze from one step to the
+/// next, and the goal where it follows the map.
 
 #include <Eigen/Core>
 #include <limits>
 #include <string>
+
+#include "gridwalk/loco/movable_space.hpp"
 
 namespace gridwalk::sim {
 
@@ -32,6 +34,11 @@ class ProgressMonitor {
   int update(double x, double y);
   int stalled() const { return stalled_; }
   double furthest_x() const { return furthest_x_; }
+  /// The goal moved (a goal that follows the map).
+  void set_goal(double goal_x_m, double goal_y_m) {
+    goal_x_ = goal_x_m;
+    goal_y_ = goal_y_m;
+  }
 
  private:
   double min_progress_, goal_x_, goal_y_, goal_tolerance_;
@@ -58,6 +65,26 @@ class HoldTracker {
   int held_ = 0;
   double block_x_ = std::numeric_limits<double>::quiet_NaN();
 };
+
+/// The goal where none is given and the map has no far end: past the last obstacle the map
+/// shows. An obstacle is any cell the map holds occupied, or hidden behind a surface (how deep a
+/// solid goes is not seen until the space behind it is), within half_width_m of the goal's line,
+/// from z_low_m to z_high_m (the floor's clearance to the robot's height); the walk ends where
+/// the robot's rear (rear_m behind its mid-soles point) is past_m beyond the furthest one's far
+/// face, and no nearer than min_x_m (where the first views ranged). As the map grows the goal
+/// moves on past what it shows next; a surface across the way (a back wall) is an obstacle too,
+/// and the robot stops before it.
+struct GoalRule {
+  double half_width_m = 0.8;
+  double z_low_m = 0.1, z_high_m = 1.8;
+  double rear_m = 0.2;
+  double past_m = 0.3;
+  double min_x_m = 0;
+};
+/// The goal's x by the rule over the grid's evidence; `last_obstacle_x` (optional): the furthest
+/// obstacle cell's far face, -infinity where there is none.
+double goal_past_obstacles(const loco::FreeSpaceGrid& grid, double goal_y_m, const GoalRule& rule,
+                           double* last_obstacle_x = nullptr);
 
 /// The gaze a step turns the head to: the one wanted, within step_rad of where the last steps
 /// left it [rad].
