@@ -149,8 +149,7 @@ void GateSimOptions::validate() const {
     // A growing map may be unbounded across and along the way, not in height.
     const bool unbounded_ok = map_layout == map::MapLayout::kSparse && a < 2;
     const bool finite = std::isfinite(map_max[a]) && std::isfinite(map_min[a]);
-    if (!(map_max[a] > map_min[a]) || std::isnan(map_max[a]) || std::isnan(map_min[a]) ||
-        (!finite && !unbounded_ok) || map_min[a] == HUGE_VAL || map_max[a] == -HUGE_VAL)
+    if (!(map_max[a] > map_min[a]) || (!finite && !unbounded_ok))
       e.add(std::string("map-end ") + "xyz"[a], format_number(map_max[a]),
             "> the map's near end " + format_number(map_min[a]) +
                 (unbounded_ok ? "" : ", both finite (only a sparse map's x and y may be unbounded)"));
@@ -245,6 +244,9 @@ void apply_robot_config(const loco::RobotConfig& c, const loco::RobotModel& mode
   o->map_max.z() = std::max(o->map_max.z(), o->pattern.standard_height_m);
 }
 
+// GateSimResult::goal_rule where the goal follows the map.
+constexpr const char* kGoalFollowsMap = "past the last obstacle seen";
+
 struct GateSimulation::Impl {
   Scene scene;
   GateSimOptions o;
@@ -262,7 +264,7 @@ struct GateSimulation::Impl {
   }
   std::optional<map::MapBuilder> map;
   std::string goal_rule;  // GateSimResult::goal_rule
-  bool goal_follows_map() const { return goal_rule == "past the last obstacle seen"; }
+  bool goal_follows_map() const { return goal_rule == kGoalFollowsMap; }
   std::optional<Renderer> renderer;
   std::optional<map::StereoDepth> stereo;
   class Loop;  // GateSimulation::run
@@ -299,7 +301,7 @@ GateSimulation::GateSimulation(const Scene& scene, const GateSimOptions& options
                                     : std::numeric_limits<double>::infinity();
   FieldErrors goal_errors;
   const bool no_goal = m.o.planner.goal_x_m < 0 || m.o.planner.goal_x_m >= 1e9;
-  m.goal_rule = !no_goal ? "given" : far_end ? "the map's far end" : "past the last obstacle seen";
+  m.goal_rule = !no_goal ? "given" : far_end ? "the map's far end" : kGoalFollowsMap;
   if (no_goal && far_end) {
     m.o.planner.goal_x_m = goal_x_max;
     m.make_planners();
@@ -339,6 +341,7 @@ GateSimulation::~GateSimulation() = default;
 
 const map::GridMap& GateSimulation::map() const { return impl_->map->map(); }
 bool GateSimulation::goal_follows_map() const { return impl_->goal_follows_map(); }
+const std::string& GateSimulation::goal_rule() const { return impl_->goal_rule; }
 const loco::StepPlanner& GateSimulation::planner() const { return *impl_->planner; }
 
 // --- the loop ----------------------------------------------------------------------------------
@@ -943,8 +946,9 @@ GateSimResult GateSimulation::Impl::Loop::run() {
   for (decision_ = 0;; ++decision_) {
     perception_->see_now(*physics_, camera_);  // see
     const double t3 = now_s();
-    if (decision_ == 0 && !std::isfinite(o_.map_min.x())) first_reach(seen());
-    free_ = free_space_of(seen(), o_.min_observations, o_.fill_gaps, unseen_free_x_);
+    const map::DenseGridMap& view = seen();
+    if (decision_ == 0 && !std::isfinite(o_.map_min.x())) first_reach(view);
+    free_ = free_space_of(view, o_.min_observations, o_.fill_gaps, unseen_free_x_);
     follow_goal();
     // The first plan continues from the start, so that the standing before the first step is
     // the preview of it; later ones from T.

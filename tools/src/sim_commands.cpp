@@ -134,9 +134,7 @@ int run_simulate(const SimulateArgs& a) {
                 {"goal_x_m", simulation.goal_follows_map()
                                  ? nlohmann::json()
                                  : nlohmann::json(simulation.planner().options().goal_x_m)},
-                {"goal_rule", simulation.goal_follows_map() ? "past the last obstacle seen"
-                              : a.goal.empty()              ? "the map's far end"
-                                                            : "given"},
+                {"goal_rule", simulation.goal_rule()},
                 {"map_layout", map::map_layout_name(o.map_layout)},
                 {"out", a.out},
                 {"dry_run", true}});

@@ -272,6 +272,8 @@ class GateSimulation {
   /// Whether the goal follows the map (none given, no far end): then planner()'s goal is where it
   /// stands so far.
   bool goal_follows_map() const;
+  /// How the goal is set (GateSimResult::goal_rule).
+  const std::string& goal_rule() const;
 
  private:
   struct Impl;
