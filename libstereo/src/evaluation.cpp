@@ -14,13 +14,8 @@ namespace gridwalk::stereo {
 namespace {
 
 cv::Mat read_unchanged(const std::string& path) {
-  const std::string bytes = read_file(path);
-  cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
-  cv::Mat image;
   // Grey (some copies store the maps as RGB with equal channels), keeping 16-bit depth.
-  if (!bytes.empty()) image = cv::imdecode(raw, cv::IMREAD_GRAYSCALE | cv::IMREAD_ANYDEPTH);
-  if (image.empty()) throw InputError("not an image (or truncated): " + path);
-  return image;
+  return decode_image_file(path, cv::IMREAD_GRAYSCALE | cv::IMREAD_ANYDEPTH);
 }
 
 cv::Mat1b read_mask(const std::string& path, cv::Size size) {

@@ -11,25 +11,42 @@
 
 namespace gridwalk::stereo {
 
-cv::Mat1b read_grey_image(const std::string& path) {
-  const std::string bytes = read_file(path);
-  if (bytes.empty()) throw InputError("image file is empty: " + path);
-  cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
+namespace {
+
+struct Decoded {
   cv::Mat image;
-  std::string decoder;
-  {
-    const StderrCapture capture;  // libpng complains on stderr; the error quotes it
-    try {
-      // Grey as OpenCV converts it, but keeping the depth, so that a deeper image is refused.
-      image = cv::imdecode(raw, cv::IMREAD_GRAYSCALE | cv::IMREAD_ANYDEPTH);
-    } catch (const cv::Exception&) {
-      image.release();
-    }
-    decoder = capture.text();
+  std::string decoder_says;  // what the decoder wrote on stderr, if anything
+};
+
+// Decodes the file itself: cv::imdecode copies the bytes of a format it has no memory reader for
+// (PFM) to a temporary file, and leaves that file behind in the temp folder when the header is
+// bad.
+Decoded decode_file(const std::string& path, int flags) {
+  if (read_file(path).empty()) throw InputError("image file is empty: " + path);
+  Decoded d;
+  const StderrCapture capture;  // libpng complains on stderr; the error quotes it
+  try {
+    d.image = cv::imread(path, flags);
+  } catch (const cv::Exception&) {
+    d.image.release();
   }
-  if (image.empty())
+  d.decoder_says = capture.text();
+  return d;
+}
+
+}  // namespace
+
+cv::Mat decode_image_file(const std::string& path, int flags) {
+  Decoded d = decode_file(path, flags);
+  if (d.image.empty())
     throw InputError("not an image (or truncated): " + path +
-                     (decoder.empty() ? std::string() : " (" + decoder + ")"));
+                     (d.decoder_says.empty() ? std::string() : " (" + d.decoder_says + ")"));
+  return d.image;
+}
+
+cv::Mat1b read_grey_image(const std::string& path) {
+  // Grey as OpenCV converts it, but keeping the depth, so that a deeper image is refused.
+  const cv::Mat image = decode_image_file(path, cv::IMREAD_GRAYSCALE | cv::IMREAD_ANYDEPTH);
   // 16-bit or float images would lose their precision quietly in a conversion to 8 bits.
   if (image.depth() != CV_8U)
     throw InputError(path + " has " + std::to_string(8 * static_cast<int>(image.elemSize1())) +
@@ -45,13 +62,7 @@ cv::Mat1f read_pfm(const std::string& path) {
   }
   if (bytes[1] == 'F')
     throw InputError("PFM has 3 channels; expected a one-channel (Pf) disparity: " + path);
-  cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
-  cv::Mat image;
-  try {
-    image = cv::imdecode(raw, cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception&) {
-    image.release();
-  }
+  const cv::Mat image = decode_file(path, cv::IMREAD_UNCHANGED).image;
   if (image.empty() || image.type() != CV_32FC1)
     throw InputError("truncated or malformed PFM: " + path);
   return image;

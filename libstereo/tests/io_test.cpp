@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <limits>
 
@@ -61,6 +62,41 @@ TEST_F(IoTest, BadPfmFilesGiveErrorsNamingTheFile) {
     }
   }
   EXPECT_THROW(write_pfm(path("d.png"), cv::Mat1f(2, 2, 0.0f)), InputError);
+}
+
+// cv::imdecode copies a PFM to "__opencv_temp.XXXXXX" in /tmp (or OPENCV_TEMP_PATH) and leaves the
+// copy there when the header is bad: one file a read, tens of thousands in a fuzzing run.
+int opencv_temp_files(const fs::path& dir) {
+  int n = 0;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    n += e.path().filename().string().rfind("__opencv_temp", 0) == 0;
+  return n;
+}
+
+TEST_F(IoTest, BadImagesLeaveNoTemporaryCopies) {
+  ::setenv("OPENCV_TEMP_PATH", dir_.c_str(), 1);
+  const int in_tmp = opencv_temp_files("/tmp");
+  write_bytes_atomically(path("huge.pfm"), std::string("Pf\n100000 100000\n-1\n\0\0", 22));
+  write_bytes_atomically(path("dims.pfm"), "Pf\n2-1 \n1 \x01\x02");
+  write_bytes_atomically(path("huge_grey.pfm"), std::string("Pf\n100000 100000\n-1\n\0\0", 22));
+  int refused = 0;
+  for (const std::string name : {"huge.pfm", "dims.pfm"}) {
+    try {
+      read_pfm(path(name));
+    } catch (const InputError& e) {
+      refused += std::string(e.what()).find(name) != std::string::npos;
+    }
+  }
+  try {
+    read_grey_image(path("huge_grey.pfm"));
+  } catch (const InputError& e) {
+    refused += std::string(e.what()).find("huge_grey.pfm") != std::string::npos;
+  }
+  ::unsetenv("OPENCV_TEMP_PATH");
+  EXPECT_EQ(refused, 3);
+  EXPECT_EQ(opencv_temp_files(dir_), 0);
+  EXPECT_LE(opencv_temp_files("/tmp"), in_tmp);
 }
 
 TEST_F(IoTest, RangeImageMatchesThePinholeModel) {

@@ -7,6 +7,10 @@
 
 namespace gridwalk::stereo {
 
+/// Decodes an image file with OpenCV's `flags` (cv::IMREAD_*), from the file itself (no copy in
+/// the temp folder). @throws InputError naming the file when it is missing, empty or not an image.
+cv::Mat decode_image_file(const std::string& path, int flags);
+
 /// Reads an image as 8-bit grey. @throws InputError naming the file when it is missing or not an
 /// image.
 cv::Mat1b read_grey_image(const std::string& path);
