@@ -44,6 +44,7 @@ struct SimulateArgs {
   double gaze = sim::GateSimOptions().gaze.max_rad;
   double gaze_nod = sim::GateSimOptions().pattern.view_gaze_nod_rad;
   double gaze_step = sim::GateSimOptions().gaze_step_rad;
+  int gaze_max_duck = sim::GateSimOptions().gaze_max_duck;
   double observe_margin = sim::GateSimOptions().observe_margin_m;
   double clearance = sim::GateSimOptions().planner.clearance_m;
   bool occlusion_free = sim::GateSimOptions().stereo.occlusion_free_space;
@@ -88,6 +89,7 @@ int run_simulate(const SimulateArgs& a) {
   o.gaze.max_rad = a.gaze;
   o.pattern.view_gaze_nod_rad = a.gaze_nod;
   o.gaze_step_rad = a.gaze_step;
+  o.gaze_max_duck = a.gaze_max_duck;
   o.observe_margin_m = a.observe_margin;
   o.planner.clearance_m = a.clearance;
   o.stereo.occlusion_free_space = a.occlusion_free;
@@ -420,7 +422,8 @@ void add_sim_commands(CLI::App& app) {
   sub->add_option("--gaze", a->gaze,
                   "at each step the head turns from the path by up to this much, toward the first "
                   "place within the depth band not seen free on an optimistic route to the goal "
-                  "(walking upright) [rad] (0: it looks along the path, the paper's)")
+                  "(where the plan starts at most --gaze-max-duck levels ducked) [rad] (0: it "
+                  "looks along the path, the paper's)")
       ->capture_default_str();
   sub->add_option("--gaze-nod", a->gaze_nod,
                   "while the head is turned by the gaze, its nod goes this much deeper (in "
@@ -428,6 +431,10 @@ void add_sim_commands(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--gaze-step", a->gaze_step,
                   "the gaze turns by at most this much from one step to the next [rad]")
+      ->capture_default_str();
+  sub->add_option("--gaze-max-duck", a->gaze_max_duck,
+                  "the head turns where the plan starts ducked this many levels at most (0: "
+                  "upright only)")
       ->capture_default_str();
   sub->add_option("--clearance", a->clearance,
                   "the planner keeps this between the robot and the free space's bounds, above "

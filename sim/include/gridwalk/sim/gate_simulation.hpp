@@ -115,10 +115,12 @@ struct GateSimOptions {
     return g;
   }();
   /// The head turns only where the robot's posture is ducked this many levels at most where the
-  /// plan starts (0: only upright; the steps planned may duck further, the turned head's planner
-  /// covering every level): ducked, the trunk's pitch tilts the neck's yaw axis, and a turn
-  /// raises the head.
-  int gaze_max_duck = 0;
+  /// plan starts (the steps planned may duck further; the turned head's planner covers every
+  /// level). Ducked, the trunk's pitch tilts the neck's yaw axis and a turn raises the head;
+  /// up to 6 of 20 levels (the trunk 0.26 rad forward) the head still turns: after a low beam
+  /// the robot walks on a little ducked, and with the head held ahead (0) it never looked aside
+  /// at the room beside a block further on (the dev courses: 48 of 53 passable passed, from 46).
+  int gaze_max_duck = 6;
   /// The gaze turns by at most this much from one step to the next [rad] (a head swung from
   /// one side to the other within a step, stepping in place, tipped the robot over).
   double gaze_step_rad = 0.15;
