@@ -11,37 +11,28 @@
 
 namespace gridwalk::stereo {
 
-namespace {
-
-struct Decoded {
-  cv::Mat image;
-  std::string decoder_says;  // what the decoder wrote on stderr, if anything
-};
-
-// Decodes the file itself: cv::imdecode copies the bytes of a format it has no memory reader for
-// (PFM) to a temporary file, and leaves that file behind in the temp folder when the header is
-// bad.
-Decoded decode_file(const std::string& path, int flags) {
-  if (read_file(path).empty()) throw InputError("image file is empty: " + path);
-  Decoded d;
-  const StderrCapture capture;  // libpng complains on stderr; the error quotes it
-  try {
-    d.image = cv::imread(path, flags);
-  } catch (const cv::Exception&) {
-    d.image.release();
-  }
-  d.decoder_says = capture.text();
-  return d;
-}
-
-}  // namespace
-
 cv::Mat decode_image_file(const std::string& path, int flags) {
-  Decoded d = decode_file(path, flags);
-  if (d.image.empty())
+  // From the file itself: cv::imdecode copies the bytes of a format it has no memory reader for
+  // (PFM) to a temporary file, and leaves that file behind when the header is bad.
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) read_file(path);  // missing or not a file: its error names it
+  if (size == 0) throw InputError("image file is empty: " + path);
+  cv::Mat image;
+  std::string decoder;
+  {
+    const StderrCapture capture;  // libpng complains on stderr; the error quotes it
+    try {
+      image = cv::imread(path, flags);
+    } catch (const cv::Exception&) {
+      image.release();
+    }
+    decoder = capture.text();
+  }
+  if (image.empty())
     throw InputError("not an image (or truncated): " + path +
-                     (d.decoder_says.empty() ? std::string() : " (" + d.decoder_says + ")"));
-  return d.image;
+                     (decoder.empty() ? std::string() : " (" + decoder + ")"));
+  return image;
 }
 
 cv::Mat1b read_grey_image(const std::string& path) {
@@ -62,7 +53,11 @@ cv::Mat1f read_pfm(const std::string& path) {
   }
   if (bytes[1] == 'F')
     throw InputError("PFM has 3 channels; expected a one-channel (Pf) disparity: " + path);
-  const cv::Mat image = decode_file(path, cv::IMREAD_UNCHANGED).image;
+  cv::Mat image;
+  try {
+    image = decode_image_file(path, cv::IMREAD_UNCHANGED);
+  } catch (const InputError&) {  // named below as a PFM
+  }
   if (image.empty() || image.type() != CV_32FC1)
     throw InputError("truncated or malformed PFM: " + path);
   return image;
