@@ -211,6 +211,26 @@ Posture PatternGenerator::balanced_posture(double waist_height,
   return p;
 }
 
+Posture PatternGenerator::staggered_posture(const Posture& p, double ahead) const {
+  Posture out = p;
+  state_.set_posture(p);
+  Eigen::Isometry3d soles[2] = {state_.link_pose(left_.sole_link) * left_.X_LinkSole,
+                                state_.link_pose(right_.sole_link) * right_.X_LinkSole};
+  soles[0].translation().x() += ahead;
+  soles[1].translation().x() -= ahead;
+  std::array<double, 6> q;
+  std::string why;
+  for (const auto* leg : {&left_, &right_}) {
+    if (!solve_leg(*leg, state_, p.X_WB, soles[leg == &left_ ? 0 : 1], &q, &why)) {
+      throw InputError("the soles " + format_number(2 * std::abs(ahead)) + " m apart along the " +
+                       "path, the waist at " + format_number(p.X_WB.translation().z()) +
+                       " m: " + (leg == &left_ ? "left" : "right") + " leg: " + why);
+    }
+    for (int i = 0; i < 6; ++i) out.q[leg->joints[i]] = q[i];
+  }
+  return out;
+}
+
 void PatternGenerator::apply_view_control(Eigen::VectorXd* q, double camera_height_m,
                                           double nod) const {
   const int neck = view_neck_, chest_p = view_chest_p_, neck_y = view_neck_y_,

@@ -75,8 +75,12 @@ void set_level(PostureLevel* p, int d, int n, const PatternGenerator& generator,
 
 // The posture's box (height, extents) as walked: the neck where view control turns it, over
 // the head's nod (its extremes), and as the posture has it (the view control's camera height,
-// and so its neck, follow the waist as walked: the union covers the head between them); with
-// bin > 0, the highest top per bin along the path in *bins.
+// and so its neck, follow the waist as walked: the union covers the head between them); the
+// legs with the soles side by side and half a step apart along the path either way, as a step
+// leaves them (a plan's last steps and steps in place keep them so: the leading shin is
+// further on than side by side; stepping in place, the body also sways along the path toward
+// the support sole, which this leaves out: TheSilhouettesCoverTheLeadingSoleAsAStepLeavesIt);
+// with bin > 0, the highest top per bin along the path in *bins.
 void measure_level(PostureLevel* p, const PatternGenerator& generator,
                    const std::vector<View>& views, double bin, RobotState* state,
                    std::map<int, double>* bins) {
@@ -84,10 +88,16 @@ void measure_level(PostureLevel* p, const PatternGenerator& generator,
   const Posture balanced = generator.balanced_posture(p->waist_height, p->upper);
   p->height = p->left = p->front = -std::numeric_limits<double>::infinity();
   p->right = p->back = std::numeric_limits<double>::infinity();
+  std::vector<Posture> postures;
   for (const auto& [nod, gaze] : views) {
     Posture posture = balanced;
     if (neck_yaw >= 0 && gaze != 0) posture.q[neck_yaw] = gaze;
     if (nod >= 0) generator.apply_view_control(&posture, nod);
+    postures.push_back(posture);
+  }
+  for (const double ahead : {0.5 * p->step_length, -0.5 * p->step_length})
+    postures.push_back(generator.staggered_posture(balanced, ahead));
+  for (const Posture& posture : postures) {
     state->set_posture(posture);
     const Silhouette s = silhouette(*state, 0.0);
     const Eigen::Vector3d& at = posture.X_WB.translation();

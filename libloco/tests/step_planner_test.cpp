@@ -5,10 +5,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <tuple>
+#include <utility>
+#include <vector>
 
 #include "gridwalk/core/error.hpp"
 #include "gridwalk/loco/robot_config.hpp"
@@ -221,6 +224,68 @@ TEST_F(PlannerTest, TheSilhouettesCoverTheHeadTurnedByTheGaze) {
   EXPECT_GT(grown, 0.003);
 }
 
+// A step leaves the soles half a step apart along the path: the leading shin and toes are
+// further on than with the soles side by side. Walked at each level (six steps of the level's
+// length), the body's front over every step stays within the level's front past the step's end
+// mid-soles point (the planner's box: x1 + front) to 3 mm; with the soles side by side alone (the
+// balanced posture, nodding) the walk is 0.03 m or more further on upright. Two steps in place
+// after them keep the stagger and sway the body along the path toward each support sole too (the
+// sway gain of its half step): upright it reaches up to 0.07 m past the front, which the
+// silhouettes leave out (the stop's safe distance, 0.15 m, holds it).
+TEST_F(PlannerTest, TheSilhouettesCoverTheLeadingSoleAsAStepLeavesIt) {
+  PatternOptions po;
+  po.view_nod_rad = 0.12;
+  const PatternGenerator g(*model_, po);
+  const StepPlanner planner(g, planner_->options());
+  const int L = planner.levels();
+  double upright_short = 0, in_place_past = 0;
+  for (const auto& [d, n] : std::vector<std::pair<int, int>>{{0, 0}, {0, L}, {L / 2, L / 2},
+                                                            {L, 0}, {L, L / 2}}) {
+    const PostureLevel& p = planner.level(d, n);
+    WalkPlan w;
+    w.waist_height = p.waist_height;
+    w.posture = p.upper;
+    std::vector<double> end_mid;  // the mid-soles point's x as each step ends
+    double last = 0, other = 0;
+    for (int k = 0; k < 8; ++k) {
+      StepSpec s;
+      s.foot = k % 2 ? Foot::kLeft : Foot::kRight;
+      const double x = k < 6 ? p.step_length * (k + 1) : other;  // the last two in place
+      s.to = Eigen::Vector3d(x, k % 2 ? 0.095 : -0.095, 0);
+      s.waist_height = p.waist_height;
+      s.upper_body = p.upper;
+      w.steps.push_back(s);
+      other = last;
+      last = x;
+      end_mid.push_back(0.5 * (x + other));
+    }
+    const Pattern pattern = g.generate(w);
+    double walking = -1e9, in_place = -1e9;  // the body's front past the step's end mid-soles
+    for (const PatternSample& s : pattern.samples) {
+      if (s.step < 1) continue;
+      const double r = silhouette(*model_, s.posture, 0.0).front +
+                       s.posture.X_WB.translation().x() - end_mid[static_cast<std::size_t>(s.step)];
+      (s.step < 6 ? walking : in_place) = std::max(s.step < 6 ? walking : in_place, r);
+    }
+    double side_by_side = -1e9;
+    for (const double nod : {0.0, 1.0}) {
+      Posture b = g.balanced_posture(p.waist_height, p.upper);
+      g.apply_view_control(&b, nod);
+      side_by_side = std::max(side_by_side,
+                              silhouette(*model_, b, 0.0).front + b.X_WB.translation().x());
+    }
+    std::printf("level %d/%d: front %.4f m; walked %.4f m, in place %.4f m; soles side by side "
+                "%.4f m\n",
+                d, n, p.front, walking, in_place, side_by_side);
+    EXPECT_LE(walking, p.front + 0.003) << d << "/" << n;
+    if (d == 0) upright_short = std::max(upright_short, walking - side_by_side);
+    in_place_past = std::max(in_place_past, in_place - p.front);
+  }
+  EXPECT_GT(upright_short, 0.03);
+  EXPECT_GT(in_place_past, 0.03);
+  EXPECT_LT(in_place_past, 0.08);
+}
+
 // The knees' effort limits bound the lowest posture: JVRC-1's 100 N m knees (62 kg) let the mass
 // point go down only a few centimetres, where a knee holding the whole weight on one leg needs
 // 85 % of its limit; the project's robot's 300 N m knees leave the configured lowest as it is.
@@ -381,7 +446,7 @@ double worst_on_the_way(const StepPlanner& planner, const std::vector<PlannedSte
 
 // The postures on the way through the steps (at each quarter, between the levels a step starts
 // and ends in), against the first board: with box silhouettes over their whole length, the
-// unchecked walk's are up to 0.034 m above its top less the clearance, and the walk with the
+// unchecked walk's are up to 0.057 m above its top less the clearance, and the walk with the
 // transitions checked stays under it. Measured by their parts along the path (the profiles,
 // profile_bin_m 0.04), the head is past the board before the posture on the way is too high
 // there: both walks stay under it, and so does the walk planned with the profiles.
@@ -408,9 +473,9 @@ TEST_F(PlannerTest, PosturesOnTheWayDownStayUnderTheBoardWithTransitionsChecked)
       "(%zu steps)\n",
       without, unchecked_by_parts, with, unchecked.size(), checked.size(), profile,
       profiled.size());
-  EXPECT_GT(without, 0.0);  // the box mid-step, still higher, over the board (measured 0.034 m)
+  EXPECT_GT(without, 0.0);  // the box mid-step, still higher, over the board (measured 0.057 m)
   EXPECT_LE(with, 1e-9);
-  EXPECT_LE(unchecked_by_parts, 1e-9);  // -0.015 m
+  EXPECT_LE(unchecked_by_parts, 1e-9);
   EXPECT_LE(profile, 1e-9);
 }
 

@@ -148,6 +148,10 @@ class PatternGenerator {
   /// point (as CoM compensation keeps it). @throws InputError naming the leg and joint when the
   /// height is out of reach.
   Posture balanced_posture(double waist_height, const std::map<std::string, double>& upper) const;
+  /// `p` with its soles staggered along the path as a step leaves them: the left sole `ahead` m
+  /// in front of its place in `p`, the right as far behind (negative: the other way round), the
+  /// waist and upper body as they are. @throws InputError naming the leg where out of reach.
+  Posture staggered_posture(const Posture& p, double ahead) const;
   /// How far sideways past its hip's standard place a swing sole can land, with the waist (of
   /// the balanced posture at `waist_height`) halfway between the soles, within the legs' reach
   /// and joint limits [m] (the smaller over the two legs; 0 when the soles' standard places are
