@@ -265,7 +265,8 @@ TEST_F(PlannerTest, TheSilhouettesCoverTheLeadingSoleAsAStepLeavesIt) {
       if (s.step < 1) continue;
       const double r = silhouette(*model_, s.posture, 0.0).front +
                        s.posture.X_WB.translation().x() - end_mid[static_cast<std::size_t>(s.step)];
-      (s.step < 6 ? walking : in_place) = std::max(s.step < 6 ? walking : in_place, r);
+      double& reach = s.step < 6 ? walking : in_place;
+      reach = std::max(reach, r);
     }
     double side_by_side = -1e9;
     for (const double nod : {0.0, 1.0}) {
@@ -446,7 +447,7 @@ double worst_on_the_way(const StepPlanner& planner, const std::vector<PlannedSte
 
 // The postures on the way through the steps (at each quarter, between the levels a step starts
 // and ends in), against the first board: with box silhouettes over their whole length, the
-// unchecked walk's are up to 0.057 m above its top less the clearance, and the walk with the
+// unchecked walk's are up to 0.034 m above its top less the clearance, and the walk with the
 // transitions checked stays under it. Measured by their parts along the path (the profiles,
 // profile_bin_m 0.04), the head is past the board before the posture on the way is too high
 // there: both walks stay under it, and so does the walk planned with the profiles.
@@ -473,9 +474,9 @@ TEST_F(PlannerTest, PosturesOnTheWayDownStayUnderTheBoardWithTransitionsChecked)
       "(%zu steps)\n",
       without, unchecked_by_parts, with, unchecked.size(), checked.size(), profile,
       profiled.size());
-  EXPECT_GT(without, 0.0);  // the box mid-step, still higher, over the board (measured 0.057 m)
+  EXPECT_GT(without, 0.0);  // the box mid-step, still higher, over the board (measured 0.034 m)
   EXPECT_LE(with, 1e-9);
-  EXPECT_LE(unchecked_by_parts, 1e-9);
+  EXPECT_LE(unchecked_by_parts, 1e-9);  // -0.015 m
   EXPECT_LE(profile, 1e-9);
 }
 
