@@ -211,6 +211,26 @@ Posture PatternGenerator::balanced_posture(double waist_height,
   return p;
 }
 
+Posture PatternGenerator::walked_posture(double waist_height,
+                                         const std::map<std::string, double>& upper) const {
+  Posture p = balanced_posture(waist_height, upper);
+  const Posture standard = standard_posture();
+  state_.set_posture(standard);
+  const double offset = state_.com().z() - standard.X_WB.translation().z();
+  p.X_WB.translation().z() = waist_height - offset;
+  const Eigen::Vector3d l(0, left_.hip_in_root.y(), 0), r(0, right_.hip_in_root.y(), 0);
+  std::array<double, 6> q;
+  std::string why;
+  for (const auto* leg : {&left_, &right_}) {
+    if (!solve_leg(*leg, state_, p.X_WB, sole_pose(leg == &left_ ? l : r), &q, &why)) {
+      throw InputError("walking with the mass point at " + format_number(waist_height) +
+                       " m: " + (leg == &left_ ? "left" : "right") + " leg: " + why);
+    }
+    for (int i = 0; i < 6; ++i) p.q[leg->joints[i]] = q[i];
+  }
+  return p;
+}
+
 Posture PatternGenerator::staggered_posture(const Posture& p, double ahead) const {
   Posture out = p;
   state_.set_posture(p);

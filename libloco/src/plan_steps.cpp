@@ -447,7 +447,7 @@ bool StepPlanner::Walk::fits_on_the_way(double Xp, double yp, int dd, int nn,
   for (const double u : {0.25, 0.5, 0.75}) {
     const double xu = X_ + u * (Xp - X_), yu = y_ + u * (yp - y_);
     const int du = d_ + static_cast<int>(std::trunc(u * (dd - d_)));
-    const int nu = nn;  // the height only (the width's levels are not monotonic)
+    const int nu = n_ + static_cast<int>(std::trunc(u * (nn - n_)));
     if (!planner_.fits(profile_, xu, yu, du, nu, from, offset)) return false;
     from = Eigen::Vector2d(xu, yu);
   }

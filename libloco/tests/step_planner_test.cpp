@@ -287,6 +287,57 @@ TEST_F(PlannerTest, TheSilhouettesCoverTheLeadingSoleAsAStepLeavesIt) {
   EXPECT_LT(in_place_past, 0.08);
 }
 
+// A known limit, measured: the planner fits each level's silhouette (the balanced posture, the
+// whole body's mass centre at z_c, the head's nods) to the free space, and the steps ask the
+// pattern for z_c; but the pattern places the waist by the standing posture's CoM offset in the
+// waist frame, and ducked, the knees' bend raises the legs' mass towards the waist, so the
+// robot walks higher than its silhouette (a head under a beam kept 0.013 - 0.020 m where the
+// planner kept 0.04 m). Walked from standing, six steps at the level: the highest box corner
+// less the silhouette's top is the walked posture's rise (PatternGenerator::walked_posture's
+// waist over the balanced one's, a second way) within 4 mm, and asking for z_c less the rise
+// the robot walks its silhouette within 6 mm. (The planner does not ask so: so low, a step in
+// place from staggered soles takes the rear ankle past its limit.)
+TEST_F(PlannerTest, TheDuckedRobotWalksHigherThanItsSilhouetteByTheWalkedRise) {
+  PatternOptions po;
+  po.view_nod_rad = 0.12;
+  const PatternGenerator g(*model_, po);
+  const StepPlanner planner(g, planner_->options());
+  const int L = planner.levels();
+  auto walked_top = [&](const PostureLevel& p, double ask) {
+    WalkPlan w;
+    for (int k = 0; k < 6; ++k) {
+      StepSpec s;
+      s.foot = k % 2 ? Foot::kLeft : Foot::kRight;
+      s.to = Eigen::Vector3d(0.15 * (k + 1), k % 2 ? 0.095 : -0.095, 0);
+      s.waist_height = ask;
+      s.upper_body = p.upper;
+      w.steps.push_back(s);
+    }
+    const Pattern pattern = g.generate(w);
+    double top = -1e9;
+    for (const PatternSample& s : pattern.samples)
+      if (s.step >= 2) top = std::max(top, silhouette(*model_, s.posture, 0.0).height);
+    return top;  // past the way down
+  };
+  double lowest_rise = 0;
+  for (const int d : {0, L / 2, L}) {
+    for (const int n : {0, L}) {
+      const PostureLevel& p = planner.level(d, n);
+      const double rise = g.walked_posture(p.waist_height, p.upper).X_WB.translation().z() -
+                          g.balanced_posture(p.waist_height, p.upper).X_WB.translation().z();
+      const double asked = walked_top(p, p.waist_height);
+      const double compensated = walked_top(p, p.waist_height - rise);
+      std::printf("level %d/%d: silhouette %.4f m; walked %.4f m (rise %.4f m); asked for z_c "
+                  "less the rise %.4f m\n",
+                  d, n, p.height, asked, rise, compensated);
+      EXPECT_NEAR(asked - p.height, rise, 0.004) << d << "/" << n;
+      EXPECT_NEAR(compensated, p.height, 0.006) << d << "/" << n;
+      if (d == L) lowest_rise = std::max(lowest_rise, rise);
+    }
+  }
+  EXPECT_GT(lowest_rise, 0.03);
+}
+
 // The knees' effort limits bound the lowest posture: JVRC-1's 100 N m knees (62 kg) let the mass
 // point go down only a few centimetres, where a knee holding the whole weight on one leg needs
 // 85 % of its limit; the project's robot's 300 N m knees leave the configured lowest as it is.
@@ -433,7 +484,8 @@ double worst_on_the_way(const StepPlanner& planner, const std::vector<PlannedSte
     for (const double u : {0.0, 0.25, 0.5, 0.75, 1.0}) {
       const double xu = a.x + u * (b.x - a.x);
       const int du = a.duck + static_cast<int>(std::trunc(u * (b.duck - a.duck)));
-      const PostureLevel& p = planner.level(du, b.narrow);
+      const int nu = a.narrow + static_cast<int>(std::trunc(u * (b.narrow - a.narrow)));
+      const PostureLevel& p = planner.level(du, nu);
       // Each part of the silhouette along the path that overlaps the board (the box without).
       std::vector<HeightSegment> parts = p.profile;
       if (parts.empty() || box) parts = {{p.back, p.front, p.height}};

@@ -148,6 +148,14 @@ class PatternGenerator {
   /// point (as CoM compensation keeps it). @throws InputError naming the leg and joint when the
   /// height is out of reach.
   Posture balanced_posture(double waist_height, const std::map<std::string, double>& upper) const;
+  /// The balanced posture as a walk from the standard posture holds it (as the gate simulation
+  /// walks): its waist at `waist_height` less the standard posture's CoM offset in the waist
+  /// frame, since the pattern keeps the initial offset and compensates the upper body's CoM
+  /// shift across only. Ducked, the knees' bend raises the legs' mass towards the waist, so the
+  /// waist and the head are higher than in the balanced posture (the project's robot: 0.03 m at
+  /// its lowest; the planner's silhouettes are of the balanced posture, which the robot walks
+  /// only upright). @throws InputError as balanced_posture.
+  Posture walked_posture(double waist_height, const std::map<std::string, double>& upper) const;
   /// `p` with its soles staggered along the path as a step leaves them: the left sole `ahead` m
   /// in front of its place in `p`, the right as far behind (negative: the other way round), the
   /// waist and upper body as they are. @throws InputError naming the leg where out of reach.
