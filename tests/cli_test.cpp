@@ -1112,6 +1112,8 @@ TEST_F(CliTest, SimulateAndSpaceBadInputsAreNamed) {
   expect_bad_input({"simulate", "--out", out, "--band", "4:2"}, {"band far = 2"});
   expect_bad_input({"simulate", "--out", out, "--band", "4"}, {"--band = 4"});
   expect_bad_input({"simulate", "--out", out, "--pose-source", "gps"}, {"pose source = gps"});
+  expect_bad_input({"simulate", "--out", out, "--depth-source", "lidar"},
+                   {"depth source = lidar"});
   // Robot configurations: missing, naming what the URDF lacks, cameras that are no pair.
   expect_bad_input({"simulate", "--out", out, "--robot-config", path("nothing.yaml")},
                    {"robot configuration", "nothing.yaml", "cannot be read"});

@@ -308,6 +308,7 @@ nlohmann::json gate_summary(const sim::GateSimResult& r, const sim::GateSimOptio
           {"map_band_m", {o.map.band_near_m, o.map.band_far_m}},
           {"view_nod_rad", o.pattern.view_nod_rad},
           {"pose_source", r.pose_source},
+          {"depth_source", sim::depth_source_name(o.depth_source)},
           {"camera_position_rmse_m", r.camera_position_rmse_m},
           {"camera_yaw_error_max_deg", r.camera_yaw_error_max_deg},
           {"final_position_error_m", r.final_position_error_m},

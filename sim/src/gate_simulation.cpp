@@ -52,6 +52,16 @@ const char* pose_source_name(PoseSource s) {
   return "?";
 }
 
+const char* depth_source_name(DepthSource s) {
+  return s == DepthSource::kTruth ? "truth" : "stereo";
+}
+
+DepthSource parse_depth_source(const std::string& name) {
+  for (DepthSource s : {DepthSource::kStereo, DepthSource::kTruth})
+    if (name == depth_source_name(s)) return s;
+  throw InputError("depth source = " + name + " (expected stereo or truth)");
+}
+
 PoseSource parse_pose_source(const std::string& name) {
   for (PoseSource s : {PoseSource::kEstimated, PoseSource::kOdometry, PoseSource::kTruth})
     if (name == pose_source_name(s)) return s;
@@ -485,8 +495,14 @@ class PoseEstimator {
 class Perception {
  public:
   Perception(const Renderer& renderer, map::StereoDepth* stereo, map::MapBuilder* map,
-             PoseEstimator* estimate, GateSimResult* r)
-      : renderer_(renderer), stereo_(stereo), map_(map), estimate_(estimate), r_(r) {}
+             PoseEstimator* estimate, GateSimResult* r, bool true_depth, double far_m)
+      : renderer_(renderer),
+        stereo_(stereo),
+        map_(map),
+        estimate_(estimate),
+        r_(r),
+        true_depth_(true_depth),
+        far_m_(static_cast<float>(far_m)) {}
   ~Perception() {
     if (pending_.valid()) pending_.wait();
   }
@@ -539,6 +555,14 @@ class Perception {
     double t_vo = now_s();
     map::DepthFrame frame;
     const Status status = stereo_->compute(f.left, f.right, v.X_WC_map, &frame);
+    if (status && true_depth_) {  // the same camera and pose, the renderer's depths
+      f.depth_m.copyTo(frame.depth_m);
+      for (int y = 0; y < frame.depth_m.rows; ++y) {
+        float* z = frame.depth_m[y];
+        for (int x = 0; x < frame.depth_m.cols; ++x)
+          if (!std::isfinite(z[x])) z[x] = -far_m_;  // nothing hit: free up to the far limit
+      }
+    }
     double t2 = now_s();
     r_->times.stereo_s += t2 - t_vo;
     if (status && map_->add(frame)) {
@@ -556,6 +580,8 @@ class Perception {
   map::MapBuilder* map_;
   PoseEstimator* estimate_;
   GateSimResult* r_;
+  bool true_depth_ = false;
+  float far_m_ = 0;
   std::future<void> pending_;
   std::uint64_t frame_index_ = 0;
   Eigen::Isometry3d last_X_WC_map_ = Eigen::Isometry3d::Identity();
@@ -920,7 +946,8 @@ GateSimResult GateSimulation::Impl::Loop::run() {
   camera_ = physics_->link_index(o_.camera_link);
   r_.pose_source = pose_source_name(o_.pose_source);
   estimate_.emplace(*m_.model, o_, po);
-  perception_.emplace(*m_.renderer, &*m_.stereo, &*m_.map, &*estimate_, &r_);
+  perception_.emplace(*m_.renderer, &*m_.stereo, &*m_.map, &*estimate_, &r_,
+                      o_.depth_source == DepthSource::kTruth, o_.stereo.depth_far_m);
   state_.left = start.left_start;
   state_.right = start.right_start;
   T_ = o_.stand_before_s;

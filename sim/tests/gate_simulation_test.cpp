@@ -406,6 +406,40 @@ TEST(GateSimulationTest, DucksUnderALowOpeningOnlyAsMuchAsItNeedsAndRisesAfter) 
 namespace gridwalk::sim {
 namespace {
 
+// The ablation of perception (--depth-source truth): the same walk's views mapped from the
+// renderer's true depths instead of the matched pair. Through one board, 8 s: the cells that
+// stereo leaves without a range (the texture too fine at a distance, grazing surfaces, the
+// filters' rejections) get one, so the map labels more cells and leaves almost none unknown,
+// and its surfaces are thinner; the walk's views are as many (the truth replaces the depths
+// only).
+TEST(GateSimulationTest, TrueDepthsLabelTheCellsStereoLeavesUnknown) {
+  const Scene scene = one_gate(1.0, 1.2, 0.0);
+  GateSimOptions o = short_walk();
+  o.max_time_s = 8;
+  map::MapStats st[2];
+  int frames[2] = {0, 0};
+  for (int run = 0; run < 2; ++run) {
+    o.depth_source = run == 0 ? DepthSource::kStereo : DepthSource::kTruth;
+    GateSimulation sim(scene, o);
+    const GateSimResult r = sim.run();
+    st[run] = sim.map().stats();
+    frames[run] = r.frames;
+    std::printf("  %s: %d frames, %lld observed, %lld unknown, %lld occupied, %lld free\n",
+                depth_source_name(o.depth_source), r.frames,
+                static_cast<long long>(st[run].observed), static_cast<long long>(st[run].unknown),
+                static_cast<long long>(st[run].occupied), static_cast<long long>(st[run].free));
+  }
+  EXPECT_EQ(frames[0], frames[1]);
+  // Measured: 278,774 cells in view left without a range by stereo, none by the truth; 2.6 %
+  // more cells labelled; 35 % fewer occupied (matching widens surfaces by a cell or two).
+  EXPECT_GT(st[0].unknown, 100000);
+  EXPECT_LT(st[1].unknown, st[0].unknown / 100);
+  EXPECT_GT(st[1].observed, st[0].observed);
+  EXPECT_LT(st[1].occupied, st[0].occupied);
+  EXPECT_EQ(parse_depth_source("truth"), DepthSource::kTruth);
+  EXPECT_THROW(parse_depth_source("lidar"), InputError);
+}
+
 TEST(GateSimulationTest, ThePapersGatesAllPassedSeeingThemOnlyThroughStereo) {
   // The default scene of gridwalk simulate: 1.0 x 1.2 m at 4 m, 0.8 x 1.6 m at 7 m and 10 m.
   const Scene scene = paper_gate_room();

@@ -52,6 +52,7 @@ struct SimulateArgs {
   double silhouette_bin = sim::GateSimOptions().planner.profile_bin_m;
   bool check_transitions = sim::GateSimOptions().planner.check_transitions;
   std::string pose_source = "estimated";
+  std::string depth_source = "stereo";
   bool no_stabilizer = false;
   bool no_report = false;
   bool dry_run = false;
@@ -97,6 +98,7 @@ int run_simulate(const SimulateArgs& a) {
   o.planner.profile_bin_m = a.silhouette_bin;
   o.planner.check_transitions = a.check_transitions;
   o.pose_source = sim::parse_pose_source(a.pose_source);
+  o.depth_source = sim::parse_depth_source(a.depth_source);
   o.fill_gaps = a.fill_gaps;
   // The map: the paper's box where one is given (or the paper's gates are walked), else one that
   // grows with what the views reach.
@@ -409,6 +411,10 @@ void add_sim_commands(CLI::App& app) {
   sub->add_option("--pose-source", a->pose_source,
                   "where the robot thinks it is, for the map's views and the plans: estimated "
                   "(legs + IMU + stereo odometry), odometry (legs + IMU) or truth")
+      ->capture_default_str();
+  sub->add_option("--depth-source", a->depth_source,
+                  "where the map's depths come from: stereo (the matched pair) or truth (the "
+                  "renderer's depth at every pixel: the loop with perception taken out)")
       ->capture_default_str();
   sub->add_option("--friction", a->friction,
                   "the soles' friction coefficient MU: static MU, dynamic 0.8 MU (default 1.0)");

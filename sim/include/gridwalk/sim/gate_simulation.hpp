@@ -37,6 +37,17 @@ const char* pose_source_name(PoseSource s);
 /// "estimated", "odometry" or "truth". @throws InputError naming the value.
 PoseSource parse_pose_source(const std::string& name);
 
+/// Where a view's depths come from: the stereo pair matched (the paper's), or the renderer's
+/// true depth at every pixel (an ablation: the loop with perception taken out; rays that hit
+/// nothing are free up to the stereo's far limit).
+enum class DepthSource {
+  kStereo,
+  kTruth,
+};
+const char* depth_source_name(DepthSource s);
+/// "stereo" or "truth". @throws InputError naming the value.
+DepthSource parse_depth_source(const std::string& name);
+
 struct GateSimOptions {
   std::string robot_urdf;  //!< empty: the project's robot
   /// The map (paper: 3.5 m to 10.5 m ahead, 2 m wide, at 2 cm). Here 12 m long, so that the
@@ -125,6 +136,7 @@ struct GateSimOptions {
   /// one side to the other within a step, stepping in place, tipped the robot over).
   double gaze_step_rad = 0.15;
   PoseSource pose_source = PoseSource::kEstimated;
+  DepthSource depth_source = DepthSource::kStereo;
   estimate::EkfOptions estimator;    //!< its IMU noise: physics.sensors'
   odometry::OdometryOptions vision;  //!< the stereo odometry that corrects it
   /// A view's motion from stereo odometry is taken when its normalised innovation squared (6
