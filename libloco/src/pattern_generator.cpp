@@ -196,15 +196,7 @@ Posture PatternGenerator::balanced_posture(double waist_height,
   for (int it = 0; it < 4; ++it) {
     p = posture_at(waist_height, l, r, all, &why);  // legs solved for the waist placed below
     p.X_WB.translation() = Eigen::Vector3d(0, 0, waist_height) + shift;
-    std::array<double, 6> q;
-    for (const auto* leg : {&left_, &right_}) {
-      const Eigen::Vector3d& foot = leg == &left_ ? l : r;
-      if (!solve_leg(*leg, state_, p.X_WB, sole_pose(foot), &q, &why)) {
-        throw InputError("standing with the mass point at " + format_number(waist_height) +
-                         " m: " + (leg == &left_ ? "left" : "right") + " leg: " + why);
-      }
-      for (int i = 0; i < 6; ++i) p.q[leg->joints[i]] = q[i];
-    }
+    stand_on_soles(&p, waist_height, "standing");
     state_.set_posture(p);
     shift -= state_.com() - Eigen::Vector3d(0, 0, waist_height);
   }
@@ -218,17 +210,22 @@ Posture PatternGenerator::walked_posture(double waist_height,
   state_.set_posture(standard);
   const double offset = state_.com().z() - standard.X_WB.translation().z();
   p.X_WB.translation().z() = waist_height - offset;
-  const Eigen::Vector3d l(0, left_.hip_in_root.y(), 0), r(0, right_.hip_in_root.y(), 0);
+  stand_on_soles(&p, waist_height, "walking");
+  return p;
+}
+
+void PatternGenerator::stand_on_soles(Posture* p, double waist_height, const char* doing) const {
   std::array<double, 6> q;
   std::string why;
   for (const auto* leg : {&left_, &right_}) {
-    if (!solve_leg(*leg, state_, p.X_WB, sole_pose(leg == &left_ ? l : r), &q, &why)) {
-      throw InputError("walking with the mass point at " + format_number(waist_height) +
-                       " m: " + (leg == &left_ ? "left" : "right") + " leg: " + why);
+    const Eigen::Vector3d foot(0, leg->hip_in_root.y(), 0);
+    if (!solve_leg(*leg, state_, p->X_WB, sole_pose(foot), &q, &why)) {
+      throw InputError(std::string(doing) + " with the mass point at " +
+                       format_number(waist_height) + " m: " +
+                       (leg == &left_ ? "left" : "right") + " leg: " + why);
     }
-    for (int i = 0; i < 6; ++i) p.q[leg->joints[i]] = q[i];
+    for (int i = 0; i < 6; ++i) p->q[leg->joints[i]] = q[i];
   }
-  return p;
 }
 
 Posture PatternGenerator::staggered_posture(const Posture& p, double ahead) const {

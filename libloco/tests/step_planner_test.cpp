@@ -224,6 +224,17 @@ TEST_F(PlannerTest, TheSilhouettesCoverTheHeadTurnedByTheGaze) {
   EXPECT_GT(grown, 0.003);
 }
 
+// Step k of a walk at level p (the right sole first), its sole to x, asking the pattern for
+// the mass point at `ask`.
+StepSpec level_step(const PostureLevel& p, int k, double x, double ask) {
+  StepSpec s;
+  s.foot = k % 2 ? Foot::kLeft : Foot::kRight;
+  s.to = Eigen::Vector3d(x, k % 2 ? 0.095 : -0.095, 0);
+  s.waist_height = ask;
+  s.upper_body = p.upper;
+  return s;
+}
+
 // A step leaves the soles half a step apart along the path: the leading shin and toes are
 // further on than with the soles side by side. Walked at each level (six steps of the level's
 // length), the body's front over every step stays within the level's front past the step's end
@@ -248,13 +259,8 @@ TEST_F(PlannerTest, TheSilhouettesCoverTheLeadingSoleAsAStepLeavesIt) {
     std::vector<double> end_mid;  // the mid-soles point's x as each step ends
     double last = 0, other = 0;
     for (int k = 0; k < 8; ++k) {
-      StepSpec s;
-      s.foot = k % 2 ? Foot::kLeft : Foot::kRight;
       const double x = k < 6 ? p.step_length * (k + 1) : other;  // the last two in place
-      s.to = Eigen::Vector3d(x, k % 2 ? 0.095 : -0.095, 0);
-      s.waist_height = p.waist_height;
-      s.upper_body = p.upper;
-      w.steps.push_back(s);
+      w.steps.push_back(level_step(p, k, x, p.waist_height));
       other = last;
       last = x;
       end_mid.push_back(0.5 * (x + other));
@@ -305,14 +311,7 @@ TEST_F(PlannerTest, TheDuckedRobotWalksHigherThanItsSilhouetteByTheWalkedRise) {
   const int L = planner.levels();
   auto walked_top = [&](const PostureLevel& p, double ask) {
     WalkPlan w;
-    for (int k = 0; k < 6; ++k) {
-      StepSpec s;
-      s.foot = k % 2 ? Foot::kLeft : Foot::kRight;
-      s.to = Eigen::Vector3d(0.15 * (k + 1), k % 2 ? 0.095 : -0.095, 0);
-      s.waist_height = ask;
-      s.upper_body = p.upper;
-      w.steps.push_back(s);
-    }
+    for (int k = 0; k < 6; ++k) w.steps.push_back(level_step(p, k, 0.15 * (k + 1), ask));
     const Pattern pattern = g.generate(w);
     double top = -1e9;
     for (const PatternSample& s : pattern.samples)

@@ -187,6 +187,9 @@ class PatternGenerator {
 
  private:
   class Build;  // one pattern's generation, stage by stage
+  // Both legs of `p` solved for the soles flat under their hips (at the origin), the waist as
+  // `p` has it. @throws InputError "<doing> with the mass point at <z_c> m: <leg> leg: <why>".
+  void stand_on_soles(Posture* p, double waist_height, const char* doing) const;
   Posture posture_at(double waist_z, const Eigen::Vector3d& left, const Eigen::Vector3d& right,
                      const std::map<std::string, double>& upper, std::string* why) const;
   RobotModel model_;
