@@ -15,20 +15,22 @@ neck: {pitch: NECK_P, yaw: NECK_Y}
 standard_upper: {L_SHOULDER_R: 0.2, R_SHOULDER_R: -0.2, L_ELBOW_P: -0.3, R_ELBOW_P: -0.3}
 folded_arms: {L_SHOULDER_R: 0.0, R_SHOULDER_R: 0.0, L_SHOULDER_P: 0.0, R_SHOULDER_P: 0.0}
 # The lowest posture asked for; the planner takes the mass point down only as far as the knees'
-# 100 N m allow (about 0.04 m). The trunk bends 0.2 rad at most: in physics (gridwalk walk
-# --steps datasets/walks/jvrc1_duck_walk.yaml) JVRC-1 bending its waist 0.3 or 0.5 rad over a
-# step walks with the CoP at its soles' edges (its upper body is half its mass).
+# 100 N m allow (about 0.04 m). The trunk bends 0.2 rad at most (gridwalk walk --steps
+# datasets/walks/jvrc1_duck_walk.yaml: CoP margin 10.7 mm; the same walk bent 0.3 and 0.5 rad,
+# 10.7 and 8.0 mm).
 lowest: {waist_drop: 0.24, chest_pitch: 0.2}
 servo: {kp_leg: 10000, kd_leg: 100, kp_body: 600, kd_body: 12}
-# Sideways steps land at most 0.05 m beyond the standard spacing: stepping 0.10 m out
-# (gridwalk walk with six such steps, 0.7 s single and 0.1 s double support) JVRC-1 rolls out over
-# a sole's outer edge in the fourth step; 0.05 m out (eight steps) it walks them (tilt 7.5 deg).
-# Its soles are 0.08 m wide.
+# Sideways steps land at most 0.05 m beyond the standard spacing: so (gridwalk walk --steps
+# datasets/walks/jvrc1_side_walk.yaml) JVRC-1 keeps its CoP 10 mm inside its 0.08 m wide soles;
+# 0.10 m out, 4 mm walking forward and at the soles' edges stepping in place; 0.15 m out, at
+# their edges.
 steps: {max_step_out: 0.05}
-# The ankle stabilizer damps the trunk's tilt three times as much as the project's robot's: at
-# 0.05 rad s/rad JVRC-1's roll grows step by step (to 4.8 deg in its duck walk, then it rolls out
-# over the outer edge of a sole); at 0.15 its flat walk keeps the CoP 25 mm inside the sole
-# brick (gridwalk walk --steps datasets/walks/jvrc1_flat_walk.yaml, README "Other robots").
-stabilizer: {gain: 0.5, damping: 0.15}
-# Its feet are meshes: the contact bricks, 0.2 x 0.08 m, their bottom at the sole frames.
-soles: {half_size: [0.10, 0.04, 0.01]}
+# The ankle stabilizer: the physics' default gains.
+stabilizer: {gain: 0.5, damping: 0.05}
+# Its feet are meshes: the contact bricks, 0.2 x 0.08 m, their bottom at the sole frames. Their
+# material is ten times as stiff as the physics' default: standing on one sole the corners'
+# springs hold 4 (k/2) (0.04 m)^2 = 3200 N m/rad against the 510 N m/rad (m g z, 62.4 kg at
+# 0.834 m) that tips it over the sole's edge. At the default 1e5 N/m (320 N m/rad) it rocked on
+# its soles' edges and fell stepping sideways (the side walk above falls in its fourth step at
+# 2e5 N/m); at 2e6 N/m it bounces on them standing.
+soles: {half_size: [0.10, 0.04, 0.01], stiffness: 1.0e6}

@@ -163,10 +163,13 @@ RobotConfig RobotConfig::parse(const std::string& text, const std::string& sourc
       c.max_step_out_m = st.positive("max_step_out", c.max_step_out_m, true);
     }
     if (n.has("soles")) {
-      const Node so(root["soles"], where + ": soles", {"half_size"});
-      c.sole_half_size = so.vector3("half_size", "[x, y, z] in m");
-      if (!(c.sole_half_size.minCoeff() > 0))
-        throw InputError(so.where() + ".half_size: every half size must be > 0 m");
+      const Node so(root["soles"], where + ": soles", {"half_size", "stiffness"});
+      if (so.has("half_size")) {
+        c.sole_half_size = so.vector3("half_size", "[x, y, z] in m");
+        if (!(c.sole_half_size.minCoeff() > 0))
+          throw InputError(so.where() + ".half_size: every half size must be > 0 m");
+      }
+      if (so.has("stiffness")) c.sole_stiffness_n_per_m = so.positive("stiffness", 0);
     }
     if (n.has("servo")) {
       const Node s(root["servo"], where + ": servo", {"kp_leg", "kd_leg", "kp_body", "kd_body"});

@@ -136,6 +136,13 @@ TEST(RobotConfigTest, BadFilesAreNamed) {
   EXPECT_EQ(steps.max_step_out_m, 0.04);
   e = error_of("steps: {max_step_out: -0.1}\n", nullptr);
   EXPECT_NE(e.find("steps.max_step_out = -0.1 (expected >= 0)"), std::string::npos) << e;
+  // The soles' stiffness, alone or with their bricks; zero or negative named.
+  const RobotConfig stiff = RobotConfig::parse("soles: {stiffness: 2.5e5}\n", "t");
+  EXPECT_EQ(stiff.sole_stiffness_n_per_m, 2.5e5);
+  EXPECT_EQ(stiff.sole_half_size, Eigen::Vector3d::Zero());
+  EXPECT_EQ(RobotConfig::defaults().sole_stiffness_n_per_m, 0.0);  // the physics' default
+  e = error_of("soles: {half_size: [0.1, 0.04, 0.01], stiffness: 0}\n", nullptr);
+  EXPECT_NE(e.find("soles.stiffness = 0 (expected > 0)"), std::string::npos) << e;
   e = error_of("cameras: {width: 640}\n", nullptr);
   EXPECT_NE(e.find("cameras: width and height go together"), std::string::npos) << e;
   e = error_of("cameras: {width: 640.5, height: 480}\n", nullptr);

@@ -169,6 +169,9 @@ struct WalkSimulator::Impl {
   std::unique_ptr<Run> run;
 
   bool fixed() const { return o.scheme == "fixed-step"; }
+  /// @throws InputError when the soles' contact cannot hold the robot standing on one of them
+  /// (at the state's posture) from tipping over its edge.
+  void check_sole_stiffness(const SimTK::State& state) const;
   const SimTK::State& state() const { return fixed() ? run->state : run->integrator->getState(); }
 
   // The measurements of a state, in parts; measure() returns false when the robot fell.
@@ -936,6 +939,32 @@ void WalkSimulator::Impl::start_integration(const SimTK::State& state) {
   }
 }
 
+// Standing on one sole, its four bottom corners' springs (each half the material's stiffness k)
+// resist the sole's tipping about each of its axes with 4 (k / 2) h^2 (h the brick's half width
+// or length); the robot's weight tips it with m g z (z the mass centre's height). Where the
+// springs are the weaker the robot rocks over the sole's edge whatever the ankles do: JVRC-1's
+// 0.08 m wide soles at 1e5 N/m hold 320 of the 510 N m/rad, and it fell stepping sideways.
+void WalkSimulator::Impl::check_sole_stiffness(const SimTK::State& state) const {
+  const double k = o.contact_stiffness, mass = matter.calcSystemMass(state);
+  const double z = matter.calcSystemMassCenterLocationInGround(state)[2];
+  const double tip = mass * o.gravity * z;
+  for (int f = 0; f < 2; ++f) {
+    const double h = std::min(half[f][0], half[f][1]);
+    const double hold = 4 * 0.5 * k * h * h;
+    if (hold >= tip) continue;
+    throw InputError(
+        "physics: the soles' contact (stiffness " + format_number(k) + " N/m, the " +
+        (f == 0 ? "left" : "right") + " sole's brick " + format_number(2 * h) +
+        " m across) holds the robot on one sole with " + format_number(std::round(hold)) +
+        " N m/rad, less than the " + format_number(std::round(tip)) +
+        " N m/rad its weight tips it with (" + format_number(std::round(mass * 10) / 10) +
+        " kg, the mass centre " + format_number(std::round(z * 1000) / 1000) +
+        " m up): it would rock over the sole's edge; give the soles a stiffness of at least " +
+        format_number(std::ceil(tip / (2 * h * h) / 1e4) * 1e4) +
+        " N/m (the robot configuration's soles.stiffness)");
+  }
+}
+
 void WalkSimulator::start(const loco::Pattern& pattern) {
   Impl& m = *impl_;
   if (pattern.samples.empty()) throw InputError("empty pattern");
@@ -950,6 +979,7 @@ void WalkSimulator::start(const loco::Pattern& pattern) {
 
   // The soles' contact rectangle in their sole frames.
   m.sole = loco::SoleShape{-m.half[0][0], m.half[0][0], -m.half[0][1], m.half[0][1]};
+  m.check_sole_stiffness(state);
 
   m.set_servo_gains(state);
   m.base_q_index = m.robot.base.getFirstQIndex(state);
@@ -1112,6 +1142,7 @@ void apply_robot_config(const loco::RobotConfig& c, const loco::RobotModel& mode
   po->kd_body = c.kd_body;
   po->stabilizer_gain = c.stabilizer_gain;
   po->stabilizer_damping = c.stabilizer_damping;
+  if (c.sole_stiffness_n_per_m > 0) po->contact_stiffness = c.sole_stiffness_n_per_m;
   if (c.sole_half_size.minCoeff() > 0) {
     // In the feet's links: the sole links here (the configuration's sole offsets).
     const Eigen::Vector3d up(0, 0, c.sole_half_size.z());

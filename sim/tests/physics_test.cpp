@@ -333,6 +333,15 @@ TEST(PhysicsTest, ClearanceToABoxBesideThePath) {
   EXPECT_NEAR(r.result.min_clearance_m, planned, 0.015);
 }
 
+// The smallest CoP margin over the samples from t0 on with a sole loaded.
+double settled_cop_margin(const WalkResult& r, double t0) {
+  double m = 1;
+  for (const TraceRow& t : r.trace)
+    if (t.t >= t0 && t.normal_force_left + t.normal_force_right > 10)
+      m = std::min(m, t.cop_margin_m);
+  return m;
+}
+
 TEST(PhysicsTest, Jvrc1StandsInHalfSitting) {
   const std::string path = std::string(GRIDWALK_SHARED_DIR) + "/datasets/jvrc1/urdf/jvrc1.urdf";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not found (../shared is absent)";
@@ -367,6 +376,7 @@ TEST(PhysicsTest, Jvrc1StandsInHalfSitting) {
   o.left_sole_center = Eigen::Vector3d(0.030, 0.001, -0.098);
   o.right_sole_center = Eigen::Vector3d(0.030, -0.001, -0.098);
   o.sole_half_size = Eigen::Vector3d(0.10, 0.04, 0.01);
+  o.contact_stiffness = 1e6;  // datasets/robots/jvrc1.yaml's soles.stiffness
   WalkSimulator sim(model, Scene(), o);
   const WalkResult r = sim.run(standing);
   print("JVRC-1 standing in half-sitting, stabilizer on", r);
@@ -493,26 +503,103 @@ TEST(PhysicsTest, Jvrc1WalksThroughItsConfiguration) {
     }
     std::printf("  the wrists %.4f rad from their posture at most\n", wrist);
     EXPECT_LT(wrist, 0.01);
+    // The CoP's margin once the drop onto the stiff soles has settled (it rocks them heel to toe
+    // for about 0.3 s).
+    const double margin = settled_cop_margin(r, 0.5);
+    std::printf("  CoP margin from 0.5 s on %.1f mm\n", 1e3 * margin);
     if (std::string(file) == "jvrc1_flat_walk.yaml") {
       EXPECT_FALSE(r.fell) << r.fall_reason;
-      EXPECT_LT(r.max_trunk_tilt_deg, 4.0);  // 1.2 deg
-      EXPECT_LT(r.max_slip_m, 0.01);         // 1.6 mm
-      EXPECT_GT(r.min_cop_margin_m, 0.01);   // 25 mm
+      EXPECT_LT(r.max_trunk_tilt_deg, 2.0);  // 0.6 deg
+      EXPECT_LT(r.max_slip_m, 0.005);        // 1.1 mm
+      EXPECT_GT(margin, 0.005);              // 9.9 mm
       EXPECT_GT(r.trace.back().base.x(), 1.8);
       EXPECT_LT(knee, 0.005);
     } else if (std::string(file) == "jvrc1_duck_walk.yaml") {
       EXPECT_FALSE(r.fell) << r.fall_reason;
-      // Tilt 2.6 deg, slip 2.5 mm, CoP margin 5.2 mm (before the servos were stable together and
-      // the stabilizer damped JVRC-1's roll more, the margin was 0.0 mm: at the brick's edge).
-      EXPECT_LT(r.max_trunk_tilt_deg, 6.0);
-      EXPECT_LT(r.max_slip_m, 0.01);
-      EXPECT_GT(r.min_cop_margin_m, -0.005);
+      EXPECT_LT(r.max_trunk_tilt_deg, 2.0);  // 0.6 deg
+      EXPECT_LT(r.max_slip_m, 0.005);        // 1.2 mm
+      EXPECT_GT(margin, 0.005);              // 10.7 mm
       EXPECT_GT(r.trace.back().base.x(), 1.1);
       EXPECT_LT(knee, 0.005);
     } else {
       EXPECT_TRUE(r.fell);
       EXPECT_GT(knee, 0.01);
     }
+  }
+}
+
+// Soles too soft for the robot's weight: standing on one, the corners' springs (each half the
+// material's stiffness k) hold 4 (k/2) h^2 against the tipping, h the brick's half width, and the
+// weight tips it with m g z. JVRC-1's 0.08 m wide soles at the default 1e5 N/m hold 320 N m/rad
+// of about 500: the physics names it (exit 2 in the CLI) and the minimum. At 2e5 N/m (640 N m/rad,
+// past the check) it still rocks over the soles' edges and falls stepping sideways as the
+// planner has it; at its configuration's 1e6 N/m it walks the same steps upright.
+TEST(PhysicsTest, SolesTooSoftForTheWeightAreNamedAndRockTheRobotOver) {
+  const std::string path = std::string(GRIDWALK_SHARED_DIR) + "/datasets/jvrc1/urdf/jvrc1.urdf";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not found (../shared is absent)";
+  loco::RobotModel model = loco::RobotModel::load(path);
+  const loco::RobotConfig c =
+      loco::RobotConfig::load(std::string(GRIDWALK_SOURCE_DIR) + "/datasets/robots/jvrc1.yaml");
+  EXPECT_EQ(c.sole_stiffness_n_per_m, 1e6);
+  loco::PatternOptions po;
+  c.apply(&po, model);
+  loco::PatternGenerator g(model, po);
+  const loco::Pattern side = g.generate(loco::load_walk_plan(
+      std::string(GRIDWALK_SOURCE_DIR) + "/datasets/walks/jvrc1_side_walk.yaml"));
+  // The tipping, from the kinematic model (the physics takes it from Simbody's).
+  const loco::RobotState at(model, side.samples.front().posture);
+  const double tip = model.mass() * 9.81 * at.com().z();
+  EXPECT_NEAR(tip, 502, 5);
+  PhysicsOptions o;
+  apply_robot_config(c, model, &o);
+  EXPECT_EQ(o.contact_stiffness, 1e6);
+  o.contact_stiffness = 1e5;
+  std::string e;
+  try {
+    WalkSimulator(model, Scene(), o).run(side);
+  } catch (const InputError& x) {
+    e = x.what();
+  }
+  std::printf("  %s\n", e.c_str());
+  EXPECT_NE(e.find("stiffness 100000 N/m"), std::string::npos) << e;
+  const std::string less = "with 320 N m/rad, less than the ";
+  const std::size_t at_tip = e.find(less);
+  ASSERT_NE(at_tip, std::string::npos) << e;
+  EXPECT_NEAR(std::stod(e.substr(at_tip + less.size())), tip, 1.0) << e;
+  EXPECT_NE(e.find("at least 160000 N/m (the robot configuration's soles.stiffness)"),
+            std::string::npos)
+      << e;
+  // The project's robot at the default: its 0.14 m wide soles hold 980 N m/rad, over twice its
+  // weight's tipping.
+  {
+    loco::RobotModel gw = loco::RobotModel::load(std::string(GRIDWALK_SOURCE_DIR) +
+                                                 "/datasets/robot/gridwalker.urdf");
+    loco::PatternGenerator gg(gw, loco::PatternOptions());
+    const loco::RobotState s(gw, gg.standard_posture());
+    const double gw_tip = gw.mass() * 9.81 * s.com().z();
+    const double hold = 4 * 0.5 * PhysicsOptions().contact_stiffness * 0.07 * 0.07;
+    std::printf("  the project's robot: the soles hold %.0f N m/rad, its weight tips it with %.0f\n",
+                hold, gw_tip);
+    EXPECT_GT(hold, 2 * gw_tip);
+  }
+  // Past the check but soft: rocks over and falls. The configuration's: upright.
+  for (const double k : {2e5, 1e6}) {
+    o.contact_stiffness = k;
+    const WalkResult r = WalkSimulator(model, Scene(), o).run(side);
+    print(k < 1e6 ? "side walk, soles 2e5 N/m" : "side walk, soles 1e6 N/m", r);
+    const double margin = settled_cop_margin(r, 0.5);
+    if (k < 1e6) {
+      EXPECT_TRUE(r.fell);
+      EXPECT_LT(r.fall_time_s, 8.0);  // 5.5 s: the fourth step
+      continue;
+    }
+    std::printf("  CoP margin from 0.5 s on %.1f mm, base y at the end %.3f m\n", 1e3 * margin,
+                r.trace.back().base.y());
+    EXPECT_FALSE(r.fell) << r.fall_reason;
+    EXPECT_LT(r.max_trunk_tilt_deg, 2.0);  // 0.6 deg
+    EXPECT_LT(r.max_slip_m, 0.005);        // 1.3 mm
+    EXPECT_GT(margin, 0.005);              // 9.9 mm
+    EXPECT_NEAR(r.trace.back().base.y(), -0.53, 0.03);  // the soles' middle 0.56 m right
   }
 }
 

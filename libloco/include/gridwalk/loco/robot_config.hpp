@@ -19,8 +19,10 @@
 /// lowest: {waist_drop: 0.24, chest_pitch: 0.85}  # [m], [rad]
 /// steps: {max_step_out: 0.15}  # a sideways step's sole lands at most this much beyond the
 ///                              # standard spacing [m] (PlannerOptions::max_step_out_m)
-/// soles: {half_size: [0.10, 0.04, 0.01]}  # the contact bricks, their bottom face at each sole
+/// soles: {half_size: [0.10, 0.04, 0.01],  # the contact bricks, their bottom face at each sole
 ///                                          # frame (optional: the feet's collision boxes) [m]
+///         stiffness: 1e6}                  # their material's stiffness [N/m] (optional:
+///                                          # sim::PhysicsOptions::contact_stiffness, 1e5)
 /// servo: {kp_leg: 10000, kd_leg: 100, kp_body: 600, kd_body: 12}
 /// stabilizer: {gain: 0.5, damping: 0.05}  # the ankles' feedback of the trunk's tilt
 ///                                         # [rad/rad] and its rate [rad s/rad]
@@ -55,6 +57,11 @@ struct RobotConfig {
   double stabilizer_gain = 0, stabilizer_damping = 0;
   /// The soles' contact bricks' half sizes [m] (zero: the feet's collision boxes).
   Eigen::Vector3d sole_half_size = Eigen::Vector3d::Zero();
+  /// The soles' material stiffness (sim::PhysicsOptions::contact_stiffness) [N/m]; 0: the
+  /// physics' default. Narrow soles need it stiffer: standing on one sole, the contact's springs
+  /// must hold the robot's weight from tipping it over the sole's edge (sim::WalkSimulator
+  /// checks it).
+  double sole_stiffness_n_per_m = 0;
 
   /// The project's robot's (the options' defaults).
   static RobotConfig defaults();
