@@ -1298,6 +1298,28 @@ TEST_F(CliTest, BadPosesScenesAndRobotsAreNamed) {
     expect_bad_input({"simulate", "--robot", path(urdf), "--out", path("sim")}, {urdf});
   }
   EXPECT_FALSE(fs::exists(path("walk")));
+  // Soles too soft for the robot's weight (JVRC-1's at the physics' default stiffness): named
+  // before anything is written.
+  const std::string jvrc = std::string(GRIDWALK_SHARED_DIR) + "/datasets/jvrc1/urdf/jvrc1.urdf";
+  if (fs::exists(jvrc)) {
+    std::ifstream in(std::string(GRIDWALK_SOURCE_DIR) + "/datasets/robots/jvrc1.yaml");
+    std::string config((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::size_t at = config.find("stiffness: 1.0e6");
+    ASSERT_NE(at, std::string::npos);
+    config.replace(at, 16, "stiffness: 1.0e5");
+    write_bytes_atomically(path("soft.yaml"), config);
+    const std::vector<std::string> needles = {"holds the robot on one sole with 320 N m/rad",
+                                              "soles.stiffness"};
+    expect_bad_input({"walk", "--steps", std::string(GRIDWALK_SOURCE_DIR) +
+                      "/datasets/walks/jvrc1_flat_walk.yaml", "--robot", jvrc, "--robot-config",
+                      path("soft.yaml"), "--out", path("walk")},
+                     needles);
+    expect_bad_input({"simulate", "--robot", jvrc, "--robot-config", path("soft.yaml"), "--out",
+                      path("sim")},
+                     needles);
+    EXPECT_FALSE(fs::exists(path("walk")));
+    EXPECT_FALSE(fs::exists(path("sim")));
+  }
 }
 
 TEST_F(CliTest, ZeroAndNegativeValuesAreNamed) {

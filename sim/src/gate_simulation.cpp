@@ -294,6 +294,8 @@ GateSimulation::GateSimulation(const Scene& scene, const GateSimOptions& options
   m.urdf = options.robot_urdf.empty() ? loco::default_robot_path() : options.robot_urdf;
   m.model.emplace(loco::RobotModel::load(m.urdf));
   m.generator.emplace(*m.model, m.o.pattern);
+  // The soles against the robot's weight, as the run's physics checks them when it starts.
+  WalkSimulator(*m.model, scene, m.o.physics).check_soles(m.generator->standard_posture());
   // The planner's silhouettes of the head looking along the path; with a gaze, a second
   // planner's of the head turned either way, used where the steps planned turn it.
   loco::PatternOptions ahead = m.o.pattern;

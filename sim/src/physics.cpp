@@ -965,6 +965,16 @@ void WalkSimulator::Impl::check_sole_stiffness(const SimTK::State& state) const 
   }
 }
 
+void WalkSimulator::check_soles(const loco::Posture& posture) const {
+  const Impl& m = *impl_;
+  SimTK::State state = m.system.realizeTopology();
+  m.robot.base.setQToFitTransform(state, loco::to_simtk(posture.X_WB));
+  for (std::size_t j = 0; j < m.robot.joint.size(); ++j)
+    m.robot.joint[j].setOneQ(state, 0, posture.q[j]);
+  m.system.realize(state, SimTK::Stage::Position);
+  m.check_sole_stiffness(state);
+}
+
 void WalkSimulator::start(const loco::Pattern& pattern) {
   Impl& m = *impl_;
   if (pattern.samples.empty()) throw InputError("empty pattern");

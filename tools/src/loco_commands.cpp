@@ -141,6 +141,7 @@ nlohmann::json walk_once(const WalkArgs& a, const std::string& dir, bool compens
   PatternGenerator generator(model, o);
   const Pattern pattern = generator.generate(plan);
   sim::WalkSimulator simulator(model, scene, po);
+  simulator.check_soles(pattern.samples.front().posture);  // before anything is written
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (!std::filesystem::is_directory(dir, ec))

@@ -215,6 +215,13 @@ class WalkSimulator {
   /// The whole pattern (and options().extra_stand_s), then the summary.
   WalkResult run(const loco::Pattern& pattern);
 
+  /// The soles' contact against the robot's weight standing on one of them at `posture` (start()
+  /// checks its first posture so): standing on one sole, its corners' springs (each half the
+  /// contact stiffness k) hold 4 (k/2) h^2 against its tipping (h the brick's half width or
+  /// length), and the weight tips it with m g z (z the mass centre's height).
+  /// @throws InputError naming both figures and the stiffness that would hold it, where the
+  /// springs hold less (the robot would rock over the sole's edge whatever its ankles do).
+  void check_soles(const loco::Posture& posture) const;
   // Step by step, for a closed loop: start() at the pattern's first posture; advance_to() as far
   // as wanted (false once the robot fell); the pattern may grow or be spliced between calls past
   // the current time (it is read by reference); finish() for the summary.
