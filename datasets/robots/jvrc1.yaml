@@ -31,6 +31,6 @@ stabilizer: {gain: 0.5, damping: 0.05}
 # material is ten times as stiff as the physics' default: standing on one sole the corners'
 # springs hold 4 (k/2) (0.04 m)^2 = 3200 N m/rad against the 510 N m/rad (m g z, 62.4 kg at
 # 0.834 m) that tips it over the sole's edge. At the default 1e5 N/m (320 N m/rad) it rocked on
-# its soles' edges and fell stepping sideways (the side walk above falls in its fourth step at
+# its soles' edges and fell stepping sideways (the side walk above falls in its fifth step at
 # 2e5 N/m); at 2e6 N/m it bounces on them standing.
 soles: {half_size: [0.10, 0.04, 0.01], stiffness: 1.0e6}

@@ -590,7 +590,7 @@ TEST(PhysicsTest, SolesTooSoftForTheWeightAreNamedAndRockTheRobotOver) {
     const double margin = settled_cop_margin(r, 0.5);
     if (k < 1e6) {
       EXPECT_TRUE(r.fell);
-      EXPECT_LT(r.fall_time_s, 8.0);  // 5.5 s: the fourth step
+      EXPECT_LT(r.fall_time_s, 8.0);  // 5.5 s: the fifth step
       continue;
     }
     std::printf("  CoP margin from 0.5 s on %.1f mm, base y at the end %.3f m\n", 1e3 * margin,
