@@ -1032,6 +1032,7 @@ TEST_F(CliTest, WalkTakesARobotConfiguration) {
   EXPECT_EQ(j["fell"], false) << j["fall_reason"];
   EXPECT_LT(j["max_trunk_tilt_deg"].get<double>(), 4.0);
   EXPECT_LT(j["max_slip_m"].get<double>(), 0.01);
+  EXPECT_EQ(j["contact_stiffness"].get<double>(), 1e6);  // its soles.stiffness
 }
 
 TEST_F(CliTest, WalkWritesItsDataAndFigures) {
@@ -1317,6 +1318,12 @@ TEST_F(CliTest, BadPosesScenesAndRobotsAreNamed) {
     expect_bad_input({"simulate", "--robot", jvrc, "--robot-config", path("soft.yaml"), "--out",
                       path("sim")},
                      needles);
+    // --contact-stiffness over the configuration's.
+    expect_bad_input({"walk", "--steps", std::string(GRIDWALK_SOURCE_DIR) +
+                      "/datasets/walks/jvrc1_flat_walk.yaml", "--robot", jvrc, "--robot-config",
+                      std::string(GRIDWALK_SOURCE_DIR) + "/datasets/robots/jvrc1.yaml",
+                      "--contact-stiffness", "1e5", "--out", path("walk")},
+                     needles);
     EXPECT_FALSE(fs::exists(path("walk")));
     EXPECT_FALSE(fs::exists(path("sim")));
   }
@@ -1333,6 +1340,8 @@ TEST_F(CliTest, ZeroAndNegativeValuesAreNamed) {
       {{"walk", "--steps", steps, "--out", path("walk"), "--transition-velocity", "0"},
        {"transition"}},
       {{"walk", "--steps", steps, "--out", path("walk"), "--friction", "0"}, {"friction = 0/0"}},
+      {{"walk", "--steps", steps, "--out", path("walk"), "--contact-stiffness", "0"},
+       {"contact-stiffness = 0"}},
       {{"simulate", "--out", path("sim"), "--friction", "-1"}, {"friction = -1/-0.8"}},
       {{"simulate", "--out", path("sim"), "--max-time", "0"}, {"max-time = 0"}},
       {{"simulate", "--out", path("sim"), "--threads", "0"}, {"threads = 0"}},

@@ -226,6 +226,7 @@ nlohmann::json walk_summary(const sim::WalkResult& r, const sim::PhysicsOptions&
           {"integrator", po.integrator},
           {"accuracy", po.accuracy},
           {"mass_scale", po.mass_scale},
+          {"contact_stiffness", po.contact_stiffness},
           {"static_friction", po.static_friction},
           {"dynamic_friction", po.dynamic_friction},
           {"fell", r.fell},

@@ -121,6 +121,7 @@ struct WalkArgs {
   bool no_compensation = false, no_stabilizer = false, compare = false, no_figures = false;
   sim::PhysicsOptions physics;
   std::optional<double> friction;  // --friction MU
+  std::optional<double> contact_stiffness;  // --contact-stiffness K (over the configuration's)
 };
 
 // One walk into `dir`: trace.csv, pattern.csv, footsteps.csv, postures.json, summary.json.
@@ -130,11 +131,13 @@ nlohmann::json walk_once(const WalkArgs& a, const std::string& dir, bool compens
   const std::string urdf = a.robot.empty() ? default_robot_path() : a.robot;
   sim::PhysicsOptions po = a.physics;
   if (a.friction) po.set_friction(*a.friction);
+  if (a.contact_stiffness) po.contact_stiffness = *a.contact_stiffness;
   po.stabilizer = !a.no_stabilizer;
   po.validate();
   RobotModel model = RobotModel::load(urdf);
   const RobotConfig config = robot_config_for(a.robot_config, model);
   if (!a.robot_config.empty()) sim::apply_robot_config(config, model, &po);
+  if (a.contact_stiffness) po.contact_stiffness = *a.contact_stiffness;
   PatternOptions o;
   apply_config(config, !a.robot_config.empty(), model, &o);
   o.com_compensation = compensation;
@@ -358,6 +361,9 @@ void add_loco_commands(CLI::App& app, CLI::App* bench) {
     sub->add_option("--step", w->physics.fixed_step_s,
                     "the fixed-step scheme's step [s] (divides the 5 ms records)")
         ->capture_default_str();
+    sub->add_option("--contact-stiffness", w->contact_stiffness,
+                    "the soles' material stiffness [N/m] (a corner's spring is half of it; "
+                    "default: the robot configuration's soles.stiffness, else 100000)");
     sub->add_option("--friction-stiffness", w->physics.friction_stiffness,
                     "fixed-step scheme: the anchored friction spring per sole corner [N/m]")
         ->capture_default_str();
