@@ -131,13 +131,12 @@ nlohmann::json walk_once(const WalkArgs& a, const std::string& dir, bool compens
   const std::string urdf = a.robot.empty() ? default_robot_path() : a.robot;
   sim::PhysicsOptions po = a.physics;
   if (a.friction) po.set_friction(*a.friction);
-  if (a.contact_stiffness) po.contact_stiffness = *a.contact_stiffness;
   po.stabilizer = !a.no_stabilizer;
-  po.validate();
   RobotModel model = RobotModel::load(urdf);
   const RobotConfig config = robot_config_for(a.robot_config, model);
   if (!a.robot_config.empty()) sim::apply_robot_config(config, model, &po);
-  if (a.contact_stiffness) po.contact_stiffness = *a.contact_stiffness;
+  if (a.contact_stiffness) po.contact_stiffness = *a.contact_stiffness;  // over the configuration's
+  po.validate();
   PatternOptions o;
   apply_config(config, !a.robot_config.empty(), model, &o);
   o.com_compensation = compensation;
