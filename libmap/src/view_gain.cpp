@@ -4,6 +4,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <opencv2/imgproc.hpp>
 #include <queue>
 
@@ -26,6 +27,8 @@ void GazeQuery::validate() const {
   if (!(z_high_m > z_low_m) || !(std::abs(z_low_m) <= 1e6) || !(std::abs(z_high_m) <= 1e6))
     e.add("gaze heights", format_number(z_low_m) + ":" + format_number(z_high_m),
           "low < high, within 1e6 m");
+  if (!(std::abs(z_seen_m) <= 1e6))
+    e.add("gaze seen height", format_number(z_seen_m), "within 1e6 m");
   if (!(half_width_m >= 0 && half_width_m <= 10))
     e.add("gaze half-width", format_number(half_width_m), "0 to 10 m");
   if (!(near_cost >= 1) || !std::isfinite(near_cost))
@@ -38,19 +41,27 @@ void GazeQuery::validate() const {
 
 namespace {
 
-enum Column : std::uint8_t { kSeenFree = 0, kNotSeen, kBlocking };
+// kSeenLow: seen free at the route's heights, not up to z_seen_m.
+enum Column : std::uint8_t { kSeenFree = 0, kSeenLow, kNotSeen, kBlocking };
 
 std::size_t at(std::int64_t u) { return static_cast<std::size_t>(u); }
 
 // The columns of the map between the heights: blocking (a surface at the route's heights), seen
-// free, or not seen; over the cells layer by layer, as they are stored.
+// free, or not seen; and of those seen free, whether every cell up to z_seen_m was observed
+// (free or a surface: looking again shows nothing new); over the cells layer by layer, as they
+// are stored.
 std::vector<std::uint8_t> classify_columns(const DenseGridMap& map, const GazeQuery& q) {
   const GridSpec& spec = map.spec();
   const double r = spec.resolution;
   const int nx = spec.size.x(), ny = spec.size.y(), nz = spec.size.z();
-  const int k0 = std::max(0, static_cast<int>(std::ceil((q.z_low_m - spec.origin.z()) / r - 1e-9)));
-  const int k1 =
-      std::min(nz - 1, static_cast<int>(std::floor((q.z_high_m - spec.origin.z()) / r + 1e-9)));
+  auto layer_at_or_above = [&](double z) {
+    return std::max(0, static_cast<int>(std::ceil((z - spec.origin.z()) / r - 1e-9)));
+  };
+  auto layer_at_or_below = [&](double z) {
+    return std::min(nz - 1, static_cast<int>(std::floor((z - spec.origin.z()) / r + 1e-9)));
+  };
+  const int k0 = layer_at_or_above(q.z_low_m), k1 = layer_at_or_below(q.z_high_m);
+  const int k2 = q.z_seen_m > q.z_high_m ? layer_at_or_below(q.z_seen_m) : k1;
   const std::size_t n = static_cast<std::size_t>(nx) * ny;
   std::vector<std::uint8_t> column(n, k1 >= k0 ? kSeenFree : kNotSeen);
   for (int k = k0; k <= k1; ++k) {
@@ -65,15 +76,25 @@ std::vector<std::uint8_t> classify_columns(const DenseGridMap& map, const GazeQu
       }
     }
   }
+  for (int k = std::max(k0, k1 + 1); k <= k2; ++k) {
+    const std::int64_t layer = static_cast<std::int64_t>(n) * k;
+    for (std::size_t u = 0; u < n; ++u) {
+      if (column[u] != kSeenFree) continue;
+      const std::int64_t c = layer + static_cast<std::int64_t>(u);
+      if (map.state(c) != CellState::kObserved) column[u] = kSeenLow;
+    }
+  }
   return column;
 }
 
-// The route's cells from start to goal (empty where none): shortest over columns not blocking,
-// 8-connected, those nearer than the half-width to a blocking one (or the map's side) near_cost
-// times as dear.
+// The route's cells from start to the goal's line (empty where none): shortest over columns
+// not blocking, 8-connected, those nearer than the half-width to a blocking one (or the map's
+// side) near_cost times as dear; it ends where the goal's line (its column of cells) is cheapest
+// to reach counting the way along the line to the goal as near_cost a cell (at the goal itself
+// where it can be reached; a speckle on the goal's own cell does not hide the route).
 std::vector<std::int32_t> route_cells(const std::vector<std::uint8_t>& column, int nx, int ny,
                                       double keep_cells, double near_cost, std::int32_t start,
-                                      std::int32_t goal) {
+                                      std::int32_t goal_cell) {
   cv::Mat1b clear(ny + 2, nx + 2, std::uint8_t{0});  // 0: blocking or outside the map
   for (int j = 0; j < ny; ++j)
     for (int i = 0; i < nx; ++i)
@@ -90,7 +111,6 @@ std::vector<std::int32_t> route_cells(const std::vector<std::uint8_t>& column, i
     const auto [c, u] = open.top();
     open.pop();
     if (c > cost[at(u)]) continue;
-    if (u == goal) break;
     const int ui = u % nx, uj = u / nx;
     for (int dj = -1; dj <= 1; ++dj) {
       for (int di = -1; di <= 1; ++di) {
@@ -110,7 +130,18 @@ std::vector<std::int32_t> route_cells(const std::vector<std::uint8_t>& column, i
     }
   }
   std::vector<std::int32_t> cells;
-  if (!std::isfinite(cost[at(goal)])) return cells;
+  const int gi = goal_cell % nx, gj = goal_cell / nx;
+  std::int32_t goal = -1;
+  double best = std::numeric_limits<double>::infinity();
+  for (int j = 0; j < ny; ++j) {
+    const std::int32_t u = j * nx + gi;
+    const double c = cost[at(u)] + near_cost * std::abs(j - gj);
+    if (c < best) {
+      best = c;
+      goal = u;
+    }
+  }
+  if (goal < 0) return cells;
   for (std::int32_t u = goal; u >= 0; u = from[at(u)]) cells.push_back(u);
   std::reverse(cells.begin(), cells.end());
   return cells;
@@ -135,24 +166,39 @@ GazeChoice choose_gaze(const DenseGridMap& map, const GazeQuery& q) {
       column, nx, ny, q.half_width_m / r, q.near_cost, cell_of(q.start), cell_of(q.goal));
   if (cells.empty()) return out;
   const Eigen::Vector2d cam = q.camera.head<2>();
+  // Within the band by its distance across the floor (the band is depth along the view: a
+  // place off the view's axis is labelled from a little further on).
+  auto in_band = [&](const Eigen::Vector2d& p) {
+    const double d = (p - cam).norm();
+    return d >= q.band_near_m && d <= q.band_far_m;
+  };
+  std::optional<Eigen::Vector2d> high;  // the first place seen free only low
   for (const std::int32_t u : cells) {
     const Eigen::Vector2d p =
         spec.origin.head<2>() + r * Eigen::Vector2d(u % nx, static_cast<double>(u / nx));
     out.route.push_back(p);
-    if (out.has_target || column[at(u)] == kSeenFree) continue;
-    // Within the band by its distance across the floor (the band is depth along the view: a
-    // place off the view's axis is labelled from a little further on).
-    const double d = (p - cam).norm();
-    if (d < q.band_near_m || d > q.band_far_m) continue;
+    if (out.has_target || column[at(u)] == kSeenFree || !in_band(p)) continue;
+    if (column[at(u)] == kSeenLow) {
+      if (!high) high = p;
+      continue;
+    }
     out.has_target = true;
     out.target = p;
   }
-  if (out.has_target) {
-    const Eigen::Vector2d to = out.target - cam;
-    const double turn = std::remainder(std::atan2(to.y(), to.x()) - q.heading_rad, 2 * M_PI);
-    if (std::abs(turn) >= q.min_turn_rad) out.yaw_rad = std::clamp(turn, -q.max_rad, q.max_rad);
+  // Else, the first place seen free low but not up to the narrowest posture's height.
+  if (!out.has_target && high) {
+    out.has_target = out.target_high = true;
+    out.target = *high;
   }
+  if (out.has_target) out.yaw_rad = gaze_toward(q, out.target);
   return out;
+}
+
+double gaze_toward(const GazeQuery& q, const Eigen::Vector2d& place) {
+  const Eigen::Vector2d to = place - q.camera.head<2>();
+  if (!(q.max_rad > 0) || to.squaredNorm() == 0) return 0;
+  const double turn = std::remainder(std::atan2(to.y(), to.x()) - q.heading_rad, 2 * M_PI);
+  return std::abs(turn) >= q.min_turn_rad ? std::clamp(turn, -q.max_rad, q.max_rad) : 0.0;
 }
 
 }  // namespace gridwalk::map

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "gridwalk/core/error.hpp"
 
@@ -26,7 +27,10 @@ constexpr double kFx = 400;
 // along the path 0.25 m to the left: seen at a grazing angle in that view (its cells there are
 // no surface within the tolerance, and the space beyond it is hidden), and face on from
 // (2.5, -1.49, 0.8), looking along +y, over x = 2.15 to 2.85 m: there its cells are occupied.
-DenseGridMap one_view(bool wall) {
+// With rows_without_range, the rays of the image's top rows that many have no range: 35 rows,
+// those rising steeper than 0.25, so that from 1.7 m on the space is seen free up to 0.8 + 0.25 d
+// m (1.225 m at 1.7 m, 1.5 m from 2.8 m on), unseen above.
+DenseGridMap one_view(bool wall, int rows_without_range = 0) {
   MapOptions mo;
   mo.band_near_m = 1.7;
   mo.band_far_m = 4.0;
@@ -34,6 +38,7 @@ DenseGridMap one_view(bool wall) {
   DepthFrame f;
   f.camera = PinholeCamera{kFx, 100, 79.5, 59.5, 160, 120};
   f.depth_m = cv::Mat1f(120, 160, 3.5f);
+  f.depth_m.rowRange(0, rows_without_range).setTo(std::numeric_limits<float>::quiet_NaN());
   if (wall) {
     for (int v = 0; v < 120; ++v) {
       for (int u = 0; u < 160; ++u) {
@@ -128,12 +133,84 @@ TEST(GazeTest, TheRouteKeepsHalfAWidthFromSurfacesSeenAndPassesSpaceNotSeen) {
   EXPECT_GE(beside, 25);
 }
 
+TEST(GazeTest, WhereTheRouteIsSeenFreeLowItLooksWhereItIsNotSeenUpToTheNarrowPosturesHeight) {
+  const DenseGridMap map = one_view(false, 35);
+  // Straight ahead in the wedge: seen free up to 1.1 m from 1.7 m on, so without z_seen_m no
+  // target; with it at 1.5 m, the first place in the band, unseen from 1.225 m up.
+  GazeQuery q = query({3.3, 0.0});
+  const GazeChoice low = choose_gaze(map, q);
+  ASSERT_FALSE(low.route.empty());
+  EXPECT_FALSE(low.has_target);
+  q.z_seen_m = 1.5;
+  const GazeChoice high = choose_gaze(map, q);
+  ASSERT_TRUE(high.has_target);
+  EXPECT_TRUE(high.target_high);
+  EXPECT_NEAR(high.target.x(), 1.7, 0.021);
+  EXPECT_NEAR(high.target.y(), 0.0, 0.011);
+  EXPECT_EQ(high.yaw_rad, 0.0);  // under min_turn_rad
+  // The first place of the route in the band.
+  for (const Eigen::Vector2d& p : high.route) {
+    if (p.norm() >= 1.7) {
+      EXPECT_EQ(p, high.target);
+      break;
+    }
+  }
+  // A seen height at or under the route's own heights adds nothing.
+  q.z_seen_m = q.z_high_m;
+  EXPECT_FALSE(choose_gaze(map, q).has_target);
+  // A place unseen at the route's own heights comes first: toward the goal aside the target is
+  // the same with or without z_seen_m, outside the wedge.
+  for (const double side : {1.0, -1.0}) {
+    GazeQuery a = query({4.5, side});
+    const GazeChoice without = choose_gaze(map, a);
+    a.z_seen_m = 1.5;
+    const GazeChoice with = choose_gaze(map, a);
+    ASSERT_TRUE(without.has_target);
+    ASSERT_TRUE(with.has_target);
+    EXPECT_FALSE(with.target_high);
+    EXPECT_EQ(with.target, without.target);
+    EXPECT_EQ(with.yaw_rad, without.yaw_rad);
+    EXPECT_FALSE(in_wedge(with.target));
+    EXPECT_GT(side * with.yaw_rad, 0.1);
+  }
+}
+
+TEST(GazeTest, AGoalOnASurfaceEndsTheRouteWhereItsLineIsFree) {
+  // The goal on the wall at 3.5 m (seen 0.7 m either side of the path): the route ends on the
+  // goal's line just past the wall's end on the goal's side, not nowhere.
+  const DenseGridMap map = one_view(false);
+  for (const double side : {1.0, -1.0}) {
+    const GazeChoice g = choose_gaze(map, query({3.5, side * 0.3}));
+    ASSERT_FALSE(g.route.empty());
+    EXPECT_NEAR(g.route.back().x(), 3.5, 0.011);
+    EXPECT_GT(side * g.route.back().y(), 0.69);
+    EXPECT_LT(side * g.route.back().y(), 0.8);
+    EXPECT_TRUE(g.has_target);
+    EXPECT_GT(side * g.yaw_rad, 0.1);
+  }
+}
+
+TEST(GazeTest, TowardAPlaceTurnsByItsBearingCappedAndNotUnderTheLeastTurn) {
+  GazeQuery q = query({4.5, 0.0});
+  q.camera = Eigen::Vector3d(1, 1, 0.8);
+  q.heading_rad = 0.1;
+  EXPECT_EQ(gaze_toward(q, {3, 1.2}), 0.0);  // atan(0.1) - 0.1 = -0.0003: under 0.08
+  EXPECT_NEAR(gaze_toward(q, {3, 1.5}), std::atan2(0.5, 2) - 0.1, 1e-12);  // 0.145
+  EXPECT_NEAR(gaze_toward(q, {3, 0.4}), std::atan2(-0.6, 2) - 0.1, 1e-12);  // -0.392
+  EXPECT_EQ(gaze_toward(q, {2, 3}), 0.4);   // capped
+  EXPECT_EQ(gaze_toward(q, {2, -1}), -0.4);
+  EXPECT_EQ(gaze_toward(q, {1, 1}), 0.0);   // at the camera
+  q.max_rad = 0;
+  EXPECT_EQ(gaze_toward(q, {2, 3}), 0.0);
+}
+
 TEST(GazeTest, BadQueriesAreNamed) {
   const DenseGridMap map = one_view(false);
   GazeQuery q = query({4.5, 1.0});
   q.max_rad = -0.1;
   q.half_width_m = -1;
   q.z_high_m = 1e12;
+  q.z_seen_m = std::numeric_limits<double>::quiet_NaN();
   try {
     choose_gaze(map, q);
     FAIL() << "no error";
@@ -142,6 +219,7 @@ TEST(GazeTest, BadQueriesAreNamed) {
     EXPECT_NE(what.find("gaze max = -0.1 (expected 0 to 1 rad)"), std::string::npos) << what;
     EXPECT_NE(what.find("gaze half-width = -1"), std::string::npos) << what;
     EXPECT_NE(what.find("gaze heights = 0.1:1e+12"), std::string::npos) << what;
+    EXPECT_NE(what.find("gaze seen height = nan"), std::string::npos) << what;
   }
 }
 

@@ -28,6 +28,10 @@ struct GazeQuery {
   /// A column blocks the route where a cell from z_low_m to z_high_m is occupied (the heights of
   /// the lowest posture), and it is seen free where every one of them is observed free [m].
   double z_low_m = 0.1, z_high_m = 1.1;
+  /// Where no place on the route is unseen at those heights, the first one with a cell unseen
+  /// up to z_seen_m (the height a posture as narrow as half_width_m needs) is the target; at or
+  /// below z_high_m: none such [m].
+  double z_seen_m = 0;
   /// The route keeps this far from blocking columns and from the map's sides where it can
   /// (closer costs `near_cost` times as much a metre) [m].
   double half_width_m = 0.3;
@@ -42,14 +46,22 @@ struct GazeQuery {
 
 struct GazeChoice {
   double yaw_rad = 0;  //!< relative to the heading (0: look along it)
-  /// The route, start to goal, as cell centres (empty when the goal cannot be reached).
+  /// The route, start to the goal's line across (ending where that line is cheapest to reach,
+  /// counting the way along it to the goal), as cell centres (empty when the line cannot be
+  /// reached).
   std::vector<Eigen::Vector2d> route;
   bool has_target = false;  //!< a place on the route in the band not seen free
+  /// The target is seen free at the lowest posture's heights, not all up to z_seen_m.
+  bool target_high = false;
   Eigen::Vector2d target = Eigen::Vector2d::Zero();
 };
 
 /// The gaze toward the first place on the optimistic route, in the camera's depth band, not seen
 /// free. @throws InputError from the query's validate().
 GazeChoice choose_gaze(const DenseGridMap& map, const GazeQuery& query);
+
+/// The gaze toward `place` from the query's camera: the turn from its heading, 0 under
+/// min_turn_rad, capped at max_rad (as choose_gaze turns toward its target).
+double gaze_toward(const GazeQuery& query, const Eigen::Vector2d& place);
 
 }  // namespace gridwalk::map
