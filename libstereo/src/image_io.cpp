@@ -1,6 +1,8 @@
 #include "gridwalk/stereo/image_io.hpp"
 
+#include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <vector>
@@ -53,6 +55,38 @@ cv::Mat1f read_pfm(const std::string& path) {
   }
   if (bytes[1] == 'F')
     throw InputError("PFM has 3 channels; expected a one-channel (Pf) disparity: " + path);
+  // The header checked here first ("Pf", width, height, scale, one whitespace byte each, then
+  // width x height floats): OpenCV's reader crashes on some malformed ones.
+  {
+    std::size_t at = 2;
+    auto space = [&] {
+      const std::size_t from = at;
+      while (at < bytes.size() && std::isspace(static_cast<unsigned char>(bytes[at]))) ++at;
+      return at > from;
+    };
+    auto token = [&] {
+      const std::size_t from = at;
+      while (at < bytes.size() && !std::isspace(static_cast<unsigned char>(bytes[at]))) ++at;
+      return bytes.substr(from, at - from);
+    };
+    auto whole = [](const std::string& t, long long* v) {
+      if (t.empty() || t.size() > 9 || t.find_first_not_of("0123456789") != std::string::npos)
+        return false;
+      *v = std::stoll(t);
+      return *v > 0;
+    };
+    long long w = 0, h = 0;
+    bool ok = space() && whole(token(), &w) && space() && whole(token(), &h) && space();
+    if (ok) {
+      const std::string scale = token();
+      char* end = nullptr;
+      const double v = scale.empty() ? 0.0 : std::strtod(scale.c_str(), &end);
+      ok = !scale.empty() && end == scale.c_str() + scale.size() && std::isfinite(v) && v != 0 &&
+           at < bytes.size() && std::isspace(static_cast<unsigned char>(bytes[at]));
+      ok = ok && bytes.size() - (at + 1) == static_cast<std::size_t>(w * h * 4);
+    }
+    if (!ok) throw InputError("truncated or malformed PFM: " + path);
+  }
   cv::Mat image;
   try {
     image = decode_image_file(path, cv::IMREAD_UNCHANGED);
