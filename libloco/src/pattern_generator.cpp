@@ -185,6 +185,41 @@ double PatternGenerator::standard_posture_height() const {
   return silhouette(state_, 0.0).height;
 }
 
+double PatternGenerator::view_cover_distance(double z_low_m, double z_high_m) const {
+  if (view_camera_ < 0 || view_neck_ < 0) return 0.0;
+  const Posture standard = standard_posture();
+  state_.set_posture(standard);
+  const double mid_soles_x =
+      0.5 * ((state_.link_pose(left_.sole_link) * left_.X_LinkSole).translation().x() +
+             (state_.link_pose(right_.sole_link) * right_.X_LinkSole).translation().x());
+  // The camera's height, its distance ahead of the mid-soles point and the elevation of an edge
+  // of its view, nodded by `nod` (0 to 1).
+  struct Edge {
+    double z, ahead, elevation;
+  };
+  const auto edge = [&](double nod, double side) {
+    Posture p = standard;
+    apply_view_control(&p, nod);
+    state_.set_posture(p);
+    const Eigen::Isometry3d X = state_.link_pose(view_camera_);
+    const Eigen::Vector3d axis = X.linear().col(2);
+    const double elevation = std::atan2(axis.z(), std::hypot(axis.x(), axis.y()));
+    return Edge{X.translation().z(), X.translation().x() - mid_soles_x,
+                elevation + side * 0.5 * options_.camera_vfov_rad};
+  };
+  const Edge low = edge(1.0, -1.0), high = edge(0.0, 1.0);
+  double d = 0;
+  if (z_low_m < low.z) {
+    if (!(low.elevation < 0)) return std::numeric_limits<double>::infinity();
+    d = std::max(d, low.ahead + (low.z - z_low_m) / std::tan(-low.elevation));
+  }
+  if (z_high_m > high.z) {
+    if (!(high.elevation > 0)) return std::numeric_limits<double>::infinity();
+    d = std::max(d, high.ahead + (z_high_m - high.z) / std::tan(high.elevation));
+  }
+  return d;
+}
+
 Posture PatternGenerator::balanced_posture(double waist_height,
                                            const std::map<std::string, double>& upper) const {
   std::map<std::string, double> all = standard_upper_;

@@ -142,9 +142,9 @@ void StepPlanner::Walk::set_ends(const PlannerState& state) {
                                       o_.safe_distance_m);
   stops_ = X_limit_ < o_.goal_x_m;
   // Before walking up to it, the robot holds where it still sees the blocked place (if it is not
-  // nearer already).
+  // nearer already): the nearest cell a posture at block_x needs, as far back as its reach.
   if (path_.blocked && state.observe && o_.observe_distance_m > 0)
-    X_hold_ = path_.block_x - o_.observe_distance_m;
+    X_hold_ = path_.block_x + planner_.back_ - o_.observe_distance_m;
   // (Where a step took it a little past that, it holds where it is.)
   holds_ = X_hold_ < X_limit_ && x_start_ <= X_hold_ + o_.observe_window_m;
   X_walk_ = holds_ ? X_hold_ : X_limit_;

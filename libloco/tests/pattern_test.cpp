@@ -53,6 +53,53 @@ TEST(ViewControlTest, TheNeckIsContinuousAsTheCameraGoesBelowH) {
   EXPECT_NEAR(neck_at(1.2), view_direction(1.5, 1.2, o.camera_vfov_rad).neck_pitch, 1e-12);
 }
 
+// Where the view as walked first covers a span of heights: the points at that distance on the
+// heights' ends are on the image's edges (projected through the camera's pose nodded and not);
+// against eq. 9 on the camera's height, the paper's view (no nod) covers the floor up to H at
+// about D (the neck's pitch moves the camera a little, which eq. 9 does not count); a nod brings
+// the floor nearer and leaves the heights above the camera where they were.
+TEST(ViewControlTest, TheViewCoversTheFloorUpToHFirstAboutEquation9sDistance) {
+  RobotModel model = RobotModel::load(default_robot_path());
+  PatternOptions o;
+  o.standard_height_m = 1.65;
+  o.view_nod_rad = 0.12;
+  const PatternGenerator g(model, o);
+  const int camera = model.require_link(o.camera_link);
+  // The camera's pose as walked, nodded by `nod`; the standard posture stands with its mid-soles
+  // point at the origin.
+  auto pose = [&](double nod) {
+    Posture p = g.standard_posture();
+    g.apply_view_control(&p, nod);
+    return RobotState(model, p).link_pose(camera);
+  };
+  // The angle below the optical axis at which the camera sees a point (optical y down).
+  auto below_axis = [&](const Eigen::Isometry3d& X, const Eigen::Vector3d& point) {
+    const Eigen::Vector3d c = X.inverse() * point;
+    return std::atan2(c.y(), c.z());
+  };
+  const double half = 0.5 * o.camera_vfov_rad;
+  const double d_top = g.view_cover_distance(1.4, 1.65);
+  EXPECT_NEAR(below_axis(pose(0), Eigen::Vector3d(d_top, 0, 1.65)), -half, 1e-6);
+  const double d_floor = g.view_cover_distance(0.1, 1.2);
+  EXPECT_NEAR(below_axis(pose(1), Eigen::Vector3d(d_floor, 0, 0.1)), half, 1e-6);
+  EXPECT_DOUBLE_EQ(g.view_cover_distance(0.1, 1.65), std::max(d_top, d_floor));
+  // Against eq. 9 without the nod.
+  const RobotState standing(model, g.standard_posture());
+  const Eigen::Vector3d c = standing.link_pose(camera).translation();
+  const ViewDirection v = view_direction(1.65, c.z(), o.camera_vfov_rad);
+  PatternOptions plain_o = o;
+  plain_o.view_nod_rad = 0;
+  const PatternGenerator plain(model, plain_o);
+  EXPECT_NEAR(plain.view_cover_distance(0.0, 1.65), c.x() + v.distance, 0.05 * v.distance);
+  EXPECT_NEAR(plain.view_cover_distance(0.0, c.z()), c.x() + v.distance, 0.05 * v.distance);
+  // The nod: the floor 0.9 m nearer (0.12 rad deeper at about 1.4 m high), the top the same.
+  EXPECT_LT(g.view_cover_distance(0.0, c.z()), plain.view_cover_distance(0.0, c.z()) - 0.8);
+  EXPECT_DOUBLE_EQ(g.view_cover_distance(1.4, 1.65), plain.view_cover_distance(1.4, 1.65));
+  // No camera to look with: nothing to cover.
+  o.camera_link = "NO_SUCH_LINK";
+  EXPECT_EQ(PatternGenerator(model, o).view_cover_distance(0.0, 1.65), 0.0);
+}
+
 // The gaze: a step's neck yaw target turns the cameras from the path by that much at the step's
 // end (measured on the camera's optical axis through the kinematics), held within
 // view_gaze_max_rad; with no gaze allowed the cameras look along the path whatever the step asks.

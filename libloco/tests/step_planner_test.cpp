@@ -552,7 +552,8 @@ double number_after(const std::string& text, const std::string& key) {
 }
 
 // With PlannerOptions::observe_distance_m, the robot walks toward a gate too small and holds,
-// stepping in place, that far before it (where its depth band still sees the gate); released
+// stepping in place, that far before the nearest cell a posture there needs (where its view
+// still covers the gate); released
 // (PlannerState::observe false), it walks on and stops the safe distance before it.
 TEST_F(PlannerTest, HoldsWhereItStillSeesTheBlockedPlaceThenWalksUpToIt) {
   const FreeSpaceGrid g = grid_with({{5.0, 0.05, 0.5, 1.0, 0.0}});
@@ -584,8 +585,11 @@ TEST_F(PlannerTest, HoldsWhereItStillSeesTheBlockedPlaceThenWalksUpToIt) {
   const double x_mid = 0.5 * (s.left.x() + s.right.x());
   std::printf("holds at x %.3f m (block at %.3f m), %zu steps in place\n", x_mid, p.path.block_x,
               p.steps.size());
-  EXPECT_LE(x_mid, p.path.block_x - o.observe_distance_m + o.goal_tolerance_m + 1e-9);
-  EXPECT_GT(x_mid, p.path.block_x - o.observe_distance_m - o.step_length_m);
+  // The distance from the nearest cell a posture at block_x needs (its reach behind it).
+  const double nearest = p.path.block_x + planner.back();
+  EXPECT_LT(planner.back(), -0.2);
+  EXPECT_LE(x_mid, nearest - o.observe_distance_m + o.goal_tolerance_m + 1e-9);
+  EXPECT_GT(x_mid, nearest - o.observe_distance_m - o.step_length_m);
   EXPECT_EQ(static_cast<int>(p.steps.size()), o.max_in_place_steps);
   for (const PlannedStep& ps : p.steps) EXPECT_TRUE(in_place(ps));  // each sole where it stands
   s.observe = false;  // looking did not open the way

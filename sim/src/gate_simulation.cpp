@@ -288,12 +288,19 @@ GateSimulation::GateSimulation(const Scene& scene, const GateSimOptions& options
   m.o = options;
   // The head turns by the gaze: the view control lets it, and the planner's silhouettes cover it.
   m.o.pattern.view_gaze_max_rad = options.gaze.max_rad;
-  // Holding short of a blocked path where the cameras still see the blocked place.
-  if (options.observe_margin_m >= 0 && options.max_hold_plans > 0)
-    m.o.planner.observe_distance_m = options.map.band_near_m + options.observe_margin_m;
   m.urdf = options.robot_urdf.empty() ? loco::default_robot_path() : options.robot_urdf;
   m.model.emplace(loco::RobotModel::load(m.urdf));
   m.generator.emplace(*m.model, m.o.pattern);
+  // Holding short of a blocked path where the cameras still see the blocked place: in the depth
+  // band, and where the view over its nod covers it from the floor's clearance up to the robot's
+  // height and clearance.
+  if (options.observe_margin_m >= 0 && options.max_hold_plans > 0)
+    m.o.planner.observe_distance_m = observe_distance(
+        options.map.band_near_m, options.map.band_far_m,
+        m.generator->view_cover_distance(
+            options.planner.space.floor_clearance_m,
+            m.generator->standard_posture_height() + options.planner.clearance_m),
+        options.observe_margin_m);
   // The soles against the robot's weight, as the run's physics checks them when it starts.
   WalkSimulator(*m.model, scene, m.o.physics).check_soles(m.generator->standard_posture());
   // The planner's silhouettes of the head looking along the path; with a gaze, a second

@@ -56,6 +56,13 @@ int ProgressMonitor::update(double x, double y) {
   return stalled_;
 }
 
+double observe_distance(double band_near_m, double band_far_m, double cover_m, double margin_m) {
+  // A view that covers the heights nowhere in the band holds as far back as the band lets it.
+  const double far = std::max(band_near_m, band_far_m - margin_m);
+  const double d = std::isnan(cover_m) ? band_near_m : std::clamp(cover_m, band_near_m, far);
+  return d + margin_m;
+}
+
 void HoldTracker::update(bool held, bool blocked, double block_x) {
   const bool same = blocked && std::abs(block_x - block_x_) < 0.1;  // NaN: not the same
   if (held) {

@@ -122,6 +122,20 @@ TEST(LoopStagesTest, HoldsEndAfterTheirCountAtOnePlaceAndComeBackWhereItMoves) {
   EXPECT_TRUE(h.observe());
 }
 
+TEST(LoopStagesTest, TheHoldIsWhereTheViewCoversTheBlockedPlaceWithinTheDepthBand) {
+  // Band 1.7 to 4 m, margin 0.25 m: a view covering from 2.6 m holds 2.85 m short.
+  EXPECT_DOUBLE_EQ(observe_distance(1.7, 4.0, 2.6, 0.25), 2.85);
+  // One covering nearer than the band's near end: no nearer than that (the cameras map nothing
+  // nearer).
+  EXPECT_DOUBLE_EQ(observe_distance(1.7, 4.0, 1.2, 0.25), 1.95);
+  EXPECT_DOUBLE_EQ(observe_distance(1.7, 4.0, 0.0, 0.25), 1.95);
+  // One covering only beyond the band, or never: as far back as the band lets it see the place.
+  EXPECT_DOUBLE_EQ(observe_distance(1.7, 4.0, 5.0, 0.25), 4.0);
+  EXPECT_DOUBLE_EQ(observe_distance(1.7, 4.0, std::numeric_limits<double>::infinity(), 0.25),
+                   4.0);
+  EXPECT_DOUBLE_EQ(observe_distance(1.7, 4.0, std::nan(""), 0.25), 1.95);
+}
+
 TEST(LoopStagesTest, TheGazeTurnsAtMostItsStepFromWhereTheLastStepsLeftIt) {
   EXPECT_DOUBLE_EQ(limit_gaze(0.3, 0.0, 0.15), 0.15);
   EXPECT_DOUBLE_EQ(limit_gaze(-0.3, 0.15, 0.15), 0.0);

@@ -143,6 +143,13 @@ class PatternGenerator {
   /// the robot has none): the robot's height, H of the view control (eq. 8 - 10) for a robot
   /// given by its configuration.
   double standard_posture_height() const;
+  /// How far ahead of the mid-soles point the view, as walked in the standard posture looking
+  /// along the path, first covers every height from z_low_m to z_high_m over its nod: where the
+  /// lower edge nodded fully down (view_nod_rad) reaches z_low_m and the upper edge not nodded
+  /// reaches z_high_m, from the camera's pose by the kinematics (joint limits included) [m].
+  /// Infinity where the upper edge never rises to z_high_m; 0 where the robot has no view
+  /// control (no camera link or neck pitch joint).
+  double view_cover_distance(double z_low_m, double z_high_m) const;
   /// Standing at the origin with the soles under the hips: the standard upper body with `upper`
   /// over it, the waist placed so that the CoM is at `waist_height` right above the mid-soles
   /// point (as CoM compensation keeps it). @throws InputError naming the leg and joint when the

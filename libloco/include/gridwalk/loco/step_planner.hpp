@@ -70,7 +70,8 @@ struct PlannerOptions {
   double rise_rate = 0.5;         //!< the fastest rise of height or width per metre walked
   double safe_distance_m = 0.15;  //!< a stop leaves this between the robot and what blocks it
   /// Where the path is blocked ahead, the robot first walks no nearer than this to the blocked
-  /// slice (its mid-soles point; PlannerState::observe): the cameras map nothing nearer than
+  /// slice's nearest part (its mid-soles point to the slice less the postures' reach behind
+  /// theirs; PlannerState::observe): the cameras map nothing nearer than
   /// their depth band, so a place not seen free that the robot walks up to is never seen. From
   /// there the view turns to it; the caller releases the hold once looking did not open the way
   /// (PlannerState::observe false), and the robot walks up to the safe distance. 0: off (the

@@ -170,7 +170,9 @@ struct GateSimOptions {
   /// across does not count).
   double min_progress_m = 0.03;
   /// Where the path is blocked ahead, the robot first walks no nearer to the blocked place than
-  /// the depth band's near end plus observe_margin_m and looks there (the gaze), for up to
+  /// where its view, over the nod, covers it from the floor's clearance up to the robot's height
+  /// and clearance (within the depth band; observe_distance) plus observe_margin_m, and looks
+  /// there (the gaze), for up to
   /// max_hold_plans plans in a row while the place stays within 0.1 m; then it walks up to the
   /// planner's safe distance (loco::PlannerOptions::observe_distance_m). Negative: no hold [m].
   double observe_margin_m = 0.25;

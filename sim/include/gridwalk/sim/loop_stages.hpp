@@ -48,6 +48,12 @@ class ProgressMonitor {
   double nearest_goal_y_ = std::numeric_limits<double>::infinity();
 };
 
+/// How far short of a blocked place the robot holds to look at it
+/// (loco::PlannerOptions::observe_distance_m): where the view covers it, `cover_m` (the robot's
+/// loco::PatternGenerator::view_cover_distance over the heights the planner needs free), within
+/// the depth band [band_near_m, band_far_m - margin_m], plus margin_m [m].
+double observe_distance(double band_near_m, double band_far_m, double cover_m, double margin_m);
+
 /// Holding short of a blocked place to look at it (loco::PlannerOptions::observe_distance_m):
 /// plans in a row that held at about the same place (within 0.1 m); after `max_hold_plans` of
 /// them the robot is let walk up to it, until the place moves.
