@@ -186,7 +186,16 @@ void StepPlanner::Walk::run() {
   for (int guard = 0; guard < max_steps && in_place < o_.max_in_place_steps; ++guard) {
     if (ends_here()) break;
     Next next = levels_ahead();
-    if (!step_ahead(&next) && !step_in_place(&next)) break;  // stopped
+    const Next ahead = next;
+    if (!step_ahead(&next)) {
+      if (guard == 0 && ahead.x > X_ + 1e-9) {
+        const double y_path = path_.y_at(ahead.x);
+        out_.advance_reason = planner_.advance_reason(
+            profile_, space_, X_, y_, d_, n_, std::abs(feet_[1 - moving_].y() - y_), ahead.x,
+            y_path, reachable(y_path), ahead.d);
+      }
+      if (!step_in_place(&next)) break;  // stopped
+    }
     const double support_x = feet_[1 - moving_].x();
     add_step(2 * next.x - support_x, 2 * next.y - feet_[1 - moving_].y(),
              planner_.level(next.d, next.n), next.x, next.y);

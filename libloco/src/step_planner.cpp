@@ -617,6 +617,66 @@ std::string StepPlanner::evidence_words(const FreeSpaceGrid& space, const Closes
   return out;
 }
 
+std::string StepPlanner::advance_reason(const SliceProfile& profile, const FreeSpaceGrid& space,
+                                        double x, double y, int d, int n, double support_offset,
+                                        double x_next, double y_path, double y_reach,
+                                        int d_next) const {
+  const PlannerOptions& o = options_;
+  const double c = o.clearance_m;
+  std::string out = "no step advances from x = " + mm(x) + " m, y " + mm(y) +
+                    " m (levels " + std::to_string(d) + "/" + std::to_string(n) +
+                    "): half a step on, at x = " + mm(x_next) + " m (the path at y " + mm(y_path) +
+                    " m, a step reaching y " + mm(y_reach) + " m), ";
+  const Eigen::Vector2d from(x, y);
+  const PostureFit any = fit(profile, x_next, y_reach, 0, 0, from, support_offset);
+  if (!any.fits) {
+    LateralPath at;
+    at.block_x = x_next;
+    at.block_has_room = true;
+    ClosestFit best = closest_fit(profile, at);
+    const PostureLevel& p = level(best.d, best.n);
+    const double top = p.height + c;
+    if (best.gap <= 0) {
+      out += "a posture stands (levels " + std::to_string(best.d) + "/" + std::to_string(best.n) +
+             ", " + mm(p.height) + " m high, needing " + mm(best.need) + " m across) only in the " +
+             "free run y " + mm(best.right) + " to " + mm(best.left) + " m, where a step does " +
+             "not reach (at most " + mm(max_lateral_step_) + " m across a step); where it " +
+             "reaches, with the support sole " + mm(support_offset) + " m aside, each needs " +
+             mm(lateral_margin(p, support_offset)) + " m of clearance and sway a side";
+    } else {
+      out += "the posture that comes closest (levels " + std::to_string(best.d) + "/" +
+             std::to_string(best.n) + ", " + mm(p.height) + " m high, " + mm(p.width) +
+             " m wide) needs " + mm(best.need) + " m across (" + mm(lateral_margin(p)) +
+             " m of clearance and sway a side) free up to " + mm(top) +
+             " m over its length along the path (x " + mm(best.x0) + " to " + mm(best.x1) +
+             " m); the widest run free up to there is " + mm(best.have) + " m (y " +
+             mm(best.right) + " to " + mm(best.left) + " m)";
+      if (!space.evidence.empty() && best.have > 0)
+        out += evidence_words(space, best, 0.5 * (best.left + best.right), 0.5 * best.need, top,
+                              false);
+    }
+    return out;
+  }
+  const PostureLevel& p = level(any.duck, any.narrow);
+  out += "levels " + std::to_string(any.duck) + "/" + std::to_string(any.narrow) + " (" +
+         mm(p.height) + " m high, " + mm(p.width) + " m wide) stand, with " + mm(any.slack) +
+         " m to spare across";
+  if (any.duck < d_next - o.relax_levels) {
+    const PostureFit lower = fit(profile, x_next, y_reach, std::max(0, d_next - o.relax_levels),
+                                 0, from, support_offset);
+    out += ", and a step rises at most " + std::to_string(o.relax_levels) + " levels from the " +
+           std::to_string(d_next) + " the way ahead asks for: ";
+    out += lower.fits ? "levels " + std::to_string(lower.duck) + "/" +
+                            std::to_string(lower.narrow) + " stand there, but not over the way"
+                      : "none of duck levels " + std::to_string(std::max(0, d_next - o.relax_levels)) +
+                            " to " + std::to_string(o.levels) + " stands there";
+  } else {
+    out += ", but not over the way there from x = " + mm(x) +
+           " m (the posture checked over the whole step)";
+  }
+  return out;
+}
+
 std::string StepPlanner::stuck_reason(const SliceProfile& profile, double x, double y, int d,
                                       int n, double x_next, double y_next,
                                       double support_offset) const {

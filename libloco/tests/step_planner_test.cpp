@@ -799,6 +799,53 @@ FreeSpaceGrid grid_of(const std::vector<Solid>& solids) {
   return g;
 }
 
+// A corridor 0.64 m wide starting 0.2 m ahead of a robot standing ducked 10 levels: half a step
+// on only a high narrow posture stands in it, and a step rises at most relax_levels. The reason
+// names the levels that stand there (narrower than the corridor with its margins, as their widths
+// give it) and that none of the levels a step reaches does (each wider than that, a second way).
+TEST_F(PlannerTest, AStepThatCannotAdvanceSaysWhatFailsThere) {
+  const double half = 0.32;
+  const FreeSpaceGrid g = grid_of({{4.75, -2, 0, 6.0, -half, 2}, {4.75, half, 0, 6.0, 2, 2}});
+  const SliceProfile profile(g, planner_->options().space, 3.6, 6.5);
+  const std::string why =
+      planner_->advance_reason(profile, g, 4.55, 0.0, 10, 0, 0.095, 4.67, 0.0, 0.0, 10);
+  std::printf("%s\n", why.c_str());
+  EXPECT_EQ(why.rfind("no step advances from x = 4.55 m, y 0 m (levels 10/0): half a step on, at "
+                      "x = 4.67 m (the path at y 0 m, a step reaching y 0 m), levels ",
+                      0),
+            0u)
+      << why;
+  EXPECT_NE(why.find("and a step rises at most 2 levels from the 10 the way ahead asks for: none "
+                     "of duck levels 8 to 20 stands there"),
+            std::string::npos)
+      << why;
+  const std::size_t at = why.find("), levels ") + 10;
+  const int a = std::stoi(why.substr(at)), b = std::stoi(why.substr(why.find('/', at) + 1));
+  // The corridor's free cells (centres inside it, 0.02 m apart) reach its walls: 0.64 m.
+  const double room = 2 * half;
+  auto need = [&](int d, int n) {
+    const PostureLevel& p = planner_->level(d, n);
+    return p.width + 2 * planner_->lateral_margin(p, 0.095);
+  };
+  EXPECT_LE(need(a, b), room + 1e-9) << a << "/" << b;
+  EXPECT_LT(a, 8);
+  for (int d = 8; d <= planner_->levels(); ++d)
+    for (int n = 0; n <= planner_->levels(); ++n) EXPECT_GT(need(d, n), room) << d << "/" << n;
+  // Where no posture stands at all (the corridor 0.5 m wide), the one that comes closest, with
+  // what it needs and what there is.
+  const FreeSpaceGrid narrow = grid_of({{4.75, -2, 0, 6.0, -0.25, 2}, {4.75, 0.25, 0, 6.0, 2, 2}});
+  const SliceProfile narrow_profile(narrow, planner_->options().space, 3.6, 6.5);
+  const std::string closest =
+      planner_->advance_reason(narrow_profile, narrow, 4.55, 0.0, 0, 0, 0.095, 4.67, 0.0, 0.0, 0);
+  std::printf("%s\n", closest.c_str());
+  EXPECT_NE(closest.find("the posture that comes closest (levels "), std::string::npos) << closest;
+  // The free cells' centres within 0.25 m of the middle, and their half cells: 0.52 m, short of
+  // the 0.623 m the narrowest needs with its margins.
+  EXPECT_NE(closest.find("the widest run free up to there is 0.52 m"), std::string::npos)
+      << closest;
+  EXPECT_NEAR(need(3, 20), 0.623, 0.001);
+}
+
 // The profiles along the path (PlannerOptions::profile_bin_m): the lowest posture, bent forward,
 // stands with its low back under a shelf 0.6 m up that ends just behind its higher parts; its
 // box (1.1 m high over its whole length) does not. Checked on the grid itself (free_height over

@@ -808,6 +808,8 @@ bool GateSimulation::Impl::Loop::progresses(const loco::StepPlan& plan,
   if (plan.path.blocked) {  // what fails where the way is blocked
     r_.stop_reason += planner.block_reason(free_, plan.path);
     r_.stop_x_m = plan.path.block_x;
+  } else if (!plan.advance_reason.empty()) {  // what fails for the step ahead
+    r_.stop_reason += plan.advance_reason;
   } else {
     r_.stop_reason +=
         "the movable space ahead has no room for any posture to advance into (there: free "

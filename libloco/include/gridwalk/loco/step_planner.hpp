@@ -249,6 +249,9 @@ struct StepPlan {
   std::vector<PlannedStep> steps;  //!< ahead, within the planning space
   bool stop = false;               //!< no step can go on: the robot stops standing
   std::string stop_reason;
+  /// Where the first step does not advance (a step in place instead, the way open): what fails
+  /// for the step ahead, with its numbers (empty where it advances).
+  std::string advance_reason;
   bool goal_reached = false;          //!< the steps end at the goal
   /// The robot holds where it can still see the place the path is blocked at (path.block_x),
   /// stepping in place (PlannerOptions::observe_distance_m).
@@ -321,6 +324,14 @@ class StepPlanner {
   /// The sideways shift of the mid-soles point per step, from the robot's legs and soles and the
   /// options [m].
   double max_lateral_step() const { return max_lateral_step_; }
+  /// Why the step ahead, from (x, y) in levels (d, n), the support sole `support_offset` across,
+  /// toward x_next (the path there at y_path, a step reaching y_reach, the rates asking for duck
+  /// level d_next) fits nowhere, with the numbers: no posture stands there (the one that comes
+  /// closest, or where one does stand out of a step's reach), only one higher than a step rises
+  /// to, or not over the way there (StepPlan::advance_reason).
+  std::string advance_reason(const SliceProfile& profile, const FreeSpaceGrid& space, double x,
+                             double y, int d, int n, double support_offset, double x_next,
+                             double y_path, double y_reach, int d_next) const;
   /// The soles' spacing (centre to centre across the path) a step may land at: from the closest
   /// to the widest [m].
   double min_spacing() const { return min_spacing_; }
