@@ -187,11 +187,9 @@ double PatternGenerator::standard_posture_height() const {
 
 double PatternGenerator::view_cover_distance(double z_low_m, double z_high_m) const {
   if (view_camera_ < 0 || view_neck_ < 0) return 0.0;
+  // The standard posture's soles stand at x = 0 (standard_posture): the camera's x is how far
+  // ahead of the mid-soles point it is.
   const Posture standard = standard_posture();
-  state_.set_posture(standard);
-  const double mid_soles_x =
-      0.5 * ((state_.link_pose(left_.sole_link) * left_.X_LinkSole).translation().x() +
-             (state_.link_pose(right_.sole_link) * right_.X_LinkSole).translation().x());
   // The camera's height, its distance ahead of the mid-soles point and the elevation of an edge
   // of its view, nodded by `nod` (0 to 1).
   struct Edge {
@@ -204,7 +202,7 @@ double PatternGenerator::view_cover_distance(double z_low_m, double z_high_m) co
     const Eigen::Isometry3d X = state_.link_pose(view_camera_);
     const Eigen::Vector3d axis = X.linear().col(2);
     const double elevation = std::atan2(axis.z(), std::hypot(axis.x(), axis.y()));
-    return Edge{X.translation().z(), X.translation().x() - mid_soles_x,
+    return Edge{X.translation().z(), X.translation().x(),
                 elevation + side * 0.5 * options_.camera_vfov_rad};
   };
   const Edge low = edge(1.0, -1.0), high = edge(0.0, 1.0);

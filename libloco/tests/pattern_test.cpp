@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 #include "gridwalk/core/error.hpp"
@@ -83,6 +84,11 @@ TEST(ViewControlTest, TheViewCoversTheFloorUpToHFirstAboutEquation9sDistance) {
   const double d_floor = g.view_cover_distance(0.1, 1.2);
   EXPECT_NEAR(below_axis(pose(1), Eigen::Vector3d(d_floor, 0, 0.1)), half, 1e-6);
   EXPECT_DOUBLE_EQ(g.view_cover_distance(0.1, 1.65), std::max(d_top, d_floor));
+  // The heights the gate simulation's hold covers: the floor's clearance, the standing posture's
+  // top and clearance.
+  const double top = g.standard_posture_height() + 0.04;
+  std::printf("view covers 0.1 m from %.3f m, %.3f m from %.3f m (mid-soles point ahead)\n",
+              g.view_cover_distance(0.1, 1.0), top, g.view_cover_distance(1.4, top));
   // Against eq. 9 without the nod.
   const RobotState standing(model, g.standard_posture());
   const Eigen::Vector3d c = standing.link_pose(camera).translation();
