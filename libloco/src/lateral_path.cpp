@@ -38,7 +38,7 @@ class StepPlanner::PathSearch {
   // covers); -1 where none. Its cost in *best.
   int way_in(double X, int j, const PostureFit& f, double* best) const;
   // What a station at place y in posture f costs beyond the way there.
-  double stage_cost(double y, const PostureFit& f) const;
+  double stage_cost(double X, double y, const PostureFit& f) const;
   // Sidesteps along the open places of one station, both ways.
   void sidesteps(std::vector<double>* c, const std::vector<char>& open,
                  std::vector<int>* beside) const;
@@ -141,7 +141,7 @@ bool StepPlanner::PathSearch::advance(int k) {
     double best = kInf;
     const int arg = way_in(X, j, f, &best);
     if (arg < 0) continue;
-    next_[u(j)] = best + stage_cost(y_of(j), f);
+    next_[u(j)] = best + stage_cost(X, y_of(j), f);
     back[u(j)] = arg;
     any = true;
   }
@@ -178,8 +178,8 @@ int StepPlanner::PathSearch::way_in(double X, int j, const PostureFit& f, double
   return -1;
 }
 
-double StepPlanner::PathSearch::stage_cost(double y, const PostureFit& f) const {
-  return dx_ * (o_.deviation_weight * std::abs(y - o_.goal_y_m) +
+double StepPlanner::PathSearch::stage_cost(double X, double y, const PostureFit& f) const {
+  return dx_ * (o_.deviation_weight * std::abs(y - planner_.lead_y(X)) +
                 o_.posture_weight * (f.duck + f.narrow) / (2.0 * o_.levels) +
                 o_.margin_weight * std::max(0.0, o_.preferred_slack_m - f.slack) /
                     o_.preferred_slack_m);
@@ -203,8 +203,9 @@ void StepPlanner::PathSearch::sidesteps(std::vector<double>* c, const std::vecto
 int StepPlanner::PathSearch::cheapest_end() const {
   int j = 0;
   double best = kInf;
+  const double lead = planner_.lead_y(x_ + k_reach_ * dx_);
   for (int jj = 0; jj < J_; ++jj) {
-    const double dy = std::abs(y_of(jj) - o_.goal_y_m);
+    const double dy = std::abs(y_of(jj) - lead);
     const double c = cost_[u(jj)] + o_.deviation_weight * dy * dy / (2 * slope_max_) +
                      o_.turn_weight * slope_max_ * dy;
     if (c < best) {

@@ -775,6 +775,27 @@ StepLevels StepPlanner::step_levels(const std::vector<PathStation>& st, double X
 
 namespace gridwalk::loco {
 
+void StepPlanner::set_lead(const std::vector<Eigen::Vector2d>& route) {
+  std::vector<Eigen::Vector2d> lead;
+  for (const Eigen::Vector2d& p : route) {
+    if (!p.allFinite())
+      throw InputError("lead route: a point not finite (" + format_number(p.x()) + ", " +
+                       format_number(p.y()) + ")");
+    if (lead.empty() || p.x() > lead.back().x() + 1e-9) lead.push_back(p);
+  }
+  lead_ = std::move(lead);
+}
+
+double StepPlanner::lead_y(double x) const {
+  if (lead_.empty() || x > lead_.back().x()) return options_.goal_y_m;
+  if (x <= lead_.front().x()) return lead_.front().y();
+  const auto it = std::lower_bound(lead_.begin(), lead_.end(), x,
+                                   [](const Eigen::Vector2d& p, double v) { return p.x() < v; });
+  const Eigen::Vector2d& b = *it;
+  const Eigen::Vector2d& a = *(it - 1);
+  return a.y() + (b.y() - a.y()) * (x - a.x()) / (b.x() - a.x());
+}
+
 void StepPlanner::set_goal(double x_m, double y_m) {
   if (!std::isfinite(x_m) || !std::isfinite(y_m))
     throw InputError("goal = " + format_number(x_m) + ", " + format_number(y_m) + " (finite, m)");

@@ -846,6 +846,55 @@ TEST_F(PlannerTest, AStepThatCannotAdvanceSaysWhatFailsThere) {
   EXPECT_NEAR(need(3, 20), 0.623, 0.001);
 }
 
+// The lead (StepPlanner::set_lead): the lateral path keeps to a route's y instead of the goal's
+// line. Its y: where the route first passes each x, linear between, its first y before it and
+// the goal's line past it; a route turning back along x is read where it first got there. In
+// the open, with the goal's line at y 0, the path toward a route 0.5 m left from x 4.5 m on goes
+// over to it (the turns it takes cost more than the distance from it: on the way, 0.2 m or more
+// over 1.4 m on), where without the lead it stays on the goal's line; and before a block on the
+// goal's line, its room 0.9 m left, the led path is further over toward the room.
+TEST_F(PlannerTest, TheLateralPathLeadsAlongTheRouteInsteadOfTheGoalsLine) {
+  StepPlanner planner(*generator_, planner_->options());
+  planner.set_goal(9.0, 0.0);
+  EXPECT_EQ(planner.lead_y(5.0), 0.0);
+  planner.set_lead({{3.6, 0.0}, {4.0, 0.2}, {3.8, 0.9}, {4.5, 0.5}, {9.0, 0.5}});
+  EXPECT_DOUBLE_EQ(planner.lead_y(3.0), 0.0);
+  EXPECT_NEAR(planner.lead_y(3.8), 0.1, 1e-12);  // (3.8, 0.9) came after x 4.0: left out
+  EXPECT_NEAR(planner.lead_y(4.25), 0.35, 1e-12);
+  EXPECT_DOUBLE_EQ(planner.lead_y(6.0), 0.5);
+  EXPECT_DOUBLE_EQ(planner.lead_y(9.5), 0.0);  // past the route: the goal's line
+  EXPECT_THROW(planner.set_lead({{4.0, std::nan("")}}), InputError);
+
+  const FreeSpaceGrid open = grid_of({});
+  const SliceProfile profile(open, planner.options().space, 3.6, 7.0);
+  const LateralPath led = planner.lateral_path(profile, 3.6, 0.0, 6.5);
+  planner.set_lead({});
+  const LateralPath plain = planner.lateral_path(profile, 3.6, 0.0, 6.5);
+  std::printf("the path at x 5 and 6.5 m: %.3f and %.3f m led, %.3f and %.3f m on the goal's "
+              "line\n",
+              led.y_at(5.0), led.y_at(6.5), plain.y_at(5.0), plain.y_at(6.5));
+  EXPECT_GT(led.y_at(5.0), 0.2);  // on its way there (the turns cost more than the distance)
+  EXPECT_GT(led.y_at(6.5), led.y_at(5.0));
+  EXPECT_LE(led.y_at(6.5), 0.5 + 0.021);
+  EXPECT_NEAR(plain.y_at(5.0), 0.0, 0.021);
+  EXPECT_NEAR(plain.y_at(6.5), 0.0, 0.021);
+
+  // The block 0.3 m deep across y -0.99 to 0.1 m at x 5.5 m (the grid's right side to 0.1 m).
+  const FreeSpaceGrid block = grid_of({{5.5, -2, 0, 5.8, 0.1, 2}});
+  const SliceProfile block_profile(block, planner.options().space, 3.6, 7.0);
+  planner.set_lead({{3.6, 0.0}, {4.6, 0.45}, {9.0, 0.45}});
+  const LateralPath around = planner.lateral_path(block_profile, 3.6, 0.0, 6.5);
+  EXPECT_FALSE(around.blocked);
+  const int L = planner.levels();
+  EXPECT_GT(around.y_at(5.65), 0.1 + 0.5 * planner.level(0, L).width);
+  // From the robot on, the led path is never nearer the goal's line than the plain one there.
+  planner.set_lead({});
+  const LateralPath straight = planner.lateral_path(block_profile, 3.6, 0.0, 6.5);
+  std::printf("beside the block at x 4.5 m: %.3f m led, %.3f m on the goal's line\n",
+              around.y_at(4.5), straight.y_at(4.5));
+  EXPECT_GT(around.y_at(4.5), straight.y_at(4.5) + 0.05);
+}
+
 // The profiles along the path (PlannerOptions::profile_bin_m): the lowest posture, bent forward,
 // stands with its low back under a shelf 0.6 m up that ends just behind its higher parts; its
 // box (1.1 m high over its whole length) does not. Checked on the grid itself (free_height over

@@ -155,7 +155,7 @@ GazeChoice choose_gaze(const DenseGridMap& map, const GazeQuery& q) {
   const GridSpec& spec = map.spec();
   const double r = spec.resolution;
   const int nx = spec.size.x(), ny = spec.size.y(), nz = spec.size.z();
-  if (q.max_rad <= 0 || nx < 1 || ny < 1 || nz < 1) return out;
+  if (nx < 1 || ny < 1 || nz < 1) return out;
   const std::vector<std::uint8_t> column = classify_columns(map, q);
   auto cell_of = [&](const Eigen::Vector2d& p) {
     const int i = std::clamp(static_cast<int>(std::lround((p.x() - spec.origin.x()) / r)), 0, nx - 1);

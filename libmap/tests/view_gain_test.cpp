@@ -110,10 +110,14 @@ TEST(GazeTest, LooksAtTheFirstUnseenPlaceOnTheRouteAroundAWall) {
   ASSERT_FALSE(ahead.route.empty());
   EXPECT_FALSE(ahead.has_target);
   EXPECT_EQ(ahead.yaw_rad, 0.0);
-  // Off.
+  // Off: the head does not turn; the route and the target are the same.
   GazeQuery off = query({4.5, 1.0});
   off.max_rad = 0;
-  EXPECT_EQ(choose_gaze(map, off).yaw_rad, 0.0);
+  const GazeChoice still = choose_gaze(map, off), turning = choose_gaze(map, query({4.5, 1.0}));
+  EXPECT_EQ(still.yaw_rad, 0.0);
+  EXPECT_EQ(still.route, turning.route);
+  EXPECT_TRUE(still.has_target);
+  EXPECT_EQ(still.target, turning.target);
 }
 
 TEST(GazeTest, TheRouteKeepsHalfAWidthFromSurfacesSeenAndPassesSpaceNotSeen) {

@@ -639,7 +639,9 @@ class GateSimulation::Impl::Loop {
   // robot walking on will range, is free a priori where it was never seen.
   void first_reach(const map::DenseGridMap& seen);
   // Look: the gaze for the steps planned now.
-  double look() const;
+  // The gaze wanted and, in *route, the optimistic route to the goal the lateral path leads
+  // along (GateSimOptions::lead_route; empty: none).
+  double look(std::vector<Eigen::Vector2d>* route) const;
   // Plan: from state_ with the gaze; the planner used (the turned head's where it turns).
   loco::StepPlan plan(double gaze, const loco::StepPlanner** planner);
   // Progress: whether the plan's first step gets further; false and the reason when the robot
@@ -763,20 +765,26 @@ void GateSimulation::Impl::Loop::follow_goal() {
   monitor_->set_goal(x, y);
 }
 
-double GateSimulation::Impl::Loop::look() const {
+double GateSimulation::Impl::Loop::look(std::vector<Eigen::Vector2d>* route) const {
   // Toward the first place not seen free on the optimistic route to the goal, where the plan
-  // starts upright enough; from where the last steps left the head, step by step.
-  if (!(gaze_query_.max_rad > 0)) return 0;
+  // starts upright enough; from where the last steps left the head, step by step. The route
+  // itself, for the lateral path to lead along, at any posture.
+  route->clear();
+  const bool turns = gaze_query_.max_rad > 0 && state_.duck <= o_.gaze_max_duck;
   double gaze = 0;
-  if (state_.duck <= o_.gaze_max_duck) {
+  if (turns || o_.lead_route) {
     map::GazeQuery q = gaze_query_;
+    if (!turns) q.max_rad = 0;
     q.camera = perception_->last_camera().translation();
     q.heading_rad = std::atan2(std::sin(state_.left.z()) + std::sin(state_.right.z()),
                                std::cos(state_.left.z()) + std::cos(state_.right.z()));
     q.start = 0.5 * (state_.left.head<2>() + state_.right.head<2>());
     q.goal = Eigen::Vector2d(m_.planner->options().goal_x_m, m_.planner->options().goal_y_m);
-    gaze = map::choose_gaze(window_ ? *window_ : *m_.map->dense(), q).yaw_rad;
+    map::GazeChoice c = map::choose_gaze(window_ ? *window_ : *m_.map->dense(), q);
+    gaze = c.yaw_rad;
+    if (o_.lead_route) *route = std::move(c.route);
   }
+  if (!(gaze_query_.max_rad > 0)) return 0;
   return limit_gaze(gaze, walked_gaze_, o_.gaze_step_rad);
 }
 
@@ -996,7 +1004,10 @@ GateSimResult GateSimulation::Impl::Loop::run() {
     const std::size_t k = decision_ == 0 ? 0 : sample_at(T_);
     Eigen::Vector3d to_world;
     plan_start(k, &to_world);  // estimate
-    const double gaze = look();
+    std::vector<Eigen::Vector2d> route;
+    const double gaze = look(&route);
+    m_.planner->set_lead(route);
+    if (m_.gaze_planner) m_.gaze_planner->set_lead(route);
     const loco::StepPlanner* planner = nullptr;
     const loco::StepPlan plan = this->plan(gaze, &planner);
     const double t4 = now_s();

@@ -45,6 +45,7 @@ struct SimulateArgs {
   double gaze_nod = sim::GateSimOptions().pattern.view_gaze_nod_rad;
   double gaze_step = sim::GateSimOptions().gaze_step_rad;
   int gaze_max_duck = sim::GateSimOptions().gaze_max_duck;
+  bool lead_route = sim::GateSimOptions().lead_route;
   double observe_margin = sim::GateSimOptions().observe_margin_m;
   double clearance = sim::GateSimOptions().planner.clearance_m;
   bool occlusion_free = sim::GateSimOptions().stereo.occlusion_free_space;
@@ -91,6 +92,7 @@ int run_simulate(const SimulateArgs& a) {
   o.pattern.view_gaze_nod_rad = a.gaze_nod;
   o.gaze_step_rad = a.gaze_step;
   o.gaze_max_duck = a.gaze_max_duck;
+  o.lead_route = a.lead_route;
   o.observe_margin_m = a.observe_margin;
   o.planner.clearance_m = a.clearance;
   o.stereo.occlusion_free_space = a.occlusion_free;
@@ -441,6 +443,10 @@ void add_sim_commands(CLI::App& app) {
   sub->add_option("--gaze-max-duck", a->gaze_max_duck,
                   "the head turns where the plan starts ducked this many levels at most (0: "
                   "upright only)")
+      ->capture_default_str();
+  sub->add_option("--lead-route", a->lead_route,
+                  "true: the lateral path leads along the gaze's optimistic route to the goal "
+                  "(over space not seen yet, kept from surfaces); false: along the goal's line")
       ->capture_default_str();
   sub->add_option("--clearance", a->clearance,
                   "the planner keeps this between the robot and the free space's bounds, above "

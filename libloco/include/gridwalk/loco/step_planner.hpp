@@ -318,6 +318,14 @@ class StepPlanner {
   /// Moves the goal (PlannerOptions::goal_x_m, goal_y_m): where a walk's goal follows what the
   /// map shows. @throws InputError when x or y is not finite.
   void set_goal(double x_m, double y_m);
+  /// The line the lateral path keeps to (deviation_weight) and ends toward, instead of the
+  /// goal's line y = goal_y_m: a route to the goal (as map::choose_gaze's, over space not seen
+  /// yet), its y where it first passes each x, linearly between; before its start, its first y;
+  /// past its end, the goal's line. Empty: the goal's line. @throws InputError on a point not
+  /// finite.
+  void set_lead(const std::vector<Eigen::Vector2d>& route);
+  /// The lead's y at x (the goal's line where there is none) [m].
+  double lead_y(double x) const;
   /// The largest front and back extents over the family.
   double front() const { return front_; }
   double back() const { return back_; }
@@ -401,6 +409,7 @@ class StepPlanner {
   PlannerOptions options_;
   std::vector<PostureLevel> table_;  // (levels + 1)^2, duck major
   double front_ = 0, back_ = 0;
+  std::vector<Eigen::Vector2d> lead_;  // x increasing
   double h_min_ = 0, w_min_ = 0;  // the lowest and narrowest silhouettes of the family
   double waist_drop_ = 0;
   std::string lowest_limit_;

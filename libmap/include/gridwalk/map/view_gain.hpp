@@ -37,7 +37,8 @@ struct GazeQuery {
   double half_width_m = 0.3;
   double near_cost = 20;
   /// Turns smaller than min_turn_rad are not made (the view covers them); larger ones are capped
-  /// at max_rad [rad]. max_rad 0: off.
+  /// at max_rad [rad]. max_rad 0: the head does not turn (yaw_rad 0; the route and the target
+  /// are found all the same).
   double min_turn_rad = 0.08;
   double max_rad = 0.3;
   /// @throws InputError naming the field.

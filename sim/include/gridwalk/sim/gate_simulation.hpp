@@ -135,6 +135,12 @@ struct GateSimOptions {
   /// The gaze turns by at most this much from one step to the next [rad] (a head swung from
   /// one side to the other within a step, stepping in place, tipped the robot over).
   double gaze_step_rad = 0.15;
+  /// The lateral path leads along the gaze's optimistic route to the goal (over space not seen
+  /// yet, kept from surfaces; loco::StepPlanner::set_lead) instead of the goal's line: a block
+  /// whose room lies across the way is made for from as far as the route shows it, not from
+  /// where the seen space first shows the way straight on blocked. false (the default, not yet
+  /// measured alone over the courses): the goal's line.
+  bool lead_route = false;
   PoseSource pose_source = PoseSource::kEstimated;
   DepthSource depth_source = DepthSource::kStereo;
   estimate::EkfOptions estimator;    //!< its IMU noise: physics.sensors'
