@@ -37,8 +37,8 @@ class StepPlanner::PathSearch {
   // over the box from half way on (as the steps, 0.15 - 0.25 m long, sweep the box each
   // covers); -1 where none. Its cost in *best.
   int way_in(double X, int j, const PostureFit& f, double* best) const;
-  // What a station at place y in posture f costs beyond the way there.
-  double stage_cost(double X, double y, const PostureFit& f) const;
+  // What a station at place y in posture f costs beyond the way there, the lead at lead_y.
+  double stage_cost(double y, double lead_y, const PostureFit& f) const;
   // Sidesteps along the open places of one station, both ways.
   void sidesteps(std::vector<double>* c, const std::vector<char>& open,
                  std::vector<int>* beside) const;
@@ -126,6 +126,7 @@ void StepPlanner::PathSearch::start() {
 
 bool StepPlanner::PathSearch::advance(int k) {
   const double X = x_ + k * dx_;
+  const double lead = planner_.lead_y(X);
   std::vector<int>& back = from_[u(k)];
   std::vector<int>& beside = side_[u(k)];
   back.assign(u(J_), -1);
@@ -141,7 +142,7 @@ bool StepPlanner::PathSearch::advance(int k) {
     double best = kInf;
     const int arg = way_in(X, j, f, &best);
     if (arg < 0) continue;
-    next_[u(j)] = best + stage_cost(X, y_of(j), f);
+    next_[u(j)] = best + stage_cost(y_of(j), lead, f);
     back[u(j)] = arg;
     any = true;
   }
@@ -178,8 +179,8 @@ int StepPlanner::PathSearch::way_in(double X, int j, const PostureFit& f, double
   return -1;
 }
 
-double StepPlanner::PathSearch::stage_cost(double X, double y, const PostureFit& f) const {
-  return dx_ * (o_.deviation_weight * std::abs(y - planner_.lead_y(X)) +
+double StepPlanner::PathSearch::stage_cost(double y, double lead_y, const PostureFit& f) const {
+  return dx_ * (o_.deviation_weight * std::abs(y - lead_y) +
                 o_.posture_weight * (f.duck + f.narrow) / (2.0 * o_.levels) +
                 o_.margin_weight * std::max(0.0, o_.preferred_slack_m - f.slack) /
                     o_.preferred_slack_m);

@@ -887,7 +887,7 @@ TEST_F(PlannerTest, TheLateralPathLeadsAlongTheRouteInsteadOfTheGoalsLine) {
   EXPECT_FALSE(around.blocked);
   const int L = planner.levels();
   EXPECT_GT(around.y_at(5.65), 0.1 + 0.5 * planner.level(0, L).width);
-  // From the robot on, the led path is never nearer the goal's line than the plain one there.
+  // Before the block, at x 4.5 m, the led path is 0.05 m or more further over than the plain one.
   planner.set_lead({});
   const LateralPath straight = planner.lateral_path(block_profile, 3.6, 0.0, 6.5);
   std::printf("beside the block at x 4.5 m: %.3f m led, %.3f m on the goal's line\n",

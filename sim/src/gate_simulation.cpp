@@ -638,9 +638,8 @@ class GateSimulation::Impl::Loop {
   // Where the first views reach the floor along the way: the space nearer, which no view of a
   // robot walking on will range, is free a priori where it was never seen.
   void first_reach(const map::DenseGridMap& seen);
-  // Look: the gaze for the steps planned now.
-  // The gaze wanted and, in *route, the optimistic route to the goal the lateral path leads
-  // along (GateSimOptions::lead_route; empty: none).
+  // Look: the gaze for the steps planned now and, in *route, the optimistic route to the goal
+  // the lateral path leads along (GateSimOptions::lead_route; empty: none).
   double look(std::vector<Eigen::Vector2d>* route) const;
   // Plan: from state_ with the gaze; the planner used (the turned head's where it turns).
   loco::StepPlan plan(double gaze, const loco::StepPlanner** planner);

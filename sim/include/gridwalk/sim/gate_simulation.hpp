@@ -138,8 +138,8 @@ struct GateSimOptions {
   /// The lateral path leads along the gaze's optimistic route to the goal (over space not seen
   /// yet, kept from surfaces; loco::StepPlanner::set_lead) instead of the goal's line: a block
   /// whose room lies across the way is made for from as far as the route shows it, not from
-  /// where the seen space first shows the way straight on blocked. false (the default, not yet
-  /// measured alone over the courses): the goal's line.
+  /// where the seen space first shows the way straight on blocked. false (the default: not
+  /// measured alone over a whole seed's courses): the goal's line.
   bool lead_route = false;
   PoseSource pose_source = PoseSource::kEstimated;
   DepthSource depth_source = DepthSource::kStereo;
