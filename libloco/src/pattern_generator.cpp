@@ -99,6 +99,8 @@ PatternGenerator::PatternGenerator(const RobotModel& model, const PatternOptions
       e.add("view nod period", format_number(options_.view_nod_period_s), "> 0 s");
     if (!(options_.view_gaze_max_rad >= 0 && options_.view_gaze_max_rad <= 1.0))
       e.add("view gaze max", format_number(options_.view_gaze_max_rad), "0 to 1 rad");
+    if (!(options_.view_lift_distance_m >= 0) || !std::isfinite(options_.view_lift_distance_m))
+      e.add("view lift distance", format_number(options_.view_lift_distance_m), ">= 0 m");
     if (!(options_.view_gaze_nod_rad >= 0 && options_.view_gaze_nod_rad <= 0.6))
       e.add("view gaze nod", format_number(options_.view_gaze_nod_rad), "0 to 0.6 rad");
     e.throw_if_any("bad pattern options");
@@ -145,6 +147,19 @@ PatternGenerator::PatternGenerator(const RobotModel& model, const PatternOptions
         -(state_.link_pose(model_.link_index(model_.root_link())).inverse() * X_WS.translation())
              .z();
   }
+  if (view_camera_ >= 0 && options_.view_lift_distance_m > 0) {
+    state_.set_posture(standard_posture());
+    view_lift_standard_ = upper_edge_lift(state_.link_pose(view_camera_).translation().z());
+  }
+}
+
+double PatternGenerator::upper_edge_lift(double camera_height_m) const {
+  const double H = options_.standard_height_m;
+  const double Hc = std::min(camera_height_m, H - 0.01);
+  if (!(options_.view_lift_distance_m > 0) || !(Hc > 0)) return 0.0;
+  const ViewDirection v = view_direction(H, Hc, options_.camera_vfov_rad);
+  return std::max(0.0, std::atan((H - Hc) / options_.view_lift_distance_m) -
+                           std::atan((H - Hc) / v.distance));
 }
 
 Posture PatternGenerator::posture_at(double waist_z, const Eigen::Vector3d& left,
@@ -261,8 +276,9 @@ void PatternGenerator::stand_on_soles(Posture* p, double waist_height, const cha
   }
 }
 
-Posture PatternGenerator::staggered_posture(const Posture& p, double ahead) const {
+Posture PatternGenerator::staggered_posture(const Posture& p, double ahead, double sway) const {
   Posture out = p;
+  out.X_WB.translation().x() += sway;
   state_.set_posture(p);
   Eigen::Isometry3d soles[2] = {state_.link_pose(left_.sole_link) * left_.X_LinkSole,
                                 state_.link_pose(right_.sole_link) * right_.X_LinkSole};
@@ -271,10 +287,11 @@ Posture PatternGenerator::staggered_posture(const Posture& p, double ahead) cons
   std::array<double, 6> q;
   std::string why;
   for (const auto* leg : {&left_, &right_}) {
-    if (!solve_leg(*leg, state_, p.X_WB, soles[leg == &left_ ? 0 : 1], &q, &why)) {
+    if (!solve_leg(*leg, state_, out.X_WB, soles[leg == &left_ ? 0 : 1], &q, &why)) {
       throw InputError("the soles " + format_number(2 * std::abs(ahead)) + " m apart along the " +
-                       "path, the waist at " + format_number(p.X_WB.translation().z()) +
-                       " m: " + (leg == &left_ ? "left" : "right") + " leg: " + why);
+                       "path, the waist at " + format_number(p.X_WB.translation().z()) + " m" +
+                       (sway != 0 ? " and " + format_number(sway) + " m along" : std::string()) +
+                       ": " + (leg == &left_ ? "left" : "right") + " leg: " + why);
     }
     for (int i = 0; i < 6; ++i) out.q[leg->joints[i]] = q[i];
   }
@@ -303,8 +320,10 @@ void PatternGenerator::apply_view_control(Eigen::VectorXd* q, double camera_heig
         (options_.view_gaze_max_rad > 0
              ? options_.view_gaze_nod_rad * std::abs(gaze) / options_.view_gaze_max_rad
              : 0.0);
-    (*q)[neck] =
-        std::clamp(v.neck_pitch - chest - view_mount_pitch_ + nod * depth, nj.lower, nj.upper);
+    const double lift = std::max(0.0, upper_edge_lift(Hc) - view_lift_standard_);
+    (*q)[neck] = std::clamp(
+        v.neck_pitch - chest - view_mount_pitch_ + nod * depth - (1 - nod) * lift, nj.lower,
+        nj.upper);
   }
   if (turns) {
     const JointInfo& yj = model_.joints()[neck_y];

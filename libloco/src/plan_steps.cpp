@@ -365,7 +365,7 @@ void StepPlanner::Walk::add_step(double foot_x, double foot_y, const PostureLeve
   PlannedStep s;
   s.spec.foot = moving_ == 0 ? Foot::kLeft : Foot::kRight;
   s.spec.to = Eigen::Vector3d(foot_x, foot_y, 0);
-  s.spec.waist_height = p.waist_height;
+  s.spec.waist_height = p.walk_height;
   s.spec.single_support_s = o_.single_support_s;
   s.spec.double_support_s = o_.double_support_s;
   s.spec.upper_body = p.upper;

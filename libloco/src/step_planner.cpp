@@ -73,6 +73,36 @@ void set_level(PostureLevel* p, int d, int n, const PatternGenerator& generator,
   p->sway_gain = 1.0 - 1.0 / std::cosh(0.5 * omega * T);
 }
 
+// The height the steps ask for (PostureLevel::walk_height): the pattern places the waist by the
+// standard posture's mass-point offset, so ducked, with the legs' mass raised by the knees' bend,
+// it walks higher than the balanced posture by the walked rise; asked for z_c less the rise, it
+// walks the silhouette, where the legs reach that with the soles staggered either way (half the
+// longest step apart, as a higher level's steps may leave them) and the body swayed along the
+// path over them as steps in place sway it, and half as much again (the pattern's corrections
+// move the waist a little further); else less of the rise, by quarters.
+void set_walk_height(PostureLevel* p, const PatternGenerator& generator, double longest_step) {
+  const double rise =
+      generator.walked_posture(p->waist_height, p->upper).X_WB.translation().z() -
+      generator.balanced_posture(p->waist_height, p->upper).X_WB.translation().z();
+  p->walk_height = p->waist_height;
+  if (!(rise > 0)) return;
+  // The sway with half as much again: the pattern's corrections move the waist a little further.
+  const double along = 1.5 * p->sway_gain * 0.5 * p->step_length;
+  for (const double share : {1.0, 0.75, 0.5, 0.25}) {
+    const double ask = p->waist_height - share * rise;
+    try {
+      const Posture walked = generator.walked_posture(ask, p->upper);
+      for (const double ahead : {0.5 * longest_step, -0.5 * longest_step})
+        for (const double sway : {0.0, along, -along})
+          generator.staggered_posture(walked, ahead, sway);
+      p->walk_height = ask;
+      return;
+    } catch (const InputError&) {
+      // out of the legs' reach: less
+    }
+  }
+}
+
 // The posture's box (height, extents) as walked: the neck where view control turns it, over
 // the head's nod (its extremes), and as the posture has it (the view control's camera height,
 // and so its neck, follow the waist as walked: the union covers the head between them); the
@@ -218,6 +248,7 @@ StepPlanner::StepPlanner(const PatternGenerator& generator, const PlannerOptions
       PostureLevel& p = table_[i];
       set_level(&p, d, n, generator, options_, z_std, waist_drop_);
       measure_level(&p, generator, views, options_.profile_bin_m, &state, &bins[i]);
+      set_walk_height(&p, generator, options_.step_length_m);
       set_profile(&p, bins[i], options_.profile_bin_m, options_.profile_merge_m);
       front_ = std::max(front_, p.front);
       back_ = std::min(back_, p.back);

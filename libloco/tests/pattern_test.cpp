@@ -106,6 +106,50 @@ TEST(ViewControlTest, TheViewCoversTheFloorUpToHFirstAboutEquation9sDistance) {
   EXPECT_EQ(PatternGenerator(model, o).view_cover_distance(0.0, 1.65), 0.0);
 }
 
+// The lift: a camera lower than the standard posture's, not nodded, raises its view's upper edge
+// by the elevation to H at view_lift_distance_m less eq. 9's (less the same standing); nodded fully
+// down, it looks as without the lift; standing, the lift is none.
+TEST(ViewControlTest, ADuckedCameraNodsUpByTheLiftThatCoversHAtTheLiftDistance) {
+  RobotModel model = RobotModel::load(default_robot_path());
+  PatternOptions o;
+  o.standard_height_m = 1.65;
+  o.view_nod_rad = 0.12;
+  const PatternGenerator plain(model, o);
+  o.view_lift_distance_m = 2.8;
+  const PatternGenerator lifted(model, o);
+  const int camera = model.require_link(o.camera_link);
+  // The upper edge's elevation of a posture, nodded by `nod`.
+  auto upper_edge = [&](const PatternGenerator& g, Posture p, double nod) {
+    g.apply_view_control(&p, nod);
+    const Eigen::Vector3d axis = RobotState(model, p).link_pose(camera).linear().col(2);
+    return std::atan2(axis.z(), std::hypot(axis.x(), axis.y())) + 0.5 * o.camera_vfov_rad;
+  };
+  const Posture standing = plain.standard_posture();
+  EXPECT_NEAR(upper_edge(lifted, standing, 0), upper_edge(plain, standing, 0), 1e-12);
+  // Eq. 9's distance and the elevation to H at 2.8 m, at a camera height.
+  const double H = 1.65;
+  auto lift_at = [&](double hc) {
+    return std::atan((H - hc) / 2.8) -
+           std::atan((H - hc) / view_direction(H, hc, o.camera_vfov_rad).distance);
+  };
+  const double hc_std = RobotState(model, standing).link_pose(camera).translation().z();
+  for (const double down : {0.15, 0.3}) {
+    const Posture ducked = plain.balanced_posture(plain.standard_waist_height() - down, {});
+    const double hc = RobotState(model, ducked).link_pose(camera).translation().z();
+    const double want = lift_at(hc) - lift_at(hc_std);
+    EXPECT_NEAR(upper_edge(lifted, ducked, 0) - upper_edge(plain, ducked, 0), want, 1e-9);
+    EXPECT_NEAR(lifted.upper_edge_lift(hc) - lifted.upper_edge_lift(hc_std), want, 1e-12);
+    EXPECT_NEAR(upper_edge(lifted, ducked, 1), upper_edge(plain, ducked, 1), 1e-12);
+    EXPECT_NEAR(upper_edge(lifted, ducked, 0.5) - upper_edge(plain, ducked, 0.5), 0.5 * want, 1e-9);
+    std::printf("camera %.3f m (standing %.3f m): lift %.4f rad\n", hc, hc_std, want);
+    EXPECT_GT(want, down == 0.3 ? 0.025 : 0.012);
+  }
+  EXPECT_NEAR(lift_at(hc_std), lifted.upper_edge_lift(hc_std), 1e-12);
+  EXPECT_EQ(plain.upper_edge_lift(1.0), 0.0);
+  o.view_lift_distance_m = -1;
+  EXPECT_THROW(PatternGenerator(model, o), InputError);
+}
+
 // The gaze: a step's neck yaw target turns the cameras from the path by that much at the step's
 // end (measured on the camera's optical axis through the kinematics), held within
 // view_gaze_max_rad; with no gaze allowed the cameras look along the path whatever the step asks.

@@ -293,7 +293,7 @@ TEST_F(PlannerTest, TheSilhouettesCoverTheLeadingSoleAsAStepLeavesIt) {
   EXPECT_LT(in_place_past, 0.08);
 }
 
-// A known limit, measured: the planner fits each level's silhouette (the balanced posture, the
+// The planner fits each level's silhouette (the balanced posture, the
 // whole body's mass centre at z_c, the head's nods) to the free space, and the steps ask the
 // pattern for z_c; but the pattern places the waist by the standing posture's CoM offset in the
 // waist frame, and ducked, the knees' bend raises the legs' mass towards the waist, so the
@@ -301,8 +301,10 @@ TEST_F(PlannerTest, TheSilhouettesCoverTheLeadingSoleAsAStepLeavesIt) {
 // planner kept 0.04 m). Walked from standing, six steps at the level: the highest box corner
 // less the silhouette's top is the walked posture's rise (PatternGenerator::walked_posture's
 // waist over the balanced one's, a second way) within 4 mm, and asking for z_c less the rise
-// the robot walks its silhouette within 6 mm. (The planner does not ask so: so low, a step in
-// place from staggered soles takes the rear ankle past its limit.)
+// the robot walks its silhouette within 6 mm. The steps ask so (PostureLevel::walk_height)
+// where the legs reach it with the soles staggered either way and the body swayed along over
+// them (at half the levels' depth at least), else for less of it, by quarters: so low, a step in
+// place from staggered soles takes the rear ankle past its limit.
 TEST_F(PlannerTest, TheDuckedRobotWalksHigherThanItsSilhouetteByTheWalkedRise) {
   PatternOptions po;
   po.view_nod_rad = 0.12;
@@ -326,11 +328,24 @@ TEST_F(PlannerTest, TheDuckedRobotWalksHigherThanItsSilhouetteByTheWalkedRise) {
                           g.balanced_posture(p.waist_height, p.upper).X_WB.translation().z();
       const double asked = walked_top(p, p.waist_height);
       const double compensated = walked_top(p, p.waist_height - rise);
+      const double as_planned = walked_top(p, p.walk_height);
       std::printf("level %d/%d: silhouette %.4f m; walked %.4f m (rise %.4f m); asked for z_c "
-                  "less the rise %.4f m\n",
-                  d, n, p.height, asked, rise, compensated);
+                  "less the rise %.4f m; as the steps ask (%.4f m less) %.4f m\n",
+                  d, n, p.height, asked, rise, compensated, p.waist_height - p.walk_height,
+                  as_planned);
       EXPECT_NEAR(asked - p.height, rise, 0.004) << d << "/" << n;
       EXPECT_NEAR(compensated, p.height, 0.006) << d << "/" << n;
+      // The steps ask for z_c less the rise where the staggered legs reach it, else less a
+      // quarter of it fewer.
+      const bool full = std::abs(p.waist_height - rise - p.walk_height) < 1e-12;
+      const double quarters = 4 * (p.waist_height - p.walk_height) / rise;
+      EXPECT_NEAR(quarters, std::round(quarters), 1e-9) << d << "/" << n;
+      if (full) {
+        EXPECT_NEAR(as_planned, p.height, 0.006) << d << "/" << n;
+      }
+      if (d == L / 2) {
+        EXPECT_TRUE(full) << d << "/" << n;
+      }
       if (d == L) lowest_rise = std::max(lowest_rise, rise);
     }
   }

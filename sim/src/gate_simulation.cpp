@@ -833,14 +833,21 @@ bool GateSimulation::Impl::Loop::continue_pattern(const loco::StepPlan& plan, st
   loco::WalkPlan rest;
   rest.stand_before_s = decision_ == 0 ? o_.stand_before_s : 0;
   rest.stand_after_s = o_.stand_after_s;
-  if (!stalled) {
+  // with_rise: each step asks for its level's z_c itself, not less the walked rise
+  // (loco::PostureLevel::walk_height).
+  auto lay_steps = [&](bool with_rise) {
+    rest.steps.clear();
+    if (stalled) return;
     for (const loco::PlannedStep& s : plan.steps) {
       loco::StepSpec spec = s.spec;
       spec.to = apply_planar(to_pattern, spec.to);
+      if (with_rise) spec.waist_height = m_.planner->level(s.duck, s.narrow).waist_height;
       if (gaze_query_.max_rad > 0) spec.upper_body[o_.pattern.neck_yaw_joint] = gaze;
       rest.steps.push_back(spec);
     }
-  }
+  };
+  lay_steps(false);
+  bool with_rise = false;
   const loco::Continuation from{&r_.pattern, k};
   loco::Pattern cont;
   bool walkable = !stalled;
@@ -854,6 +861,14 @@ bool GateSimulation::Impl::Loop::continue_pattern(const loco::StepPlan& plan, st
     } catch (const InputError& e) {
       if (rest.steps.size() > 1) {
         rest.steps.pop_back();
+        continue;
+      }
+      // Where even the first step is beyond the legs at the height that walks the silhouette
+      // (a step in place, low, from soles far apart), the steps as high as the pattern keeps
+      // them by itself.
+      if (!with_rise && !stalled) {
+        with_rise = true;
+        lay_steps(true);
         continue;
       }
       walkable = false;

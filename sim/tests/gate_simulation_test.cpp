@@ -749,6 +749,35 @@ TEST(SceneRunTest, ABeamThenACorridor) {
   EXPECT_LE(widest_in_corridor, 1.0 - 2 * 0.09 + 1e-9);  // inside it the whole length
 }
 
+// A beam 1.244 m up across a room (seed 505's course_036 of `gridwalk courses --count 100`, its
+// textures, image noise and friction 0.69). Ducked, the pattern's waist keeps the standing
+// posture's mass offset, so the robot walks up to 0.038 m higher than the silhouette the planner
+// fits; the steps ask for z_c less that rise (PostureLevel::walk_height), and the head keeps the
+// planner's clearance under the beam (0.052 m; asking for z_c itself, 0.017 m).
+TEST(SceneRunTest, AHeadUnderALowBeamKeepsThePlannersClearance) {
+  Scene s;
+  s.texture_seed = 3672404314u;
+  s.boxes.push_back(box(3.75, -1.5, 1.244, 4.04, 1.5, 1.494));  // the beam
+  s.boxes.push_back(box(-1.0, 1.5, 0.0, 7.73, 1.6, 2.5));       // the side walls
+  s.boxes.push_back(box(-1.0, -1.6, 0.0, 7.73, -1.5, 2.5));
+  s.boxes.push_back(box(7.73, -1.6, 0.0, 7.93, 1.6, 3.0));  // the back wall
+  GateSimOptions o;
+  o.map_min.y() = -1.5;
+  o.map_max.y() = 1.5;
+  o.map_max.x() = 5.41;
+  o.render.noise_seed = 869255;
+  o.physics.set_friction(0.69);
+  o.max_time_s = 90;
+  GateSimulation sim(s, o);
+  const GateSimResult r = sim.run();
+  std::printf("  stop '%s', contacts %d, clearance %.3f m (%s), final x %.3f\n",
+              r.stop_reason.c_str(), r.scene_contacts, r.min_clearance_m,
+              r.physics.min_clearance_link.c_str(), r.final_x_m);
+  expect_passed(r, 0);
+  EXPECT_GT(r.final_rear_x_m, 4.04);
+  EXPECT_GT(r.min_clearance_m, 0.035);
+}
+
 TEST(SceneRunTest, ABlockWithRoomOnItsLeftIsWalkedAround) {
   Scene s;
   s.boxes.push_back(box(4.0, -0.9, 0.0, 4.3, 0.2, 1.65));  // 1.3 m of room to the map's edge

@@ -41,6 +41,7 @@ struct SimulateArgs {
   std::string band;          // near:far (empty: the paper's)
   std::optional<double> friction;
   double view_nod = sim::GateSimOptions().pattern.view_nod_rad;
+  double view_lift = sim::GateSimOptions().pattern.view_lift_distance_m;
   double gaze = sim::GateSimOptions().gaze.max_rad;
   double gaze_nod = sim::GateSimOptions().pattern.view_gaze_nod_rad;
   double gaze_step = sim::GateSimOptions().gaze_step_rad;
@@ -88,6 +89,7 @@ int run_simulate(const SimulateArgs& a) {
   o.physics.fixed_step_s = a.step;
   if (a.friction) o.physics.set_friction(*a.friction);
   o.pattern.view_nod_rad = a.view_nod;
+  o.pattern.view_lift_distance_m = a.view_lift;
   o.gaze.max_rad = a.gaze;
   o.pattern.view_gaze_nod_rad = a.gaze_nod;
   o.gaze_step_rad = a.gaze_step;
@@ -426,6 +428,10 @@ void add_sim_commands(CLI::App& app) {
   sub->add_option("--view-nod", a->view_nod,
                   "the head nods down by up to this much every 1.6 s, so that the views sweep "
                   "the floor nearer than the paper's view direction shows [rad] (0: the paper's)")
+      ->capture_default_str();
+  sub->add_option("--view-lift", a->view_lift,
+                  "a camera lower than standing also nods up, so that the view's upper edge "
+                  "reaches the standard height this far ahead [m] (0: off)")
       ->capture_default_str();
   sub->add_option("--gaze", a->gaze,
                   "at each step the head turns from the path by up to this much, toward the first "

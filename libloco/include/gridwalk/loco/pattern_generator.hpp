@@ -54,6 +54,13 @@ struct PatternOptions {
   /// [rad]; 0: the paper's view direction alone.
   double view_nod_rad = 0.0;
   double view_nod_period_s = 1.6;
+  /// With view control, a camera lower than the standard posture's also nods up, by
+  /// (1 - nod) times the lift (most where the nod down is least): the elevation from the camera
+  /// to H this far ahead less that of eq. 9's upper edge, less the same at the standard
+  /// posture's camera height (so that standing there is none) [m]. Eq. 9's view reaches H about
+  /// D ahead at any camera height, so a ducked camera sees the heights a rise needs only from
+  /// further back. 0: off.
+  double view_lift_distance_m = 0.0;
   /// With view control, the head may also turn from the path by up to this much, where the upper
   /// body's neck yaw (a step's `upper_body`, the gaze a caller picks) asks for it; the planner's
   /// silhouettes cover the head turned either way by this much [rad]. 0: the neck yaw only undoes
@@ -165,8 +172,10 @@ class PatternGenerator {
   Posture walked_posture(double waist_height, const std::map<std::string, double>& upper) const;
   /// `p` with its soles staggered along the path as a step leaves them: the left sole `ahead` m
   /// in front of its place in `p`, the right as far behind (negative: the other way round), the
-  /// waist and upper body as they are. @throws InputError naming the leg where out of reach.
-  Posture staggered_posture(const Posture& p, double ahead) const;
+  /// waist and upper body as they are, or moved `sway` m along the path over those soles (as
+  /// steps in place sway them toward each support sole). @throws InputError naming the leg
+  /// where out of reach.
+  Posture staggered_posture(const Posture& p, double ahead, double sway = 0) const;
   /// How far sideways past its hip's standard place a swing sole can land, with the waist (of
   /// the balanced posture at `waist_height`) halfway between the soles, within the legs' reach
   /// and joint limits [m] (the smaller over the two legs; 0 when the soles' standard places are
@@ -181,6 +190,9 @@ class PatternGenerator {
   void apply_view_control(Eigen::VectorXd* q, double camera_height_m, double nod) const;
   /// The same for a whole posture, the camera's height from its kinematics.
   void apply_view_control(Posture* posture, double nod) const;
+  /// The upper edge's lift of PatternOptions::view_lift_distance_m at a camera height, before
+  /// the standard posture's is taken off [rad].
+  double upper_edge_lift(double camera_height_m) const;
   /// The upper-body joints of the standard walking posture.
   const std::map<std::string, double>& standard_upper() const { return standard_upper_; }
   const SoleShape& sole() const { return sole_; }
@@ -208,6 +220,7 @@ class PatternGenerator {
   SoleShape sole_;
   std::map<std::string, double> standard_upper_;
   double straight_waist_z_ = 0;
+  double view_lift_standard_ = 0;  // upper_edge_lift at the standard posture's camera height
   // View control's camera link and neck and chest joints (-1: the robot has none), found once.
   int view_camera_ = -1, view_neck_ = -1, view_chest_p_ = -1, view_neck_y_ = -1, view_chest_y_ = -1;
   /// How far the camera's optical axis looks down with the trunk and neck straight [rad] (its

@@ -166,6 +166,11 @@ struct HeightSegment {
 struct PostureLevel {
   int duck = 0, narrow = 0;
   double waist_height = 0;  //!< z_c
+  /// The mass point's height the steps ask the pattern for: z_c less the walked rise
+  /// (PatternGenerator::walked_posture's waist over the balanced one's), so that the robot walks
+  /// this silhouette, where the legs reach that with the soles staggered and the body swayed
+  /// along over them (as steps in place sway it); else less of the rise, by quarters, or z_c.
+  double walk_height = 0;
   std::map<std::string, double> upper;
   double width = 0, height = 0;  //!< silhouette [m]
   double front = 0, back = 0;    //!< extents ahead of and behind the mid-soles point [m]

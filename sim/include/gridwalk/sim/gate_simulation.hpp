@@ -112,6 +112,7 @@ struct GateSimOptions {
     loco::PatternOptions p;
     p.standard_height_m = 1.65;
     p.view_nod_rad = 0.12;
+    p.view_lift_distance_m = 2.8;
     p.view_gaze_nod_rad = 0.1;
     return p;
   }();
