@@ -157,9 +157,14 @@ double PatternGenerator::upper_edge_lift(double camera_height_m) const {
   const double H = options_.standard_height_m;
   const double Hc = std::min(camera_height_m, H - 0.01);
   if (!(options_.view_lift_distance_m > 0) || !(Hc > 0)) return 0.0;
-  const ViewDirection v = view_direction(H, Hc, options_.camera_vfov_rad);
+  return lift_over(Hc, view_direction(H, Hc, options_.camera_vfov_rad).distance);
+}
+
+double PatternGenerator::lift_over(double Hc, double eq9_distance_m) const {
+  const double H = options_.standard_height_m;
+  if (!(options_.view_lift_distance_m > 0)) return 0.0;
   return std::max(0.0, std::atan((H - Hc) / options_.view_lift_distance_m) -
-                           std::atan((H - Hc) / v.distance));
+                           std::atan((H - Hc) / eq9_distance_m));
 }
 
 Posture PatternGenerator::posture_at(double waist_z, const Eigen::Vector3d& left,
@@ -320,7 +325,7 @@ void PatternGenerator::apply_view_control(Eigen::VectorXd* q, double camera_heig
         (options_.view_gaze_max_rad > 0
              ? options_.view_gaze_nod_rad * std::abs(gaze) / options_.view_gaze_max_rad
              : 0.0);
-    const double lift = std::max(0.0, upper_edge_lift(Hc) - view_lift_standard_);
+    const double lift = std::max(0.0, lift_over(Hc, v.distance) - view_lift_standard_);
     (*q)[neck] = std::clamp(
         v.neck_pitch - chest - view_mount_pitch_ + nod * depth - (1 - nod) * lift, nj.lower,
         nj.upper);

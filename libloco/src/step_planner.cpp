@@ -78,8 +78,7 @@ void set_level(PostureLevel* p, int d, int n, const PatternGenerator& generator,
 // it walks higher than the balanced posture by the walked rise; asked for z_c less the rise, it
 // walks the silhouette, where the legs reach that with the soles staggered either way (half the
 // longest step apart, as a higher level's steps may leave them) and the body swayed along the
-// path over them as steps in place sway it, and half as much again (the pattern's corrections
-// move the waist a little further); else less of the rise, by quarters.
+// path over them as steps in place sway it; else less of the rise, by quarters.
 void set_walk_height(PostureLevel* p, const PatternGenerator& generator, double longest_step) {
   const double rise =
       generator.walked_posture(p->waist_height, p->upper).X_WB.translation().z() -

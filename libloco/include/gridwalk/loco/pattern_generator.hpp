@@ -220,6 +220,8 @@ class PatternGenerator {
   SoleShape sole_;
   std::map<std::string, double> standard_upper_;
   double straight_waist_z_ = 0;
+  // upper_edge_lift with eq. 9's distance for camera height Hc (below H) already found.
+  double lift_over(double Hc, double eq9_distance_m) const;
   double view_lift_standard_ = 0;  // upper_edge_lift at the standard posture's camera height
   // View control's camera link and neck and chest joints (-1: the robot has none), found once.
   int view_camera_ = -1, view_neck_ = -1, view_chest_p_ = -1, view_neck_y_ = -1, view_chest_y_ = -1;
