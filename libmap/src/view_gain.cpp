@@ -31,6 +31,8 @@ void GazeQuery::validate() const {
     e.add("gaze seen height", format_number(z_seen_m), "within 1e6 m");
   if (!(half_width_m >= 0 && half_width_m <= 10))
     e.add("gaze half-width", format_number(half_width_m), "0 to 10 m");
+  if (!(swath_half_width_m >= 0 && swath_half_width_m <= 10))
+    e.add("gaze swath half-width", format_number(swath_half_width_m), "0 to 10 m");
   if (!(near_cost >= 1) || !std::isfinite(near_cost))
     e.add("gaze near cost", format_number(near_cost), ">= 1");
   if (!(min_turn_rad >= 0) || !std::isfinite(min_turn_rad))
@@ -173,17 +175,63 @@ GazeChoice choose_gaze(const DenseGridMap& map, const GazeQuery& q) {
     return d >= q.band_near_m && d <= q.band_far_m;
   };
   std::optional<Eigen::Vector2d> high;  // the first place seen free only low
-  for (const std::int32_t u : cells) {
-    const Eigen::Vector2d p =
-        spec.origin.head<2>() + r * Eigen::Vector2d(u % nx, static_cast<double>(u / nx));
-    out.route.push_back(p);
-    if (out.has_target || column[at(u)] == kSeenFree || !in_band(p)) continue;
-    if (column[at(u)] == kSeenLow) {
-      if (!high) high = p;
-      continue;
+  auto centre = [&](std::int32_t u) {
+    return Eigen::Vector2d(spec.origin.head<2>() +
+                           r * Eigen::Vector2d(u % nx, static_cast<double>(u / nx)));
+  };
+  const int across = static_cast<int>(std::floor(q.swath_half_width_m / r + 1e-9));
+  // Whether no blocking column stands between the camera and column (ci, cj) across the floor: a
+  // place across the route hidden behind a surface is not looked at from here.
+  const double cam_i = (cam.x() - spec.origin.x()) / r, cam_j = (cam.y() - spec.origin.y()) / r;
+  auto in_sight = [&](int ci, int cj) {
+    const double di = ci - cam_i, dj = cj - cam_j;
+    const int n_steps = static_cast<int>(std::ceil(2 * std::max(std::abs(di), std::abs(dj))));
+    for (int t = 1; t < n_steps; ++t) {
+      const double u = static_cast<double>(t) / n_steps;
+      const int i = static_cast<int>(std::lround(cam_i + u * di));
+      const int j = static_cast<int>(std::lround(cam_j + u * dj));
+      if ((i == ci && j == cj) || i < 0 || j < 0 || i >= nx || j >= ny) continue;
+      if (column[static_cast<std::size_t>(j) * nx + i] == kBlocking) return false;
     }
-    out.has_target = true;
-    out.target = p;
+    return true;
+  };
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    const std::int32_t u = cells[i];
+    const Eigen::Vector2d p = centre(u);
+    out.route.push_back(p);
+    if (out.has_target || !in_band(p)) continue;
+    // The route's cell, then the cells across it out to the swath's half-width, nearest first.
+    Eigen::Vector2d along =
+        centre(cells[std::min(i + 1, cells.size() - 1)]) - centre(cells[i > 0 ? i - 1 : 0]);
+    if (along.squaredNorm() == 0) along = Eigen::Vector2d::UnitX();
+    const Eigen::Vector2d side = Eigen::Vector2d(-along.y(), along.x()).normalized();
+    bool stopped[2] = {false, false};  // a surface across ends that side
+    for (int k = 0; k <= across && !out.has_target; ++k) {
+      for (int s = 0; s < 2 && !out.has_target; ++s) {
+        if (stopped[s] || (k == 0 && s == 1)) continue;
+        const Eigen::Vector2d c2 = p + (s == 0 ? 1.0 : -1.0) * k * r * side;
+        const int ci = static_cast<int>(std::lround((c2.x() - spec.origin.x()) / r));
+        const int cj = static_cast<int>(std::lround((c2.y() - spec.origin.y()) / r));
+        if (ci < 0 || cj < 0 || ci >= nx || cj >= ny) {
+          stopped[s] = true;
+          continue;
+        }
+        const std::uint8_t col = column[static_cast<std::size_t>(cj) * nx + ci];
+        if (col == kBlocking) {
+          stopped[s] = true;
+          continue;
+        }
+        if (col == kSeenFree) continue;
+        const Eigen::Vector2d at_cell = centre(cj * nx + ci);
+        if (!in_band(at_cell) || (k > 0 && !in_sight(ci, cj))) continue;
+        if (col == kSeenLow) {
+          if (!high) high = at_cell;
+          continue;
+        }
+        out.has_target = true;
+        out.target = at_cell;
+      }
+    }
   }
   // Else, the first place seen free low but not up to the narrowest posture's height.
   if (!out.has_target && high) {

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "gridwalk/core/error.hpp"
@@ -179,6 +180,32 @@ TEST(GazeTest, WhereTheRouteIsSeenFreeLowItLooksWhereItIsNotSeenUpToTheNarrowPos
   }
 }
 
+TEST(GazeTest, TheSwathLooksAcrossTheRouteWhereItsLineIsSeenFree) {
+  // Straight ahead the route's line is seen free in the wedge (no target); a swath of 0.5 m
+  // either side reaches past the wedge's edge (0.34 m at 1.7 m): the first place across the
+  // route's first place in the band, outside the wedge on its left (the side looked at first),
+  // is the target, and the head turns toward it.
+  const DenseGridMap map = one_view(false);
+  GazeQuery q = query({3.0, 0.0});
+  EXPECT_FALSE(choose_gaze(map, q).has_target);
+  q.swath_half_width_m = 0.5;
+  const GazeChoice g = choose_gaze(map, q);
+  ASSERT_TRUE(g.has_target);
+  EXPECT_FALSE(g.target_high);
+  std::printf("target (%.3f, %.3f) m, turn %.3f rad\n", g.target.x(), g.target.y(), g.yaw_rad);
+  EXPECT_GE(g.target.x(), 1.69);
+  EXPECT_LT(g.target.x(), 1.75);
+  EXPECT_GT(g.target.y(), 0.2 * g.target.x());
+  EXPECT_LT(g.target.y(), 0.5 + 0.011);
+  EXPECT_FALSE(in_wedge(g.target));
+  EXPECT_NEAR(g.yaw_rad, std::atan2(g.target.y(), g.target.x()), 1e-12);
+  // The route is the same with or without the swath.
+  EXPECT_EQ(g.route, choose_gaze(map, query({3.0, 0.0})).route);
+  // Within the wedge's half-width at the band's near end (0.34 m), it adds nothing.
+  q.swath_half_width_m = 0.3;
+  EXPECT_FALSE(choose_gaze(map, q).has_target);
+}
+
 TEST(GazeTest, AGoalOnASurfaceEndsTheRouteWhereItsLineIsFree) {
   // The goal on the wall at 3.5 m (seen 0.7 m either side of the path): the route ends on the
   // goal's line just past the wall's end on the goal's side, not nowhere.
@@ -215,6 +242,7 @@ TEST(GazeTest, BadQueriesAreNamed) {
   q.half_width_m = -1;
   q.z_high_m = 1e12;
   q.z_seen_m = std::numeric_limits<double>::quiet_NaN();
+  q.swath_half_width_m = 11;
   try {
     choose_gaze(map, q);
     FAIL() << "no error";
@@ -224,6 +252,8 @@ TEST(GazeTest, BadQueriesAreNamed) {
     EXPECT_NE(what.find("gaze half-width = -1"), std::string::npos) << what;
     EXPECT_NE(what.find("gaze heights = 0.1:1e+12"), std::string::npos) << what;
     EXPECT_NE(what.find("gaze seen height = nan"), std::string::npos) << what;
+    EXPECT_NE(what.find("gaze swath half-width = 11 (expected 0 to 10 m)"), std::string::npos)
+        << what;
   }
 }
 

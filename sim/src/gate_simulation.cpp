@@ -597,8 +597,9 @@ class Perception {
 };
 
 // The gaze's route: over the heights of the lowest posture, half the narrowest one's width and
-// the clearance from surfaces, seen up to the narrowest one's height; a robot whose neck does
-// not turn (no yaw joint named, or none such) keeps looking ahead.
+// the clearance from surfaces, seen up to the narrowest one's height, across the swath the
+// standard posture needs; a robot whose neck does not turn (no yaw joint named, or none such)
+// keeps looking ahead.
 map::GazeQuery gaze_query_of(const GateSimOptions& o, const loco::RobotModel& model,
                              const loco::StepPlanner& planner) {
   map::GazeQuery q = o.gaze;
@@ -609,6 +610,11 @@ map::GazeQuery gaze_query_of(const GateSimOptions& o, const loco::RobotModel& mo
   q.z_low_m = o.planner.space.floor_clearance_m;
   q.z_high_m = planner.level(L, 0).height + o.planner.clearance_m;
   q.half_width_m = 0.5 * planner.level(0, L).width + o.planner.clearance_m;
+  // The swath: the room the standard posture needs either side, its clearance and sway included.
+  if (o.gaze_swath) {
+    const loco::PostureLevel& standard = planner.level(0, 0);
+    q.swath_half_width_m = 0.5 * standard.width + planner.lateral_margin(standard);
+  }
   // So narrow, the posture stands this high: where the route is seen free low, the gaze goes
   // where it is not seen up to there.
   q.z_seen_m = planner.level(0, L).height + o.planner.clearance_m;

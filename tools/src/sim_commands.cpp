@@ -47,6 +47,7 @@ struct SimulateArgs {
   double gaze_step = sim::GateSimOptions().gaze_step_rad;
   int gaze_max_duck = sim::GateSimOptions().gaze_max_duck;
   bool lead_route = sim::GateSimOptions().lead_route;
+  bool gaze_swath = sim::GateSimOptions().gaze_swath;
   double observe_margin = sim::GateSimOptions().observe_margin_m;
   double clearance = sim::GateSimOptions().planner.clearance_m;
   bool occlusion_free = sim::GateSimOptions().stereo.occlusion_free_space;
@@ -95,6 +96,7 @@ int run_simulate(const SimulateArgs& a) {
   o.gaze_step_rad = a.gaze_step;
   o.gaze_max_duck = a.gaze_max_duck;
   o.lead_route = a.lead_route;
+  o.gaze_swath = a.gaze_swath;
   o.observe_margin_m = a.observe_margin;
   o.planner.clearance_m = a.clearance;
   o.stereo.occlusion_free_space = a.occlusion_free;
@@ -449,6 +451,11 @@ void add_sim_commands(CLI::App& app) {
   sub->add_option("--gaze-max-duck", a->gaze_max_duck,
                   "the head turns where the plan starts ducked this many levels at most (0: "
                   "upright only)")
+      ->capture_default_str();
+  sub->add_option("--gaze-swath", a->gaze_swath,
+                  "true: the gaze's target is the first place not seen free across the route, "
+                  "out to the room the standard posture needs either side; false: on the "
+                  "route's line")
       ->capture_default_str();
   sub->add_option("--lead-route", a->lead_route,
                   "true: the lateral path leads along the gaze's optimistic route to the goal "

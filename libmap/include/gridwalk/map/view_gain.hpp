@@ -6,7 +6,8 @@
 /// across, less its left edge). Planning only on what it has seen, it may never have looked
 /// where it will have to go. The gaze takes an optimistic route to the goal over the map's
 /// columns (never-seen space passable, surfaces not, kept a half-width from them) and turns the
-/// head toward the first place on it, within the depth band, that has not been seen free.
+/// head toward the first place on it (or across it, within its swath), within the depth band,
+/// that has not been seen free.
 
 #include <Eigen/Core>
 #include <vector>
@@ -36,6 +37,11 @@ struct GazeQuery {
   /// (closer costs `near_cost` times as much a metre) [m].
   double half_width_m = 0.3;
   double near_cost = 20;
+  /// A place on the route counts as seen free where the cells across the route out to this far
+  /// either side (up to a surface or the map's side) are too; else the first of them not seen
+  /// is the target: the room a posture beside the route needs, not only the route's own line
+  /// (0: the route's cell alone) [m].
+  double swath_half_width_m = 0;
   /// Turns smaller than min_turn_rad are not made (the view covers them); larger ones are capped
   /// at max_rad [rad]. max_rad 0: the head does not turn (yaw_rad 0; the route and the target
   /// are found all the same).

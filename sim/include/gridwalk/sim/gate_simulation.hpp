@@ -133,6 +133,16 @@ struct GateSimOptions {
   /// the robot walks on a little ducked, and with the head held ahead (0) it never looked aside
   /// at the room beside a block further on (the dev courses: 48 of 53 passable passed, from 46).
   int gaze_max_duck = 6;
+  /// true: the gaze's target is the first place not seen free across the route (in sight of
+  /// the camera) out to the room the standard posture needs either side (half its width, the
+  /// clearance and the sway: map::GazeQuery::swath_half_width_m), not only on the route's line.
+  /// Beside a block the route's line is seen free while the strip along the far wall, which a
+  /// posture passing there needs, never is: of the 14 courses of seed 505 that stopped wrongly,
+  /// 5 pass with it, none touched. false (the default): the route's line alone; with it the head
+  /// also turns aside before openings, and four scenes of SceneRunTest and GateSimulationTest
+  /// that pass looking ahead stop (the low opening on the path, the zigzag of three boards, the
+  /// beam and corridor, three boards with no map box).
+  bool gaze_swath = false;
   /// The gaze turns by at most this much from one step to the next [rad] (a head swung from
   /// one side to the other within a step, stepping in place, tipped the robot over).
   double gaze_step_rad = 0.15;
