@@ -160,9 +160,10 @@ void GateSimOptions::validate() const {
     const bool unbounded_ok = map_layout == map::MapLayout::kSparse && a < 2;
     const bool finite = std::isfinite(map_max[a]) && std::isfinite(map_min[a]);
     if (!(map_max[a] > map_min[a]) || (!finite && !unbounded_ok))
-      e.add(std::string("map-end ") + "xyz"[a], format_number(map_max[a]),
-            "> the map's near end " + format_number(map_min[a]) +
-                (unbounded_ok ? "" : ", both finite (only a sparse map's x and y may be unbounded)"));
+      e.add(
+          std::string("map-end ") + "xyz"[a], format_number(map_max[a]),
+          "> the map's near end " + format_number(map_min[a]) +
+              (unbounded_ok ? "" : ", both finite (only a sparse map's x and y may be unbounded)"));
   }
   if (!(goal_corridor_m >= 0 && goal_corridor_m <= 10))
     e.add("goal-corridor", format_number(goal_corridor_m), "0 to 10 m");
@@ -295,12 +296,12 @@ GateSimulation::GateSimulation(const Scene& scene, const GateSimOptions& options
   // band, and where the view over its nod covers it from the floor's clearance up to the robot's
   // height and clearance.
   if (options.observe_margin_m >= 0 && options.max_hold_plans > 0)
-    m.o.planner.observe_distance_m = observe_distance(
-        options.map.band_near_m, options.map.band_far_m,
-        m.generator->view_cover_distance(
-            options.planner.space.floor_clearance_m,
-            m.generator->standard_posture_height() + options.planner.clearance_m),
-        options.observe_margin_m);
+    m.o.planner.observe_distance_m =
+        observe_distance(options.map.band_near_m, options.map.band_far_m,
+                         m.generator->view_cover_distance(
+                             options.planner.space.floor_clearance_m,
+                             m.generator->standard_posture_height() + options.planner.clearance_m),
+                         options.observe_margin_m);
   // The soles against the robot's weight, as the run's physics checks them when it starts.
   WalkSimulator(*m.model, scene, m.o.physics).check_soles(m.generator->standard_posture());
   // The planner's silhouettes of the head looking along the path; with a gaze, a second
@@ -315,9 +316,9 @@ GateSimulation::GateSimulation(const Scene& scene, const GateSimOptions& options
   double front = m.planner->front();
   if (m.gaze_planner) front = std::max(front, m.gaze_planner->front());
   const bool far_end = std::isfinite(options.map_max.x());
-  const double goal_x_max = far_end ? options.map_max.x() - front - m.o.planner.safe_distance_m -
-                                          0.05
-                                    : std::numeric_limits<double>::infinity();
+  const double goal_x_max = far_end
+                                ? options.map_max.x() - front - m.o.planner.safe_distance_m - 0.05
+                                : std::numeric_limits<double>::infinity();
   FieldErrors goal_errors;
   const bool no_goal = m.o.planner.goal_x_m < 0 || m.o.planner.goal_x_m >= 1e9;
   m.goal_rule = !no_goal ? "given" : far_end ? "the map's far end" : kGoalFollowsMap;
@@ -410,7 +411,7 @@ class PoseEstimator {
   }
   const estimate::LegImuEkf& with_vision() const { return ekf_; }
   const estimate::LegImuEkf& without_vision() const { return odometry_; }
-  const Eigen::Isometry3d& X_BC() const { return X_BC_; }  // the camera in the root, now
+  const Eigen::Isometry3d& X_BC() const { return X_BC_; }        // the camera in the root, now
   const estimate::SolesInBase& soles() const { return soles_; }  // the soles in the root, now
 
   // The sensor samples the physics recorded since the last call.
@@ -810,14 +811,16 @@ loco::StepPlan GateSimulation::Impl::Loop::plan(double gaze, const loco::StepPla
 bool GateSimulation::Impl::Loop::progresses(const loco::StepPlan& plan,
                                             const loco::StepPlanner& planner) {
   if (plan.steps.empty() || plan.stop || plan.goal_reached) return true;
+  // Holding to look is not stalling (HoldTracker bounds the hold).
+  if (plan.hold) return true;
   const loco::PlannedStep& s = plan.steps.front();
   const int stalled = monitor_->update(s.x, s.y);
   if (stalled < o_.max_stalled_steps) return true;
   // Stepping without getting anywhere: the planner finds no room to advance into.
   r_.stop_reason = "no progress for " + std::to_string(stalled) + " steps (none " +
-                   format_number(o_.min_progress_m) + " m past x = " +
-                   mm_text(monitor_->furthest_x()) + " m, nor further across) at x = " +
-                   mm_text(s.x) + " m: ";
+                   format_number(o_.min_progress_m) +
+                   " m past x = " + mm_text(monitor_->furthest_x()) +
+                   " m, nor further across) at x = " + mm_text(s.x) + " m: ";
   if (plan.path.blocked) {  // what fails where the way is blocked
     r_.stop_reason += planner.block_reason(free_, plan.path);
     r_.stop_x_m = plan.path.block_x;
@@ -1053,16 +1056,16 @@ GateSimResult GateSimulation::Impl::Loop::run() {
     const double t_walk = last ? r_.pattern.samples.back().t : std::min(T_, o_.max_time_s);
     const bool fell = !walk(t_walk, last);
     if (progress_) {
-      const std::string what =
-          plan.steps.empty() ? "standing"
-                             : "step to x " + mm_text(plan.steps.front().x) + " m, waist " +
-                                   mm_text(plan.steps.front().spec.waist_height) + " m";
+      const std::string what = plan.steps.empty()
+                                   ? "standing"
+                                   : "step to x " + mm_text(plan.steps.front().x) + " m, waist " +
+                                         mm_text(plan.steps.front().spec.waist_height) + " m";
       if (!progress_(physics_->time(), physics_->result().trace.back().base.x(), what) && !last &&
           !fell) {
         r_.interrupted = true;
         r_.stopped = true;
-        r_.stop_reason = "interrupted at t = " +
-                         format_number(std::round(physics_->time() * 100) / 100) + " s";
+        r_.stop_reason =
+            "interrupted at t = " + format_number(std::round(physics_->time() * 100) / 100) + " s";
         break;
       }
     }

@@ -64,7 +64,9 @@ double observe_distance(double band_near_m, double band_far_m, double cover_m, d
 }
 
 void HoldTracker::update(bool held, bool blocked, double block_x) {
-  const bool same = blocked && std::abs(block_x - block_x_) < 0.1;  // NaN: not the same
+  // (Where the path is blocked moves back and forth between slices as the views come in: where
+  // some posture stands across and where none does.) A NaN place is not the same.
+  const bool same = blocked && std::abs(block_x - block_x_) < kHoldPlaceTolerance;
   if (held) {
     held_ = same ? held_ + 1 : 1;
     block_x_ = block_x;
@@ -84,7 +86,9 @@ double goal_past_obstacles(const loco::FreeSpaceGrid& g, double goal_y_m, const 
   double last = -std::numeric_limits<double>::infinity();
   if (g.evidence.size() == g.free.size()) {
     const double r = g.resolution;
-    auto cell = [&](double v, int a) { return static_cast<int>(std::lround((v - g.origin[a]) / r)); };
+    auto cell = [&](double v, int a) {
+      return static_cast<int>(std::lround((v - g.origin[a]) / r));
+    };
     const int j0 = std::max(0, cell(goal_y_m - rule.half_width_m, 1));
     const int j1 = std::min(g.size.y() - 1, cell(goal_y_m + rule.half_width_m, 1));
     const int k0 = std::max(0, cell(rule.z_low_m, 2));
@@ -93,8 +97,9 @@ double goal_past_obstacles(const loco::FreeSpaceGrid& g, double goal_y_m, const 
     const auto hidden = static_cast<std::uint8_t>(loco::CellEvidence::kHidden);
     for (int k = k0; k <= k1; ++k) {
       for (int j = j0; j <= j1; ++j) {
-        const std::size_t row = static_cast<std::size_t>(g.size.x()) *
-                                (static_cast<std::size_t>(j) + static_cast<std::size_t>(g.size.y()) * k);
+        const std::size_t row =
+            static_cast<std::size_t>(g.size.x()) *
+            (static_cast<std::size_t>(j) + static_cast<std::size_t>(g.size.y()) * k);
         for (int i = g.size.x() - 1; i >= 0; --i) {
           const double x_far = g.origin.x() + (i + 0.5) * r;
           if (x_far <= last) break;

@@ -52,12 +52,12 @@ TEST(LoopStagesTest, TheGoalIsPastTheLastObstacleWithinTheCorridor) {
     g.evidence[c] = static_cast<std::uint8_t>(e);
   };
   using E = loco::CellEvidence;
-  put(5.0, 0.3, 1.0, E::kOccupied);   // in the corridor: the last obstacle
-  put(4.0, -0.5, 0.5, E::kOccupied);  // nearer
-  put(8.0, 1.5, 1.0, E::kOccupied);   // beside the corridor (a side wall)
-  put(9.0, 0.0, 0.025, E::kOccupied); // under the floor's clearance
-  put(9.5, 0.0, 1.975, E::kOccupied); // above the robot
-  put(10.0, 0.0, 1.0, E::kUnseen);    // never seen
+  put(5.0, 0.3, 1.0, E::kOccupied);    // in the corridor: the last obstacle
+  put(4.0, -0.5, 0.5, E::kOccupied);   // nearer
+  put(8.0, 1.5, 1.0, E::kOccupied);    // beside the corridor (a side wall)
+  put(9.0, 0.0, 0.025, E::kOccupied);  // under the floor's clearance
+  put(9.5, 0.0, 1.975, E::kOccupied);  // above the robot
+  put(10.0, 0.0, 1.0, E::kUnseen);     // never seen
   GoalRule rule;
   rule.half_width_m = 0.8;
   rule.z_low_m = 0.1;
@@ -120,6 +120,17 @@ TEST(LoopStagesTest, HoldsEndAfterTheirCountAtOnePlaceAndComeBackWhereItMoves) {
   h.update(false, false, 0.0);  // not blocked
   EXPECT_EQ(h.held(), 0);
   EXPECT_TRUE(h.observe());
+  // The blocked place moving back and forth between two slices 0.22 m apart as the views come
+  // in (seed 505's course_079 with true depths: 8.046 m where some posture stands across, 8.262
+  // m where none does) is one place: the hold ends after three plans all the same.
+  HoldTracker k(3);
+  k.update(true, true, 8.046);
+  k.update(true, true, 8.262);
+  k.update(true, true, 8.042);
+  EXPECT_EQ(k.held(), 3);
+  EXPECT_FALSE(k.observe());
+  k.update(true, true, 8.042 + kHoldPlaceTolerance + 0.01);  // further than that: a new place
+  EXPECT_EQ(k.held(), 1);
 }
 
 TEST(LoopStagesTest, TheHoldIsWhereTheViewCoversTheBlockedPlaceWithinTheDepthBand) {
@@ -131,8 +142,7 @@ TEST(LoopStagesTest, TheHoldIsWhereTheViewCoversTheBlockedPlaceWithinTheDepthBan
   EXPECT_DOUBLE_EQ(observe_distance(1.7, 4.0, 0.0, 0.25), 1.95);
   // One covering only beyond the band, or never: as far back as the band lets it see the place.
   EXPECT_DOUBLE_EQ(observe_distance(1.7, 4.0, 5.0, 0.25), 4.0);
-  EXPECT_DOUBLE_EQ(observe_distance(1.7, 4.0, std::numeric_limits<double>::infinity(), 0.25),
-                   4.0);
+  EXPECT_DOUBLE_EQ(observe_distance(1.7, 4.0, std::numeric_limits<double>::infinity(), 0.25), 4.0);
   EXPECT_DOUBLE_EQ(observe_distance(1.7, 4.0, std::nan(""), 0.25), 1.95);
 }
 

@@ -190,7 +190,8 @@ struct GateSimOptions {
   /// where its view, over the nod, covers it from the floor's clearance up to the robot's height
   /// and clearance (within the depth band; observe_distance) plus observe_margin_m, and looks
   /// there (the gaze), for up to
-  /// max_hold_plans plans in a row while the place stays within 0.1 m; then it walks up to the
+  /// max_hold_plans plans in a row while the place stays within 0.3 m (kHoldPlaceTolerance; plans
+  /// that hold do not count toward max_stalled_steps); then it walks up to the
   /// planner's safe distance (loco::PlannerOptions::observe_distance_m). Negative: no hold [m].
   double observe_margin_m = 0.25;
   int max_hold_plans = 4;

@@ -54,9 +54,14 @@ class ProgressMonitor {
 /// the depth band [band_near_m, band_far_m - margin_m], plus margin_m [m].
 double observe_distance(double band_near_m, double band_far_m, double cover_m, double margin_m);
 
+/// How far the place the path is blocked at may move between plans and still be the same place
+/// (HoldTracker) [m].
+constexpr double kHoldPlaceTolerance = 0.3;
+
 /// Holding short of a blocked place to look at it (loco::PlannerOptions::observe_distance_m):
-/// plans in a row that held at about the same place (within 0.1 m); after `max_hold_plans` of
-/// them the robot is let walk up to it, until the place moves.
+/// plans in a row that held at about the same place (within kHoldPlaceTolerance); after
+/// `max_hold_plans` of them the robot is let walk up to it, until the place moves. Plans that
+/// hold do not count as stalled (GateSimOptions::max_stalled_steps).
 class HoldTracker {
  public:
   explicit HoldTracker(int max_hold_plans) : max_(max_hold_plans) {}
