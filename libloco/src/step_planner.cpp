@@ -736,6 +736,55 @@ std::string StepPlanner::block_reason(const FreeSpaceGrid& space, const LateralP
   return blocked_reason(profile, space, path);
 }
 
+std::optional<Eigen::Vector3d> StepPlanner::block_look_place(const FreeSpaceGrid& space,
+                                                             const LateralPath& path) const {
+  if (!path.blocked || space.evidence.empty()) return std::nullopt;
+  const SliceProfile profile(space, options_.space, path.block_x + back_ - 0.1,
+                             path.block_x + front_ + 0.1);
+  const ClosestFit best = closest_fit(profile, path);
+  const double r = space.resolution;
+  const double top = level(best.d, best.n).height + options_.clearance_m;
+  const double z0 = options_.space.floor_clearance_m + 0.5 * r;
+  // Out from the widest run's edges (from the path's y where nothing is free), up to the room
+  // the posture needs, or the first column seen occupied: the side with more cells unseen.
+  const bool run = best.have > 0;
+  const double mid = path.y_at(path.block_x);
+  const double y_lo = space.origin.y() - 0.5 * r,
+               y_hi = space.origin.y() + (space.size.y() - 0.5) * r;
+  Eigen::Vector3d best_sum = Eigen::Vector3d::Zero();
+  int best_count = 0;
+  for (const double side : {1.0, -1.0}) {
+    const double edge = run ? (side > 0 ? best.left : best.right) : mid;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    int count = 0;
+    for (double dy = 0.5 * r; dy <= best.need + 1e-9; dy += r) {
+      const double y = edge + side * dy;
+      if (y < y_lo || y > y_hi) break;
+      bool surface = false;
+      Eigen::Vector3d column = Eigen::Vector3d::Zero();
+      int n = 0;
+      for (double x = best.x0; x <= best.x1 + 1e-9; x += r)
+        for (double z = z0; z <= top; z += r) {
+          const CellEvidence e = space.evidence_at(Eigen::Vector3d(x, y, z));
+          if (e == CellEvidence::kOccupied) surface = true;
+          if (e == CellEvidence::kUnseen) {
+            column += Eigen::Vector3d(x, y, z);
+            ++n;
+          }
+        }
+      if (surface) break;  // what lies beyond a surface seen is not room the posture gets
+      sum += column;
+      count += n;
+    }
+    if (count > best_count) {
+      best_sum = sum;
+      best_count = count;
+    }
+  }
+  if (best_count == 0) return std::nullopt;
+  return Eigen::Vector3d(best_sum / best_count);
+}
+
 StepLevels StepPlanner::step_levels(const std::vector<PathStation>& st, double X, int d, int n,
                                     double support_x, double X_max, double X_reach) const {
   // st: the path's places ahead, each with the posture that fits there.

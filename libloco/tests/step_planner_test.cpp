@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <tuple>
 #include <utility>
@@ -656,6 +657,63 @@ TEST_F(PlannerTest, TheStopReasonNamesTheCriterionThatFailsWithItsNumbers) {
     EXPECT_EQ(r.find("has not seen that space free") != std::string::npos,
               why == CellEvidence::kHidden)
         << r;
+  }
+}
+
+// A block 0.3 m deep from the map's right side leaves 0.9 m of room on its left (y 0.09 to
+// 0.99 m); the strip of it beyond y = 0.6 m, from 4.7 m to 5.6 m, is never seen, so that the
+// 0.51 m seen free is less than any posture needs and the way is blocked there. The look place
+// is the mean of that strip's cells the posture lacks, on the side where they lie; the same
+// strip seen occupied or hidden behind a surface gives none (looking changes nothing), and seen
+// free the way is open. Mirrored across the path, the place mirrors.
+TEST_F(PlannerTest, TheLookPlaceOfABlockedPlaceIsWhatItLacksNeverSeen) {
+  for (const double side : {1.0, -1.0}) {
+    for (const CellEvidence strip : {CellEvidence::kUnseen, CellEvidence::kOccupied,
+                                     CellEvidence::kHidden, CellEvidence::kFree}) {
+      FreeSpaceGrid g = grid_with({{5.0, 0.3, 0.9, 1.8, side * 0.54}});
+      g.evidence.resize(g.free.size());
+      for (int k = 0; k < g.size.z(); ++k)
+        for (int j = 0; j < g.size.y(); ++j)
+          for (int i = 0; i < g.size.x(); ++i) {
+            const std::size_t c = static_cast<std::size_t>(i + g.size.x() * (j + g.size.y() * k));
+            const Eigen::Vector3d p = g.origin + g.resolution * Eigen::Vector3d(i, j, k);
+            const bool in_strip = side * p.y() > 0.6 && p.x() > 4.7 && p.x() < 5.6 && k > 0;
+            if (in_strip) g.free[c] = strip == CellEvidence::kFree ? 1 : 0;
+            g.evidence[c] = static_cast<std::uint8_t>(in_strip    ? strip
+                                                      : g.free[c] ? CellEvidence::kFree
+                                                                  : CellEvidence::kOccupied);
+          }
+      PlannerState s;
+      s.left = Eigen::Vector3d(3.8, 0.095, 0);
+      s.right = Eigen::Vector3d(3.8, -0.095, 0);
+      const StepPlan p = planner_->plan(s, g);
+      const std::optional<Eigen::Vector3d> look = planner_->block_look_place(g, p.path);
+      SCOPED_TRACE(std::to_string(side) + " " + std::to_string(static_cast<int>(strip)));
+      if (strip == CellEvidence::kFree) {
+        EXPECT_FALSE(p.path.blocked);
+        EXPECT_FALSE(look.has_value());
+        continue;
+      }
+      ASSERT_TRUE(p.path.blocked);
+      EXPECT_NEAR(p.path.block_x, 5.0, 0.25);
+      if (strip != CellEvidence::kUnseen) {
+        EXPECT_FALSE(look.has_value());
+        continue;
+      }
+      ASSERT_TRUE(look.has_value());
+      std::printf("blocked at %.3f: look at %.3f, %.3f, %.3f\n", p.path.block_x, look->x(),
+                  look->y(), look->z());
+      // The strip's cells from y 0.61 to the posture's need past the run's edge (0.59 m):
+      // their mean lies across the strip, at the block's place along the path, in the heights
+      // the posture needs.
+      EXPECT_GT(side * look->y(), 0.61);
+      EXPECT_LT(side * look->y(), 0.99);
+      EXPECT_NEAR(side * look->y(), 0.5 * (0.61 + 0.99), 0.06);
+      EXPECT_GT(look->x(), 4.7);
+      EXPECT_LT(look->x(), 5.6);
+      EXPECT_GT(look->z(), 0.5);
+      EXPECT_LT(look->z(), 1.0);
+    }
   }
 }
 

@@ -622,6 +622,9 @@ map::GazeQuery gaze_query_of(const GateSimOptions& o, const loco::RobotModel& mo
   return q;
 }
 
+// A blocked place's look place counts as in view up to this far beyond the depth band [m].
+constexpr double kLookPastBand = 0.5;
+
 std::string mm_text(double v) { return format_number(std::round(v * 1000) / 1000); }
 
 }  // namespace
@@ -688,6 +691,10 @@ class GateSimulation::Impl::Loop {
   std::map<long, SpaceRecord> space_;  // by slice
   map::GazeQuery gaze_query_;
   double walked_gaze_ = 0;  // the last steps walked turn the head so (at their end)
+  // What the last plan's blocked place lacks and was never seen (gaze_block), and whether it held.
+  std::optional<Eigen::Vector3d> look_place_;
+  bool last_hold_ = false;
+  double half_view_rad_ = 0;  // half the camera's horizontal field of view
 };
 
 std::size_t GateSimulation::Impl::Loop::sample_at(double t) const {
@@ -776,21 +783,35 @@ double GateSimulation::Impl::Loop::look(std::vector<Eigen::Vector2d>* route) con
   // starts upright enough; from where the last steps left the head, step by step. The route
   // itself, for the lateral path to lead along, at any posture.
   route->clear();
-  const bool turns = gaze_query_.max_rad > 0 && state_.duck <= o_.gaze_max_duck;
+  if (!(gaze_query_.max_rad > 0) && !o_.lead_route) return 0;
+  map::GazeQuery q = gaze_query_;
+  q.camera = perception_->last_camera().translation();
+  q.heading_rad = std::atan2(std::sin(state_.left.z()) + std::sin(state_.right.z()),
+                             std::cos(state_.left.z()) + std::cos(state_.right.z()));
+  const bool turns = q.max_rad > 0 && state_.duck <= o_.gaze_max_duck;
   double gaze = 0;
   if (turns || o_.lead_route) {
-    map::GazeQuery q = gaze_query_;
-    if (!turns) q.max_rad = 0;
-    q.camera = perception_->last_camera().translation();
-    q.heading_rad = std::atan2(std::sin(state_.left.z()) + std::sin(state_.right.z()),
-                               std::cos(state_.left.z()) + std::cos(state_.right.z()));
-    q.start = 0.5 * (state_.left.head<2>() + state_.right.head<2>());
-    q.goal = Eigen::Vector2d(m_.planner->options().goal_x_m, m_.planner->options().goal_y_m);
-    map::GazeChoice c = map::choose_gaze(window_ ? *window_ : *m_.map->dense(), q);
+    map::GazeQuery r = q;
+    if (!turns) r.max_rad = 0;
+    r.start = 0.5 * (state_.left.head<2>() + state_.right.head<2>());
+    r.goal = Eigen::Vector2d(m_.planner->options().goal_x_m, m_.planner->options().goal_y_m);
+    map::GazeChoice c = map::choose_gaze(window_ ? *window_ : *m_.map->dense(), r);
     gaze = c.yaw_rad;
     if (o_.lead_route) *route = std::move(c.route);
   }
-  if (!(gaze_query_.max_rad > 0)) return 0;
+  if (!(q.max_rad > 0)) return 0;
+  // Where the way is blocked: at what the blocked place lacks and was never seen
+  // (gaze_block), where that lies in the depth band (its mean up to kLookPastBand beyond: its
+  // nearer cells are in it); while the robot holds there, stepping in place, at any posture.
+  // Only where it lies outside the view along the path: a place in view is ranged if it can be.
+  if (look_place_ && (turns || last_hold_)) {
+    const Eigen::Vector2d to = look_place_->head<2>() - q.camera.head<2>();
+    const double d = to.norm();
+    const double bearing = std::remainder(std::atan2(to.y(), to.x()) - q.heading_rad, 2 * M_PI);
+    if (d >= q.band_near_m && d <= q.band_far_m + kLookPastBand &&
+        std::abs(bearing) > half_view_rad_)
+      gaze = map::gaze_toward(q, look_place_->head<2>());
+  }
   return limit_gaze(gaze, walked_gaze_, o_.gaze_step_rad);
 }
 
@@ -801,6 +822,9 @@ loco::StepPlan GateSimulation::Impl::Loop::plan(double gaze, const loco::StepPla
   state_.observe = holds_->observe();
   loco::StepPlan plan = (*planner)->plan(state_, free_);
   holds_->update(plan.hold, plan.path.blocked, plan.path.block_x);
+  look_place_.reset();
+  if (o_.gaze_block) look_place_ = (*planner)->block_look_place(free_, plan.path);
+  last_hold_ = plan.hold;
   for (const loco::ProfilePoint& pt : plan.profile) {
     const long key = std::lround(pt.x / free_.resolution);
     space_[key] = SpaceRecord{pt.x, pt.y, pt.free_height, pt.free_width, pt.left, pt.right};
@@ -1001,6 +1025,8 @@ GateSimResult GateSimulation::Impl::Loop::run() {
                    0.5 * (start.left_start.y() + start.right_start.y()));
   holds_.emplace(o_.max_hold_plans);
   gaze_query_ = gaze_query_of(o_, *m_.model, *m_.planner);
+  const map::PinholeCamera pinhole = o_.camera.pinhole();
+  half_view_rad_ = std::atan(0.5 * pinhole.width_px / pinhole.fx_px);
   // A growing map's window begins behind the robot; what lies before the first views' reach
   // along the floor is free a priori (first_reach). A box's near end is its own.
   const double x_start = 0.5 * (start.left_start.x() + start.right_start.x());

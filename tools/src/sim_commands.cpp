@@ -48,6 +48,7 @@ struct SimulateArgs {
   int gaze_max_duck = sim::GateSimOptions().gaze_max_duck;
   bool lead_route = sim::GateSimOptions().lead_route;
   bool gaze_swath = sim::GateSimOptions().gaze_swath;
+  bool gaze_block = sim::GateSimOptions().gaze_block;
   double observe_margin = sim::GateSimOptions().observe_margin_m;
   double clearance = sim::GateSimOptions().planner.clearance_m;
   bool occlusion_free = sim::GateSimOptions().stereo.occlusion_free_space;
@@ -97,6 +98,7 @@ int run_simulate(const SimulateArgs& a) {
   o.gaze_max_duck = a.gaze_max_duck;
   o.lead_route = a.lead_route;
   o.gaze_swath = a.gaze_swath;
+  o.gaze_block = a.gaze_block;
   o.observe_margin_m = a.observe_margin;
   o.planner.clearance_m = a.clearance;
   o.stereo.occlusion_free_space = a.occlusion_free;
@@ -456,6 +458,11 @@ void add_sim_commands(CLI::App& app) {
                   "true: the gaze's target is the first place not seen free across the route, "
                   "out to the room the standard posture needs either side; false: on the "
                   "route's line")
+      ->capture_default_str();
+  sub->add_option("--gaze-block", a->gaze_block,
+                  "true: where the way is blocked, the head turns toward what the blocked place "
+                  "lacks and was never seen (holding short of it, at any posture); false: along "
+                  "the route alone")
       ->capture_default_str();
   sub->add_option("--lead-route", a->lead_route,
                   "true: the lateral path leads along the gaze's optimistic route to the goal "

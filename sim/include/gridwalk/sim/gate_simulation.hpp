@@ -143,6 +143,16 @@ struct GateSimOptions {
   /// that pass looking ahead stop (the low opening on the path, the zigzag of three boards, the
   /// beam and corridor, three boards with no map box).
   bool gaze_swath = false;
+  /// true: where the way is blocked, the head turns toward what the blocked place lacks and was
+  /// never seen (loco::StepPlanner::block_look_place: beside a block, the strip along the far
+  /// wall), where that lies in the depth band and outside the view along the path (more than
+  /// half the camera's horizontal field of view aside), instead of along the route; while the
+  /// robot holds short of the place, stepping in place, at any posture (gaze_max_duck aside:
+  /// after a low beam the robot holds still ducked). false (the default): the route's gaze
+  /// alone. On seed 505's 100 courses it passes as many (63 / 76: one more, one fewer) and two
+  /// stopped ones come within 0.02 m of a block (stepping in place with the soles staggered);
+  /// without the view's bound the paper's gates stop at an ankle's limit.
+  bool gaze_block = false;
   /// The gaze turns by at most this much from one step to the next [rad] (a head swung from
   /// one side to the other within a step, stepping in place, tipped the robot over).
   double gaze_step_rad = 0.15;
