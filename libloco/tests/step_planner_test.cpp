@@ -703,9 +703,9 @@ TEST_F(PlannerTest, TheLookPlaceOfABlockedPlaceIsWhatItLacksNeverSeen) {
       ASSERT_TRUE(look.has_value());
       std::printf("blocked at %.3f: look at %.3f, %.3f, %.3f\n", p.path.block_x, look->x(),
                   look->y(), look->z());
-      // The strip's cells from y 0.61 to the posture's need past the run's edge (0.59 m):
-      // their mean lies across the strip, at the block's place along the path, in the heights
-      // the posture needs.
+      // The strip's cells from the run's edge (0.6 m) out to the map's side (0.99 m), nearer
+      // than the posture's need past the edge: their mean lies across the strip, at the
+      // block's place along the path, in the heights the posture needs.
       EXPECT_GT(side * look->y(), 0.61);
       EXPECT_LT(side * look->y(), 0.99);
       EXPECT_NEAR(side * look->y(), 0.5 * (0.61 + 0.99), 0.06);

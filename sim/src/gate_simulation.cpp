@@ -1,5 +1,6 @@
 #include "gridwalk/sim/gate_simulation.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -810,7 +811,7 @@ double GateSimulation::Impl::Loop::look(std::vector<Eigen::Vector2d>* route) con
     const double bearing = std::remainder(std::atan2(to.y(), to.x()) - q.heading_rad, 2 * M_PI);
     if (d >= q.band_near_m && d <= q.band_far_m + kLookPastBand &&
         std::abs(bearing) > half_view_rad_)
-      gaze = map::gaze_toward(q, look_place_->head<2>());
+      gaze = std::clamp(bearing, -q.max_rad, q.max_rad);  // beyond min_turn_rad: half the view
   }
   return limit_gaze(gaze, walked_gaze_, o_.gaze_step_rad);
 }

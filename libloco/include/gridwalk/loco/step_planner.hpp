@@ -304,12 +304,13 @@ class StepPlanner {
   /// run at that height, and what the cells it needs are (seen occupied, hidden, never seen;
   /// from the grid's evidence). Empty when the path is not blocked.
   std::string block_reason(const FreeSpaceGrid& space, const LateralPath& path) const;
-  /// Where to look to settle a blocked place (beyond the paper): the mean place of the cells the
-  /// posture that comes closest there lacks beside its widest free run and that were never seen
-  /// free nor occupied (hidden or never seen), out from the run's edges as far as it lacks room
-  /// or up to the first column seen occupied, from the floor clearance up to its top and
-  /// clearance, over its length along the path. None where the path is not blocked, the grid has
-  /// no evidence, or every cell it lacks there was seen occupied (looking again changes nothing).
+  /// Where to look to settle a blocked place (beyond the paper): the mean place of the cells
+  /// beside the widest free run there that were never in view (CellEvidence::kUnseen), out from
+  /// each of the run's edges as far as the posture that comes closest needs room or up to the
+  /// first column with a cell seen occupied, from the floor clearance up to its top and
+  /// clearance, over its length along the path; of the two sides, the one with more of them.
+  /// None where the path is not blocked, the grid has no evidence, or no such cell is there
+  /// (cells seen occupied or hidden behind a surface: turning the head does not show them).
   std::optional<Eigen::Vector3d> block_look_place(const FreeSpaceGrid& space,
                                                   const LateralPath& path) const;
   /// The lateral path from (x, y) to x_end (dynamic programming over stations and places
